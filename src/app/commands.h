@@ -1,0 +1,18 @@
+#pragma once
+// The sub-commands of `guidepath`: each maps its flags onto library options
+// and the results onto stdout and files; no algorithm lives here.
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace guidepath::app {
+
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;  // returns the exit code (SPEC §4: 0, 1, 2)
+};
+
+Command add_sequence_command(CLI::App& parent);
+
+}  // namespace guidepath::app

@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test executable per library folder; each test is registered with ctest.
+function(guidepath_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_compile_options(${name} PRIVATE ${GUIDEPATH_WARNINGS})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+guidepath_test(common_test
+  SOURCES common/gf2_test.cc common/factor_test.cc common/primitive_test.cc
+          common/msequence_test.cc common/window_index_test.cc common/window_text_test.cc
+  LIBS guidepath_common
+  LABELS unit)
+
+add_subdirectory(cli)
+
+# Install + find_package(guidepath) consumer (skipped under sanitizers: the
+# consumer would need the same flags).
+if(NOT GUIDEPATH_SANITIZE)
+  add_test(NAME install.find_package_consumer COMMAND ${CMAKE_COMMAND}
+    -DBUILD=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer.work -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+  set_tests_properties(install.find_package_consumer PROPERTIES LABELS "install")
+endif()
