@@ -118,26 +118,42 @@ class TableIndexer final : public WindowIndexer {
 
 // Hybrid conversion, thesis Flowchart II.1: p = 0; while the window is not a
 // milestone, apply the reverse feedback and p += 1; position = milestone + p.
+// Most steps meet no milestone, so a bitmap answers "not a milestone" first:
+// indexed by the window itself up to order 27 (exact), else by a hash (a few
+// per cent false positives, settled by the hash table). Above order 27 the
+// bitmap misses cache, so windows are produced in batches and their bitmap
+// words prefetched before they are tested.
 template <typename Key, typename Value>
 class MilestoneIndexer final : public WindowIndexer {
  public:
+  static constexpr int kDirectMaxOrder = 27;
+
   MilestoneIndexer(const MSequence& seq, std::uint64_t t)
       : WindowIndexer(seq), t_(t), map_((seq.period() + t - 1) / t) {
+    const std::uint64_t count = (seq.period() + t - 1) / t;
+    direct_ = seq.order() <= kDirectMaxOrder;
+    int bits = seq.order();
+    if (!direct_) {
+      bits = 9;
+      while ((std::uint64_t{1} << bits) < 32 * count) ++bits;
+    }
+    filter_bits_ = bits;
+    filter_.assign(std::max<std::uint64_t>(1, (std::uint64_t{1} << bits) / 64), 0);
     // Milestone k is W(k t); successive milestones by the t-step jump map
     // A^t (one byte-table pass per milestone instead of t single steps).
     std::vector<std::uint64_t> col(seq.order());
     for (int b = 0; b < seq.order(); ++b) {
-      // A^t e_b = sum_k r_k A^k e_b with r = x^t mod p; cheaper: coordinates.
-      const Window e = Window{1} << b;
-      const gf2::Poly r = seq.coordinates_of(e);              // e = sum r_k W(k)
-      const gf2::Poly shifted = seq.ring().mul(r, seq.ring().x_pow(t));  // times x^t
-      col[b] = seq.window_of_coordinates(shifted);
+      // A^t e_b: e_b = r(A) W(0) with r its coordinates, so A^t e_b has
+      // coordinates x^t r mod p.
+      const gf2::Poly r = seq.coordinates_of(Window{1} << b);
+      col[b] = seq.window_of_coordinates(seq.ring().mul(r, seq.ring().x_pow(t)));
     }
     const ByteLinearMap jump(col);
-    const std::uint64_t count = (seq.period() + t - 1) / t;
     Window w = 1;
     for (std::uint64_t k = 0; k < count; ++k) {
       map_.insert(static_cast<Key>(w), static_cast<Value>(k));
+      const std::uint64_t f = filter_slot(w);
+      filter_[f >> 6] |= std::uint64_t{1} << (f & 63);
       w = jump.apply(w);
     }
   }
@@ -145,17 +161,42 @@ class MilestoneIndexer final : public WindowIndexer {
   std::uint64_t index_of(Window w) const override {
     check_window(w);
     Value k;
-    for (std::uint64_t p = 0; p < t_; ++p) {
-      if (map_.find(static_cast<Key>(w), k)) return static_cast<std::uint64_t>(k) * t_ + p;
-      w = seq_.backward(w);
+    if (direct_) {
+      for (std::uint64_t p = 0; p < t_; ++p) {
+        if (((filter_[w >> 6] >> (w & 63)) & 1u) && map_.find(static_cast<Key>(w), k))
+          return static_cast<std::uint64_t>(k) * t_ + p;
+        w = seq_.backward(w);
+      }
+    } else {
+      constexpr int kBatch = 16;
+      Window batch[kBatch];
+      std::uint64_t slot[kBatch];
+      for (std::uint64_t p0 = 0; p0 < t_; p0 += kBatch) {
+        for (int j = 0; j < kBatch; ++j) {
+          batch[j] = w;
+          slot[j] = filter_slot(w);
+          __builtin_prefetch(&filter_[slot[j] >> 6]);
+          w = seq_.backward(w);
+        }
+        for (int j = 0; j < kBatch && p0 + static_cast<std::uint64_t>(j) < t_; ++j) {
+          if (((filter_[slot[j] >> 6] >> (slot[j] & 63)) & 1u) && map_.find(static_cast<Key>(batch[j]), k))
+            return static_cast<std::uint64_t>(k) * t_ + p0 + static_cast<std::uint64_t>(j);
+        }
+      }
     }
     throw std::logic_error("milestone indexer: no milestone within t steps");
   }
-  std::size_t memory_bytes() const override { return map_.memory_bytes(); }
+  std::size_t memory_bytes() const override { return map_.memory_bytes() + filter_.size() * 8; }
 
  private:
+  std::uint64_t filter_slot(Window w) const {
+    return direct_ ? w : (w * 0xD6E8FEB86659FD93ULL) >> (64 - filter_bits_);
+  }
   std::uint64_t t_;
   FlatMap<Key, Value> map_;
+  bool direct_ = true;
+  int filter_bits_ = 0;
+  std::vector<std::uint64_t> filter_;
 };
 
 // Serial conversion: reverse-shift to W(0) = 0...01, counting.

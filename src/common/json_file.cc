@@ -1,0 +1,68 @@
+#include "common/json_file.h"
+
+#include <cmath>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+
+namespace guidepath {
+
+nlohmann::json parse_json_text(const std::string& text, const std::string& file) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // e.byte is 1-based: the character at which parsing failed.
+    std::size_t line = 1, col = 1;
+    const std::size_t upto = std::min<std::size_t>(e.byte == 0 ? 0 : e.byte - 1, text.size());
+    for (std::size_t k = 0; k < upto; ++k) {
+      if (text[k] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    std::string what = e.what();
+    const auto pos = what.find("syntax error");
+    if (pos != std::string::npos) what = what.substr(pos);
+    const auto nl = what.find('\n');
+    if (nl != std::string::npos) what = what.substr(0, nl);
+    throw InputError(file + ":" + std::to_string(line) + ":" + std::to_string(col) + ": invalid JSON: " + what);
+  }
+}
+
+nlohmann::json read_json_file(const std::string& path) { return parse_json_text(read_text_file(path), path); }
+
+void expect_format(const nlohmann::json& j, const std::string& expected, const std::string& file) {
+  if (!j.is_object()) throw_input_error(file, "expected a JSON object with \"format\": \"" + expected + "\"");
+  if (!j.contains("format")) throw_input_error(file, "no \"format\" key; expected \"" + expected + "\"");
+  if (!j["format"].is_string() || j["format"].get<std::string>() != expected)
+    throw_input_error(file, "format " + j["format"].dump() + " is not one this version reads; expected \"" + expected + "\"");
+}
+
+const nlohmann::json& json_member(const nlohmann::json& j, const std::string& key, const std::string& where) {
+  if (!j.is_object()) throw_input_error(where, "expected an object");
+  if (!j.contains(key)) throw_input_error(where + "." + key, "missing");
+  return j[key];
+}
+
+double json_number(const nlohmann::json& j, const std::string& key, const std::string& where) {
+  const nlohmann::json& v = json_member(j, key, where);
+  if (!v.is_number()) throw_input_error(where + "." + key, "expected a number, got " + v.dump());
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) throw_input_error(where + "." + key, "not a finite number");
+  return d;
+}
+
+double json_number_or(const nlohmann::json& j, const std::string& key, double fallback, const std::string& where) {
+  if (!j.is_object() || !j.contains(key)) return fallback;
+  return json_number(j, key, where);
+}
+
+std::string json_string(const nlohmann::json& j, const std::string& key, const std::string& where) {
+  const nlohmann::json& v = json_member(j, key, where);
+  if (!v.is_string()) throw_input_error(where + "." + key, "expected a string, got " + v.dump());
+  return v.get<std::string>();
+}
+
+}  // namespace guidepath
