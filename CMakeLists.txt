@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.20)
+cmake_minimum_required(VERSION 3.21)
 project(guidepath VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -39,7 +39,7 @@ find_package(CLI11 REQUIRED)
 
 add_subdirectory(src/common)
 # src/gen and src/decode join as their issues land
-#add_subdirectory(src/gen)
+add_subdirectory(src/gen)
 #add_subdirectory(src/decode)
 add_subdirectory(src/app)
 

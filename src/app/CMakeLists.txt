@@ -1,7 +1,8 @@
 add_executable(guidepath
   main.cc
   cmd_sequence.cc
+  cmd_gen.cc
 )
 target_compile_options(guidepath PRIVATE ${GUIDEPATH_WARNINGS})
-target_link_libraries(guidepath PRIVATE guidepath_common CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(guidepath PRIVATE guidepath_common guidepath_gen CLI11::CLI11 nlohmann_json::nlohmann_json)
 install(TARGETS guidepath EXPORT guidepathTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -14,5 +14,7 @@ struct Command {
 };
 
 Command add_sequence_command(CLI::App& parent);
+Command add_gen_command(CLI::App& parent);
+Command add_milestones_command(CLI::App& parent);
 
 }  // namespace guidepath::app

@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
 
   std::vector<app::Command> commands;
   commands.push_back(app::add_sequence_command(app));
+  commands.push_back(app::add_gen_command(app));
+  commands.push_back(app::add_milestones_command(app));
 
   try {
     app.parse(argc, argv);

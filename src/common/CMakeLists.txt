@@ -8,7 +8,15 @@ add_library(guidepath_common
   window_text.cc
   atomic_file.cc
   json_file.cc
+  templates.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/templates_embedded.cc
 )
+file(GLOB GUIDEPATH_TEMPLATE_FILES ${PROJECT_SOURCE_DIR}/templates/*.json)
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/templates_embedded.cc
+  COMMAND ${CMAKE_COMMAND} -DDIR=${PROJECT_SOURCE_DIR}/templates -DOUT=${CMAKE_CURRENT_BINARY_DIR}/templates_embedded.cc
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_templates.cmake
+  DEPENDS ${GUIDEPATH_TEMPLATE_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_templates.cmake
+  COMMENT "Embedding templates/")
 add_library(guidepath::common ALIAS guidepath_common)
 set_target_properties(guidepath_common PROPERTIES EXPORT_NAME common OUTPUT_NAME guidepath_common)
 target_include_directories(guidepath_common PUBLIC

@@ -1,0 +1,25 @@
+#pragma once
+// tape.pdf: vector, exactly 1:1 (1 mm = 72/25.4 pt). An installation sheet
+// (plant map with strip numbers, strip list), then the strips.
+#include <string>
+#include <vector>
+
+#include "gen/layout.h"
+#include "gen/tape_strips.h"
+
+namespace guidepath::gen {
+
+struct TapePdfInfo {
+  int pages = 0;
+  int strips = 0;
+};
+
+// Writes to `path` (the caller renames it into place). Throws InputError on
+// a cairo failure.
+TapePdfInfo write_tape_pdf(const Layout& layout, const std::vector<Glyph>& glyphs, const StripPlan& plan, const std::string& path);
+
+// overview.svg: the plant map (routes, direction, index ranges, crossings,
+// strip boundaries).
+void write_overview_svg(const Layout& layout, const std::vector<Glyph>& glyphs, const StripPlan& plan, const std::string& path);
+
+}  // namespace guidepath::gen
