@@ -26,3 +26,10 @@ if(NOT GUIDEPATH_SANITIZE)
     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/consumer.work -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
   set_tests_properties(install.find_package_consumer PROPERTIES LABELS "install")
 endif()
+
+guidepath_test(gen_test
+  SOURCES gen/route_geometry_test.cc gen/layout_test.cc gen/milestones_test.cc gen/tape_pdf_test.cc
+  LIBS guidepath_gen
+  LABELS unit)
+target_compile_definitions(gen_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(gen_test PRIVATE ${PROJECT_SOURCE_DIR})

@@ -121,8 +121,9 @@ class TableIndexer final : public WindowIndexer {
 // Most steps meet no milestone, so a bitmap answers "not a milestone" first:
 // indexed by the window itself up to order 27 (exact), else by a hash (a few
 // per cent false positives, settled by the hash table). Above order 27 the
-// bitmap misses cache, so windows are produced in batches and their bitmap
-// words prefetched before they are tested.
+// Above order 27 the hashed bitmap misses cache, so windows are produced in
+// batches and their bitmap words prefetched before they are tested (batching
+// the direct bitmap as well was measured slower at t = 16).
 template <typename Key, typename Value>
 class MilestoneIndexer final : public WindowIndexer {
  public:
@@ -139,6 +140,7 @@ class MilestoneIndexer final : public WindowIndexer {
     }
     filter_bits_ = bits;
     filter_.assign(std::max<std::uint64_t>(1, (std::uint64_t{1} << bits) / 64), 0);
+    batched_ = !direct_;  // hashed bitmaps are large and random: prefetch
     // Milestone k is W(k t); successive milestones by the t-step jump map
     // A^t (one byte-table pass per milestone instead of t single steps).
     std::vector<std::uint64_t> col(seq.order());
@@ -161,7 +163,7 @@ class MilestoneIndexer final : public WindowIndexer {
   std::uint64_t index_of(Window w) const override {
     check_window(w);
     Value k;
-    if (direct_) {
+    if (!batched_) {
       for (std::uint64_t p = 0; p < t_; ++p) {
         if (((filter_[w >> 6] >> (w & 63)) & 1u) && map_.find(static_cast<Key>(w), k))
           return static_cast<std::uint64_t>(k) * t_ + p;
@@ -195,6 +197,7 @@ class MilestoneIndexer final : public WindowIndexer {
   std::uint64_t t_;
   FlatMap<Key, Value> map_;
   bool direct_ = true;
+  bool batched_ = false;
   int filter_bits_ = 0;
   std::vector<std::uint64_t> filter_;
 };

@@ -94,8 +94,9 @@ Layout build_layout(const PathSpec& paths, const GenOptions& o) {
     layout.routes.push_back(std::move(r));
   }
 
-  // Index ranges: routes that ask for one keep it; the others get the lowest
-  // free range in file order. Disjoint ranges make a window name its route.
+  // Index ranges: routes that ask for one keep it; the others follow one
+  // another in file order, each in the first free range after the previous
+  // one. Disjoint ranges make a window name its route.
   std::vector<std::pair<std::uint64_t, std::uint64_t>> taken;  // [first, end)
   for (std::size_t i = 0; i < paths.routes.size(); ++i) {
     if (!paths.routes[i].first_index) continue;

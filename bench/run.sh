@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Runs the benchmarks by hand and writes bench/RESULTS.md: machine, command,
+# the Google Benchmark tables, and each issue target against what was
+# measured. Usage: bash bench/run.sh   (builds ./build with GUIDEPATH_BUILD_BENCH=ON)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/build.sh -DGUIDEPATH_BUILD_BENCH=ON >/dev/null
+OUT=bench/RESULTS.md
+TMP=$(mktemp -d)
+./build/bench/bench_sequence --benchmark_min_time=0.3 --benchmark_counters_tabular=true \
+  --benchmark_out="$TMP/seq.json" --benchmark_out_format=json > "$TMP/seq.txt" 2>&1
+./build/bench/bench_gen --benchmark_counters_tabular=true \
+  --benchmark_out="$TMP/gen.json" --benchmark_out_format=json > "$TMP/gen.txt" 2>&1
+{
+  echo "# Benchmark results"
+  echo
+  echo "Written by \`bash bench/run.sh\` on $(date -u +%Y-%m-%d) (UTC). Do not edit by hand: rerun the script."
+  echo
+  echo "Machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores, $(awk '/MemTotal/ {printf "%.0f GiB", $2/1048576}' /proc/meminfo) RAM, $(. /etc/os-release; echo "$PRETTY_NAME"), $(c++ --version | head -1)."
+  echo "Build: Release (-O3 via CMAKE_BUILD_TYPE=Release). Debian's libbenchmark prints a 'built as DEBUG' warning about itself; it does not affect our code."
+  echo
+  echo "## Targets"
+  echo
+  python3 bench/targets.py "$TMP/seq.json" "$TMP/gen.json"
+  echo
+  echo "## Sequence engine (\`./build/bench/bench_sequence --benchmark_min_time=0.3 --benchmark_counters_tabular=true\`)"
+  echo
+  echo "Lookups cycle through 4096 random windows (cache misses included); memory_MiB is the method's tables. Errors are methods refused at that size."
+  echo
+  echo '```'
+  grep -v '^\*\*\*' "$TMP/seq.txt"
+  echo '```'
+  echo
+  echo "## gen (\`./build/bench/bench_gen --benchmark_counters_tabular=true\`)"
+  echo
+  echo "BM_Gen10km: ten 1 km serpentine routes (lines and 180-degree arcs) at 24 mm pitch: build_layout (CGAL checks), glyphs, symbols.csv, layout.json, milestones CSV/JSON/C header, in memory. BM_TapePdf1km: tape.pdf for one 1 km route on A4 (installation sheet, strip list, strips)."
+  echo
+  echo '```'
+  grep -v '^\*\*\*' "$TMP/gen.txt"
+  echo '```'
+} > "$OUT.tmp"
+mv "$OUT.tmp" "$OUT"
+rm -rf "$TMP"
+echo "wrote $OUT"

@@ -1,0 +1,42 @@
+# guidepath gen / milestones: outputs, refusals, nothing half-written (issue 3).
+. "$(dirname "$0")/lib.sh"
+SRC="$(cd "$(dirname "$0")/../.." && pwd)"
+
+expect 0 'wrote .*layout.json, symbols.csv, milestones.csv, milestones.json, milestones.h, overview.svg, tape.pdf' -- gen "$SRC/examples/loop.json" -o "$WORK/loop" -q
+for f in layout.json symbols.csv milestones.csv milestones.json milestones.h overview.svg tape.pdf; do
+  if [ ! -s "$WORK/loop/$f" ]; then echo "FAIL: $f missing"; FAILS=$((FAILS + 1)); fi
+done
+expect 0 '1623 glyphs \(30 left out at crossings\)' -- gen "$SRC/examples/warehouse.json" -o "$WORK/wh" -q --page letter
+expect 0 'milestones every 16' -- milestones --layout "$WORK/wh/layout.json" --every 16 -o "$WORK/wh16"
+grep -q '#define GP_MILESTONE_PERIOD 16UL' "$WORK/wh16/milestones.h" || { echo "FAIL: header period"; FAILS=$((FAILS + 1)); }
+
+# Bad input: exit 2, one line, and no output folder or file appears.
+printf '{\n  "format": "guidepath-paths/1",\n  "routes": [,]\n}\n' > "$WORK/bad.json"
+expect 2 'bad.json:3:14: invalid JSON' -- gen "$WORK/bad.json" -o "$WORK/out_bad"
+[ -e "$WORK/out_bad" ] && { echo "FAIL: output folder created on bad JSON"; FAILS=$((FAILS + 1)); }
+cat > "$WORK/tight.json" <<'JSON'
+{"format": "guidepath-paths/1", "routes": [{"id": "a", "start": {"x": 0, "y": 0},
+ "segments": [{"line": 500}, {"arc": {"radius": 20, "angle": 90}}]}]}
+JSON
+expect 2 'routes\[0\].segments\[1\]: radius 20.0 mm is too small' -- gen "$WORK/tight.json" -o "$WORK/out_tight"
+[ -e "$WORK/out_tight" ] && { echo "FAIL: output folder created on refused geometry"; FAILS=$((FAILS + 1)); }
+# A failed run into a folder with earlier results leaves them untouched and adds nothing.
+before=$(cd "$WORK/loop" && ls -A | sort | md5sum; md5sum "$WORK/loop/layout.json")
+expect 2 'radius 20.0 mm is too small' -- gen "$WORK/tight.json" -o "$WORK/loop"
+after=$(cd "$WORK/loop" && ls -A | sort | md5sum; md5sum "$WORK/loop/layout.json")
+[ "$before" = "$after" ] || { echo "FAIL: earlier outputs changed by a failed run"; FAILS=$((FAILS + 1)); }
+
+expect 2 'no such file' -- gen "$WORK/nope.json" -o "$WORK/x"
+expect 2 '--order: order 40 is out of range for tapes' -- gen "$SRC/examples/loop.json" -o "$WORK/x" --order 40
+expect 2 "--order: 'big' is not a number" -- gen "$SRC/examples/loop.json" -o "$WORK/x" --order big
+expect 2 "--page: unknown page 'b5'" -- gen "$SRC/examples/loop.json" -o "$WORK/x" --page b5
+expect 2 "--page: 'roll:abc' is not roll:WxL" -- gen "$SRC/examples/loop.json" -o "$WORK/x" --page roll:abc
+expect 2 '--module-mm: module 0.000 mm is outside' -- gen "$SRC/examples/loop.json" -o "$WORK/x" --module-mm 0
+expect 2 '--poly: .* is not primitive|--poly: .*reducible' -- gen "$SRC/examples/loop.json" -o "$WORK/x" --poly 0x215
+expect 2 'more glyphs than the sequence has left' -- gen "$SRC/examples/loop.json" -o "$WORK/x" --order 5
+[ -e "$WORK/x" ] && { echo "FAIL: output folder created on bad flags"; FAILS=$((FAILS + 1)); }
+expect 2 'layout.json: no such file' -- milestones --layout "$WORK/none/layout.json" -o "$WORK/y"
+echo '{"format": "guidepath-layout/7"}' > "$WORK/l7.json"
+expect 2 'is not one this version reads' -- milestones --layout "$WORK/l7.json" -o "$WORK/y"
+expect 2 'required' -- gen "$SRC/examples/loop.json"
+finish
