@@ -5,3 +5,7 @@ target_link_libraries(bench_sequence PRIVATE guidepath_common benchmark::benchma
 add_executable(bench_gen bench_gen.cc)
 target_compile_options(bench_gen PRIVATE ${GUIDEPATH_WARNINGS})
 target_link_libraries(bench_gen PRIVATE guidepath_gen benchmark::benchmark)
+add_executable(bench_render bench_render.cc)
+target_compile_options(bench_render PRIVATE ${GUIDEPATH_WARNINGS})
+target_compile_definitions(bench_render PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(bench_render PRIVATE guidepath_render benchmark::benchmark)

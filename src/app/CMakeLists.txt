@@ -2,7 +2,8 @@ add_executable(guidepath
   main.cc
   cmd_sequence.cc
   cmd_gen.cc
+  cmd_render.cc
 )
 target_compile_options(guidepath PRIVATE ${GUIDEPATH_WARNINGS})
-target_link_libraries(guidepath PRIVATE guidepath_common guidepath_gen CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(guidepath PRIVATE guidepath_common guidepath_gen guidepath_render opencv_imgcodecs CLI11::CLI11 nlohmann_json::nlohmann_json)
 install(TARGETS guidepath EXPORT guidepathTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

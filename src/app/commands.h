@@ -16,5 +16,8 @@ struct Command {
 Command add_sequence_command(CLI::App& parent);
 Command add_gen_command(CLI::App& parent);
 Command add_milestones_command(CLI::App& parent);
+Command add_render_command(CLI::App& parent);
+Command add_simulate_command(CLI::App& parent);
+Command add_plan_command(CLI::App& parent);
 
 }  // namespace guidepath::app

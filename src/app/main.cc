@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   commands.push_back(app::add_sequence_command(app));
   commands.push_back(app::add_gen_command(app));
   commands.push_back(app::add_milestones_command(app));
+  commands.push_back(app::add_render_command(app));
+  commands.push_back(app::add_simulate_command(app));
+  commands.push_back(app::add_plan_command(app));
 
   try {
     app.parse(argc, argv);

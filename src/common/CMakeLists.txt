@@ -9,6 +9,7 @@ add_library(guidepath_common
   atomic_file.cc
   json_file.cc
   templates.cc
+  camera.cc
   ${CMAKE_CURRENT_BINARY_DIR}/templates_embedded.cc
 )
 file(GLOB GUIDEPATH_TEMPLATE_FILES ${PROJECT_SOURCE_DIR}/templates/*.json)
@@ -23,7 +24,7 @@ target_include_directories(guidepath_common PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_options(guidepath_common PRIVATE ${GUIDEPATH_WARNINGS})
-target_link_libraries(guidepath_common PUBLIC nlohmann_json::nlohmann_json)
+target_link_libraries(guidepath_common PUBLIC nlohmann_json::nlohmann_json PRIVATE opencv_core)
 install(TARGETS guidepath_common EXPORT guidepathTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ./ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/common FILES_MATCHING PATTERN "*.h")

@@ -17,7 +17,9 @@ namespace {
 fs::path temp_name_for(const fs::path& final_path) {
   static std::mt19937_64 rng(std::random_device{}());
   std::ostringstream name;
-  name << "." << final_path.filename().string() << ".tmp-" << ::getpid() << "-" << std::hex << (rng() & 0xffffff);
+  // The extension stays last: writers such as OpenCV's pick the format from it.
+  name << "." << final_path.stem().string() << ".tmp-" << ::getpid() << "-" << std::hex << (rng() & 0xffffff)
+       << final_path.extension().string();
   return final_path.parent_path() / name.str();
 }
 

@@ -1,0 +1,278 @@
+#include "common/camera.h"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <sstream>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "common/json_file.h"
+
+namespace guidepath {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+double rad(double d) { return d * kPi / 180.0; }
+}  // namespace
+
+bool Camera::distorted() const {
+  for (double d : dist)
+    if (d != 0) return true;
+  return false;
+}
+
+void Camera::distort(double x, double y, double& xd, double& yd) const {
+  const double k1 = dist[0], k2 = dist[1], p1 = dist[2], p2 = dist[3], k3 = dist[4];
+  const double r2 = x * x + y * y;
+  const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+  yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+}
+
+void Camera::pixel_from_normalized(double x, double y, double& u, double& v) const {
+  double xd = x, yd = y;
+  if (distorted()) distort(x, y, xd, yd);
+  u = fx * xd + cx;
+  v = fy * yd + cy;
+}
+
+void Camera::normalized_from_pixel(double u, double v, double& x, double& y) const {
+  const double xd = (u - cx) / fx, yd = (v - cy) / fy;
+  x = xd;
+  y = yd;
+  if (!distorted()) return;
+  const double k1 = dist[0], k2 = dist[1], p1 = dist[2], p2 = dist[3], k3 = dist[4];
+  for (int it = 0; it < 20; ++it) {  // OpenCV's iteration
+    const double r2 = x * x + y * y;
+    const double icdist = 1 / (1 + r2 * (k1 + r2 * (k2 + r2 * k3)));
+    const double dx = 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+    const double dy = p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+    x = (xd - dx) * icdist;
+    y = (yd - dy) * icdist;
+  }
+  for (int it = 0; it < 5; ++it) {  // Newton on distort(x, y) = (xd, yd)
+    double fx0, fy0, fxa, fya, fxb, fyb;
+    const double h = 1e-7;
+    distort(x, y, fx0, fy0);
+    const double ex = fx0 - xd, ey = fy0 - yd;
+    if (std::abs(ex) * fx < 1e-10 && std::abs(ey) * fy < 1e-10) break;
+    distort(x + h, y, fxa, fya);
+    distort(x, y + h, fxb, fyb);
+    const double a = (fxa - fx0) / h, b = (fxb - fx0) / h, c = (fya - fy0) / h, d = (fyb - fy0) / h;
+    const double det = a * d - b * c;
+    if (std::abs(det) < 1e-12) break;
+    x -= (d * ex - b * ey) / det;
+    y -= (-c * ex + a * ey) / det;
+  }
+}
+
+void Camera::check() const {
+  const std::string w = source.empty() ? "camera" : source;
+  if (width <= 0 || height <= 0 || width > 20000 || height > 20000)
+    throw_input_error(w, "image size " + std::to_string(width) + "x" + std::to_string(height) + " is not a camera's");
+  if (!(fx > 0) || !(fy > 0) || !std::isfinite(fx) || !std::isfinite(fy)) throw_input_error(w, "focal lengths fx, fy must be positive");
+  if (!std::isfinite(cx) || !std::isfinite(cy)) throw_input_error(w, "principal point is not finite");
+  for (double d : dist)
+    if (!std::isfinite(d)) throw_input_error(w, "distortion coefficients must be finite");
+  if (mount) {
+    if (!(mount->height_mm > 0)) throw_input_error(w + ": mount.height_mm", "must be positive (the camera is above the floor)");
+    if (!(mount->pitch_deg > 0 && mount->pitch_deg <= 90)) throw_input_error(w + ": mount.pitch_deg", "must be in (0, 90]: the camera must look down at the floor");
+  }
+}
+
+namespace {
+
+Camera camera_from_json(const nlohmann::json& j, const std::string& file) {
+  expect_format(j, "guidepath-camera/1", file);
+  Camera c;
+  c.source = file;
+  c.width = static_cast<int>(json_number(j, "width", file));
+  c.height = static_cast<int>(json_number(j, "height", file));
+  c.fx = json_number(j, "fx", file);
+  c.fy = json_number(j, "fy", file);
+  c.cx = json_number_or(j, "cx", (c.width - 1) / 2.0, file);
+  c.cy = json_number_or(j, "cy", (c.height - 1) / 2.0, file);
+  if (j.contains("dist")) {
+    const auto& d = j["dist"];
+    if (!d.is_array() || d.size() > 5 || d.size() < 4) throw_input_error(file + ": dist", "expected [k1, k2, p1, p2, k3] (4 or 5 numbers)");
+    for (std::size_t k = 0; k < d.size(); ++k) {
+      if (!d[k].is_number()) throw_input_error(file + ": dist[" + std::to_string(k) + "]", "expected a number");
+      c.dist[k] = d[k].get<double>();
+    }
+  }
+  if (j.contains("mount")) {
+    CameraMount m;
+    const std::string w = file + ": mount";
+    m.height_mm = json_number(j["mount"], "height_mm", w);
+    m.pitch_deg = json_number_or(j["mount"], "pitch_deg", 90, w);
+    m.roll_deg = json_number_or(j["mount"], "roll_deg", 0, w);
+    c.mount = m;
+  }
+  return c;
+}
+
+// ROS camera_info YAML: a flat subset (key: value, nested `data: [...]`).
+Camera camera_from_ros_yaml(const std::string& text, const std::string& file) {
+  std::map<std::string, std::string> flat;
+  std::istringstream in(text);
+  std::string line, parent;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line = line.substr(0, hash);
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::size_t indent = line.find_first_not_of(' ');
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) throw_input_error(file + ":" + std::to_string(lineno), "expected 'key: value'");
+    std::string key = line.substr(indent, colon - indent);
+    std::string value = line.substr(colon + 1);
+    value.erase(0, value.find_first_not_of(" \t"));
+    value.erase(value.find_last_not_of(" \t\r") + 1);
+    if (indent == 0) parent = key;
+    const std::string full = indent == 0 ? key : parent + "." + key;
+    // Flow lists may continue over several lines.
+    if (!value.empty() && value.front() == '[')
+      while (value.find(']') == std::string::npos && std::getline(in, line)) {
+        ++lineno;
+        value += " " + line;
+      }
+    flat[full] = value;
+  }
+  auto number = [&](const std::string& key) {
+    const auto it = flat.find(key);
+    if (it == flat.end()) throw_input_error(file, "ROS camera_info has no '" + key + "'");
+    try {
+      return std::stod(it->second);
+    } catch (const std::exception&) {
+      throw_input_error(file + ": " + key, "'" + it->second + "' is not a number");
+    }
+  };
+  auto list = [&](const std::string& key) {
+    const auto it = flat.find(key);
+    if (it == flat.end()) throw_input_error(file, "ROS camera_info has no '" + key + "'");
+    std::string v = it->second;
+    for (char& ch : v)
+      if (ch == '[' || ch == ']' || ch == ',') ch = ' ';
+    std::istringstream s(v);
+    std::vector<double> out;
+    double x;
+    while (s >> x) out.push_back(x);
+    return out;
+  };
+  Camera c;
+  c.source = file;
+  c.width = static_cast<int>(number("image_width"));
+  c.height = static_cast<int>(number("image_height"));
+  const auto K = list("camera_matrix.data");
+  if (K.size() != 9) throw_input_error(file + ": camera_matrix.data", "expected 9 numbers");
+  c.fx = K[0];
+  c.fy = K[4];
+  c.cx = K[2];
+  c.cy = K[5];
+  const auto D = list("distortion_coefficients.data");
+  if (D.size() < 4) throw_input_error(file + ": distortion_coefficients.data", "expected at least 4 numbers (plumb_bob)");
+  for (std::size_t k = 0; k < std::min<std::size_t>(5, D.size()); ++k) c.dist[k] = D[k];
+  return c;
+}
+
+Camera camera_from_opencv(const std::string& path) {
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ)) throw_input_error(path, "OpenCV cannot read this calibration file");
+  } catch (const cv::Exception& e) {
+    throw_input_error(path, "not a valid OpenCV YAML/XML calibration file (" + std::string(e.err) + ")");
+  }
+  Camera c;
+  c.source = path;
+  cv::Mat K, D;
+  fs["camera_matrix"] >> K;
+  fs["distortion_coefficients"] >> D;
+  if (K.empty()) throw_input_error(path, "no camera_matrix");
+  if (K.rows != 3 || K.cols != 3) throw_input_error(path + ": camera_matrix", "expected a 3x3 matrix");
+  K.convertTo(K, CV_64F);
+  c.fx = K.at<double>(0, 0);
+  c.fy = K.at<double>(1, 1);
+  c.cx = K.at<double>(0, 2);
+  c.cy = K.at<double>(1, 2);
+  if (!D.empty()) {
+    D.convertTo(D, CV_64F);
+    D = D.reshape(1, 1);
+    for (int k = 0; k < std::min(5, D.cols); ++k) c.dist[static_cast<std::size_t>(k)] = D.at<double>(0, k);
+  }
+  int w = 0, h = 0;
+  fs["image_width"] >> w;
+  fs["image_height"] >> h;
+  if (w <= 0 || h <= 0) throw_input_error(path, "no image_width / image_height");
+  c.width = w;
+  c.height = h;
+  return c;
+}
+
+}  // namespace
+
+Camera read_camera(const std::string& path) {
+  const std::string text = read_text_file(path);
+  Camera c;
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && text[first] == '{') {
+    c = camera_from_json(parse_json_text(text, path), path);
+  } else if (text.find("camera_matrix") != std::string::npos && text.find("%YAML") == std::string::npos &&
+             text.find("<?xml") == std::string::npos && text.find("<opencv_storage>") == std::string::npos) {
+    c = camera_from_ros_yaml(text, path);
+  } else if (text.find("camera_matrix") != std::string::npos) {
+    c = camera_from_opencv(path);
+  } else {
+    throw_input_error(path, "not a camera file: expected camera.json (guidepath-camera/1), OpenCV calibration YAML/XML or ROS camera_info YAML");
+  }
+  c.check();
+  return c;
+}
+
+std::string camera_to_json(const Camera& c) {
+  nlohmann::json j = {{"format", "guidepath-camera/1"}, {"width", c.width}, {"height", c.height}, {"fx", c.fx}, {"fy", c.fy},
+                      {"cx", c.cx}, {"cy", c.cy}, {"dist", c.dist}};
+  if (c.mount) j["mount"] = {{"height_mm", c.mount->height_mm}, {"pitch_deg", c.mount->pitch_deg}, {"roll_deg", c.mount->roll_deg}};
+  return j.dump(1) + "\n";
+}
+
+CameraFrame::CameraFrame(const CameraPose& p) {
+  const double h = rad(p.heading_deg), th = rad(p.pitch_deg), ph = rad(p.roll_deg);
+  const double f[3] = {std::cos(h), std::sin(h), 0};
+  const double right[3] = {std::sin(h), -std::cos(h), 0};
+  const double up[3] = {0, 0, 1};
+  // Optical axis pitched down by th from the forward direction.
+  double z[3], x0[3], y0[3];
+  for (int k = 0; k < 3; ++k) {
+    z[k] = std::cos(th) * f[k] - std::sin(th) * up[k];
+    x0[k] = right[k];
+  }
+  // y = z x x (image down).
+  y0[0] = z[1] * x0[2] - z[2] * x0[1];
+  y0[1] = z[2] * x0[0] - z[0] * x0[2];
+  y0[2] = z[0] * x0[1] - z[1] * x0[0];
+  // Roll about the optical axis: positive turns the image axes clockwise as
+  // seen looking along the optical axis (scene content turns counter-clockwise in the image).
+  for (int k = 0; k < 3; ++k) {
+    R[0][k] = std::cos(ph) * x0[k] + std::sin(ph) * y0[k];
+    R[1][k] = -std::sin(ph) * x0[k] + std::cos(ph) * y0[k];
+    R[2][k] = z[k];
+  }
+  C[0] = p.x_mm;
+  C[1] = p.y_mm;
+  C[2] = p.z_mm;
+}
+
+void CameraFrame::cam_from_plant(const double p[3], double out[3]) const {
+  const double d[3] = {p[0] - C[0], p[1] - C[1], p[2] - C[2]};
+  for (int r = 0; r < 3; ++r) out[r] = R[r][0] * d[0] + R[r][1] * d[1] + R[r][2] * d[2];
+}
+
+void CameraFrame::plant_dir_from_cam(const double d[3], double out[3]) const {
+  for (int k = 0; k < 3; ++k) out[k] = R[0][k] * d[0] + R[1][k] * d[1] + R[2][k] * d[2];
+}
+
+}  // namespace guidepath

@@ -1,0 +1,58 @@
+#pragma once
+// `guidepath plan`: will this camera, mounted like this, read this tape?
+// Glyphs in view along the route (worst case on curves), the smallest module
+// in pixels, whether n and 2n glyphs are in view, the window distance d(k)
+// for the k in view, and the module size range that meets a target.
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "render/render_view.h"
+#include "render/track_pose.h"
+
+namespace guidepath::render {
+
+struct PlanOptions {
+  std::string route;          // default: every route
+  double step_mm = 0;         // default: one pitch
+  double target_module_px = 3;  // smallest module the decoder should see
+  double lateral_mm = 0, yaw_deg = 0;
+  void check() const;
+};
+
+struct RoutePlan {
+  std::string id;
+  int min_glyphs = 0, max_glyphs = 0;
+  double s_at_min_mm = 0;
+  double min_module_px = 0, s_at_min_module_mm = 0;
+  int positions = 0;
+};
+
+struct PlanReport {
+  int order = 0;
+  double module_mm = 0;
+  std::vector<RoutePlan> routes;
+  int min_glyphs = 0;
+  double min_module_px = 0;
+  bool sees_n = false, sees_2n = false;
+  int d_k = -1;                       // window distance of the k = min_glyphs in view (-1: not computed)
+  double module_lo_mm = 0, module_hi_mm = 0;  // module sizes meeting the target and 2n glyphs
+  std::string worst_route;
+  double worst_s_mm = 0;
+  std::vector<cv::Point2d> footprint; // at the worst position
+  nlohmann::json to_json() const;
+  std::string summary() const;        // lines for a person
+};
+
+// Window distance profile d(k): the least weight of any k consecutive bits
+// of the sequence (DESIGN "Trust"); orders up to 26 by a scan of one period.
+int window_distance(const gen::Layout& layout, int k);
+
+PlanReport plan_camera(const Scene& scene, const Camera& camera, const FloorShape& floor, const PlanOptions& o);
+
+// The picture: the camera's view at the worst position beside a floor map of
+// its footprint over the tape.
+cv::Mat plan_picture(const Scene& scene, const Camera& camera, const FloorShape& floor, const PlanReport& report, const PlanOptions& o);
+
+}  // namespace guidepath::render

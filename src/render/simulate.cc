@@ -1,0 +1,128 @@
+#include "render/simulate.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+#include <random>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "render/truth.h"
+
+namespace guidepath::render {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+void DriveOptions::check() const {
+  if (!(speed_mm_s > 0 && speed_mm_s < 20000)) throw_input_error("--speed", "speed must be in (0, 20000) mm/s");
+  if (!(fps > 0 && fps <= 1000)) throw_input_error("--fps", "frame rate must be in (0, 1000]");
+  if (!(exposure_ms >= 0 && exposure_ms <= 1000 / fps)) throw_input_error("--exposure-ms", "exposure must be between 0 and one frame time");
+  if (!(lateral_period_mm > 0 && yaw_period_mm > 0 && rock_period_s > 0)) throw_input_error("--wander", "periods must be positive");
+  if (max_frames < 1) throw_input_error("--frames", "must be at least 1");
+}
+
+std::vector<DriveFrame> plan_drive(const gen::Layout& layout, const Camera& camera, const FloorShape& floor, const DriveOptions& o) {
+  o.check();
+  const std::string route = o.route.empty() ? layout.routes.front().id : o.route;
+  const auto& r = layout.routes[static_cast<std::size_t>(route_index(layout, route, "--route"))];
+  const double from = o.from_mm >= 0 ? o.from_mm : 0, to = o.to_mm >= 0 ? o.to_mm : r.geometry.length_mm();
+  if (!(from < to) || to > r.geometry.length_mm() + 1e-6)
+    throw_input_error("--from/--to", "the range " + std::to_string(from) + ".." + std::to_string(to) + " mm is not on route '" + route + "' (0.." +
+                                         std::to_string(r.geometry.length_mm()) + ")");
+  const CameraMount mount = camera.mount.value_or(CameraMount{0, 90, 0});
+  const double height = o.height_mm > 0 ? o.height_mm : mount.height_mm;
+  if (!(height > 0)) throw_input_error("--height", "give the camera height (the camera file has no mount)");
+  const double pitch = o.pitch_deg != 0 ? o.pitch_deg : mount.pitch_deg, roll = o.roll_deg != 0 ? o.roll_deg : mount.roll_deg;
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> U(0, 2 * kPi);
+  const double ph_lat = U(rng), ph_yaw = U(rng), ph_p = U(rng), ph_r = U(rng);
+  std::vector<DriveFrame> frames;
+  for (int f = 0; f < o.max_frames; ++f) {
+    const double t = f / o.fps;
+    const double s = from + o.speed_mm_s * t;
+    if (s > to) break;
+    DriveFrame df;
+    df.t_s = t;
+    df.track.route = route;
+    df.track.s_mm = s;
+    df.track.lateral_mm = o.lateral_mm + o.lateral_wander_mm * std::sin(2 * kPi * s / o.lateral_period_mm + ph_lat);
+    df.track.yaw_deg = o.yaw_deg + o.yaw_wander_deg * std::sin(2 * kPi * s / o.yaw_period_mm + ph_yaw);
+    df.track.pitch_deg = pitch + o.rock_pitch_deg * std::sin(2 * kPi * t / o.rock_period_s + ph_p);
+    df.track.roll_deg = roll + o.rock_roll_deg * std::sin(2 * kPi * t / (o.rock_period_s * 1.37) + ph_r);
+    df.track.height_mm = height;
+    df.pose = camera_pose_from_track(layout, floor, df.track, "--route");
+    // Motion blur: where the principal point's floor point moves during the exposure.
+    const ViewGeometry view(camera, df.pose, floor);
+    double hit[3];
+    if (o.exposure_ms > 0 && view.floor_at_pixel(camera.cx, camera.cy, hit)) {
+      const gen::Pose2 p = r.geometry.pose_at(s);
+      const double d = o.speed_mm_s * o.exposure_ms / 1000;
+      double u0, v0, u1, v1;
+      // The camera moves forward by d: the floor moves back by d in its view.
+      if (view.pixel_of_floor(hit[0], hit[1], u0, v0) &&
+          view.pixel_of_floor(hit[0] - d * std::cos(p.heading_rad), hit[1] - d * std::sin(p.heading_rad), u1, v1)) {
+        df.motion_blur_px = std::hypot(u1 - u0, v1 - v0);
+        df.motion_blur_deg = std::atan2(v1 - v0, u1 - u0) * 180 / kPi;
+      }
+    }
+    frames.push_back(df);
+  }
+  return frames;
+}
+
+int run_simulation(const Scene& scene, const Camera& camera, const RenderOptions& render, const DriveOptions& drive, const std::string& out,
+                   const std::function<void(int, int)>& progress) {
+  namespace fs = std::filesystem;
+  const auto frames = plan_drive(scene.layout(), camera, render.floor, drive);
+  const fs::path outp(out);
+  const std::string ext = outp.extension().string();
+  const bool video = ext == ".avi" || ext == ".mp4";
+  const fs::path dir = video ? (outp.has_parent_path() ? outp.parent_path() : fs::path(".")) : outp;
+  ensure_directory(dir, "-o");
+  cv::VideoWriter writer;
+  FileBatch batch(dir);
+  std::string video_tmp;
+  if (video) {
+    video_tmp = batch.temp_path(outp.filename().string()).string();  // keeps the extension OpenCV needs
+    const int fourcc = ext == ".avi" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G') : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+    if (!writer.open(video_tmp, fourcc, drive.fps, cv::Size(camera.width, camera.height), false))
+      throw_input_error(out, "OpenCV cannot write this video here; use a .avi name or a folder for PNG frames");
+  }
+  std::string truth;
+  int n = 0;
+  for (const DriveFrame& f : frames) {
+    RenderOptions ro = render;
+    ro.degrade.seed = render.degrade.seed * 1000003ULL + static_cast<std::uint64_t>(n);
+    ro.degrade.motion_blur_px = std::max(render.degrade.motion_blur_px, f.motion_blur_px);
+    if (f.motion_blur_px > render.degrade.motion_blur_px) ro.degrade.motion_blur_deg = f.motion_blur_deg;
+    const ViewGeometry view(camera, f.pose, render.floor);
+    const cv::Mat img = render_view(scene, view, ro);
+    char name[64];
+    std::snprintf(name, sizeof name, "frame_%06d.png", n);
+    std::string image_name = name;
+    if (video) {
+      writer.write(img);
+      image_name = outp.filename().string() + "#" + std::to_string(n);
+    } else {
+      std::vector<unsigned char> buf;
+      cv::imencode(".png", img, buf);
+      batch.add(name, std::string(buf.begin(), buf.end()));
+    }
+    nlohmann::json t = view_truth(scene, view, image_name);
+    t["frame"] = n;
+    t["t_s"] = f.t_s;
+    truth += t.dump() + "\n";
+    ++n;
+    if (progress) progress(n, static_cast<int>(frames.size()));
+  }
+  if (video) writer.release();
+  batch.add("truth.jsonl", truth);
+  batch.commit();
+  return n;
+}
+
+}  // namespace guidepath::render
