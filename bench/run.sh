@@ -11,6 +11,8 @@ TMP=$(mktemp -d)
   --benchmark_out="$TMP/seq.json" --benchmark_out_format=json > "$TMP/seq.txt" 2>&1
 ./build/bench/bench_gen --benchmark_counters_tabular=true \
   --benchmark_out="$TMP/gen.json" --benchmark_out_format=json > "$TMP/gen.txt" 2>&1
+./build/bench/bench_render --benchmark_counters_tabular=true \
+  --benchmark_out="$TMP/render.json" --benchmark_out_format=json > "$TMP/render.txt" 2>&1
 {
   echo "# Benchmark results"
   echo
@@ -21,7 +23,7 @@ TMP=$(mktemp -d)
   echo
   echo "## Targets"
   echo
-  python3 bench/targets.py "$TMP/seq.json" "$TMP/gen.json"
+  python3 bench/targets.py "$TMP/seq.json" "$TMP/gen.json" "$TMP/render.json"
   echo
   echo "## Sequence engine (\`./build/bench/bench_sequence --benchmark_min_time=0.3 --benchmark_counters_tabular=true\`)"
   echo
@@ -37,6 +39,14 @@ TMP=$(mktemp -d)
   echo
   echo '```'
   grep -v '^\*\*\*' "$TMP/gen.txt"
+  echo '```'
+  echo
+  echo "## render (\`./build/bench/bench_render --benchmark_counters_tabular=true\`)"
+  echo
+  echo "One 1280x720 view of the warehouse example (route main, s = 3000 mm), supersampling 3x3: the forward camera (400 mm, 40 degrees) and the distorted downward head (100 mm), clean and with clutter plus every degradation on (blur, motion blur, noise, gain, gamma, vignetting, gradient, shadows, specular, JPEG, occlusion, dirt, damage, wear)."
+  echo
+  echo '```'
+  grep -v '^\*\*\*' "$TMP/render.txt"
   echo '```'
 } > "$OUT.tmp"
 mv "$OUT.tmp" "$OUT"

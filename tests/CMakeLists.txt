@@ -33,3 +33,10 @@ guidepath_test(gen_test
   LABELS unit)
 target_compile_definitions(gen_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(gen_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+guidepath_test(render_test
+  SOURCES render/camera_test.cc render/render_test.cc
+  LIBS guidepath_render opencv_calib3d
+  LABELS unit)
+target_compile_definitions(render_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(render_test PRIVATE ${PROJECT_SOURCE_DIR})

@@ -66,42 +66,50 @@ PlanReport plan_camera(const Scene& scene, const Camera& camera, const FloorShap
     rp.min_glyphs = 1 << 30;
     rp.min_module_px = 1e300;
     const double L = route.geometry.length_mm();
-    const double step = std::max(o.step_mm > 0 ? o.step_mm : pitch, L / 2000);
-    const gen::Pose2 a = route.geometry.pose_at(0), b = route.geometry.pose_at(L);
+    // A quarter pitch by default, so that every phase of the glyphs under
+    // the camera is met.
+    const double step = std::max(o.step_mm > 0 ? o.step_mm : pitch / 4, L / 2000);
     for (double s = 0; s <= L; s += step) {
       const CameraPose pose = camera_pose_from_track(layout, floor, base_pose(camera, route.id, s, o), "plan");
       const ViewGeometry view(camera, pose, floor);
       // Skip positions whose view runs past an open route's end: there the
       // count reflects the end of the tape, not the mounting.
       if (!route.geometry.closed()) {
-        double u, v;
-        bool end_in_view = false;
-        for (const auto& e : {a, b})
-          if (view.pixel_of_floor(e.x_mm, e.y_mm, u, v) && u >= 0 && v >= 0 && u < camera.width && v < camera.height) end_in_view = true;
-        if (end_in_view) continue;
+        bool past_end = false;
+        for (const auto& q : view_footprint(view, 6)) {
+          const gen::TrackPoint tp = route.geometry.project(q.x, q.y);
+          if (tp.s_mm <= 1e-6 || tp.s_mm >= L - 1e-6) past_end = true;
+        }
+        if (past_end) continue;
       }
-      const VisibleGlyphs vis = visible_glyphs(scene, view, static_cast<int>(r));
-      // Omitted glyphs (crossings) are not the camera's fault: count cells.
-      int cells = static_cast<int>(vis.glyphs.size());
+      // Cells left out at crossings are not the camera's fault: count cells.
+      const VisibleGlyphs vis = visible_glyphs(scene, view, static_cast<int>(r), true);
+      const int cells = static_cast<int>(vis.glyphs.size());
+      // The decoder needs 2n glyphs: the module that matters is the smallest
+      // among the 2n best-resolved ones.
+      std::vector<double> px = vis.module_px;
+      std::sort(px.rbegin(), px.rend());
+      const double needed_px = px.empty() ? 0 : px[std::min(px.size(), static_cast<std::size_t>(2 * layout.order)) - 1];
+      if (cells > 0) rp.min_module_any_px = rp.min_module_any_px > 0 ? std::min(rp.min_module_any_px, vis.min_module_px) : vis.min_module_px;
       ++rp.positions;
       if (cells < rp.min_glyphs) {
         rp.min_glyphs = cells;
         rp.s_at_min_mm = s;
       }
       rp.max_glyphs = std::max(rp.max_glyphs, cells);
-      if (cells > 0 && vis.min_module_px < rp.min_module_px) {
-        rp.min_module_px = vis.min_module_px;
+      if (cells > 0 && needed_px < rp.min_module_px) {
+        rp.min_module_px = needed_px;
         rp.s_at_min_module_mm = s;
       }
     }
     if (rp.positions == 0) {
       // The route is shorter than the view: evaluate its middle.
       const CameraPose pose = camera_pose_from_track(layout, floor, base_pose(camera, route.id, L / 2, o), "plan");
-      const VisibleGlyphs vis = visible_glyphs(scene, ViewGeometry(camera, pose, floor), static_cast<int>(r));
+      const VisibleGlyphs vis = visible_glyphs(scene, ViewGeometry(camera, pose, floor), static_cast<int>(r), true);
       rp.positions = 1;
       rp.min_glyphs = rp.max_glyphs = static_cast<int>(vis.glyphs.size());
       rp.s_at_min_mm = L / 2;
-      rp.min_module_px = vis.min_module_px;
+      rp.min_module_px = rp.min_module_any_px = vis.min_module_px;
     }
     if (rp.min_module_px > 1e299) rp.min_module_px = 0;
     if (rp.min_glyphs < rep.min_glyphs) {
@@ -110,6 +118,8 @@ PlanReport plan_camera(const Scene& scene, const Camera& camera, const FloorShap
       rep.worst_s_mm = rp.s_at_min_mm;
     }
     if (rp.min_module_px > 0) rep.min_module_px = std::min(rep.min_module_px, rp.min_module_px);
+    if (rp.min_module_any_px > 0)
+      rep.min_module_any_px = rep.min_module_any_px > 0 ? std::min(rep.min_module_any_px, rp.min_module_any_px) : rp.min_module_any_px;
     rep.routes.push_back(rp);
   }
   if (rep.routes.empty()) throw_input_error("--route", "no route '" + o.route + "' in the layout");
@@ -129,11 +139,12 @@ nlohmann::json PlanReport::to_json() const {
   nlohmann::json routes_j = nlohmann::json::array();
   for (const auto& r : routes)
     routes_j.push_back({{"id", r.id}, {"min_glyphs", r.min_glyphs}, {"max_glyphs", r.max_glyphs}, {"s_at_min_mm", r.s_at_min_mm},
-                        {"min_module_px", r.min_module_px}, {"s_at_min_module_mm", r.s_at_min_module_mm}, {"positions", r.positions}});
+                        {"min_module_px", r.min_module_px}, {"min_module_any_px", r.min_module_any_px},
+                        {"s_at_min_module_mm", r.s_at_min_module_mm}, {"positions", r.positions}});
   nlohmann::json fp = nlohmann::json::array();
   for (const auto& p : footprint) fp.push_back({p.x, p.y});
   return {{"format", "guidepath-plan/1"}, {"order", order}, {"module_mm", module_mm}, {"min_glyphs_in_view", min_glyphs},
-          {"min_module_px", min_module_px}, {"sees_n", sees_n}, {"sees_2n", sees_2n}, {"window_distance", d_k},
+          {"min_module_px", min_module_px}, {"min_module_any_px", min_module_any_px}, {"sees_n", sees_n}, {"sees_2n", sees_2n}, {"window_distance", d_k},
           {"module_range_mm", {module_lo_mm, module_hi_mm}}, {"worst", {{"route", worst_route}, {"s_mm", worst_s_mm}}},
           {"routes", routes_j}, {"footprint_mm", fp}};
 }
@@ -145,9 +156,10 @@ std::string PlanReport::summary() const {
   s << "order " << order << ", module " << module_mm << " mm (pitch " << module_mm * 8 << " mm)\n";
   for (const auto& r : routes)
     s << "route " << r.id << ": " << r.min_glyphs << ".." << r.max_glyphs << " whole glyphs in view (fewest at s = " << r.s_at_min_mm
-      << " mm), smallest module " << r.min_module_px << " px (at s = " << r.s_at_min_module_mm << " mm), " << r.positions << " positions\n";
+      << " mm), smallest module " << r.min_module_px << " px among the 2n best-resolved (at s = " << r.s_at_min_module_mm << " mm; "
+      << r.min_module_any_px << " px over all), " << r.positions << " positions\n";
   s << "worst case: " << min_glyphs << " glyphs in view on route " << worst_route << " at s = " << worst_s_mm << " mm; smallest module "
-    << min_module_px << " px\n";
+    << min_module_px << " px among the 2n best-resolved glyphs (" << min_module_any_px << " px over all)\n";
   s << "n = " << order << " in view: " << (sees_n ? "yes" : "NO") << "; 2n = " << 2 * order << " in view: " << (sees_2n ? "yes" : "no") << "\n";
   if (d_k >= 0)
     s << "window distance d(" << min_glyphs << ") = " << d_k << ": "

@@ -25,7 +25,8 @@ struct RoutePlan {
   std::string id;
   int min_glyphs = 0, max_glyphs = 0;
   double s_at_min_mm = 0;
-  double min_module_px = 0, s_at_min_module_mm = 0;
+  double min_module_px = 0, s_at_min_module_mm = 0;  // among the 2n best-resolved glyphs in view
+  double min_module_any_px = 0;                       // among every glyph in view
   int positions = 0;
 };
 
@@ -34,7 +35,8 @@ struct PlanReport {
   double module_mm = 0;
   std::vector<RoutePlan> routes;
   int min_glyphs = 0;
-  double min_module_px = 0;
+  double min_module_px = 0;      // smallest module among the 2n best-resolved glyphs, worst position
+  double min_module_any_px = 0;  // smallest module of any whole glyph in view
   bool sees_n = false, sees_2n = false;
   int d_k = -1;                       // window distance of the k = min_glyphs in view (-1: not computed)
   double module_lo_mm = 0, module_hi_mm = 0;  // module sizes meeting the target and 2n glyphs

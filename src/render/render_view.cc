@@ -18,7 +18,6 @@ namespace guidepath::render {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kShift = 8;  // fixed-point bits of polygon vertices
 
 std::uint64_t mix(std::uint64_t x) {
   x ^= x >> 33;
@@ -205,7 +204,7 @@ class Projector {
     lim_u_ = (c.width + 2.0 * c.width) * S;
     lim_v_ = (c.height + 2.0 * c.height) * S;
   }
-  bool point(double x, double y, cv::Point& out) const {
+  bool point(double x, double y, cv::Point2d& out) const {
     const double p[3] = {x, y, view_.floor().height_at(x, y)};
     double cc[3];
     view_.frame().cam_from_plant(p, cc);
@@ -216,17 +215,17 @@ class Projector {
     view_.camera().pixel_from_normalized(xn, yn, u, v);
     const double us = (u + 0.5) * S_ - 0.5, vs = (v + 0.5) * S_ - 0.5;
     if (std::abs(us) > lim_u_ || std::abs(vs) > lim_v_) return false;
-    out = cv::Point(static_cast<int>(std::lround(us * (1 << kShift))), static_cast<int>(std::lround(vs * (1 << kShift))));
+    out = cv::Point2d(us, vs);
     return true;
   }
   // Polygon with `pieces` subdivisions per edge; false if any point fails.
-  bool polygon(const std::vector<cv::Point2d>& pts, int pieces, std::vector<cv::Point>& out) const {
+  bool polygon(const std::vector<cv::Point2d>& pts, int pieces, std::vector<cv::Point2d>& out) const {
     out.clear();
     for (std::size_t k = 0; k < pts.size(); ++k) {
       const cv::Point2d a = pts[k], b = pts[(k + 1) % pts.size()];
       for (int j = 0; j < pieces; ++j) {
         const double t = static_cast<double>(j) / pieces;
-        cv::Point q;
+        cv::Point2d q;
         if (!point(a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), q)) return false;
         out.push_back(q);
       }
@@ -253,30 +252,78 @@ Scratch& scratch() {
   return s;
 }
 
-// A coverage layer: polygons collected in supersampled fixed-point
-// coordinates, filled only over their bounding box, then area-averaged down
-// to output pixels.
+// Exact scanline fill on the supersampled grid: a sample (centre at integer
+// coordinates) is inside when the even-odd rule says so, with half-open
+// edges, so coverage is unbiased (no growth, no half-sample shift).
+void fill_exact(cv::Mat& hi, const std::vector<std::vector<cv::Point2d>>& polys, const cv::Point2d& off) {
+  std::vector<double> xs;
+  double y0 = 1e300, y1 = -1e300;
+  for (const auto& poly : polys)
+    for (const auto& p : poly) {
+      y0 = std::min(y0, p.y - off.y);
+      y1 = std::max(y1, p.y - off.y);
+    }
+  const int r0 = std::max(0, static_cast<int>(std::ceil(y0))), r1 = std::min(hi.rows - 1, static_cast<int>(std::floor(y1)));
+  // Edges per polygon set, bucketed by their first row.
+  struct Edge {
+    double ya, yb, x, dxdy;
+  };
+  std::vector<Edge> edges;
+  for (const auto& poly : polys)
+    for (std::size_t k = 0; k < poly.size(); ++k) {
+      cv::Point2d a = poly[k] - off, b = poly[(k + 1) % poly.size()] - off;
+      if (a.y == b.y) continue;
+      if (a.y > b.y) std::swap(a, b);
+      edges.push_back({a.y, b.y, a.x, (b.x - a.x) / (b.y - a.y)});
+    }
+  std::sort(edges.begin(), edges.end(), [](const Edge& p, const Edge& q) { return p.ya < q.ya; });
+  std::vector<const Edge*> active;
+  std::size_t next = 0;
+  for (int r = r0; r <= r1; ++r) {
+    const double y = r;
+    while (next < edges.size() && edges[next].ya <= y) active.push_back(&edges[next++]);
+    xs.clear();
+    std::size_t keep = 0;
+    for (std::size_t k = 0; k < active.size(); ++k) {
+      const Edge* e = active[k];
+      if (e->yb <= y) continue;  // half-open: [ya, yb)
+      active[keep++] = e;
+      xs.push_back(e->x + (y - e->ya) * e->dxdy);
+    }
+    active.resize(keep);
+    std::sort(xs.begin(), xs.end());
+    unsigned char* row = hi.ptr<unsigned char>(r);
+    for (std::size_t k = 0; k + 1 < xs.size(); k += 2) {
+      const int c0 = std::max(0, static_cast<int>(std::ceil(xs[k]))), c1 = std::min(hi.cols, static_cast<int>(std::ceil(xs[k + 1])));
+      for (int c = c0; c < c1; ++c) row[c] = 255;
+    }
+  }
+}
+
+// A coverage layer: polygons collected in supersampled coordinates, filled
+// only over their bounding box, then area-averaged down to output pixels.
 struct Layer {
-  std::vector<std::vector<cv::Point>> polys;
+  std::vector<std::vector<cv::Point2d>> polys;
+  int id = 0;
   bool used() const { return !polys.empty(); }
-  void fill(std::vector<std::vector<cv::Point>>& p) {
+  void fill(std::vector<std::vector<cv::Point2d>>& p) {
     for (auto& x : p) polys.push_back(std::move(x));
     p.clear();
   }
-  int id = 0;
   cv::Mat coverage(const cv::Size& out, int S) const {
     if (polys.empty()) return cv::Mat();
-    long long x0 = LLONG_MAX, y0 = LLONG_MAX, x1 = LLONG_MIN, y1 = LLONG_MIN;
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
     for (const auto& poly : polys)
       for (const auto& p : poly) {
-        x0 = std::min<long long>(x0, p.x);
-        y0 = std::min<long long>(y0, p.y);
-        x1 = std::max<long long>(x1, p.x);
-        y1 = std::max<long long>(y1, p.y);
+        x0 = std::min(x0, p.x);
+        y0 = std::min(y0, p.y);
+        x1 = std::max(x1, p.x);
+        y1 = std::max(y1, p.y);
       }
-    const long long one = static_cast<long long>(S) << kShift;  // one output pixel
-    const int u0 = static_cast<int>(std::clamp<long long>(x0 / one - 2, 0, out.width)), v0 = static_cast<int>(std::clamp<long long>(y0 / one - 2, 0, out.height));
-    const int u1 = static_cast<int>(std::clamp<long long>(x1 / one + 3, 0, out.width)), v1 = static_cast<int>(std::clamp<long long>(y1 / one + 3, 0, out.height));
+    const int u0 = static_cast<int>(std::clamp(std::floor(x0 / S) - 2, 0.0, static_cast<double>(out.width)));
+    const int v0 = static_cast<int>(std::clamp(std::floor(y0 / S) - 2, 0.0, static_cast<double>(out.height)));
+    const int u1 = static_cast<int>(std::clamp(std::floor(x1 / S) + 3, 0.0, static_cast<double>(out.width)));
+    const int v1 = static_cast<int>(std::clamp(std::floor(y1 / S) + 3, 0.0, static_cast<double>(out.height)));
     cv::Mat& lo = scratch().lo[id];
     lo.create(out, CV_32F);
     lo.setTo(0);
@@ -286,11 +333,7 @@ struct Layer {
     if (hi_buf.cols < hw || hi_buf.rows < hh) hi_buf.create(std::max(hh, hi_buf.rows), std::max(hw, hi_buf.cols), CV_8UC1);
     cv::Mat hi = hi_buf(cv::Rect(0, 0, hw, hh));
     hi.setTo(0);
-    std::vector<std::vector<cv::Point>> shifted = polys;
-    const cv::Point off(static_cast<int>(u0 * one), static_cast<int>(v0 * one));
-    for (auto& poly : shifted)
-      for (auto& p : poly) p -= off;
-    cv::fillPoly(hi, shifted, cv::Scalar(255), cv::LINE_AA, kShift);
+    fill_exact(hi, polys, cv::Point2d(u0 * S, v0 * S));
     cv::Mat small;
     if (S == 1) small = hi;
     else cv::resize(hi, small, cv::Size(u1 - u0, v1 - v0), 0, 0, cv::INTER_AREA);
@@ -442,8 +485,8 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
     int id = 0;
     for (Layer* l : {&band_l, &ink_l, &paint_l, &shape_l, &dirt_l, &occ_l, &scratch_l}) l->id = id++;
   }
-  std::vector<std::vector<cv::Point>> polys;
-  std::vector<cv::Point> poly;
+  std::vector<std::vector<cv::Point2d>> polys;
+  std::vector<cv::Point2d> poly;
 
   // Code band of every route: quads between consecutive centreline samples.
   std::vector<std::vector<std::pair<double, double>>> visible_s(layout.routes.size());  // (s, pixel area) bins for occlusion
@@ -460,7 +503,12 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
                                           {a.x_mm + h * std::sin(a.heading_rad), a.y_mm - h * std::cos(a.heading_rad)}};
       if (!proj.polygon(q, pieces, poly)) continue;
       polys.push_back(poly);
-      const double area = std::abs(cv::contourArea(poly)) / static_cast<double>(1 << (2 * kShift)) / (S * S);
+      // Pixel area inside the image (the quads are convex).
+      std::vector<cv::Point2f> pf(poly.begin(), poly.end()), img_rect = {{-0.5f, -0.5f}, {cam.width * S - 0.5f, -0.5f},
+                                                                         {cam.width * S - 0.5f, cam.height * S - 0.5f}, {-0.5f, cam.height * S - 0.5f}};
+      std::vector<cv::Point2f> hull, inter;
+      cv::convexHull(pf, hull);
+      const double area = hull.size() >= 3 ? cv::intersectConvexConvex(hull, img_rect, inter, true) / (S * S) : 0.0;
       visible_s[r].push_back({0.5 * (a.s_mm + b.s_mm), area});
     }
   }
@@ -514,7 +562,7 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
   // beside the routes, text, stray shapes.
   if (o.clutter) {
     const double cell = 1000;
-    std::vector<std::vector<cv::Point>> paint, shapes;
+    std::vector<std::vector<cv::Point2d>> paint, shapes;
     for (double cx = std::floor(x0 / cell) * cell; cx <= x1; cx += cell)
       for (double cy = std::floor(y0 / cell) * cell; cy <= y1; cy += cell) {
         const auto ix = static_cast<std::uint64_t>(static_cast<std::int64_t>(cx / cell)), iy = static_cast<std::uint64_t>(static_cast<std::int64_t>(cy / cell));

@@ -14,7 +14,7 @@ double wrap_deg(double a) {
 }
 }  // namespace
 
-VisibleGlyphs visible_glyphs(const Scene& scene, const ViewGeometry& view, int route) {
+VisibleGlyphs visible_glyphs(const Scene& scene, const ViewGeometry& view, int route, bool include_omitted) {
   VisibleGlyphs out;
   out.min_module_px = std::numeric_limits<double>::infinity();
   const auto fp = view_footprint(view);
@@ -29,7 +29,7 @@ VisibleGlyphs visible_glyphs(const Scene& scene, const ViewGeometry& view, int r
   const double m = scene.layout().tape.module_mm, h = scene.layout().tape.glyph_mm() / 2;
   for (int gi : scene.glyphs_in(x0 - h, y0 - h, x1 + h, y1 + h)) {
     const gen::Glyph& g = scene.glyphs()[static_cast<std::size_t>(gi)];
-    if (!g.printed || (route >= 0 && g.route != route)) continue;
+    if ((!g.printed && !include_omitted) || (route >= 0 && g.route != route)) continue;
     const double ct = std::cos(g.pose.heading_rad), sn = std::sin(g.pose.heading_rad);
     double u[4], v[4];
     bool inside = true;
@@ -40,10 +40,10 @@ VisibleGlyphs visible_glyphs(const Scene& scene, const ViewGeometry& view, int r
     }
     if (!inside) continue;
     out.glyphs.push_back(gi);
-    for (int k = 0; k < 4; ++k) {
-      const double side = std::hypot(u[(k + 1) % 4] - u[k], v[(k + 1) % 4] - v[k]) / (2 * h / m);
-      out.min_module_px = std::min(out.min_module_px, side);
-    }
+    double mine = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < 4; ++k) mine = std::min(mine, std::hypot(u[(k + 1) % 4] - u[k], v[(k + 1) % 4] - v[k]) / (2 * h / m));
+    out.module_px.push_back(mine);
+    out.min_module_px = std::min(out.min_module_px, mine);
   }
   if (out.glyphs.empty()) out.min_module_px = 0;
   return out;

@@ -14,9 +14,11 @@ nlohmann::json view_truth(const Scene& scene, const ViewGeometry& view, const st
 
 // Printed glyphs whose four corners all project inside the image.
 struct VisibleGlyphs {
-  std::vector<int> glyphs;     // positions in scene.glyphs()
-  double min_module_px = 0;    // smallest projected module edge among them
+  std::vector<int> glyphs;         // positions in scene.glyphs()
+  std::vector<double> module_px;   // each one's smallest projected module edge
+  double min_module_px = 0;        // the smallest of them
 };
-VisibleGlyphs visible_glyphs(const Scene& scene, const ViewGeometry& view, int route = -1);
+// With include_omitted, glyph cells left out at crossings count too.
+VisibleGlyphs visible_glyphs(const Scene& scene, const ViewGeometry& view, int route = -1, bool include_omitted = false);
 
 }  // namespace guidepath::render

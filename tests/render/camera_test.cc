@@ -1,0 +1,108 @@
+#include "common/camera.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/calib3d.hpp>
+#include <random>
+
+#include "common/error.h"
+
+namespace guidepath {
+namespace {
+
+const std::string kData = GUIDEPATH_SOURCE_DIR "/tests/data/cameras/";
+
+void expect_sample(const Camera& c) {
+  EXPECT_EQ(c.width, 1280);
+  EXPECT_EQ(c.height, 720);
+  EXPECT_DOUBLE_EQ(c.fx, 905.5);
+  EXPECT_DOUBLE_EQ(c.fy, 903.75);
+  EXPECT_DOUBLE_EQ(c.cx, 641.25);
+  EXPECT_DOUBLE_EQ(c.cy, 358.5);
+  EXPECT_DOUBLE_EQ(c.dist[0], -0.21);
+  EXPECT_DOUBLE_EQ(c.dist[1], 0.045);
+  EXPECT_DOUBLE_EQ(c.dist[2], 0.0012);
+  EXPECT_DOUBLE_EQ(c.dist[3], -0.0008);
+  EXPECT_DOUBLE_EQ(c.dist[4], 0.002);
+}
+
+TEST(CameraFiles, EveryFormatReadsTheSameCamera) {
+  const Camera j = read_camera(kData + "camera.json");
+  expect_sample(j);
+  ASSERT_TRUE(j.mount.has_value());
+  EXPECT_DOUBLE_EQ(j.mount->height_mm, 400);
+  expect_sample(read_camera(kData + "opencv.yaml"));
+  expect_sample(read_camera(kData + "opencv.xml"));
+  expect_sample(read_camera(kData + "ros_camera_info.yaml"));
+}
+
+TEST(CameraFiles, BadFilesAreInputErrors) {
+  EXPECT_THROW(read_camera(kData + "garbage.txt"), InputError);
+  EXPECT_THROW(read_camera(kData + "missing.json"), InputError);
+  try {
+    read_camera(kData + "garbage.txt");
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("garbage.txt: not a camera file"), std::string::npos) << e.what();
+  }
+}
+
+// Distortion agrees with OpenCV both ways within 0.01 px.
+TEST(CameraModel, DistortionRoundTripsThroughOpenCV) {
+  const Camera c = read_camera(kData + "opencv.yaml");
+  const cv::Matx33d K(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+  const cv::Mat D(1, 5, CV_64F, const_cast<double*>(c.dist.data()));
+  std::vector<cv::Point2d> pixels;
+  for (int v = 0; v < c.height; v += 40)
+    for (int u = 0; u < c.width; u += 40) pixels.emplace_back(u, v);
+  std::vector<cv::Point2d> cv_norm;
+  cv::undistortPoints(pixels, cv_norm, K, D, cv::noArray(), cv::noArray(), cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
+  double worst = 0;
+  for (std::size_t k = 0; k < pixels.size(); ++k) {
+    double x, y;
+    c.normalized_from_pixel(pixels[k].x, pixels[k].y, x, y);
+    worst = std::max(worst, std::hypot((x - cv_norm[k].x) * c.fx, (y - cv_norm[k].y) * c.fy));
+    // And back to the pixel through our model.
+    double u, v;
+    c.pixel_from_normalized(x, y, u, v);
+    ASSERT_NEAR(u, pixels[k].x, 1e-6);
+    ASSERT_NEAR(v, pixels[k].y, 1e-6);
+  }
+  EXPECT_LT(worst, 0.01);
+  // Forward model equals cv::projectPoints.
+  std::vector<cv::Point3d> pts;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(-0.6, 0.6);
+  for (int k = 0; k < 200; ++k) pts.emplace_back(U(rng), U(rng) * 0.6, 1.0);
+  std::vector<cv::Point2d> proj;
+  cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, D, proj);
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    double u, v;
+    c.pixel_from_normalized(pts[k].x, pts[k].y, u, v);
+    ASSERT_NEAR(u, proj[k].x, 1e-9);
+    ASSERT_NEAR(v, proj[k].y, 1e-9);
+  }
+}
+
+TEST(CameraModel, FrameConventions) {
+  // Straight down, heading 0: image up (-y) is plant +x, image right is plant -y.
+  const CameraFrame f(CameraPose{0, 0, 100, 0, 90, 0});
+  double out[3];
+  const double ahead[3] = {10, 0, 0};
+  f.cam_from_plant(ahead, out);
+  EXPECT_NEAR(out[0], 0, 1e-12);
+  EXPECT_LT(out[1], 0);  // up in the image
+  EXPECT_NEAR(out[2], 100, 1e-12);
+  const double right[3] = {0, -10, 0};
+  f.cam_from_plant(right, out);
+  EXPECT_GT(out[0], 0);
+  // Pitched 40 degrees below the horizontal: the optical axis meets the floor
+  // at h / tan(40) ahead.
+  const CameraFrame g(CameraPose{0, 0, 400, 0, 40, 0});
+  const double z[3] = {0, 0, 1};
+  double d[3];
+  g.plant_dir_from_cam(z, d);
+  EXPECT_NEAR(-400 / d[2] * d[0], 400 / std::tan(40 * 3.14159265358979 / 180), 1e-9);
+}
+
+}  // namespace
+}  // namespace guidepath
