@@ -36,13 +36,14 @@ include(GNUInstallDirs)
 
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
 
 add_subdirectory(src/common)
 # src/gen and src/decode join as their issues land
 add_subdirectory(src/gen)
 add_subdirectory(src/render)
-#add_subdirectory(src/decode)
+add_subdirectory(src/decode)
 add_subdirectory(src/app)
 
 if(GUIDEPATH_BUILD_TESTS)

@@ -40,3 +40,10 @@ guidepath_test(render_test
   LABELS unit)
 target_compile_definitions(render_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(render_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+guidepath_test(decode_test
+  SOURCES decode/decode_test.cc
+  LIBS guidepath_decode guidepath_render
+  LABELS unit)
+target_compile_definitions(decode_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(decode_test PRIVATE ${PROJECT_SOURCE_DIR})

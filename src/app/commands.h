@@ -19,5 +19,6 @@ Command add_milestones_command(CLI::App& parent);
 Command add_render_command(CLI::App& parent);
 Command add_simulate_command(CLI::App& parent);
 Command add_plan_command(CLI::App& parent);
+Command add_decode_command(CLI::App& parent);
 
 }  // namespace guidepath::app

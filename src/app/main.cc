@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   commands.push_back(app::add_render_command(app));
   commands.push_back(app::add_simulate_command(app));
   commands.push_back(app::add_plan_command(app));
+  commands.push_back(app::add_decode_command(app));
 
   try {
     app.parse(argc, argv);

@@ -255,8 +255,7 @@ Scratch& scratch() {
 // Exact scanline fill on the supersampled grid: a sample (centre at integer
 // coordinates) is inside when the even-odd rule says so, with half-open
 // edges, so coverage is unbiased (no growth, no half-sample shift).
-void fill_exact(cv::Mat& hi, const std::vector<std::vector<cv::Point2d>>& polys, const cv::Point2d& off) {
-  std::vector<double> xs;
+void fill_exact(cv::Mat& hi, const std::vector<std::vector<cv::Point2d>>& polys, const cv::Point2d& off, std::vector<double>& xs) {
   double y0 = 1e300, y1 = -1e300;
   for (const auto& poly : polys)
     for (const auto& p : poly) {
@@ -300,14 +299,28 @@ void fill_exact(cv::Mat& hi, const std::vector<std::vector<cv::Point2d>>& polys,
   }
 }
 
-// A coverage layer: polygons collected in supersampled coordinates, filled
-// only over their bounding box, then area-averaged down to output pixels.
+// A coverage layer: groups of polygons in supersampled coordinates (even-odd
+// within a group, so a glyph's loops can hold holes; union across groups, so
+// overlapping tapes stay paper), filled only over their bounding box, then
+// area-averaged down to output pixels.
 struct Layer {
   std::vector<std::vector<cv::Point2d>> polys;
+  std::vector<std::size_t> group_end;  // polys[group_end[g-1] .. group_end[g]) form group g
   int id = 0;
   bool used() const { return !polys.empty(); }
+  // Each polygon its own group.
   void fill(std::vector<std::vector<cv::Point2d>>& p) {
+    for (auto& x : p) {
+      polys.push_back(std::move(x));
+      group_end.push_back(polys.size());
+    }
+    p.clear();
+  }
+  // All of p one group.
+  void fill_group(std::vector<std::vector<cv::Point2d>>& p) {
+    if (p.empty()) return;
     for (auto& x : p) polys.push_back(std::move(x));
+    group_end.push_back(polys.size());
     p.clear();
   }
   cv::Mat coverage(const cv::Size& out, int S) const {
@@ -333,7 +346,14 @@ struct Layer {
     if (hi_buf.cols < hw || hi_buf.rows < hh) hi_buf.create(std::max(hh, hi_buf.rows), std::max(hw, hi_buf.cols), CV_8UC1);
     cv::Mat hi = hi_buf(cv::Rect(0, 0, hw, hh));
     hi.setTo(0);
-    fill_exact(hi, polys, cv::Point2d(u0 * S, v0 * S));
+    std::vector<double> xs;
+    std::vector<std::vector<cv::Point2d>> group;
+    std::size_t start = 0;
+    for (std::size_t end : group_end) {
+      group.assign(polys.begin() + static_cast<std::ptrdiff_t>(start), polys.begin() + static_cast<std::ptrdiff_t>(end));
+      fill_exact(hi, group, cv::Point2d(u0 * S, v0 * S), xs);
+      start = end;
+    }
     cv::Mat small;
     if (S == 1) small = hi;
     else cv::resize(hi, small, cv::Size(u1 - u0, v1 - v0), 0, 0, cv::INTER_AREA);
@@ -536,6 +556,7 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
     const double ct = std::cos(g.pose.heading_rad), sn = std::sin(g.pose.heading_rad);
     const double half = tmpl.modules / 2.0;
     bool any = false;
+    std::vector<std::vector<cv::Point2d>> glyph_polys;
     for (const auto& loop : loops) {
       std::vector<cv::Point2d> pts;
       for (const cv::Point& v : loop) {
@@ -550,12 +571,12 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
         for (int j = 0; j < n; ++j) dense.push_back(a + (b - a) * (static_cast<double>(j) / n));
       }
       if (!proj.polygon(dense, 1, poly)) continue;
-      polys.push_back(poly);
+      glyph_polys.push_back(poly);
       any = true;
     }
+    ink_l.fill_group(glyph_polys);
     st.glyphs_drawn += any ? 1 : 0;
   }
-  ink_l.fill(polys);
   polys.clear();
 
   // Floor clutter, fixed in the plant (hashed per 1 m cell): painted lines

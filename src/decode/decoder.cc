@@ -1,0 +1,228 @@
+// The decoder's entry point and its last stage: the floor position of the
+// principal point from all glyph corners of the accepted chain (image <->
+// floor homography; with a camera file, on undistorted points).
+#include "decode/decoder.h"
+
+#include <chrono>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "common/error.h"
+#include "decode/stages.h"
+
+namespace guidepath::decode {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+void DecodeOptions::check() const {
+  if (!(threshold_offset >= 0 && threshold_offset < 128)) throw_input_error("threshold_offset", "must be in [0, 128)");
+  if (!(min_confidence >= 0 && min_confidence <= 1)) throw_input_error("min_confidence", "must be in [0, 1]");
+  if (!(assumed_glyph_error > 0 && assumed_glyph_error < 0.5)) throw_input_error("assumed_glyph_error", "must be in (0, 0.5)");
+  if (!(max_wrong_fix > 0 && max_wrong_fix < 1)) throw_input_error("max_wrong_fix", "must be in (0, 1)");
+  if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
+}
+
+nlohmann::json Fix::to_json(const std::string& image) const {
+  nlohmann::json j = {{"image", image}, {"status", status}, {"reason", reason}};
+  if (status == "fix") {
+    j["route"] = route;
+    j["index"] = index;
+    j["s_mm"] = s_mm;
+    j["lateral_mm"] = lateral_mm;
+    j["x_mm"] = x_mm;
+    j["y_mm"] = y_mm;
+    j["track_angle_deg"] = track_angle_deg;
+    j["wrong_fix_bound"] = wrong_fix_bound;
+    if (!other_routes.empty()) j["other_routes"] = other_routes;
+  }
+  j["window"] = window;
+  j["symbols"] = symbols;
+  j["corrected"] = corrected;
+  j["time_ms"] = time_ms;
+  return j;
+}
+
+struct Decoder::Impl {
+  gen::Layout layout;
+  std::optional<Camera> camera;
+  DecodeOptions options;
+  const GlyphTemplate* tmpl = nullptr;
+  std::unique_ptr<WindowMatcher> matcher;
+};
+
+Decoder::Decoder(const gen::Layout& layout, std::optional<Camera> camera, DecodeOptions options) : impl_(std::make_unique<Impl>()) {
+  options.check();
+  impl_->layout = layout;
+  impl_->camera = std::move(camera);
+  impl_->options = options;
+  impl_->tmpl = &glyph_template(layout.tape.template_name);
+  impl_->matcher = std::make_unique<WindowMatcher>(impl_->layout, impl_->options);
+}
+
+Decoder::~Decoder() = default;
+
+const gen::Layout& Decoder::layout() const { return impl_->layout; }
+
+Fix Decoder::decode(const cv::Mat& image) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  Fix fix;
+  auto done = [&]() {
+    fix.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return fix;
+  };
+  const DecodeOptions& o = impl_->options;
+  const gen::Layout& layout = impl_->layout;
+  if (image.empty() || image.cols < 16 || image.rows < 16) {
+    fix.reason = "empty or tiny image (" + std::to_string(image.cols) + "x" + std::to_string(image.rows) + ")";
+    return done();
+  }
+  if (image.cols > o.max_image_side || image.rows > o.max_image_side) {
+    fix.reason = "image " + std::to_string(image.cols) + "x" + std::to_string(image.rows) + " exceeds the limit of " +
+                 std::to_string(o.max_image_side) + " px a side";
+    return done();
+  }
+  cv::Mat grey;
+  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else if (image.channels() == 4) cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+  else grey = image;
+  if (grey.depth() != CV_8U) grey.convertTo(grey, CV_8U);
+
+  // Dark-on-light first (or the layout's polarity), then the other one.
+  const bool light_first = layout.tape.polarity == "light-on-dark";
+  std::vector<GlyphRead> glyphs;
+  std::vector<Chain> chains;
+  for (int pass = 0; pass < (o.both_polarities ? 2 : 1); ++pass) {
+    const bool invert = (pass == 1) != light_first;
+    cv::Mat g;  // a new buffer: the caller's image stays untouched
+    if (invert) cv::bitwise_not(grey, g);
+    else g = grey;
+    std::vector<GlyphRead> gl = detect_glyphs(g, *impl_->tmpl, o);
+    std::vector<Chain> ch = chain_glyphs(gl, *impl_->tmpl);
+    const std::size_t have = chains.empty() ? 0 : chains.front().glyph.size();
+    if (pass == 0 || (!ch.empty() && ch.front().glyph.size() > have)) {
+      glyphs = std::move(gl);
+      chains = std::move(ch);
+    }
+    if (!chains.empty() && static_cast<int>(chains.front().glyph.size()) >= 2 * layout.order) break;
+  }
+  fix.glyphs = glyphs;
+  if (glyphs.empty()) {
+    fix.reason = "no glyphs found";
+    return done();
+  }
+  // Match every chain; the fix is the accepted chain nearest the principal point.
+  const double cx = impl_->camera ? impl_->camera->cx : (grey.cols - 1) / 2.0;
+  const double cy = impl_->camera ? impl_->camera->cy : (grey.rows - 1) / 2.0;
+  int best_chain = -1;
+  WindowMatch best_match;
+  double best_dist = 1e300;
+  std::string first_reason;
+  std::vector<WindowMatch> matches(chains.size());
+  for (std::size_t c = 0; c < chains.size(); ++c) {
+    matches[c] = impl_->matcher->match(glyphs, chains[c]);
+    if (!matches[c].accepted) {
+      if (first_reason.empty()) first_reason = matches[c].reason;
+      continue;
+    }
+    double dist = 1e300;
+    for (int g : chains[c].glyph) dist = std::min(dist, cv::norm(glyphs[static_cast<std::size_t>(g)].centre - cv::Point2d(cx, cy)));
+    if (dist < best_dist) {
+      best_dist = dist;
+      best_chain = static_cast<int>(c);
+      best_match = matches[c];
+    }
+  }
+  if (best_chain < 0) {
+    fix.reason = first_reason.empty() ? "no chain of glyphs" : first_reason;
+    if (!chains.empty()) fix.symbols = matches.front().symbols;
+    return done();
+  }
+  for (std::size_t c = 0; c < chains.size(); ++c)
+    if (static_cast<int>(c) != best_chain && matches[c].accepted) fix.other_routes.push_back(layout.routes[static_cast<std::size_t>(matches[c].route)].id);
+
+  // Position: image corners -> floor (plant) coordinates of the same corners.
+  const Chain& ch = chains[static_cast<std::size_t>(best_chain)];
+  const WindowMatch& wm = best_match;
+  const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(wm.route)];
+  const double pitch = layout.tape.pitch_mm(), m = layout.tape.module_mm, half = impl_->tmpl->modules / 2.0;
+  const int span = ch.offset.back() + 1;
+  std::vector<cv::Point2f> img_pts, floor_pts;
+  fix.window.assign(static_cast<std::size_t>(span), '-');
+  for (std::size_t k = 0; k < ch.glyph.size(); ++k) {
+    const GlyphRead& g = glyphs[static_cast<std::size_t>(ch.glyph[k])];
+    const int p = wm.reversed ? span - 1 - ch.offset[k] : ch.offset[k];
+    const std::uint64_t index = wm.first_index + static_cast<std::uint64_t>(p);
+    if (g.confidence >= o.min_confidence) fix.window[static_cast<std::size_t>(p)] = static_cast<char>('0' + g.bit);
+    if (route.is_omitted(index)) continue;
+    const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, pitch));
+    const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
+    static const double cc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    for (int c = 0; c < 4; ++c) {
+      const int ci = wm.reversed ? (c + 2) % 4 : c;
+      const double col = cc[c][0] * 2 * half, row = cc[c][1] * 2 * half;
+      const double u = (col - half) * m, v = (half - row) * m;
+      floor_pts.emplace_back(static_cast<float>(pose.x_mm + u * ct - v * sn), static_cast<float>(pose.y_mm + u * sn + v * ct));
+      cv::Point2d ip = g.corners[static_cast<std::size_t>(ci)];
+      if (impl_->camera) {
+        double xn, yn;
+        impl_->camera->normalized_from_pixel(ip.x, ip.y, xn, yn);
+        ip = cv::Point2d(impl_->camera->fx * xn + impl_->camera->cx, impl_->camera->fy * yn + impl_->camera->cy);
+      }
+      img_pts.emplace_back(ip);
+    }
+  }
+  if (img_pts.size() < 4) {
+    fix.reason = "too few glyph corners for a position";
+    return done();
+  }
+  const cv::Mat Hm = cv::findHomography(img_pts, floor_pts, 0);
+  if (Hm.empty()) {
+    fix.reason = "degenerate glyph geometry";
+    return done();
+  }
+  const cv::Matx33d H(Hm);
+  const cv::Vec3d pp = H * cv::Vec3d(cx, cy, 1);
+  fix.x_mm = pp[0] / pp[2];
+  fix.y_mm = pp[1] / pp[2];
+  const gen::TrackPoint tp = route.geometry.project(fix.x_mm, fix.y_mm);
+  fix.s_mm = tp.s_mm;
+  fix.lateral_mm = tp.lateral_mm;
+  const double kcell = std::floor((tp.s_mm - route.offset_mm) / pitch + 0.5);
+  fix.index = route.first_index + static_cast<std::uint64_t>(std::clamp(kcell, 0.0, static_cast<double>(route.count - 1)));
+  const gen::Pose2 tpose = route.geometry.pose_at(tp.s_mm);
+  const cv::Matx33d Hinv = H.inv();
+  const cv::Vec3d a = Hinv * cv::Vec3d(fix.x_mm, fix.y_mm, 1);
+  const cv::Vec3d b = Hinv * cv::Vec3d(fix.x_mm + std::cos(tpose.heading_rad), fix.y_mm + std::sin(tpose.heading_rad), 1);
+  fix.track_angle_deg = std::atan2(-(b[1] / b[2] - a[1] / a[2]), b[0] / b[2] - a[0] / a[2]) * 180 / kPi;
+  fix.status = "fix";
+  fix.route = route.id;
+  fix.symbols = wm.symbols;
+  fix.corrected = wm.errors;
+  fix.wrong_fix_bound = wm.bound;
+  return done();
+}
+
+cv::Mat Decoder::debug_overlay(const cv::Mat& image, const Fix& fix) const {
+  cv::Mat out;
+  if (image.channels() == 1) cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
+  else out = image.clone();
+  for (const GlyphRead& g : fix.glyphs) {
+    std::vector<cv::Point> q;
+    for (const auto& c : g.corners) q.emplace_back(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y)));
+    const cv::Scalar colour = g.confidence < impl_->options.min_confidence ? cv::Scalar(0, 200, 255) : g.bit ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 80, 0);
+    cv::polylines(out, q, true, colour, 2, cv::LINE_AA);
+    cv::arrowedLine(out, g.centre, g.centre + 0.5 * (g.corners[1] - g.corners[0]), colour, 1, cv::LINE_AA);
+    cv::putText(out, g.bit ? "E" : "H", g.centre + cv::Point2d(4, -4), cv::FONT_HERSHEY_SIMPLEX, 0.4, colour, 1, cv::LINE_AA);
+  }
+  const std::string line = fix.status == "fix" ? fix.route + " #" + std::to_string(fix.index) + "  s=" + std::to_string(fix.s_mm).substr(0, 9) +
+                                                     " mm  lat=" + std::to_string(fix.lateral_mm).substr(0, 6) + " mm"
+                                               : "no_fix: " + fix.reason;
+  cv::putText(out, line, cv::Point(8, 22), cv::FONT_HERSHEY_SIMPLEX, 0.6, fix.status == "fix" ? cv::Scalar(0, 180, 0) : cv::Scalar(0, 0, 230), 2, cv::LINE_AA);
+  cv::putText(out, fix.window, cv::Point(8, 46), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 140, 0), 1, cv::LINE_AA);
+  return out;
+}
+
+}  // namespace guidepath::decode

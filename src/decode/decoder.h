@@ -1,0 +1,72 @@
+#pragma once
+// decode: a camera frame to an absolute track position (SPEC §4).
+// One Decoder per layout (and camera), built once, shared between threads:
+// decode() keeps no state between calls. Content failures are results with a
+// reason (status no_fix), never exceptions.
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/camera.h"
+#include "gen/layout.h"
+
+namespace guidepath::decode {
+
+struct DecodeOptions {
+  double threshold_offset = 8;        // adaptive threshold: dark if below the local mean minus this
+  double min_confidence = 0.25;       // glyphs classified less surely are erasures
+  double assumed_glyph_error = 1e-3;  // probability that a confident glyph is misread (acceptance rule)
+  double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
+  double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
+  int max_image_side = 8192;          // larger images are refused
+  bool both_polarities = true;
+  bool debug = false;                 // keep per-stage images in the result
+  void check() const;
+};
+
+struct GlyphRead {
+  cv::Point2d centre;
+  std::array<cv::Point2d, 4> corners;  // image: glyph (col 0,row 0), (5,0), (5,5), (0,5) in module units
+  int bit = -1;
+  double confidence = 0;
+  bool directed = false;               // E: its open side gives the direction
+  double module_px = 0;
+};
+
+struct Fix {
+  std::string status = "no_fix";  // "fix" | "no_fix"
+  std::string reason;
+  std::string route;
+  std::uint64_t index = 0;
+  double s_mm = 0, lateral_mm = 0, x_mm = 0, y_mm = 0, track_angle_deg = 0;
+  std::string window;              // bits read along the chain ('-' erasure), in index order
+  int symbols = 0, corrected = 0;
+  double wrong_fix_bound = 1;      // bound on P(wrong) under the acceptance rule
+  double time_ms = 0;
+  std::vector<GlyphRead> glyphs;   // everything classified (for --debug)
+  std::vector<std::string> other_routes;  // other tapes seen in the view
+  nlohmann::json to_json(const std::string& image) const;
+};
+
+class Decoder {
+ public:
+  Decoder(const gen::Layout& layout, std::optional<Camera> camera, DecodeOptions options = {});
+  ~Decoder();
+  Decoder(const Decoder&) = delete;
+  Decoder& operator=(const Decoder&) = delete;
+  // CV_8UC1 or CV_8UC3 image.
+  Fix decode(const cv::Mat& image) const;
+  // Overlay of a result on its image (glyph outlines by bit, chain, fix).
+  cv::Mat debug_overlay(const cv::Mat& image, const Fix& fix) const;
+  const gen::Layout& layout() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace guidepath::decode

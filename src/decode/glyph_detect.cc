@@ -1,0 +1,205 @@
+// Stage 1: glyphs in the image. Local-mean threshold (DESIGN: the thesis'
+// global valley threshold fails under uneven light), connected components,
+// the glyph square's four corners from the component's hull refined by line
+// fits at the 50 % grey level, and the 5 x 5 module grid sampled through the
+// square's homography against both templates in all four rotations.
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "decode/stages.h"
+
+namespace guidepath::decode {
+
+namespace {
+
+double sample(const cv::Mat& g, double x, double y) {
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= g.cols || y0 + 1 >= g.rows) return -1;
+  const double fx = x - x0, fy = y - y0;
+  const auto* r0 = g.ptr<unsigned char>(y0);
+  const auto* r1 = g.ptr<unsigned char>(y0 + 1);
+  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+}
+
+// Four corners of a convex point set: the farthest pair, then the farthest
+// points on each side of their line; ordered clockwise in the image.
+bool quad_of(const std::vector<cv::Point>& hull, std::array<cv::Point2d, 4>& q) {
+  if (hull.size() < 4) return false;
+  std::size_t a = 0, b = 0;
+  double best = -1;
+  for (std::size_t i = 0; i < hull.size(); ++i)
+    for (std::size_t j = i + 1; j < hull.size(); ++j) {
+      const double d = cv::norm(hull[i] - hull[j]);
+      if (d > best) {
+        best = d;
+        a = i;
+        b = j;
+      }
+    }
+  const cv::Point2d A = hull[a], B = hull[b];
+  double lo = 0, hi = 0;
+  cv::Point2d C = A, D = A;
+  for (const auto& p : hull) {
+    const double s = (B - A).cross(cv::Point2d(p) - A);
+    if (s > hi) {
+      hi = s;
+      C = p;
+    }
+    if (s < lo) {
+      lo = s;
+      D = p;
+    }
+  }
+  if (hi <= 0 || lo >= 0) return false;
+  // D lies on the negative side of A->B: for A top-left, B bottom-right, D is top-right.
+  q = {A, D, B, C};  // visually clockwise (image y down), like the canonical square
+  return true;
+}
+
+cv::Point2d intersect(const cv::Vec4f& l1, const cv::Vec4f& l2) {
+  const cv::Point2d p(l1[2], l1[3]), r(l1[0], l1[1]), q(l2[2], l2[3]), s(l2[0], l2[1]);
+  const double den = r.cross(s);
+  if (std::abs(den) < 1e-12) return p;
+  const double t = (q - p).cross(s) / den;
+  return p + t * r;
+}
+
+}  // namespace
+
+std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o) {
+  std::vector<GlyphRead> out;
+  const int W = grey.cols, H = grey.rows;
+  const int win = std::max(15, (std::min(W, H) / 10) | 1);
+  cv::Mat mean, bin;
+  cv::blur(grey, mean, cv::Size(win, win), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+  cv::Mat grey16, mean16;
+  grey.convertTo(grey16, CV_16S);
+  mean.convertTo(mean16, CV_16S);
+  bin = (grey16 < (mean16 - o.threshold_offset));
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(bin, labels, stats, centroids, 8, CV_32S);
+  const int M = tmpl.modules;
+  for (int c = 1; c < n; ++c) {
+    const int area = stats.at<int>(c, cv::CC_STAT_AREA);
+    const int bw = stats.at<int>(c, cv::CC_STAT_WIDTH), bh = stats.at<int>(c, cv::CC_STAT_HEIGHT);
+    const int bx = stats.at<int>(c, cv::CC_STAT_LEFT), by = stats.at<int>(c, cv::CC_STAT_TOP);
+    if (area < 20 || bw < 6 || bh < 6 || bw > W / 2 || bh > H / 2) continue;
+    const double fill = static_cast<double>(area) / (bw * bh);
+    if (fill < 0.2 || fill > 0.95) continue;
+    // Ink and paper levels around this component; re-threshold at 50 %.
+    const int pad = std::max(2, std::max(bw, bh) / 6);
+    const cv::Rect roi = cv::Rect(bx - pad, by - pad, bw + 2 * pad, bh + 2 * pad) & cv::Rect(0, 0, W, H);
+    const cv::Mat lab = labels(roi), g = grey(roi);
+    double ink = 0, paper = 0;
+    int ni = 0, np = 0;
+    for (int y = 0; y < roi.height; ++y)
+      for (int x = 0; x < roi.width; ++x) {
+        const int l = lab.at<int>(y, x);
+        const double v = g.at<unsigned char>(y, x);
+        if (l == c) {
+          ink += v;
+          ++ni;
+        } else if (l == 0) {
+          paper += v;
+          ++np;
+        }
+      }
+    if (ni == 0 || np == 0) continue;
+    ink /= ni;
+    paper /= np;
+    if (paper - ink < 15) continue;
+    const double mid = 0.5 * (ink + paper);
+    cv::Mat mask = (g < mid) & ((lab == c) | (lab == 0));
+    // Keep the part connected to our component.
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, roi.tl());
+    if (contours.empty()) continue;
+    std::size_t best = 0;
+    for (std::size_t k = 1; k < contours.size(); ++k)
+      if (cv::contourArea(contours[k]) > cv::contourArea(contours[best])) best = k;
+    const auto& contour = contours[best];
+    std::vector<cv::Point> hull;
+    cv::convexHull(contour, hull);
+    std::array<cv::Point2d, 4> q;
+    if (!quad_of(hull, q)) continue;
+    // Refine each side by a line fit through the contour points near it
+    // (pixel centres of the boundary sit half a pixel inside the 50 % edge).
+    std::array<cv::Vec4f, 4> lines;
+    for (int s = 0; s < 4; ++s) {
+      const cv::Point2d a = q[s], b = q[(s + 1) % 4];
+      const cv::Point2d d = (b - a) / cv::norm(b - a);
+      std::vector<cv::Point2f> pts;
+      for (const auto& p : contour) {
+        const cv::Point2d v = cv::Point2d(p) - a;
+        const double along = v.dot(d), across = d.cross(v);
+        if (along > 1.5 && along < cv::norm(b - a) - 1.5 && std::abs(across) < 1.2) pts.emplace_back(p);
+      }
+      if (pts.size() >= 4) {
+        cv::fitLine(pts, lines[s], cv::DIST_L2, 0, 0.01, 0.01);
+      } else {
+        // Too few boundary points on this side (E's open side, H's top and
+        // bottom at small sizes): the hull edge itself.
+        lines[s] = cv::Vec4f(static_cast<float>(d.x), static_cast<float>(d.y), static_cast<float>(a.x), static_cast<float>(a.y));
+      }
+      // Move the line outwards by half a pixel (outside = left of a->b in image coordinates).
+      const cv::Point2d normal(d.y, -d.x);
+      lines[s][2] += static_cast<float>(0.5 * normal.x);
+      lines[s][3] += static_cast<float>(0.5 * normal.y);
+    }
+    std::array<cv::Point2d, 4> corners;
+    for (int s = 0; s < 4; ++s) corners[s] = intersect(lines[(s + 3) % 4], lines[s]);
+    // Sample the module grid through the homography for each of the four
+    // corner assignments; score against E and H.
+    const std::vector<cv::Point2f> canon = {{0, 0}, {static_cast<float>(M), 0}, {static_cast<float>(M), static_cast<float>(M)}, {0, static_cast<float>(M)}};
+    double best_score[2] = {1e9, 1e9};
+    int best_rot[2] = {0, 0};
+    std::array<cv::Matx33d, 4> Hs;
+    for (int rot = 0; rot < 4; ++rot) {
+      std::vector<cv::Point2f> img(4);
+      for (int k = 0; k < 4; ++k) img[k] = cv::Point2f(corners[(k + rot) % 4]);
+      Hs[rot] = cv::getPerspectiveTransform(canon, img);
+      double v[8][8];
+      bool inside = true;
+      for (int r = 0; r < M && inside; ++r)
+        for (int cc = 0; cc < M && inside; ++cc) {
+          const cv::Vec3d p = Hs[rot] * cv::Vec3d(cc + 0.5, r + 0.5, 1);
+          const double s = sample(grey, p[0] / p[2], p[1] / p[2]);
+          if (s < 0) inside = false;
+          v[r][cc] = std::clamp((paper - s) / (paper - ink), 0.0, 1.0);
+        }
+      if (!inside) break;
+      for (int bit = 0; bit < 2; ++bit) {
+        double score = 0;
+        for (int r = 0; r < M; ++r)
+          for (int cc = 0; cc < M; ++cc) score += std::abs(v[r][cc] - (tmpl.inked(bit, r, cc) ? 1.0 : 0.0));
+        if (score < best_score[bit]) {
+          best_score[bit] = score;
+          best_rot[bit] = rot;
+        }
+      }
+    }
+    const int bit = best_score[1] < best_score[0] ? 1 : 0;
+    const double cells = M * M;
+    if (best_score[bit] > 0.25 * cells) continue;  // not a glyph (clutter)
+    GlyphRead gr;
+    gr.bit = bit;
+    // Confidence: the score gap as a fraction of the modules where E and H
+    // differ (8 of 25 for eh5): 1 when every one of them is read cleanly.
+    int differ = 0;
+    for (int r = 0; r < M; ++r)
+      for (int cc = 0; cc < M; ++cc) differ += tmpl.inked(0, r, cc) != tmpl.inked(1, r, cc);
+    gr.confidence = std::clamp((best_score[1 - bit] - best_score[bit]) / std::max(1, differ), 0.0, 1.0);
+    gr.directed = bit == 1;
+    const int rot = best_rot[bit];
+    for (int k = 0; k < 4; ++k) gr.corners[k] = corners[(k + rot) % 4];
+    const cv::Vec3d cen = Hs[rot] * cv::Vec3d(M / 2.0, M / 2.0, 1);
+    gr.centre = cv::Point2d(cen[0] / cen[2], cen[1] / cen[2]);
+    gr.module_px = 0.25 * (cv::norm(gr.corners[1] - gr.corners[0]) + cv::norm(gr.corners[2] - gr.corners[1]) +
+                           cv::norm(gr.corners[3] - gr.corners[2]) + cv::norm(gr.corners[0] - gr.corners[3])) / M;
+    out.push_back(gr);
+  }
+  return out;
+}
+
+}  // namespace guidepath::decode

@@ -1,0 +1,67 @@
+#pragma once
+// The default pipeline's stages, one per file:
+//   glyph_detect.cc  adaptive threshold, components, glyph quads, 5x5 module
+//                    sampling through each glyph's homography
+//   tape_chain.cc    ordering glyphs along the tape (gaps allowed)
+//   window_match.cc  all-k window decoding with erasures and the acceptance rule
+//   decoder.cc       the entry point and the position from all glyph corners
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "common/msequence.h"
+#include "common/templates.h"
+#include "common/window_index.h"
+#include "decode/decoder.h"
+
+namespace guidepath::decode {
+
+// Stage 1: glyphs in a grey image (dark ink). `invert` reads light-on-dark.
+std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o);
+
+// Stage 2: chains of glyphs along one tape. offsets[k] is glyph k's position
+// in pitches from the chain's first glyph (gaps where glyphs were missed).
+struct Chain {
+  std::vector<int> glyph;    // into the glyph list
+  std::vector<int> offset;   // increasing
+  bool oriented = false;     // direction known from E glyphs
+};
+std::vector<Chain> chain_glyphs(std::vector<GlyphRead>& glyphs, const GlyphTemplate& tmpl);
+
+// Stage 3: the index of the chain's offset 0, if the acceptance rule allows.
+struct WindowMatch {
+  bool accepted = false;
+  std::string reason;
+  int route = -1;
+  std::uint64_t first_index = 0;  // index at offset 0
+  bool reversed = false;          // chain read against its stored order
+  int symbols = 0, errors = 0;
+  double bound = 1;
+};
+
+class WindowMatcher {
+ public:
+  WindowMatcher(const gen::Layout& layout, const DecodeOptions& o);
+  WindowMatch match(const std::vector<GlyphRead>& glyphs, const Chain& chain) const;
+  // Largest number of misread glyphs accepted for k symbols and distance d,
+  // and the bound N * C(d, d - e) * eps^(d - e) it leaves.
+  double bound(int d, int e) const;
+  int distance(int span, int erasures, int longest_run) const;
+  // Union bound over every other shift j of the sequence: the read pattern
+  // (erasures excluded) differs from shift j in w_j glyphs, and a wrong shift
+  // passes with e <= E only if w_j - E of them were misread:
+  //   B(E) = sum_j C(w_j, E) eps^(w_j - E)  (terms with w_j <= E count as 1).
+  // The w_j are the weights of the pattern's windows over the whole period
+  // (shift-and-add: the difference of two shifts is a third shift).
+  double exact_bound(const std::vector<int>& sym, int E) const;
+
+ private:
+  const gen::Layout& layout_;
+  DecodeOptions o_;
+  const MSequence& seq_;
+  std::unique_ptr<WindowIndexer> indexer_;
+  std::vector<int> d_;       // d(k) for consecutive k
+  std::vector<int> prefix_;  // prefix sums of the sequence over one period + 160 (orders <= 22)
+};
+
+}  // namespace guidepath::decode

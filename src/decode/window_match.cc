@@ -1,0 +1,254 @@
+// Stage 3: the window decoder. The chain's k read glyphs (erasures where a
+// glyph was missed or doubtful) are matched against the sequence:
+//
+// Candidates: every run of n consecutive read glyphs gives a window and so a
+// position (table or discrete log). Each candidate i is scored over all k
+// glyphs: e(i) = glyphs that disagree with a(i + offset) (a glyph read where
+// the layout left one out counts as a disagreement); candidates must lie in
+// one route's index range.
+//
+// Acceptance rule: accept the best candidate i* iff e(i*) <= E and no other
+// candidate has e <= E, where E is the largest e with
+//   (a) e < R, R = the number of disjoint error-free n-runs the read glyphs
+//       hold (then every position with e <= E has an error-free run, so it is
+//       among the candidates: the search is complete), and
+//   (b) B(d, e) = N * C(d, d - e) * eps^(d - e) <= max_wrong_fix, and
+//   (c) G * sum_{j <= e} C(k, j) 2^-k <= max_foreign_match, G the layout's
+//       glyph count (random glyphs,
+//       such as a tape of another layout, rarely pass),
+// with N the period, eps the probability that a confident glyph is misread,
+// and d a lower bound on the Hamming distance between the read pattern at
+// two different positions (DESIGN "Trust": d(L) - erasures for a span of L,
+// or d of the longest erasure-free run). A wrong position is accepted only if
+// at least d - e of the glyphs where it differs from the truth were all
+// misread: B bounds that probability (union over positions). Where the
+// period is small enough (orders <= 22) the bound is computed exactly over
+// the read pattern's weight distribution instead (WindowMatcher::exact_bound),
+// which counts the few shifts at distance d rather than assuming all N are.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "decode/stages.h"
+
+namespace guidepath::decode {
+
+WindowMatcher::WindowMatcher(const gen::Layout& layout, const DecodeOptions& o)
+    : layout_(layout), o_(o), seq_(layout.sequence()) {
+  IndexerOptions io;
+  io.max_table_order = 22;
+  indexer_ = make_indexer(seq_, layout.order <= 22 ? IndexMethod::table : IndexMethod::dlog, io);
+  // d(k) for k = n .. kmax by one scan of the period (orders up to 22).
+  const int n = layout.order;
+  const int kmax = 160;
+  d_.assign(kmax + 1, 0);
+  if (layout.order <= 22) {
+    const std::uint64_t N = seq_.period();
+    const auto words = seq_.generate_packed(0, N + kmax);
+    std::vector<int>& prefix = prefix_;
+    prefix.assign(N + kmax + 1, 0);
+    for (std::uint64_t j = 0; j < N + kmax; ++j) prefix[j + 1] = prefix[j] + MSequence::packed_bit(words, j);
+    for (int k = n; k <= kmax; ++k) {
+      int best = k;
+      for (std::uint64_t i = 0; i < N; ++i) best = std::min(best, prefix[i + k] - prefix[i]);
+      d_[k] = best;
+    }
+  } else {
+    for (int k = n; k <= kmax; ++k) d_[k] = 1;  // not computed: assume the least
+  }
+}
+
+int WindowMatcher::distance(int span, int erasures, int longest_run) const {
+  auto d = [&](int k) { return k < layout_.order ? 0 : d_[std::min<std::size_t>(static_cast<std::size_t>(k), d_.size() - 1)]; };
+  return std::max(d(span) - erasures, d(longest_run));
+}
+
+double WindowMatcher::bound(int d, int e) const {
+  if (d - e <= 0) return 1;
+  double c = 1;  // C(d, d - e) = C(d, e)
+  for (int k = 1; k <= e; ++k) c = c * (d - e + k) / k;
+  return std::min(1.0, static_cast<double>(seq_.period()) * c * std::pow(o_.assumed_glyph_error, d - e));
+}
+
+double WindowMatcher::exact_bound(const std::vector<int>& sym, int E) const {
+  if (prefix_.empty() || sym.size() + 1 > prefix_.size() - seq_.period()) return -1;  // not available: use bound()
+  // Erasure-free runs of the pattern.
+  std::vector<std::pair<int, int>> runs;
+  for (int p = 0, n = static_cast<int>(sym.size()); p < n;) {
+    if (sym[static_cast<std::size_t>(p)] < 0) {
+      ++p;
+      continue;
+    }
+    int q = p;
+    while (q < n && sym[static_cast<std::size_t>(q)] >= 0) ++q;
+    runs.emplace_back(p, q);
+    p = q;
+  }
+  const int k = static_cast<int>(std::count_if(sym.begin(), sym.end(), [](int b) { return b >= 0; }));
+  std::vector<std::uint64_t> A(static_cast<std::size_t>(k) + 1, 0);
+  const std::uint64_t N = seq_.period();
+  for (std::uint64_t i = 0; i < N; ++i) {
+    int w = 0;
+    for (const auto& [a, b] : runs) w += prefix_[i + static_cast<std::uint64_t>(b)] - prefix_[i + static_cast<std::uint64_t>(a)];
+    ++A[static_cast<std::size_t>(w)];
+  }
+  double B = 0;
+  for (int w = 1; w <= k; ++w) {
+    if (A[static_cast<std::size_t>(w)] == 0) continue;
+    if (w <= E) return 1;
+    double c = 1;  // C(w, E)
+    for (int j = 1; j <= E; ++j) c = c * (w - E + j) / j;
+    B += static_cast<double>(A[static_cast<std::size_t>(w)]) * c * std::pow(o_.assumed_glyph_error, w - E);
+  }
+  return std::min(1.0, B);
+}
+
+WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Chain& chain) const {
+  WindowMatch best;
+  const int n = layout_.order;
+  const int span = chain.offset.back() + 1;
+  // Symbols by offset: -1 erasure.
+  std::vector<int> sym(static_cast<std::size_t>(span), -1);
+  for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
+    const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
+    if (g.confidence >= o_.min_confidence) sym[static_cast<std::size_t>(chain.offset[k])] = g.bit;
+  }
+  int k_read = 0, longest = 0, run = 0, runs_n = 0;
+  for (int p = 0; p <= span; ++p) {
+    if (p < span && sym[static_cast<std::size_t>(p)] >= 0) {
+      ++k_read;
+      ++run;
+    } else {
+      longest = std::max(longest, run);
+      runs_n += run / n;
+      run = 0;
+    }
+  }
+  best.symbols = k_read;
+  if (longest < n) {
+    best.reason = "no " + std::to_string(n) + " consecutive glyphs read (longest run " + std::to_string(longest) + ")";
+    return best;
+  }
+  const int d = distance(span, span - k_read, longest);
+  // The bound over the actual read pattern where the period allows, else the
+  // distance-profile bound (looser).
+  auto B = [&](int e) {
+    const double x = exact_bound(sym, e);
+    return x >= 0 ? x : bound(d, e);
+  };
+  int E = -1;
+  double bE = 1;
+  for (int e = 0; e < runs_n; ++e) {
+    const double b = B(e);
+    if (b > o_.max_wrong_fix) break;
+    E = e;
+    bE = b;
+  }
+  // A foreign tape or a row of clutter reads as random bits: they agree with
+  // some position within e glyphs with probability N sum_{j<=e} C(k, j) 2^-k.
+  // Cap E so that this stays below max_foreign_match too.
+  if (E >= 0) {
+    // Only positions on a route can be accepted: N = the layout's glyphs.
+    double N = 0;
+    for (const auto& r : layout_.routes) N += static_cast<double>(r.count);
+    double tail = 0, c = 1;
+    int Er = -1;
+    for (int e = 0; e <= k_read; ++e) {
+      if (e > 0) c = c * (k_read - e + 1) / e;
+      tail += c;
+      if (N * tail * std::pow(0.5, k_read) > o_.max_foreign_match) break;
+      Er = e;
+    }
+    if (Er < E) E = Er;
+    if (E < 0) {
+      best.bound = B(0);
+      best.reason = "too few glyphs to tell this tape from a foreign one: " + std::to_string(k_read) + " read";
+      return best;
+    }
+    bE = B(E);
+  }
+  if (E < 0) {
+    best.bound = B(0);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.2g", best.bound);
+    best.reason = "too few glyphs for a trustworthy fix: " + std::to_string(k_read) + " read (distance " + std::to_string(d) +
+                  "), wrong-fix bound " + buf + " > " + [&] { char m[32]; std::snprintf(m, sizeof m, "%.0e", o_.max_wrong_fix); return std::string(m); }();
+    return best;
+  }
+  // Candidates from every erasure-free n-run, in both directions when the
+  // chain's direction is unknown.
+  struct Cand {
+    int route;
+    std::uint64_t first;
+    bool reversed;
+    int errors;
+  };
+  std::map<std::pair<std::uint64_t, bool>, Cand> cands;
+  bool any_window = false;
+  for (int dir = 0; dir < (chain.oriented ? 1 : 2); ++dir) {
+    const bool rev = dir == 1;
+    auto at = [&](int p) { return sym[static_cast<std::size_t>(rev ? span - 1 - p : p)]; };
+    for (int p = 0; p + n <= span; ++p) {
+      Window w = 0;
+      bool ok = true;
+      for (int j = 0; j < n && ok; ++j) {
+        const int b = at(p + j);
+        if (b < 0) ok = false;
+        w = (w << 1) | static_cast<Window>(b);
+      }
+      if (!ok || w == 0) continue;
+      any_window = true;
+      const std::uint64_t idx = indexer_->index_of(w);
+      if (idx < static_cast<std::uint64_t>(p)) continue;
+      const std::uint64_t first = idx - static_cast<std::uint64_t>(p);
+      if (cands.count({first, rev})) continue;
+      // The whole span must lie on one route.
+      int route = -1;
+      for (std::size_t r = 0; r < layout_.routes.size(); ++r)
+        if (layout_.routes[r].holds(first) && layout_.routes[r].holds(first + static_cast<std::uint64_t>(span) - 1)) route = static_cast<int>(r);
+      if (route < 0) {
+        cands[{first, rev}] = {-1, first, rev, 1 << 20};
+        continue;
+      }
+      const auto bits = seq_.generate_packed(first, static_cast<std::uint64_t>(span));
+      const auto& rl = layout_.routes[static_cast<std::size_t>(route)];
+      int errors = 0;
+      for (int q = 0; q < span; ++q) {
+        const int b = at(q);
+        if (b < 0) continue;
+        if (rl.is_omitted(first + static_cast<std::uint64_t>(q)) || b != MSequence::packed_bit(bits, static_cast<std::uint64_t>(q))) ++errors;
+      }
+      cands[{first, rev}] = {route, first, rev, errors};
+    }
+  }
+  const Cand* c1 = nullptr;
+  int within = 0;
+  for (const auto& [key, c] : cands) {
+    if (c.route < 0) continue;
+    if (c.errors <= E) ++within;
+    if (!c1 || c.errors < c1->errors) c1 = &c;
+  }
+  if (!c1) {
+    best.reason = any_window ? "the window exists nowhere in the layout (a tape of another layout or sequence?)" : "no complete window read";
+    return best;
+  }
+  best.errors = c1->errors;
+  best.bound = bE;
+  if (c1->errors > E) {
+    best.reason = "best position disagrees with " + std::to_string(c1->errors) + " of " + std::to_string(k_read) + " glyphs (at most " +
+                  std::to_string(E) + " allowed)";
+    return best;
+  }
+  if (within > 1) {
+    best.reason = "ambiguous: " + std::to_string(within) + " positions agree within " + std::to_string(E) + " glyphs";
+    return best;
+  }
+  best.accepted = true;
+  best.route = c1->route;
+  best.first_index = c1->first;
+  best.reversed = c1->reversed;
+  return best;
+}
+
+}  // namespace guidepath::decode

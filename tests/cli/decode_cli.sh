@@ -1,0 +1,46 @@
+# guidepath decode (issue 5, first part): JSON Lines, batches, bad input.
+. "$(dirname "$0")/lib.sh"
+SRC="$(cd "$(dirname "$0")/../.." && pwd)"
+"$GP" gen "$SRC/examples/loop.json" -o "$WORK/loop" -q > /dev/null
+"$GP" gen "$SRC/examples/loop.json" -o "$WORK/loop10" --order 10 -q > /dev/null
+cat > "$WORK/down.json" <<'JSON'
+{"format": "guidepath-camera/1", "width": 1280, "height": 720, "fx": 900, "fy": 900, "cx": 639.5, "cy": 359.5,
+ "dist": [0, 0, 0, 0, 0], "mount": {"height_mm": 400, "pitch_deg": 90, "roll_deg": 0}}
+JSON
+L="$WORK/loop/layout.json"
+"$GP" render --layout "$L" --camera "$WORK/down.json" --pose route=loop,s=1500.3,yaw=90 -o "$WORK/v.png" > /dev/null
+expect 0 '"route":"loop".*"status":"fix"' -- decode "$WORK/v.png" --layout "$L" -q
+expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" -q
+
+# A batch with broken files: each reported, the rest decoded.
+mkdir -p "$WORK/batch"
+cp "$WORK/v.png" "$WORK/batch/a.png"
+: > "$WORK/batch/b_empty.png"
+head -c 3000 "$WORK/v.png" > "$WORK/batch/c_truncated.png"
+echo "not an image" > "$WORK/batch/d_text.png"
+out=$("$GP" decode "$WORK/batch" --layout "$L" --debug "$WORK/dbg" 2>"$WORK/err")
+rc=$?
+if [ $rc != 0 ] || [ "$(printf '%s\n' "$out" | wc -l)" != 4 ] || ! printf '%s' "$out" | grep -q '"status":"fix"' \
+   || [ "$(printf '%s\n' "$out" | grep -c 'not a readable image')" != 3 ] || ! grep -q '4 frames, 1 fixes, 3 no_fix, 3 unreadable' "$WORK/err"; then
+  echo "FAIL: batch with broken files: rc=$rc $out $(cat "$WORK/err")"; FAILS=$((FAILS + 1))
+else PASSES=$((PASSES + 1)); fi
+[ -s "$WORK/dbg/$(echo "$WORK/batch/a.png" | tr '/ #' '___').debug.png" ] || { echo "FAIL: debug overlay missing"; FAILS=$((FAILS + 1)); }
+
+# A 20000 x 20000 image is refused with the limit.
+python3 - "$WORK/huge.png" <<'PY'
+import struct, sys, zlib
+w = h = 20000
+raw = zlib.compress(b"".join(b"\x00" + b"\x80" * w for _ in range(h)), 9)
+def chunk(t, d): return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xffffffff)
+open(sys.argv[1], "wb").write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0)) + chunk(b"IDAT", raw) + chunk(b"IEND", b""))
+PY
+expect 0 'exceeds the limit of 8192 px' -- decode "$WORK/huge.png" --layout "$L" -q
+# A tape of another sequence (order 10) read with the order-9 layout.
+"$GP" render --layout "$WORK/loop10/layout.json" --camera "$WORK/down.json" --pose route=loop,s=1000,yaw=90,height=500 -o "$WORK/v10.png" > /dev/null
+expect 0 '"status":"no_fix"' -- decode "$WORK/v10.png" --layout "$L" -q
+expect 0 '"status":"fix"' -- decode "$WORK/v10.png" --layout "$WORK/loop10/layout.json" -q
+expect 0 'no such file' -- decode "$WORK/none.png" --layout "$L" -q
+expect 2 'layout.json: no such file' -- decode "$WORK/v.png" --layout "$WORK/nope/layout.json"
+expect 2 'no images found' -- decode "$WORK/empty_dir_*" --layout "$L"
+expect 2 'threads: must be' -- decode "$WORK/v.png" --layout "$L" --threads 0
+finish

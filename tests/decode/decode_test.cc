@@ -1,0 +1,154 @@
+// The default decoder on rendered views: fixes where the acceptance rule
+// allows, sub-millimetre positions, and never a wrong fix.
+#include "decode/decoder.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <map>
+#include <random>
+
+#include "render/render_view.h"
+#include "render/track_pose.h"
+#include "render/truth.h"
+#include "tests/gen/test_util.h"
+
+namespace guidepath::decode {
+namespace {
+
+const gen::Layout& loop_layout() {
+  static const gen::Layout l = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/loop.json"), gen::GenOptions{});
+  return l;
+}
+
+// A downward camera 400 mm above the loop, its long image side along the tape.
+Camera down_camera() {
+  Camera c;
+  c.width = 1280;
+  c.height = 720;
+  c.fx = c.fy = 900;
+  c.cx = 639.5;
+  c.cy = 359.5;
+  return c;
+}
+
+struct Stats {
+  std::map<std::string, int> reasons;
+  int frames = 0, fixes = 0, wrong = 0;
+  double sum_s2 = 0, sum_l2 = 0;
+};
+
+void run_views(const render::RenderOptions& ro, int count, unsigned seed, Stats& st) {
+  const gen::Layout& layout = loop_layout();
+  const render::Scene scene(layout);
+  const Camera cam = down_camera();
+  const Decoder decoder(layout, std::nullopt);
+  std::mt19937 rng(seed);
+  const double L = layout.routes[0].geometry.length_mm();
+  std::uniform_real_distribution<double> us(0, L), ul(-4, 4), uy(80, 100);
+  for (int k = 0; k < count; ++k) {
+    const render::TrackPose t{"loop", us(rng), ul(rng), 400, uy(rng), 90, 0};
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, t, "test"), ro.floor);
+    render::RenderOptions o = ro;
+    o.degrade.seed = seed * 1000 + static_cast<unsigned>(k);
+    const cv::Mat img = render::render_view(scene, view, o);
+    const auto truth = render::view_truth(scene, view, "v");
+    const Fix fix = decoder.decode(img);
+    ++st.frames;
+    if (fix.status != "fix") {
+      ++st.reasons[fix.reason.substr(0, 40)];
+      continue;
+    }
+    ++st.fixes;
+    const double ds = fix.s_mm - truth["s_mm"].get<double>();
+    const double dl = fix.lateral_mm - truth["lateral_mm"].get<double>();
+    // Wrong: another route, a position off by more than half a pitch, or an
+    // index that is not the cell of the reported s.
+    const auto& r = layout.routes[0];
+    const auto cell = r.first_index + static_cast<std::uint64_t>(std::floor((fix.s_mm - r.offset_mm) / layout.tape.pitch_mm() + 0.5));
+    if (fix.route != truth["route"] || std::abs(std::fmod(std::abs(ds) + L / 2, L) - L / 2) > layout.tape.pitch_mm() / 2 || fix.index != cell) {
+      ++st.wrong;
+      ADD_FAILURE() << "wrong fix: index " << fix.index << " s " << fix.s_mm << " truth " << truth.dump();
+      continue;
+    }
+    st.sum_s2 += ds * ds;
+    st.sum_l2 += dl * dl;
+  }
+}
+
+TEST(Decode, CleanDownwardViewsFixAndAreAccurate) {
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  Stats st;
+  run_views(ro, 60, 1, st);
+  EXPECT_EQ(st.wrong, 0);
+  std::string why;
+  for (const auto& [r, c] : st.reasons) why += r + " x" + std::to_string(c) + "; ";
+  EXPECT_GE(st.fixes, 54) << "read rate " << st.fixes << "/" << st.frames << ": " << why;
+  ASSERT_GT(st.fixes, 0);
+  EXPECT_LT(std::sqrt(st.sum_s2 / st.fixes), 0.2);
+  EXPECT_LT(std::sqrt(st.sum_l2 / st.fixes), 0.2);
+}
+
+TEST(Decode, ModerateDegradationsNeverGiveAWrongFix) {
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  ro.clutter = true;
+  ro.degrade.blur_sigma_px = 1.0;
+  ro.degrade.noise_sigma = 5;
+  ro.degrade.gradient = 0.3;
+  ro.degrade.shadow_bands = 1;
+  ro.degrade.jpeg_quality = 70;
+  Stats st;
+  run_views(ro, 60, 2, st);
+  EXPECT_EQ(st.wrong, 0);
+  std::string why;
+  for (const auto& [r, c] : st.reasons) why += r + " x" + std::to_string(c) + "; ";
+  EXPECT_GE(st.fixes, 48) << "read rate " << st.fixes << "/" << st.frames << ": " << why;
+}
+
+TEST(Decode, NoFixWithReasons) {
+  const Decoder decoder(loop_layout(), std::nullopt);
+  EXPECT_EQ(decoder.decode(cv::Mat()).reason.substr(0, 14), "empty or tiny ");
+  const Fix big = decoder.decode(cv::Mat(9000, 20, CV_8UC1, cv::Scalar(128)));
+  EXPECT_NE(big.reason.find("exceeds the limit"), std::string::npos) << big.reason;
+  cv::Mat noise(720, 1280, CV_8UC1);
+  cv::randu(noise, 0, 255);
+  const Fix n = decoder.decode(noise);
+  EXPECT_EQ(n.status, "no_fix");
+  EXPECT_FALSE(n.reason.empty());
+  // A tape of another sequence: a layout of order 10 read with the loop's (order 9).
+  const gen::Layout other = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/loop.json"), [] {
+    gen::GenOptions o;
+    o.order = 10;
+    return o;
+  }());
+  const render::Scene scene(other);
+  // 500 mm up: 29 glyphs in view, enough for order 10 under the bound.
+  const render::ViewGeometry view(down_camera(), render::camera_pose_from_track(other, {}, render::TrackPose{"loop", 1000, 0, 500, 90, 90, 0}, "t"), {});
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  const Fix f = decoder.decode(render::render_view(scene, view, ro));
+  EXPECT_EQ(f.status, "no_fix") << f.to_json("x").dump();
+  // The same view read with its own layout fixes.
+  const Decoder own(other, std::nullopt);
+  EXPECT_EQ(own.decode(render::render_view(scene, view, ro)).status, "fix");
+}
+
+TEST(Decode, AcceptanceBoundIsComputedOverThePattern) {
+  const DecodeOptions o;
+  const Decoder decoder(loop_layout(), std::nullopt);
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  const render::Scene scene(loop_layout());
+  const render::ViewGeometry view(down_camera(), render::camera_pose_from_track(loop_layout(), {}, render::TrackPose{"loop", 1500, 0, 400, 90, 90, 0}, "t"), {});
+  const Fix f = decoder.decode(render::render_view(scene, view, ro));
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_LE(f.wrong_fix_bound, o.max_wrong_fix);
+  EXPECT_GT(f.wrong_fix_bound, 0);
+  EXPECT_GE(f.symbols, 20);
+}
+
+}  // namespace
+}  // namespace guidepath::decode
