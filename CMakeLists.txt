@@ -33,6 +33,7 @@ if(GUIDEPATH_SANITIZE)
 endif()
 
 include(GNUInstallDirs)
+include(cmake/GuidepathLibrary.cmake)
 
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)

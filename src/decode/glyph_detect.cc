@@ -71,13 +71,11 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   std::vector<GlyphRead> out;
   const int W = grey.cols, H = grey.rows;
   const int win = std::max(15, (std::min(W, H) / 10) | 1);
-  cv::Mat mean, bin;
-  cv::blur(grey, mean, cv::Size(win, win), cv::Point(-1, -1), cv::BORDER_REPLICATE);
-  cv::Mat grey16, mean16;
-  grey.convertTo(grey16, CV_16S);
-  mean.convertTo(mean16, CV_16S);
-  bin = (grey16 < (mean16 - o.threshold_offset));
-  cv::Mat labels, stats, centroids;
+  // Per-thread buffers, reused from frame to frame (fresh megabytes cost a
+  // page fault per 4 KiB).
+  thread_local cv::Mat bin, labels, stats, centroids;
+  // Dark where below the local mean by more than the offset.
+  cv::adaptiveThreshold(grey, bin, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, win, o.threshold_offset);
   const int n = cv::connectedComponentsWithStats(bin, labels, stats, centroids, 8, CV_32S);
   const int M = tmpl.modules;
   for (int c = 1; c < n; ++c) {
