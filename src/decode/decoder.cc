@@ -37,6 +37,11 @@ nlohmann::json Fix::to_json(const std::string& image) const {
     j["track_angle_deg"] = track_angle_deg;
     j["wrong_fix_bound"] = wrong_fix_bound;
     if (!other_routes.empty()) j["other_routes"] = other_routes;
+    if (camera)
+      j["camera"] = {{"s_mm", camera->s_mm},         {"lateral_mm", camera->lateral_mm}, {"x_mm", camera->x_mm},
+                     {"y_mm", camera->y_mm},         {"height_mm", camera->height_mm},   {"yaw_deg", camera->yaw_deg},
+                     {"pitch_deg", camera->pitch_deg}, {"roll_deg", camera->roll_deg},  {"focal_px", camera->focal_px},
+                     {"self_calibrated", camera->self_calibrated}};
   }
   j["window"] = window;
   j["symbols"] = symbols;
@@ -149,7 +154,7 @@ Fix Decoder::decode(const cv::Mat& image) const {
   const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(wm.route)];
   const double pitch = layout.tape.pitch_mm(), m = layout.tape.module_mm, half = impl_->tmpl->modules / 2.0;
   const int span = ch.offset.back() + 1;
-  std::vector<cv::Point2f> img_pts, floor_pts;
+  std::vector<cv::Point2f> img_pts, floor_pts, raw_pts;
   fix.window.assign(static_cast<std::size_t>(span), '-');
   for (std::size_t k = 0; k < ch.glyph.size(); ++k) {
     const GlyphRead& g = glyphs[static_cast<std::size_t>(ch.glyph[k])];
@@ -166,6 +171,7 @@ Fix Decoder::decode(const cv::Mat& image) const {
       const double u = (col - half) * m, v = (half - row) * m;
       floor_pts.emplace_back(static_cast<float>(pose.x_mm + u * ct - v * sn), static_cast<float>(pose.y_mm + u * sn + v * ct));
       cv::Point2d ip = g.corners[static_cast<std::size_t>(ci)];
+      raw_pts.emplace_back(ip);
       if (impl_->camera) {
         double xn, yn;
         impl_->camera->normalized_from_pixel(ip.x, ip.y, xn, yn);
@@ -197,6 +203,47 @@ Fix Decoder::decode(const cv::Mat& image) const {
   const cv::Vec3d a = Hinv * cv::Vec3d(fix.x_mm, fix.y_mm, 1);
   const cv::Vec3d b = Hinv * cv::Vec3d(fix.x_mm + std::cos(tpose.heading_rad), fix.y_mm + std::sin(tpose.heading_rad), 1);
   fix.track_angle_deg = std::atan2(-(b[1] / b[2] - a[1] / a[2]), b[0] / b[2] - a[0] / a[2]) * 180 / kPi;
+  // With a calibrated camera: its pose from all glyph corners (planar PnP,
+  // IPPE, then Levenberg-Marquardt over all of them), as SPEC §4's track
+  // frame at the nadir.
+  if (impl_->camera) {
+    const Camera& cam = *impl_->camera;
+    std::vector<cv::Point3f> obj;
+    for (const auto& p : floor_pts) obj.emplace_back(p.x - static_cast<float>(fix.x_mm), p.y - static_cast<float>(fix.y_mm), 0.f);
+    const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+    const cv::Mat D(1, 5, CV_64F, const_cast<double*>(cam.dist.data()));
+    cv::Vec3d rvec, tvec;
+    if (cv::solvePnP(obj, raw_pts, K, D, rvec, tvec, false, cv::SOLVEPNP_IPPE)) {
+      cv::solvePnPRefineLM(obj, raw_pts, K, D, rvec, tvec);
+      cv::Matx33d R;
+      cv::Rodrigues(rvec, R);
+      const cv::Vec3d C = -(R.t() * tvec);
+      const cv::Vec3d xc(R(0, 0), R(0, 1), R(0, 2)), zc(R(2, 0), R(2, 1), R(2, 2));
+      // The plant z axis points up; our floor frame for PnP is x, y on the floor, z = x cross y (up).
+      const double pitch_rad = std::asin(std::clamp(-zc[2], -1.0, 1.0));
+      cv::Vec3d right;
+      const cv::Vec3d up(0, 0, 1);
+      if (std::cos(pitch_rad) > 1e-6) right = cv::normalize(zc.cross(up));
+      else right = cv::normalize(cv::Vec3d(xc[0], xc[1], 0));
+      const double heading = std::atan2(right[0], -right[1]);
+      const cv::Vec3d y0 = zc.cross(right);
+      const double roll = std::atan2(xc.dot(y0), xc.dot(right));
+      Fix::CameraPoseOut cp;
+      cp.x_mm = fix.x_mm + C[0];
+      cp.y_mm = fix.y_mm + C[1];
+      cp.height_mm = C[2];
+      const gen::TrackPoint nad = route.geometry.project(cp.x_mm, cp.y_mm);
+      cp.s_mm = nad.s_mm;
+      cp.lateral_mm = nad.lateral_mm;
+      double yaw = heading * 180 / kPi - route.geometry.pose_at(nad.s_mm).heading_rad * 180 / kPi;
+      yaw = std::fmod(yaw + 540.0, 360.0) - 180.0;
+      cp.yaw_deg = yaw;
+      cp.pitch_deg = pitch_rad * 180 / kPi;
+      cp.roll_deg = roll * 180 / kPi;
+      cp.focal_px = cam.fx;
+      if (cp.height_mm > 0) fix.camera = cp;
+    }
+  }
   fix.status = "fix";
   fix.route = route.id;
   fix.symbols = wm.symbols;

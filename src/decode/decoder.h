@@ -47,6 +47,12 @@ struct Fix {
   int symbols = 0, corrected = 0;
   double wrong_fix_bound = 1;      // bound on P(wrong) under the acceptance rule
   double time_ms = 0;
+  struct CameraPoseOut {
+    double s_mm = 0, lateral_mm = 0, x_mm = 0, y_mm = 0, height_mm = 0;
+    double yaw_deg = 0, pitch_deg = 0, roll_deg = 0, focal_px = 0;
+    bool self_calibrated = false;
+  };
+  std::optional<CameraPoseOut> camera;  // with a calibrated camera (--camera)
   std::vector<GlyphRead> glyphs;   // everything classified (for --debug)
   std::vector<std::string> other_routes;  // other tapes seen in the view
   nlohmann::json to_json(const std::string& image) const;

@@ -152,3 +152,45 @@ TEST(Decode, AcceptanceBoundIsComputedOverThePattern) {
 
 }  // namespace
 }  // namespace guidepath::decode
+
+namespace guidepath::decode {
+namespace {
+
+// With a calibrated, distorted, tilted camera: the camera's pose relative to
+// the track from all glyph corners (planar PnP).
+TEST(Decode, CalibratedCameraPose) {
+  const gen::Layout& layout = loop_layout();
+  const render::Scene scene(layout);
+  Camera cam = down_camera();
+  cam.fy = 905;
+  cam.cx = 645.5;
+  cam.cy = 355.5;
+  cam.dist = {-0.08, 0.01, 0.0005, -0.0003, 0};
+  const Decoder decoder(layout, cam);
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  int fixes = 0;
+  for (const auto& t : {render::TrackPose{"loop", 1500.3, -120, 450, 88, 72, 2}, render::TrackPose{"loop", 2200.7, -150, 500, 93, 72, -1.5},
+                        render::TrackPose{"loop", 700.2, -100, 420, 90, 75, 0.5}}) {
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, t, "t"), {});
+    const Fix f = decoder.decode(render::render_view(scene, view, ro));
+    const auto truth = render::view_truth(scene, view, "v");
+    if (f.status != "fix") continue;
+    ++fixes;
+    ASSERT_TRUE(f.camera.has_value());
+    EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 0.5);
+    EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 0.5);
+    EXPECT_NEAR(f.camera->s_mm, t.s_mm, 1.0);
+    // One straight tape is a narrow strip of points: lateral offset and pitch
+    // trade off against each other (measured up to 9 mm and 1.1 degrees).
+    EXPECT_NEAR(f.camera->lateral_mm, t.lateral_mm, 15.0);
+    EXPECT_NEAR(f.camera->height_mm, t.height_mm, 5.0);
+    EXPECT_NEAR(f.camera->yaw_deg, t.yaw_deg, 0.3);
+    EXPECT_NEAR(f.camera->pitch_deg, t.pitch_deg, 2.0);
+    EXPECT_NEAR(f.camera->roll_deg, t.roll_deg, 0.3);
+  }
+  EXPECT_GE(fixes, 2);
+}
+
+}  // namespace
+}  // namespace guidepath::decode
