@@ -4,7 +4,7 @@
 # measured. Usage: bash bench/run.sh   (builds ./build with GUIDEPATH_BUILD_BENCH=ON)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/build.sh -DGUIDEPATH_BUILD_BENCH=ON >/dev/null
+bash scripts/build.sh -DGUIDEPATH_BUILD_BENCH=ON -DGUIDEPATH_BUILD_TESTS=ON >/dev/null
 OUT=bench/RESULTS.md
 TMP=$(mktemp -d)
 ./build/bench/bench_sequence --benchmark_min_time=0.3 --benchmark_counters_tabular=true \
@@ -13,6 +13,7 @@ TMP=$(mktemp -d)
   --benchmark_out="$TMP/gen.json" --benchmark_out_format=json > "$TMP/gen.txt" 2>&1
 ./build/bench/bench_render --benchmark_counters_tabular=true \
   --benchmark_out="$TMP/render.json" --benchmark_out_format=json > "$TMP/render.txt" 2>&1
+./build/bench/decode_suite 300 > "$TMP/decode.txt" 2>&1 || true
 {
   echo "# Benchmark results"
   echo
@@ -48,6 +49,12 @@ TMP=$(mktemp -d)
   echo '```'
   grep -v '^\*\*\*' "$TMP/render.txt"
   echo '```'
+  echo
+  echo "## decode black-box suites (\`./build/bench/decode_suite 300\`)"
+  echo
+  echo "Suites and conditions: \`tests/blackbox/conditions.json\` (random poses along the layout's first route; default pipeline, one thread, no camera file). 'Correct' = a fix within half a pitch of the truth on the nearest tape; 'on another tape' = right floor position reported on a crossing or branching tape."
+  echo
+  cat "$TMP/decode.txt"
 } > "$OUT.tmp"
 mv "$OUT.tmp" "$OUT"
 rm -rf "$TMP"

@@ -47,3 +47,13 @@ guidepath_test(decode_test
   LABELS unit)
 target_compile_definitions(decode_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(decode_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+# Black-box suites over rendered scenes (conditions in tests/blackbox/conditions.json).
+add_library(guidepath_blackbox STATIC blackbox/suite.cc)
+target_include_directories(guidepath_blackbox PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(guidepath_blackbox PUBLIC guidepath_decode guidepath_render)
+guidepath_test(blackbox_test
+  SOURCES blackbox/blackbox_test.cc
+  LIBS guidepath_blackbox
+  LABELS blackbox)
+target_compile_definitions(blackbox_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -118,7 +118,9 @@ Fix Decoder::decode(const cv::Mat& image) const {
     fix.reason = "no glyphs found";
     return done();
   }
-  // Match every chain; the fix is the accepted chain nearest the principal point.
+  // Match every chain; the fix is on the tape nearest the principal point:
+  // for each accepted chain, the principal point's floor position through a
+  // homography of that chain's glyph centres, and its distance to the route.
   const double cx = impl_->camera ? impl_->camera->cx : (grey.cols - 1) / 2.0;
   const double cy = impl_->camera ? impl_->camera->cy : (grey.rows - 1) / 2.0;
   int best_chain = -1;
@@ -132,8 +134,28 @@ Fix Decoder::decode(const cv::Mat& image) const {
       if (first_reason.empty()) first_reason = matches[c].reason;
       continue;
     }
-    double dist = 1e300;
-    for (int g : chains[c].glyph) dist = std::min(dist, cv::norm(glyphs[static_cast<std::size_t>(g)].centre - cv::Point2d(cx, cy)));
+    const gen::RouteLayout& r = layout.routes[static_cast<std::size_t>(matches[c].route)];
+    const int span_c = chains[c].offset.back() + 1;
+    std::vector<cv::Point2f> im, fl;
+    for (std::size_t k = 0; k < chains[c].glyph.size(); ++k) {
+      const GlyphRead& g = glyphs[static_cast<std::size_t>(chains[c].glyph[k])];
+      const int p = matches[c].reversed ? span_c - 1 - chains[c].offset[k] : chains[c].offset[k];
+      const gen::Pose2 pose = r.geometry.pose_at(r.s_of(matches[c].first_index + static_cast<std::uint64_t>(p), layout.tape.pitch_mm()));
+      for (const auto& corner : g.corners) im.emplace_back(corner);
+      const double h = layout.tape.glyph_mm() / 2, ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
+      const double du[4] = {-h, h, h, -h}, dv[4] = {h, h, -h, -h};
+      const int rot = matches[c].reversed ? 2 : 0;
+      for (int q = 0; q < 4; ++q) {
+        const int qq = (q + rot) % 4;
+        fl.emplace_back(static_cast<float>(pose.x_mm + du[qq] * ct - dv[qq] * sn), static_cast<float>(pose.y_mm + du[qq] * sn + dv[qq] * ct));
+      }
+    }
+    double dist = 1e299;
+    const cv::Mat Hc = im.size() >= 4 ? cv::findHomography(im, fl, 0) : cv::Mat();
+    if (!Hc.empty()) {
+      const cv::Vec3d q = cv::Matx33d(Hc) * cv::Vec3d(cx, cy, 1);
+      dist = r.geometry.project(q[0] / q[2], q[1] / q[2]).distance_mm;
+    }
     if (dist < best_dist) {
       best_dist = dist;
       best_chain = static_cast<int>(c);

@@ -1,0 +1,120 @@
+#include "tests/blackbox/suite.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "common/atomic_file.h"
+#include "common/json_file.h"
+#include "decode/decoder.h"
+#include "render/track_pose.h"
+#include "render/truth.h"
+
+namespace guidepath::blackbox {
+
+namespace {
+
+render::RenderOptions condition(const nlohmann::json& c) {
+  render::RenderOptions o;
+  o.supersample = 2;
+  o.clutter = c.value("clutter", false);
+  auto& d = o.degrade;
+  d.blur_sigma_px = c.value("blur", 0.0);
+  d.noise_sigma = c.value("noise", 0.0);
+  d.gradient = c.value("gradient", 0.0);
+  d.shadow_bands = c.value("shadows", 0);
+  d.specular = c.value("specular", 0.0);
+  d.jpeg_quality = c.value("jpeg", 0);
+  d.dirt = c.value("dirt", 0.0);
+  d.damage = c.value("damage", 0.0);
+  d.wear = c.value("wear", 0.0);
+  d.occlusion = c.value("occlusion", 0.0);
+  return o;
+}
+
+}  // namespace
+
+std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed) {
+  const std::string file = root + "/tests/blackbox/conditions.json";
+  const nlohmann::json j = read_json_file(file);
+  expect_format(j, "guidepath-blackbox/1", file);
+  std::map<std::string, Camera> cameras;
+  for (auto it = j["cameras"].begin(); it != j["cameras"].end(); ++it) {
+    if (it->is_string()) cameras[it.key()] = read_camera(root + "/" + it->get<std::string>());
+    else {
+      const std::string tmp = (std::filesystem::temp_directory_path() / ("bb_camera_" + it.key() + ".json")).string();
+      write_file_atomic(tmp, it->dump());
+      cameras[it.key()] = read_camera(tmp);
+    }
+  }
+  std::map<std::string, std::unique_ptr<gen::Layout>> layouts;
+  for (auto it = j["layouts"].begin(); it != j["layouts"].end(); ++it) {
+    gen::GenOptions o;
+    o.module_mm = it->value("module_mm", 3.0);
+    layouts[it.key()] = std::make_unique<gen::Layout>(gen::build_layout(gen::read_path_file(root + "/" + (*it)["paths"].get<std::string>()), o));
+  }
+  std::vector<SuiteResult> out;
+  for (const auto& s : j["suites"]) {
+    SuiteResult r;
+    r.name = s["name"];
+    r.min_read_rate = s.value("min_read_rate", 0.0);
+    const Camera& cam = cameras.at(s["camera"]);
+    const gen::Layout& layout = *layouts.at(s["layout"]);
+    const render::Scene scene(layout);
+    render::RenderOptions ro = condition(j["conditions"].at(s["condition"].get<std::string>()));
+    const decode::Decoder decoder(layout, std::nullopt);
+    std::mt19937 rng(seed ^ std::hash<std::string>{}(r.name));
+    const auto& route = layout.routes.front();
+    const double L = route.geometry.length_mm();
+    std::uniform_real_distribution<double> us(0.05 * L, 0.95 * L), uy(s["yaw"][0].get<double>(), s["yaw"][1].get<double>()),
+        ul(s["lateral"][0].get<double>(), s["lateral"][1].get<double>());
+    const int n = frames > 0 ? frames : s.value("ci_frames", 20);
+    std::vector<double> times;
+    double s2 = 0, l2 = 0;
+    for (int k = 0; k < n; ++k) {
+      const render::TrackPose t{route.id, us(rng), ul(rng), cam.mount->height_mm, uy(rng), cam.mount->pitch_deg, 0};
+      const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, t, r.name), ro.floor);
+      render::RenderOptions o = ro;
+      o.degrade.seed = rng();
+      const cv::Mat img = render::render_view(scene, view, o);
+      const auto truth = render::view_truth(scene, view, "v");
+      const decode::Fix f = decoder.decode(img);
+      ++r.frames;
+      times.push_back(f.time_ms);
+      if (f.status != "fix") {
+        ++r.reasons[f.reason.substr(0, 48)];
+        continue;
+      }
+      ++r.fixes;
+      const double ds = f.s_mm - truth.value("s_mm", 1e9), dl = f.lateral_mm - truth.value("lateral_mm", 1e9);
+      // Wrong: a floor position more than half a pitch from the truth's. A
+      // right position given on another tape than the nearest (at branches,
+      // where the nearest tape's glyphs are left out) is counted apart.
+      const double dxy = std::hypot(f.x_mm - truth.value("x_mm", 1e9), f.y_mm - truth.value("y_mm", 1e9));
+      if (dxy <= layout.tape.pitch_mm() / 2 && f.route != truth.value("route", std::string())) {
+        ++r.other_tape;
+        continue;
+      }
+      if (truth.value("status", "") != "fix" || dxy > layout.tape.pitch_mm() / 2 || std::abs(ds) > layout.tape.pitch_mm() / 2) {
+        ++r.wrong;
+        ++r.reasons["WRONG " + f.route + " s=" + std::to_string(f.s_mm) + " lat=" + std::to_string(f.lateral_mm) + " truth " +
+                    truth.value("route", std::string("?")) + " s=" + std::to_string(truth.value("s_mm", 0.0)) + " x=" + std::to_string(f.x_mm) +
+                    " tx=" + std::to_string(truth.value("x_mm", 0.0)) + " y=" + std::to_string(f.y_mm) + " ty=" + std::to_string(truth.value("y_mm", 0.0))];
+        continue;
+      }
+      s2 += ds * ds;
+      l2 += dl * dl;
+    }
+    const int ok = r.fixes - r.wrong - r.other_tape;
+    if (ok > 0) {
+      r.rms_s_mm = std::sqrt(s2 / ok);
+      r.rms_lateral_mm = std::sqrt(l2 / ok);
+    }
+    std::sort(times.begin(), times.end());
+    if (!times.empty()) r.median_ms = times[times.size() / 2];
+    out.push_back(r);
+  }
+  return out;
+}
+
+}  // namespace guidepath::blackbox

@@ -1,0 +1,31 @@
+#pragma once
+// The black-box suite runner, shared by the CI test (few frames per suite)
+// and bench/decode_suite (many): conditions are data (conditions.json).
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "common/camera.h"
+#include "gen/layout.h"
+#include "render/render_view.h"
+
+namespace guidepath::blackbox {
+
+struct SuiteResult {
+  std::string name;
+  int frames = 0, fixes = 0, wrong = 0;
+  int other_tape = 0;  // right floor position, reported on another tape than the nearest
+  double rms_s_mm = 0, rms_lateral_mm = 0;
+  double median_ms = 0;
+  double min_read_rate = 0;
+  std::map<std::string, int> reasons;  // no_fix reasons (first 48 characters)
+  double read_rate() const { return frames ? static_cast<double>(fixes) / frames : 0; }
+};
+
+// Runs every suite of conditions.json (below `root`, the source tree) with
+// `frames` frames each (0: the suite's ci_frames).
+std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed);
+
+}  // namespace guidepath::blackbox
