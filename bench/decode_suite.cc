@@ -27,5 +27,8 @@ int main(int argc, char** argv) {
     wrong += r.wrong;
   }
   std::printf("\n%d frames, %d wrong fixes.\n", total, wrong);
+  for (const auto& r : results)
+    for (const auto& [reason, c] : r.reasons)
+      if (reason.rfind("WRONG", 0) == 0) std::printf("\n%s: %s\n", r.name.c_str(), reason.c_str());
   return wrong == 0 ? 0 : 1;
 }

@@ -23,6 +23,7 @@ void DecodeOptions::check() const {
   if (!(assumed_glyph_error > 0 && assumed_glyph_error < 0.5)) throw_input_error("assumed_glyph_error", "must be in (0, 0.5)");
   if (!(max_wrong_fix > 0 && max_wrong_fix < 1)) throw_input_error("max_wrong_fix", "must be in (0, 1)");
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
+  if (!(max_lateral_bands > 0)) throw_input_error("max_lateral_bands", "must be positive");
 }
 
 nlohmann::json Fix::to_json(const std::string& image) const {
@@ -218,6 +219,17 @@ Fix Decoder::decode(const cv::Mat& image) const {
   const gen::TrackPoint tp = route.geometry.project(fix.x_mm, fix.y_mm);
   fix.s_mm = tp.s_mm;
   fix.lateral_mm = tp.lateral_mm;
+  // One tape is a narrow strip of points: far off it, the homography
+  // extrapolates its corner errors many times over (measured: 79 mm at
+  // 409 mm lateral). Such a position is not a fix.
+  const double max_lateral = o.max_lateral_bands * layout.tape.band_mm();
+  if (std::abs(tp.lateral_mm) > max_lateral) {
+    fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(tp.lateral_mm)))) +
+                 " mm off the tape read (more than " + std::to_string(static_cast<int>(std::lround(max_lateral))) +
+                 " mm: the position would be extrapolated)";
+    fix.symbols = wm.symbols;
+    return done();
+  }
   const double kcell = std::floor((tp.s_mm - route.offset_mm) / pitch + 0.5);
   fix.index = route.first_index + static_cast<std::uint64_t>(std::clamp(kcell, 0.0, static_cast<double>(route.count - 1)));
   const gen::Pose2 tpose = route.geometry.pose_at(tp.s_mm);

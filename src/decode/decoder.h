@@ -23,6 +23,7 @@ struct DecodeOptions {
   double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
   int max_image_side = 8192;          // larger images are refused
+  double max_lateral_bands = 2;       // principal point at most this many code-band widths off the tape read
   bool both_polarities = true;
   bool debug = false;                 // keep per-stage images in the result
   void check() const;

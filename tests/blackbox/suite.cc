@@ -97,9 +97,9 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
       }
       if (truth.value("status", "") != "fix" || dxy > layout.tape.pitch_mm() / 2 || std::abs(ds) > layout.tape.pitch_mm() / 2) {
         ++r.wrong;
-        ++r.reasons["WRONG " + f.route + " s=" + std::to_string(f.s_mm) + " lat=" + std::to_string(f.lateral_mm) + " truth " +
+        r.reasons["WRONG " + truth.value("status", std::string()) + " " + truth.value("reason", std::string()) + " " + f.route + " s=" + std::to_string(f.s_mm) + " lat=" + std::to_string(f.lateral_mm) + " truth " +
                     truth.value("route", std::string("?")) + " s=" + std::to_string(truth.value("s_mm", 0.0)) + " x=" + std::to_string(f.x_mm) +
-                    " tx=" + std::to_string(truth.value("x_mm", 0.0)) + " y=" + std::to_string(f.y_mm) + " ty=" + std::to_string(truth.value("y_mm", 0.0))];
+                    " tx=" + std::to_string(truth.value("x_mm", 0.0)) + " y=" + std::to_string(f.y_mm) + " ty=" + std::to_string(truth.value("y_mm", 0.0)) + " window=" + f.window + " k=" + std::to_string(f.symbols) + " errors=" + std::to_string(f.corrected)] += 1;
         continue;
       }
       s2 += ds * ds;

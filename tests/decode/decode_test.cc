@@ -194,3 +194,28 @@ TEST(Decode, CalibratedCameraPose) {
 
 }  // namespace
 }  // namespace guidepath::decode
+
+namespace guidepath::decode {
+namespace {
+
+// Far off the tape, one strip of glyph corners would extrapolate the
+// position: no_fix with the reason (the bench measured a 79 mm error at
+// 409 mm lateral before this rule).
+TEST(Decode, PrincipalPointFarOffTheTapeIsNoFix) {
+  const gen::Layout& layout = loop_layout();
+  const render::Scene scene(layout);
+  const Decoder decoder(layout, std::nullopt);
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  // Straight down, yaw 90 (tape along the long side): 20 mm to the side is a
+  // fix; 110 mm to the side the tape is still read near the image edge.
+  const render::ViewGeometry near(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500.3, 20, 400, 90, 90, 0}, "t"), {});
+  EXPECT_EQ(decoder.decode(render::render_view(scene, near, ro)).status, "fix");
+  const render::ViewGeometry far(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500.3, 110, 400, 90, 90, 0}, "t"), {});
+  const Fix f = decoder.decode(render::render_view(scene, far, ro));
+  EXPECT_EQ(f.status, "no_fix");
+  EXPECT_NE(f.reason.find("off the tape read"), std::string::npos) << f.reason;
+}
+
+}  // namespace
+}  // namespace guidepath::decode
