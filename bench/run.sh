@@ -14,6 +14,8 @@ TMP=$(mktemp -d)
 ./build/bench/bench_render --benchmark_counters_tabular=true \
   --benchmark_out="$TMP/render.json" --benchmark_out_format=json > "$TMP/render.txt" 2>&1
 ./build/bench/decode_suite 300 > "$TMP/decode.txt" 2>&1 || true
+./build/bench/bench_decode --benchmark_counters_tabular=true \
+  --benchmark_out="$TMP/decode_speed.json" --benchmark_out_format=json > "$TMP/decode_speed.txt" 2>&1
 {
   echo "# Benchmark results"
   echo
@@ -24,7 +26,7 @@ TMP=$(mktemp -d)
   echo
   echo "## Targets"
   echo
-  python3 bench/targets.py "$TMP/seq.json" "$TMP/gen.json" "$TMP/render.json"
+  python3 bench/targets.py "$TMP/seq.json" "$TMP/gen.json" "$TMP/render.json" "$TMP/decode_speed.json"
   echo
   echo "## Sequence engine (\`./build/bench/bench_sequence --benchmark_min_time=0.3 --benchmark_counters_tabular=true\`)"
   echo
@@ -55,6 +57,14 @@ TMP=$(mktemp -d)
   echo "Suites and conditions: \`tests/blackbox/conditions.json\` (random poses along the layout's first route; default pipeline, one thread, no camera file). 'Correct' = a fix within half a pitch of the truth on the nearest tape; 'on another tape' = right floor position reported on a crossing or branching tape."
   echo
   cat "$TMP/decode.txt"
+  echo
+  echo "## decode speed (\`./build/bench/bench_decode --benchmark_counters_tabular=true\`)"
+  echo
+  echo "One rendered view (downward camera 400 mm over the loop, the same field of view at each size) decoded repeatedly, one thread, default pipeline."
+  echo
+  echo '```'
+  grep -v '^\*\*\*' "$TMP/decode_speed.txt"
+  echo '```'
 } > "$OUT.tmp"
 mv "$OUT.tmp" "$OUT"
 rm -rf "$TMP"

@@ -1,0 +1,40 @@
+// Decoder speed (issue 5): one rendered view decoded repeatedly, at 640x480,
+// 1280x720 and 1920x1080 (a downward camera 400 mm over the loop, the same
+// field of view at each size), one thread.
+//   ./build/bench/bench_decode
+#include <benchmark/benchmark.h>
+
+#include "common/json_file.h"
+#include "decode/decoder.h"
+#include "gen/layout.h"
+#include "render/render_view.h"
+#include "render/track_pose.h"
+
+namespace {
+
+using namespace guidepath;
+
+void BM_Decode(benchmark::State& state) {
+  static const gen::Layout layout = gen::build_layout(gen::read_path_file(GUIDEPATH_SOURCE_DIR "/examples/loop.json"), gen::GenOptions{});
+  const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
+  Camera cam;
+  cam.width = w;
+  cam.height = h;
+  cam.fx = cam.fy = 900.0 * w / 1280;
+  cam.cx = (w - 1) / 2.0;
+  cam.cy = (h - 1) / 2.0;
+  const render::Scene scene(layout);
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500.3, 2, 400, 90, 90, 0}, "b"), {});
+  const cv::Mat img = render::render_view(scene, view, ro).clone();
+  const decode::Decoder decoder(layout, std::nullopt);
+  int fixes = 0;
+  for (auto _ : state) fixes += decoder.decode(img).status == "fix";
+  state.counters["fix_rate"] = static_cast<double>(fixes) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_Decode)->Args({640, 480})->Args({1280, 720})->Args({1920, 1080})->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
