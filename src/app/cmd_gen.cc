@@ -7,6 +7,7 @@
 #include "gen/gen_outputs.h"
 #include "gen/layout.h"
 #include "gen/path_file.h"
+#include "common/window_profile.h"
 
 namespace guidepath::app {
 
@@ -37,7 +38,19 @@ int run_gen(const GenFlags& f) {
     }
     if (o.order < 3 || o.order > 32) throw_input_error("--order", "order " + f.order + " is out of range for tapes; use 3..32 or auto");
   }
-  if (!f.poly.empty()) o.polynomial = gf2::parse_poly(f.poly, "--poly");
+  if (f.poly.rfind("best:", 0) == 0) {
+    // The polynomial with the best window distance profile for K glyphs in view.
+    if (o.order == 0) throw_input_error("--poly", "best:K needs --order N (3..16)");
+    int k = 0;
+    try {
+      k = std::stoi(f.poly.substr(5));
+    } catch (const std::exception&) {
+      throw_input_error("--poly", "'" + f.poly + "' is not best:K with K the glyphs a camera sees");
+    }
+    o.polynomial = best_profile_polynomial(o.order, k);
+  } else if (!f.poly.empty()) {
+    o.polynomial = gf2::parse_poly(f.poly, "--poly");
+  }
   o.module_mm = f.module_mm;
   o.milestone_every = f.milestone_every;
   o.polarity = f.polarity;
@@ -78,7 +91,7 @@ Command add_gen_command(CLI::App& parent) {
   sub->add_option("PATHFILE", f->paths, "Path file (format guidepath-paths/1, SPEC §3)")->required();
   sub->add_option("-o,--out", f->out, "Output folder (created; files appear only when all are done)")->required();
   sub->add_option("--order", f->order, "Sequence order 3..32, or auto: the smallest that holds every route with 25% to spare (default auto)");
-  sub->add_option("--poly", f->poly, "Primitive polynomial (default: SPEC §1 default for the order)");
+  sub->add_option("--poly", f->poly, "Primitive polynomial, or best:K for the best window distance profile with K glyphs in view (default: SPEC §1 default for the order)");
   sub->add_option("--module-mm", f->module_mm, "Module size in mm (default 3: pitch 24, glyph 15, band 27)");
   sub->add_option("--page", f->page, "a4, a3, letter or roll:WxL (width x length in mm); pages are used landscape (default a4)");
   sub->add_option("--milestone-every", f->milestone_every, "Milestone period t for milestones.* (default 64)");

@@ -14,6 +14,7 @@
 #include "common/primitive.h"
 #include "common/window_index.h"
 #include "common/window_text.h"
+#include "common/window_profile.h"
 
 namespace guidepath::app {
 
@@ -33,6 +34,8 @@ struct SequenceFlags {
   std::string method = "dlog";
   std::uint64_t milestone_every = 64;
   std::optional<std::string> check;
+  std::vector<int> profile;
+  int best_for = 0;
   bool json = false;
 };
 
@@ -118,8 +121,31 @@ nlohmann::json describe(const MSequence& seq) {
           {"period", seq.period()}};
 }
 
+int run_best_for(const SequenceFlags& f) {
+  if (f.order == 0) throw_input_error("--best-for", "needs --order N");
+  check_order(f.order, "--order");
+  const gf2::Poly p = best_profile_polynomial(f.order, f.best_for);
+  const gf2::Poly d = default_polynomial(f.order);
+  const std::vector<int> ks = {f.best_for, f.best_for + 2, f.best_for + 4, f.best_for + 6};
+  const auto dp = window_distances(MSequence(p), ks), dd = window_distances(MSequence(d), ks);
+  if (f.json) {
+    std::cout << nlohmann::json{{"order", f.order}, {"k", ks}, {"best", gf2::to_hex(p)}, {"best_d", dp}, {"default", gf2::to_hex(d)}, {"default_d", dd}}.dump() << "\n";
+    return 0;
+  }
+  std::cout << gf2::to_hex(p) << "  " << gf2::to_algebraic(p) << "\n";
+  std::cout << "k        ";
+  for (int k : ks) std::cout << " " << k;
+  std::cout << "\nd(k)     ";
+  for (int v : dp) std::cout << " " << v;
+  std::cout << "   (default " << gf2::to_hex(d) << ":";
+  for (int v : dd) std::cout << " " << v;
+  std::cout << ")\n";
+  return 0;
+}
+
 int run_sequence(const SequenceFlags& f) {
   if (f.check) return run_check(f);
+  if (f.best_for) return run_best_for(f);
   if (f.list || f.count) return run_enumerate(f);
   const gf2::Poly p = resolve_poly(f);
   const MSequence seq(p, f.poly.empty() ? "--order" : "--poly");
@@ -159,6 +185,21 @@ int run_sequence(const SequenceFlags& f) {
       std::cout << j.dump() << "\n";
     } else {
       std::cout << i << "\n";
+    }
+    return 0;
+  }
+  if (!f.profile.empty()) {
+    if (n > kMaxProfileOrder) throw_input_error("--profile", "profiles scan one period: orders up to " + std::to_string(kMaxProfileOrder));
+    for (int k : f.profile)
+      if (k < n || k > 4096) throw_input_error("--profile", "k = " + std::to_string(k) + " must be between the order and 4096");
+    const auto d = window_distances(seq, f.profile);
+    if (f.json) {
+      nlohmann::json j = describe(seq);
+      j["k"] = f.profile;
+      j["d"] = d;
+      std::cout << j.dump() << "\n";
+    } else {
+      for (std::size_t i = 0; i < d.size(); ++i) std::cout << "d(" << f.profile[i] << ") = " << d[i] << "\n";
     }
     return 0;
   }
@@ -220,6 +261,8 @@ Command add_sequence_command(CLI::App& parent) {
   sub->add_option("--method", flags->method, "With --index-of: table, milestone, serial or dlog (default dlog)");
   sub->add_option("--milestone-every", flags->milestone_every, "With --method milestone: milestone period t (default 64)");
   sub->add_option("--check", flags->check, "Say whether POLY is primitive, and if not why: a factor, or the order of x (exit 1 if not)")->type_name("POLY");
+  sub->add_option("--profile", flags->profile, "Window distance d(k) for these k: the least Hamming distance between two positions' k-glyph windows")->delimiter(',')->type_name("K,K,...");
+  sub->add_option("--best-for", flags->best_for, "With --order (<= 16): the primitive polynomial with the best d(k), d(k+2), ... for k glyphs in view")->type_name("K");
   sub->add_flag("--json", flags->json, "Machine-readable output (JSON; JSON Lines for --list)");
   sub->footer(
       "Examples:\n"
@@ -231,7 +274,9 @@ Command add_sequence_command(CLI::App& parent) {
       "  guidepath sequence --order 12 --index-of 000000000001   -> 0\n"
       "  guidepath sequence --order 8 --index-of HHHHHHHE --method milestone --milestone-every 16\n"
       "  guidepath sequence --check 0x12                    x^4+x is reducible: ...\n"
-      "  guidepath sequence --poly [16,5,3,2,0] --json");
+      "  guidepath sequence --poly [16,5,3,2,0] --json\n"
+      "  guidepath sequence --order 12 --profile 12,16,20,24       d(k): 1 1 3 4\n"
+      "  guidepath sequence --order 12 --best-for 16                a polynomial with d(16) = 2");
   return {sub, [flags] { return run_sequence(*flags); }};
 }
 

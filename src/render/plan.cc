@@ -7,6 +7,7 @@
 
 #include "common/error.h"
 #include "common/msequence.h"
+#include "common/window_profile.h"
 #include "render/truth.h"
 
 namespace guidepath::render {
@@ -17,18 +18,8 @@ void PlanOptions::check() const {
 }
 
 int window_distance(const gen::Layout& layout, int k) {
-  if (layout.order > 26 || k < layout.order) return -1;
-  const MSequence& seq = layout.sequence();
-  const std::uint64_t N = seq.period();
-  const auto words = seq.generate_packed(0, N + static_cast<std::uint64_t>(k));
-  int w = 0;
-  for (int j = 0; j < k; ++j) w += MSequence::packed_bit(words, static_cast<std::uint64_t>(j));
-  int best = w;
-  for (std::uint64_t i = 1; i < N; ++i) {
-    w += MSequence::packed_bit(words, i + static_cast<std::uint64_t>(k) - 1) - MSequence::packed_bit(words, i - 1);
-    best = std::min(best, w);
-  }
-  return best;
+  if (k < layout.order) return -1;
+  return guidepath::window_distance(layout.sequence(), k);
 }
 
 namespace {

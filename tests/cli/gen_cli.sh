@@ -10,6 +10,11 @@ expect 0 '1623 glyphs \(30 left out at crossings\)' -- gen "$SRC/examples/wareho
 expect 0 'milestones every 16' -- milestones --layout "$WORK/wh/layout.json" --every 16 -o "$WORK/wh16"
 grep -q '#define GP_MILESTONE_PERIOD 16UL' "$WORK/wh16/milestones.h" || { echo "FAIL: header period"; FAILS=$((FAILS + 1)); }
 
+# The polynomial with the best window distance profile for 16 glyphs in view.
+expect 0 'wrote' -- gen "$SRC/examples/warehouse.json" -o "$WORK/whbest" -q --order 12 --poly best:16 --no-pdf
+grep -q '"polynomial": "0x11b3"' "$WORK/whbest/layout.json" || { echo "FAIL: best:16 polynomial not in layout"; FAILS=$((FAILS + 1)); }
+expect 2 'best:K needs --order' -- gen "$SRC/examples/loop.json" -o "$WORK/x" --poly best:16
+
 # Bad input: exit 2, one line, and no output folder or file appears.
 printf '{\n  "format": "guidepath-paths/1",\n  "routes": [,]\n}\n' > "$WORK/bad.json"
 expect 2 'bad.json:3:14: invalid JSON' -- gen "$WORK/bad.json" -o "$WORK/out_bad"

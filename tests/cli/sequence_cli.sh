@@ -24,6 +24,13 @@ done
 W=$("$GP" sequence --order 63 --window-at 9000000000000000000)
 expect 0 '^9000000000000000000$' -- sequence --order 63 --index-of "$W"
 
+# Window distance profile (DESIGN "Trust" table) and the best polynomial for k.
+expect 0 '^d\(18\) = 2$' -- sequence --order 12 --profile 12,18,30
+expect 0 '"d":\[1,2,6\]' -- sequence --order 12 --profile 12,18,30 --json
+expect 0 'default 0x1053: 1 2 3 3' -- sequence --order 12 --best-for 16
+expect 2 '--profile: k = 5 must be between' -- sequence --order 12 --profile 5
+expect 2 '--best-for: the profile search' -- sequence --order 20 --best-for 30
+
 # Bad input: exit 2, one line naming the flag.
 expect 2 '--order: order 70 is out of range' -- sequence --order 70
 expect 2 '--poly: polynomial 0x12 is not primitive' -- sequence --poly 0x12
