@@ -1,6 +1,7 @@
 #include "common/camera.h"
 
 #include <cmath>
+#include <numbers>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -14,8 +15,7 @@
 namespace guidepath {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-double rad(double d) { return d * kPi / 180.0; }
+double rad(double d) { return d * std::numbers::pi / 180.0; }
 }  // namespace
 
 bool Camera::distorted() const {

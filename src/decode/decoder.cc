@@ -3,8 +3,10 @@
 // floor homography; with a camera file, on undistorted points).
 #include "decode/decoder.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -13,9 +15,6 @@
 
 namespace guidepath::decode {
 
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
 
 void DecodeOptions::check() const {
   if (!(threshold_offset >= 0 && threshold_offset < 128)) throw_input_error("threshold_offset", "must be in [0, 128)");
@@ -58,6 +57,42 @@ struct Decoder::Impl {
   const GlyphTemplate* tmpl = nullptr;
   std::unique_ptr<WindowMatcher> matcher;
 };
+
+// Image corners of a chain's glyphs (undistorted with a camera; as read, for
+// PnP), the floor (plant) coordinates of the same corners, and the
+// image -> floor homography through all of them. Glyphs at omitted indices
+// are left out.
+Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match) const {
+  const gen::Layout& layout = impl_->layout;
+  const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(match.route)];
+  const double m = layout.tape.module_mm, half = impl_->tmpl->modules / 2.0;
+  const int span = chain.offset.back() + 1;
+  ChainGeometry cg;
+  for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
+    const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
+    const int p = match.reversed ? span - 1 - chain.offset[k] : chain.offset[k];
+    const std::uint64_t index = match.first_index + static_cast<std::uint64_t>(p);
+    if (route.is_omitted(index)) continue;
+    const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, layout.tape.pitch_mm()));
+    const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
+    static const double cc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    for (int c = 0; c < 4; ++c) {
+      const int ci = match.reversed ? (c + 2) % 4 : c;
+      const double u = (cc[c][0] * 2 * half - half) * m, v = (half - cc[c][1] * 2 * half) * m;
+      cg.floor.emplace_back(static_cast<float>(pose.x_mm + u * ct - v * sn), static_cast<float>(pose.y_mm + u * sn + v * ct));
+      cv::Point2d ip = g.corners[static_cast<std::size_t>(ci)];
+      cg.raw.emplace_back(ip);
+      if (impl_->camera) {
+        double xn, yn;
+        impl_->camera->normalized_from_pixel(ip.x, ip.y, xn, yn);
+        ip = cv::Point2d(impl_->camera->fx * xn + impl_->camera->cx, impl_->camera->fy * yn + impl_->camera->cy);
+      }
+      cg.image.emplace_back(ip);
+    }
+  }
+  if (cg.image.size() >= 4) cg.H = cv::findHomography(cg.image, cg.floor, 0);
+  return cg;
+}
 
 Decoder::Decoder(const gen::Layout& layout, std::optional<Camera> camera, DecodeOptions options) : impl_(std::make_unique<Impl>()) {
   options.check();
@@ -120,99 +155,56 @@ Fix Decoder::decode(const cv::Mat& image) const {
     return done();
   }
   // Match every chain; the fix is on the tape nearest the principal point:
-  // for each accepted chain, the principal point's floor position through a
-  // homography of that chain's glyph centres, and its distance to the route.
+  // for each accepted chain, the principal point's floor position through
+  // the homography of that chain's glyph corners, and its distance to the route.
   const double cx = impl_->camera ? impl_->camera->cx : (grey.cols - 1) / 2.0;
   const double cy = impl_->camera ? impl_->camera->cy : (grey.rows - 1) / 2.0;
   int best_chain = -1;
-  WindowMatch best_match;
   double best_dist = 1e300;
   std::string first_reason;
   std::vector<WindowMatch> matches(chains.size());
+  std::vector<ChainGeometry> geometry(chains.size());
   for (std::size_t c = 0; c < chains.size(); ++c) {
     matches[c] = impl_->matcher->match(glyphs, chains[c]);
     if (!matches[c].accepted) {
       if (first_reason.empty()) first_reason = matches[c].reason;
       continue;
     }
-    const gen::RouteLayout& r = layout.routes[static_cast<std::size_t>(matches[c].route)];
-    const int span_c = chains[c].offset.back() + 1;
-    std::vector<cv::Point2f> im, fl;
-    for (std::size_t k = 0; k < chains[c].glyph.size(); ++k) {
-      const GlyphRead& g = glyphs[static_cast<std::size_t>(chains[c].glyph[k])];
-      const int p = matches[c].reversed ? span_c - 1 - chains[c].offset[k] : chains[c].offset[k];
-      const gen::Pose2 pose = r.geometry.pose_at(r.s_of(matches[c].first_index + static_cast<std::uint64_t>(p), layout.tape.pitch_mm()));
-      for (const auto& corner : g.corners) im.emplace_back(corner);
-      const double h = layout.tape.glyph_mm() / 2, ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
-      const double du[4] = {-h, h, h, -h}, dv[4] = {h, h, -h, -h};
-      const int rot = matches[c].reversed ? 2 : 0;
-      for (int q = 0; q < 4; ++q) {
-        const int qq = (q + rot) % 4;
-        fl.emplace_back(static_cast<float>(pose.x_mm + du[qq] * ct - dv[qq] * sn), static_cast<float>(pose.y_mm + du[qq] * sn + dv[qq] * ct));
-      }
-    }
-    double dist = 1e299;
-    const cv::Mat Hc = im.size() >= 4 ? cv::findHomography(im, fl, 0) : cv::Mat();
-    if (!Hc.empty()) {
-      const cv::Vec3d q = cv::Matx33d(Hc) * cv::Vec3d(cx, cy, 1);
-      dist = r.geometry.project(q[0] / q[2], q[1] / q[2]).distance_mm;
-    }
+    geometry[c] = chain_geometry(glyphs, chains[c], matches[c]);
+    if (geometry[c].H.empty()) continue;
+    const cv::Vec3d q = cv::Matx33d(geometry[c].H) * cv::Vec3d(cx, cy, 1);
+    const double dist = layout.routes[static_cast<std::size_t>(matches[c].route)].geometry.project(q[0] / q[2], q[1] / q[2]).distance_mm;
     if (dist < best_dist) {
       best_dist = dist;
       best_chain = static_cast<int>(c);
-      best_match = matches[c];
     }
   }
   if (best_chain < 0) {
     fix.reason = first_reason.empty() ? "no chain of glyphs" : first_reason;
+    if (std::any_of(matches.begin(), matches.end(), [](const WindowMatch& m) { return m.accepted; }))
+      fix.reason = "degenerate glyph geometry";
     if (!chains.empty()) fix.symbols = matches.front().symbols;
     return done();
   }
   for (std::size_t c = 0; c < chains.size(); ++c)
     if (static_cast<int>(c) != best_chain && matches[c].accepted) fix.other_routes.push_back(layout.routes[static_cast<std::size_t>(matches[c].route)].id);
 
-  // Position: image corners -> floor (plant) coordinates of the same corners.
+  // Position: the chosen chain's image -> floor homography.
   const Chain& ch = chains[static_cast<std::size_t>(best_chain)];
-  const WindowMatch& wm = best_match;
+  const WindowMatch& wm = matches[static_cast<std::size_t>(best_chain)];
+  const ChainGeometry& cg = geometry[static_cast<std::size_t>(best_chain)];
+  const std::vector<cv::Point2f>& floor_pts = cg.floor;
+  const std::vector<cv::Point2f>& raw_pts = cg.raw;
   const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(wm.route)];
-  const double pitch = layout.tape.pitch_mm(), m = layout.tape.module_mm, half = impl_->tmpl->modules / 2.0;
+  const double pitch = layout.tape.pitch_mm();
   const int span = ch.offset.back() + 1;
-  std::vector<cv::Point2f> img_pts, floor_pts, raw_pts;
   fix.window.assign(static_cast<std::size_t>(span), '-');
   for (std::size_t k = 0; k < ch.glyph.size(); ++k) {
     const GlyphRead& g = glyphs[static_cast<std::size_t>(ch.glyph[k])];
     const int p = wm.reversed ? span - 1 - ch.offset[k] : ch.offset[k];
-    const std::uint64_t index = wm.first_index + static_cast<std::uint64_t>(p);
     if (g.confidence >= o.min_confidence) fix.window[static_cast<std::size_t>(p)] = static_cast<char>('0' + g.bit);
-    if (route.is_omitted(index)) continue;
-    const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, pitch));
-    const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
-    static const double cc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-    for (int c = 0; c < 4; ++c) {
-      const int ci = wm.reversed ? (c + 2) % 4 : c;
-      const double col = cc[c][0] * 2 * half, row = cc[c][1] * 2 * half;
-      const double u = (col - half) * m, v = (half - row) * m;
-      floor_pts.emplace_back(static_cast<float>(pose.x_mm + u * ct - v * sn), static_cast<float>(pose.y_mm + u * sn + v * ct));
-      cv::Point2d ip = g.corners[static_cast<std::size_t>(ci)];
-      raw_pts.emplace_back(ip);
-      if (impl_->camera) {
-        double xn, yn;
-        impl_->camera->normalized_from_pixel(ip.x, ip.y, xn, yn);
-        ip = cv::Point2d(impl_->camera->fx * xn + impl_->camera->cx, impl_->camera->fy * yn + impl_->camera->cy);
-      }
-      img_pts.emplace_back(ip);
-    }
   }
-  if (img_pts.size() < 4) {
-    fix.reason = "too few glyph corners for a position";
-    return done();
-  }
-  const cv::Mat Hm = cv::findHomography(img_pts, floor_pts, 0);
-  if (Hm.empty()) {
-    fix.reason = "degenerate glyph geometry";
-    return done();
-  }
-  const cv::Matx33d H(Hm);
+  const cv::Matx33d H(cg.H);
   const cv::Vec3d pp = H * cv::Vec3d(cx, cy, 1);
   fix.x_mm = pp[0] / pp[2];
   fix.y_mm = pp[1] / pp[2];
@@ -236,7 +228,7 @@ Fix Decoder::decode(const cv::Mat& image) const {
   const cv::Matx33d Hinv = H.inv();
   const cv::Vec3d a = Hinv * cv::Vec3d(fix.x_mm, fix.y_mm, 1);
   const cv::Vec3d b = Hinv * cv::Vec3d(fix.x_mm + std::cos(tpose.heading_rad), fix.y_mm + std::sin(tpose.heading_rad), 1);
-  fix.track_angle_deg = std::atan2(-(b[1] / b[2] - a[1] / a[2]), b[0] / b[2] - a[0] / a[2]) * 180 / kPi;
+  fix.track_angle_deg = std::atan2(-(b[1] / b[2] - a[1] / a[2]), b[0] / b[2] - a[0] / a[2]) * 180 / std::numbers::pi;
   // With a calibrated camera: its pose from all glyph corners (planar PnP,
   // IPPE, then Levenberg-Marquardt over all of them), as SPEC §4's track
   // frame at the nadir.
@@ -269,11 +261,9 @@ Fix Decoder::decode(const cv::Mat& image) const {
       const gen::TrackPoint nad = route.geometry.project(cp.x_mm, cp.y_mm);
       cp.s_mm = nad.s_mm;
       cp.lateral_mm = nad.lateral_mm;
-      double yaw = heading * 180 / kPi - route.geometry.pose_at(nad.s_mm).heading_rad * 180 / kPi;
-      yaw = std::fmod(yaw + 540.0, 360.0) - 180.0;
-      cp.yaw_deg = yaw;
-      cp.pitch_deg = pitch_rad * 180 / kPi;
-      cp.roll_deg = roll * 180 / kPi;
+      cp.yaw_deg = gen::wrap_deg(gen::deg(heading - route.geometry.pose_at(nad.s_mm).heading_rad));
+      cp.pitch_deg = pitch_rad * 180 / std::numbers::pi;
+      cp.roll_deg = roll * 180 / std::numbers::pi;
       cp.focal_px = cam.fx;
       if (cp.height_mm > 0) fix.camera = cp;
     }

@@ -59,6 +59,9 @@ struct Fix {
   nlohmann::json to_json(const std::string& image) const;
 };
 
+struct Chain;
+struct WindowMatch;
+
 class Decoder {
  public:
   Decoder(const gen::Layout& layout, std::optional<Camera> camera, DecodeOptions options = {});
@@ -72,6 +75,11 @@ class Decoder {
   const gen::Layout& layout() const;
 
  private:
+  struct ChainGeometry {
+    std::vector<cv::Point2f> image, floor, raw;
+    cv::Mat H;  // image -> floor; empty when degenerate
+  };
+  ChainGeometry chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

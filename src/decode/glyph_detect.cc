@@ -78,6 +78,11 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   cv::adaptiveThreshold(grey, bin, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, win, o.threshold_offset);
   const int n = cv::connectedComponentsWithStats(bin, labels, stats, centroids, 8, CV_32S);
   const int M = tmpl.modules;
+  // Confidence is the score gap as a fraction of the modules where E and H
+  // differ (8 of 25 for eh5): 1 when every one of them is read cleanly.
+  int differ = 0;
+  for (int r = 0; r < M; ++r)
+    for (int cc = 0; cc < M; ++cc) differ += tmpl.inked(0, r, cc) != tmpl.inked(1, r, cc);
   for (int c = 1; c < n; ++c) {
     const int area = stats.at<int>(c, cv::CC_STAT_AREA);
     const int bw = stats.at<int>(c, cv::CC_STAT_WIDTH), bh = stats.at<int>(c, cv::CC_STAT_HEIGHT);
@@ -182,11 +187,6 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     if (best_score[bit] > 0.25 * cells) continue;  // not a glyph (clutter)
     GlyphRead gr;
     gr.bit = bit;
-    // Confidence: the score gap as a fraction of the modules where E and H
-    // differ (8 of 25 for eh5): 1 when every one of them is read cleanly.
-    int differ = 0;
-    for (int r = 0; r < M; ++r)
-      for (int cc = 0; cc < M; ++cc) differ += tmpl.inked(0, r, cc) != tmpl.inked(1, r, cc);
     gr.confidence = std::clamp((best_score[1 - bit] - best_score[bit]) / std::max(1, differ), 0.0, 1.0);
     gr.directed = bit == 1;
     const int rot = best_rot[bit];

@@ -30,6 +30,7 @@
 #include <cstdio>
 #include <map>
 
+#include "common/window_profile.h"
 #include "decode/stages.h"
 
 namespace guidepath::decode {
@@ -39,23 +40,22 @@ WindowMatcher::WindowMatcher(const gen::Layout& layout, const DecodeOptions& o)
   IndexerOptions io;
   io.max_table_order = 22;
   indexer_ = make_indexer(seq_, layout.order <= 22 ? IndexMethod::table : IndexMethod::dlog, io);
-  // d(k) for k = n .. kmax by one scan of the period (orders up to 22).
+  // Prefix sums of one period (for exact_bound) and the distance profile
+  // d(k), k = n .. kmax (for the looser bound), orders up to 22.
   const int n = layout.order;
   const int kmax = 160;
   d_.assign(kmax + 1, 0);
   if (layout.order <= 22) {
     const std::uint64_t N = seq_.period();
     const auto words = seq_.generate_packed(0, N + kmax);
-    std::vector<int>& prefix = prefix_;
-    prefix.assign(N + kmax + 1, 0);
-    for (std::uint64_t j = 0; j < N + kmax; ++j) prefix[j + 1] = prefix[j] + MSequence::packed_bit(words, j);
-    for (int k = n; k <= kmax; ++k) {
-      int best = k;
-      for (std::uint64_t i = 0; i < N; ++i) best = std::min(best, prefix[i + k] - prefix[i]);
-      d_[k] = best;
-    }
+    prefix_.assign(N + kmax + 1, 0);
+    for (std::uint64_t j = 0; j < N + kmax; ++j) prefix_[j + 1] = prefix_[j] + MSequence::packed_bit(words, j);
+    std::vector<int> ks;
+    for (int k = n; k <= kmax; ++k) ks.push_back(k);
+    const std::vector<int> d = window_distances(seq_, ks);
+    for (std::size_t i = 0; i < ks.size(); ++i) d_[static_cast<std::size_t>(ks[i])] = d[i];
   } else {
-    for (int k = n; k <= kmax; ++k) d_[k] = 1;  // not computed: assume the least
+    for (int k = n; k <= kmax; ++k) d_[static_cast<std::size_t>(k)] = 1;  // not computed: assume the least
   }
 }
 

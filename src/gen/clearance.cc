@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/format.h"
 
 namespace guidepath::gen {
 
@@ -22,13 +23,6 @@ using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point = K::Point_2;
 using Segment = K::Segment_2;
 using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 2, std::size_t>;
-
-std::string fmt(double v, int prec = 1) {
-  std::ostringstream s;
-  s.precision(prec);
-  s << std::fixed << v;
-  return s.str();
-}
 
 struct Piece2 {
   Segment seg;

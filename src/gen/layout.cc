@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/format.h"
 #include "common/json_file.h"
 #include "common/msequence.h"
 #include "common/primitive.h"
@@ -15,13 +16,6 @@
 namespace guidepath::gen {
 
 namespace {
-
-std::string fmt(double v, int prec = 1) {
-  std::ostringstream s;
-  s.precision(prec);
-  s << std::fixed << v;
-  return s.str();
-}
 
 std::string fill_string(int n) { return std::string(static_cast<std::size_t>(n - 1), '0') + "1"; }
 

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/format.h"
 
 namespace guidepath::gen {
 
@@ -16,13 +17,6 @@ namespace {
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point = K::Point_2;
 using Vector = K::Vector_2;
-
-std::string fmt(double v, int prec = 3) {
-  std::ostringstream s;
-  s.precision(prec);
-  s << std::fixed << v;
-  return s.str();
-}
 
 // Signed angle from a to b in (-pi, pi].
 double signed_angle(const Vector& a, const Vector& b) {
@@ -70,8 +64,8 @@ RouteGeometry build_route_geometry(const RouteSpec& route, const BuildOptions& o
         if (len < 1e-6) throw_input_error(seg.where, "line_to ends where it starts; remove it");
         const double kink = signed_angle(unit(heading), v);
         if (std::abs(kink) > max_kink)
-          throw_input_error(seg.where, "tangent kink of " + fmt(deg(kink), 2) + " degrees at (" + fmt(piece.start.x_mm) +
-                                           ", " + fmt(piece.start.y_mm) +
+          throw_input_error(seg.where, "tangent kink of " + fmt(deg(kink), 2) + " degrees at (" + fmt(piece.start.x_mm, 3) +
+                                           ", " + fmt(piece.start.y_mm, 3) +
                                            "): the tape cannot bend there; insert an arc or fix the point");
         heading += kink;  // follow the line exactly (the kink is below tolerance)
         piece.start.heading_rad = heading;
@@ -100,7 +94,7 @@ RouteGeometry build_route_geometry(const RouteSpec& route, const BuildOptions& o
         const double r1 = std::sqrt(CGAL::to_double(CGAL::squared_distance(q, c)));
         if (r0 < 1e-6) throw_input_error(seg.where, "arc_to centre coincides with the current point");
         if (std::abs(r0 - r1) > o.endpoint_tolerance_mm)
-          throw_input_error(seg.where, "arc_to end point is " + fmt(r1) + " mm from the centre but the arc starts " + fmt(r0) +
+          throw_input_error(seg.where, "arc_to end point is " + fmt(r1, 3) + " mm from the centre but the arc starts " + fmt(r0, 3) +
                                            " mm from it; put the end point on the circle");
         check_radius(r0, o, seg);
         // The centre must lie on the normal of the current heading: the arc
@@ -114,7 +108,7 @@ RouteGeometry build_route_geometry(const RouteSpec& route, const BuildOptions& o
         const double kink = signed_angle(unit(heading), tangent);
         if (std::abs(kink) > max_kink)
           throw_input_error(seg.where, "tangent kink of " + fmt(deg(kink), 2) + " degrees at the start of arc_to: the centre (" +
-                                           fmt(seg.cx_mm) + ", " + fmt(seg.cy_mm) +
+                                           fmt(seg.cx_mm, 3) + ", " + fmt(seg.cy_mm, 3) +
                                            ") is not on the normal of the current heading; move it");
         heading += kink;
         piece.start.heading_rad = heading;

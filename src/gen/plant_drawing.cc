@@ -76,7 +76,7 @@ void draw_plant(cairo_t* cr, const Layout& layout, const std::vector<Glyph>& gly
     if (gl.printed) continue;
     double px, py;
     map(gl.pose.x_mm, gl.pose.y_mm, px, py);
-    cairo_arc(cr, px, py, std::max(0.4, layout.tape.glyph_mm() * scale / 2), 0, 2 * 3.14159265358979);
+    cairo_arc(cr, px, py, std::max(0.4, layout.tape.glyph_mm() * scale / 2), 0, 2 * kPi);
     cairo_fill(cr);
   }
   // Strip boundaries and numbers.
@@ -111,7 +111,7 @@ void draw_plant(cairo_t* cr, const Layout& layout, const std::vector<Glyph>& gly
     const std::string label = r.id + "  [" + std::to_string(r.first_index) + ".." + std::to_string(r.first_index + r.count - 1) + "]";
     cairo_move_to(cr, px + font * 0.5, py - font * 0.8);
     cairo_show_text(cr, label.c_str());
-    cairo_arc(cr, px, py, 0.8, 0, 2 * 3.14159265358979);
+    cairo_arc(cr, px, py, 0.8, 0, 2 * kPi);
     cairo_fill(cr);
   }
   // Scale bar.

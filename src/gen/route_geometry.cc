@@ -13,6 +13,12 @@ double wrap_angle(double a) {
   return a;
 }
 
+double wrap_deg(double a) {
+  a = std::fmod(a + 180.0, 360.0);
+  if (a < 0) a += 360.0;
+  return a - 180.0;
+}
+
 Pose2 Piece::pose_at(double u) const {
   if (kind == Kind::line) {
     return {start.x_mm + u * std::cos(start.heading_rad), start.y_mm + u * std::sin(start.heading_rad),

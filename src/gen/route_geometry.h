@@ -64,6 +64,7 @@ class RouteGeometry {
 };
 
 double wrap_angle(double a);  // to (-pi, pi]
+double wrap_deg(double a);    // to [-180, 180)
 inline constexpr double kPi = 3.14159265358979323846;
 inline double deg(double rad) { return rad * 180.0 / kPi; }
 inline double rad(double deg) { return deg * kPi / 180.0; }

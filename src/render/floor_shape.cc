@@ -1,23 +1,21 @@
 #include "render/floor_shape.h"
 
 #include <cmath>
+#include <numbers>
 
 namespace guidepath::render {
 
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
 
 double FloorShape::height_at(double x, double y) const {
   double z = 0;
   for (const Ramp& r : ramps) {
-    const double a = r.direction_deg * kPi / 180;
+    const double a = r.direction_deg * std::numbers::pi / 180;
     const double along = (x - r.x_mm) * std::cos(a) + (y - r.y_mm) * std::sin(a);
     if (along > 0) z += r.grade * along;
   }
   for (const Bump& b : bumps) {
     const double d = std::hypot(x - b.x_mm, y - b.y_mm);
-    if (d < b.radius_mm) z += b.height_mm * 0.5 * (1 + std::cos(kPi * d / b.radius_mm));
+    if (d < b.radius_mm) z += b.height_mm * 0.5 * (1 + std::cos(std::numbers::pi * d / b.radius_mm));
   }
   return z;
 }

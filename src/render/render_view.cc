@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -17,7 +18,6 @@ namespace guidepath::render {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::uint64_t mix(std::uint64_t x) {
   x ^= x >> 33;
@@ -130,6 +130,17 @@ std::vector<cv::Point2d> view_footprint(const ViewGeometry& view, int per_side) 
   for (int k = 0; k < per_side; ++k) add(W - W * k / per_side, H);
   for (int k = 0; k < per_side; ++k) add(0, H - H * k / per_side);
   return out;
+}
+
+cv::Rect2d footprint_box(const ViewGeometry& view, double margin_mm) {
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (const auto& p : view_footprint(view)) {
+    x0 = std::min(x0, p.x);
+    y0 = std::min(y0, p.y);
+    x1 = std::max(x1, p.x);
+    y1 = std::max(y1, p.y);
+  }
+  return {x0 - margin_mm, y0 - margin_mm, x1 - x0 + 2 * margin_mm, y1 - y0 + 2 * margin_mm};
 }
 
 namespace {
@@ -307,7 +318,6 @@ struct Layer {
   std::vector<std::vector<cv::Point2d>> polys;
   std::vector<std::size_t> group_end;  // polys[group_end[g-1] .. group_end[g]) form group g
   int id = 0;
-  bool used() const { return !polys.empty(); }
   // Each polygon its own group.
   void fill(std::vector<std::vector<cv::Point2d>>& p) {
     for (auto& x : p) {
@@ -385,7 +395,9 @@ const std::vector<cv::Point2f>& pixel_rays(const Camera& c) {
 
 // Procedural concrete: value noise over a few octaves, one tile per seed.
 const cv::Mat& concrete_tile(std::uint64_t seed) {
+  static std::mutex mutex;
   static std::map<std::uint64_t, cv::Mat> cache;
+  std::lock_guard<std::mutex> lock(mutex);  // views may render on several threads
   auto& t = cache[seed];
   if (!t.empty()) return t;
   const int N = 512;
@@ -427,19 +439,8 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
   RenderStats st;
 
   // What the camera can see: the floor footprint's box.
-  const auto fp = view_footprint(view);
-  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-  for (const auto& p : fp) {
-    x0 = std::min(x0, p.x);
-    y0 = std::min(y0, p.y);
-    x1 = std::max(x1, p.x);
-    y1 = std::max(y1, p.y);
-  }
-  const double margin = band + 10;
-  x0 -= margin;
-  y0 -= margin;
-  x1 += margin;
-  y1 += margin;
+  const cv::Rect2d box = footprint_box(view, band + 10);
+  const double x0 = box.x, y0 = box.y, x1 = box.x + box.width, y1 = box.y + box.height;
 
   // Per-pixel floor coordinates (for texture and shading). Flat floors in
   // closed form per pixel; shaped floors on an 8 px grid, interpolated.
@@ -592,17 +593,17 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
           const double px = cx + cell * unit_hash(o.clutter_seed + 1, ix * 31 + static_cast<std::uint64_t>(k), iy);
           const double py = cy + cell * unit_hash(o.clutter_seed + 2, ix, iy * 31 + static_cast<std::uint64_t>(k));
           const double size = 20 + 120 * unit_hash(o.clutter_seed + 3, ix + static_cast<std::uint64_t>(k), iy);
-          const double ang = kPi * unit_hash(o.clutter_seed + 4, ix, iy + static_cast<std::uint64_t>(k));
+          const double ang = std::numbers::pi * unit_hash(o.clutter_seed + 4, ix, iy + static_cast<std::uint64_t>(k));
           std::vector<cv::Point2d> q;
           const int kind = static_cast<int>(unit_hash(o.clutter_seed + 5, ix + static_cast<std::uint64_t>(k), iy + 7) * 3);
           if (kind == 0) {  // a stray rectangle (box, pallet foot)
             for (int c = 0; c < 4; ++c) {
-              const double a = ang + c * kPi / 2 + kPi / 4;
+              const double a = ang + c * std::numbers::pi / 2 + std::numbers::pi / 4;
               q.emplace_back(px + size * std::cos(a), py + size * std::sin(a) * 0.6);
             }
           } else if (kind == 1) {  // a blob
             for (int c = 0; c < 10; ++c) {
-              const double a = 2 * kPi * c / 10;
+              const double a = 2 * std::numbers::pi * c / 10;
               const double rr = size * (0.6 + 0.4 * unit_hash(o.clutter_seed + 6, ix * 10 + static_cast<std::uint64_t>(c), iy + static_cast<std::uint64_t>(k)));
               q.emplace_back(px + rr * std::cos(a), py + rr * std::sin(a));
             }
@@ -645,7 +646,7 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
           const double py = cy + cell * unit_hash(dg.seed + 13, ix, iy * 7 + static_cast<std::uint64_t>(k));
           const double rr = 1 + 6 * unit_hash(dg.seed + 14, ix + static_cast<std::uint64_t>(k), iy);
           std::vector<cv::Point2d> q;
-          for (int c = 0; c < 8; ++c) q.emplace_back(px + rr * std::cos(c * kPi / 4), py + rr * std::sin(c * kPi / 4) * 0.7);
+          for (int c = 0; c < 8; ++c) q.emplace_back(px + rr * std::cos(c * std::numbers::pi / 4), py + rr * std::sin(c * std::numbers::pi / 4) * 0.7);
           if (proj.polygon(q, 1, poly)) polys.push_back(poly);
         }
       }
@@ -658,7 +659,7 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
     for (int gi : candidates) {
       const gen::Glyph& g = scene.glyphs()[static_cast<std::size_t>(gi)];
       if (unit_hash(dg.seed + 21, g.index, 0) > dg.wear) continue;
-      const double a = g.pose.heading_rad + kPi / 2 + (unit_hash(dg.seed + 22, g.index, 1) - 0.5);
+      const double a = g.pose.heading_rad + std::numbers::pi / 2 + (unit_hash(dg.seed + 22, g.index, 1) - 0.5);
       const double off = (unit_hash(dg.seed + 23, g.index, 2) - 0.5) * layout.tape.glyph_mm();
       const double cx = g.pose.x_mm + off * std::cos(g.pose.heading_rad), cy = g.pose.y_mm + off * std::sin(g.pose.heading_rad);
       const double L = band / 2, w = 0.25 * m;
@@ -796,7 +797,7 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
   std::mt19937_64 rng(dg.seed);
   std::uniform_real_distribution<double> U(0, 1);
   if (dg.shadow_bands > 0) {
-    const double ang = 2 * kPi * U(rng);
+    const double ang = 2 * std::numbers::pi * U(rng);
     const double ca = std::cos(ang), sa = std::sin(ang);
     std::vector<double> centres;
     double hit[3];
@@ -818,7 +819,7 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
     img = img.mul(shade);
   }
   if (dg.gradient > 0) {
-    const double a = dg.gradient_deg * kPi / 180, ca = std::cos(a), sa = std::sin(a);
+    const double a = dg.gradient_deg * std::numbers::pi / 180, ca = std::cos(a), sa = std::sin(a);
     const double span = std::abs(ca) * cam.width + std::abs(sa) * cam.height;
     cv::Mat g(out_size, CV_32F);
     for (int v = 0; v < cam.height; ++v)
@@ -843,7 +844,7 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
     const int L = static_cast<int>(std::ceil(dg.motion_blur_px));
     const int K = 2 * L + 1;
     cv::Mat k = cv::Mat::zeros(K, K, CV_32F);
-    const double a = dg.motion_blur_deg * kPi / 180;
+    const double a = dg.motion_blur_deg * std::numbers::pi / 180;
     const int steps = 4 * K;
     for (int j = 0; j <= steps; ++j) {
       const double t = (static_cast<double>(j) / steps - 0.5) * dg.motion_blur_px;

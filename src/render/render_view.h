@@ -86,5 +86,7 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
 // Floor footprint of the view: floor points seen along the image border (and
 // the centre), clipped at the view's range.
 std::vector<cv::Point2d> view_footprint(const ViewGeometry& view, int per_side = 16);
+// Its bounding box on the floor, grown by margin_mm.
+cv::Rect2d footprint_box(const ViewGeometry& view, double margin_mm);
 
 }  // namespace guidepath::render

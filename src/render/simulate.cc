@@ -1,6 +1,7 @@
 #include "render/simulate.h"
 
 #include <cmath>
+#include <numbers>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -13,9 +14,6 @@
 
 namespace guidepath::render {
 
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
 
 void DriveOptions::check() const {
   if (!(speed_mm_s > 0 && speed_mm_s < 20000)) throw_input_error("--speed", "speed must be in (0, 20000) mm/s");
@@ -38,7 +36,7 @@ std::vector<DriveFrame> plan_drive(const gen::Layout& layout, const Camera& came
   if (!(height > 0)) throw_input_error("--height", "give the camera height (the camera file has no mount)");
   const double pitch = o.pitch_deg != 0 ? o.pitch_deg : mount.pitch_deg, roll = o.roll_deg != 0 ? o.roll_deg : mount.roll_deg;
   std::mt19937_64 rng(o.seed);
-  std::uniform_real_distribution<double> U(0, 2 * kPi);
+  std::uniform_real_distribution<double> U(0, 2 * std::numbers::pi);
   const double ph_lat = U(rng), ph_yaw = U(rng), ph_p = U(rng), ph_r = U(rng);
   std::vector<DriveFrame> frames;
   for (int f = 0; f < o.max_frames; ++f) {
@@ -49,10 +47,10 @@ std::vector<DriveFrame> plan_drive(const gen::Layout& layout, const Camera& came
     df.t_s = t;
     df.track.route = route;
     df.track.s_mm = s;
-    df.track.lateral_mm = o.lateral_mm + o.lateral_wander_mm * std::sin(2 * kPi * s / o.lateral_period_mm + ph_lat);
-    df.track.yaw_deg = o.yaw_deg + o.yaw_wander_deg * std::sin(2 * kPi * s / o.yaw_period_mm + ph_yaw);
-    df.track.pitch_deg = pitch + o.rock_pitch_deg * std::sin(2 * kPi * t / o.rock_period_s + ph_p);
-    df.track.roll_deg = roll + o.rock_roll_deg * std::sin(2 * kPi * t / (o.rock_period_s * 1.37) + ph_r);
+    df.track.lateral_mm = o.lateral_mm + o.lateral_wander_mm * std::sin(2 * std::numbers::pi * s / o.lateral_period_mm + ph_lat);
+    df.track.yaw_deg = o.yaw_deg + o.yaw_wander_deg * std::sin(2 * std::numbers::pi * s / o.yaw_period_mm + ph_yaw);
+    df.track.pitch_deg = pitch + o.rock_pitch_deg * std::sin(2 * std::numbers::pi * t / o.rock_period_s + ph_p);
+    df.track.roll_deg = roll + o.rock_roll_deg * std::sin(2 * std::numbers::pi * t / (o.rock_period_s * 1.37) + ph_r);
     df.track.height_mm = height;
     df.pose = camera_pose_from_track(layout, floor, df.track, "--route");
     // Motion blur: where the principal point's floor point moves during the exposure.
@@ -66,7 +64,7 @@ std::vector<DriveFrame> plan_drive(const gen::Layout& layout, const Camera& came
       if (view.pixel_of_floor(hit[0], hit[1], u0, v0) &&
           view.pixel_of_floor(hit[0] - d * std::cos(p.heading_rad), hit[1] - d * std::sin(p.heading_rad), u1, v1)) {
         df.motion_blur_px = std::hypot(u1 - u0, v1 - v0);
-        df.motion_blur_deg = std::atan2(v1 - v0, u1 - u0) * 180 / kPi;
+        df.motion_blur_deg = std::atan2(v1 - v0, u1 - u0) * 180 / std::numbers::pi;
       }
     }
     frames.push_back(df);

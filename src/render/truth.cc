@@ -1,33 +1,18 @@
 #include "render/truth.h"
 
 #include <cmath>
+#include <numbers>
 #include <limits>
 
 namespace guidepath::render {
 
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-double wrap_deg(double a) {
-  a = std::fmod(a + 180.0, 360.0);
-  if (a < 0) a += 360.0;
-  return a - 180.0;
-}
-}  // namespace
-
 VisibleGlyphs visible_glyphs(const Scene& scene, const ViewGeometry& view, int route, bool include_omitted) {
   VisibleGlyphs out;
   out.min_module_px = std::numeric_limits<double>::infinity();
-  const auto fp = view_footprint(view);
-  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-  for (const auto& p : fp) {
-    x0 = std::min(x0, p.x);
-    y0 = std::min(y0, p.y);
-    x1 = std::max(x1, p.x);
-    y1 = std::max(y1, p.y);
-  }
   const Camera& c = view.camera();
   const double m = scene.layout().tape.module_mm, h = scene.layout().tape.glyph_mm() / 2;
-  for (int gi : scene.glyphs_in(x0 - h, y0 - h, x1 + h, y1 + h)) {
+  const cv::Rect2d box = footprint_box(view, h);
+  for (int gi : scene.glyphs_in(box.x, box.y, box.x + box.width, box.y + box.height)) {
     const gen::Glyph& g = scene.glyphs()[static_cast<std::size_t>(gi)];
     if ((!g.printed && !include_omitted) || (route >= 0 && g.route != route)) continue;
     const double ct = std::cos(g.pose.heading_rad), sn = std::sin(g.pose.heading_rad);
@@ -83,7 +68,7 @@ nlohmann::json view_truth(const Scene& scene, const ViewGeometry& view, const st
   double u0, v0, u1, v1;
   const double px = hit[0], py = hit[1];
   if (view.pixel_of_floor(px, py, u0, v0) && view.pixel_of_floor(px + std::cos(p.heading_rad), py + std::sin(p.heading_rad), u1, v1))
-    j["track_angle_deg"] = std::atan2(-(v1 - v0), u1 - u0) * 180 / kPi;
+    j["track_angle_deg"] = std::atan2(-(v1 - v0), u1 - u0) * 180 / std::numbers::pi;
   const bool coded = k >= 0 && k < static_cast<double>(route.count) && tp.distance_mm < 2 * layout.tape.band_mm() + 1000;
   if (coded) {
     j["status"] = "fix";
@@ -102,7 +87,7 @@ nlohmann::json view_truth(const Scene& scene, const ViewGeometry& view, const st
                  {"x_mm", pose.x_mm},
                  {"y_mm", pose.y_mm},
                  {"height_mm", pose.z_mm - view.floor().height_at(pose.x_mm, pose.y_mm)},
-                 {"yaw_deg", wrap_deg(pose.heading_deg - pn.heading_rad * 180 / kPi)},
+                 {"yaw_deg", gen::wrap_deg(pose.heading_deg - pn.heading_rad * 180 / std::numbers::pi)},
                  {"pitch_deg", pose.pitch_deg},
                  {"roll_deg", pose.roll_deg},
                  {"focal_px", cam.fx},
