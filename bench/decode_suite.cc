@@ -1,6 +1,6 @@
 // The black-box decode suites of tests/blackbox/conditions.json with many
 // frames each: read rate, wrong fixes, accuracy and time per frame.
-//   ./build/bench/decode_suite [frames per suite, default 300]
+//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter]
 #include <cstdio>
 #include <cstdlib>
 
@@ -8,7 +8,7 @@
 
 int main(int argc, char** argv) {
   const int frames = argc > 1 ? std::atoi(argv[1]) : 300;
-  const auto results = guidepath::blackbox::run_suites(GUIDEPATH_SOURCE_DIR, frames, 7);
+  const auto results = guidepath::blackbox::run_suites(GUIDEPATH_SOURCE_DIR, frames, 7, argc > 2 ? argv[2] : "");
   std::printf("| suite | frames | correct fixes | read rate | wrong | on another tape | RMS s (mm) | RMS lateral (mm) | median ms | main no_fix reason |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   int total = 0, wrong = 0;
@@ -27,6 +27,31 @@ int main(int argc, char** argv) {
     wrong += r.wrong;
   }
   std::printf("\n%d frames, %d wrong fixes.\n", total, wrong);
+  // The acceptance rule assumes a confident glyph is misread with
+  // probability eps (DecodeOptions::assumed_glyph_error); this is what the
+  // suites show.
+  std::printf("\nConfident glyph reads against the printed glyph (errors / reads), detected | sampled at predicted cells:\n\n");
+  std::printf("| suite | conf < 0.5 | 0.5 - 0.75 | >= 0.75 | sampled < 0.5 | sampled 0.5 - 0.75 | sampled >= 0.75 |\n|---|---|---|---|---|---|---|\n");
+  long all_r = 0, all_e = 0;
+  for (const auto& r : results) {
+    std::printf("| %s |", r.name.c_str());
+    for (int s = 0; s < 2; ++s)
+      for (int b = 0; b < 3; ++b) {
+        std::printf(" %ld / %ld |", r.glyph_errors[s][b], r.glyph_reads[s][b]);
+        all_r += r.glyph_reads[s][b];
+        all_e += r.glyph_errors[s][b];
+      }
+    std::printf("\n");
+  }
+  std::printf("\nAll suites: %ld misread of %ld confident glyph reads (%.2g).\n", all_e, all_r, all_r ? static_cast<double>(all_e) / all_r : 0.0);
+  std::printf("\nno_fix reasons per suite (first 48 characters, count):\n\n");
+  for (const auto& r : results) {
+    if (r.reasons.empty()) continue;
+    std::printf("- %s:", r.name.c_str());
+    for (const auto& [reason, c] : r.reasons)
+      if (reason.rfind("WRONG", 0) != 0) std::printf(" \"%s\" %d;", reason.c_str(), c);
+    std::printf("\n");
+  }
   for (const auto& r : results)
     for (const auto& [reason, c] : r.reasons)
       if (reason.rfind("WRONG", 0) == 0) std::printf("\n%s: %s\n", r.name.c_str(), reason.c_str());

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/error.h"
+#include "common/format.h"
 #include "decode/stages.h"
 
 namespace guidepath::decode {
@@ -21,8 +22,10 @@ void DecodeOptions::check() const {
   if (!(min_confidence >= 0 && min_confidence <= 1)) throw_input_error("min_confidence", "must be in [0, 1]");
   if (!(assumed_glyph_error > 0 && assumed_glyph_error < 0.5)) throw_input_error("assumed_glyph_error", "must be in (0, 0.5)");
   if (!(max_wrong_fix > 0 && max_wrong_fix < 1)) throw_input_error("max_wrong_fix", "must be in (0, 1)");
+  if (fill_max_misses < 0 || fill_max_misses > 50) throw_input_error("fill_max_misses", "must be in [0, 50]");
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
   if (!(max_lateral_bands > 0)) throw_input_error("max_lateral_bands", "must be positive");
+  if (!(max_position_sigma > 0)) throw_input_error("max_position_sigma", "must be positive");
 }
 
 nlohmann::json Fix::to_json(const std::string& image) const {
@@ -36,6 +39,7 @@ nlohmann::json Fix::to_json(const std::string& image) const {
     j["y_mm"] = y_mm;
     j["track_angle_deg"] = track_angle_deg;
     j["wrong_fix_bound"] = wrong_fix_bound;
+    j["position_sigma_mm"] = position_sigma_mm;
     if (!other_routes.empty()) j["other_routes"] = other_routes;
     if (camera)
       j["camera"] = {{"s_mm", camera->s_mm},         {"lateral_mm", camera->lateral_mm}, {"x_mm", camera->x_mm},
@@ -49,6 +53,99 @@ nlohmann::json Fix::to_json(const std::string& image) const {
   j["time_ms"] = time_ms;
   return j;
 }
+
+namespace {
+
+// The floor points' principal axes: the offset of (x, y) from their mean
+// across the major axis, and the points' standard deviation across it.
+std::pair<double, double> across_spread_mm(const std::vector<cv::Point2f>& pts, double x, double y) {
+  double mx = 0, my = 0;
+  for (const auto& p : pts) {
+    mx += p.x;
+    my += p.y;
+  }
+  const double n = static_cast<double>(pts.size());
+  mx /= n;
+  my /= n;
+  double sxx = 0, syy = 0, sxy = 0;
+  for (const auto& p : pts) {
+    sxx += (p.x - mx) * (p.x - mx);
+    syy += (p.y - my) * (p.y - my);
+    sxy += (p.x - mx) * (p.y - my);
+  }
+  const double theta = 0.5 * std::atan2(2 * sxy, sxx - syy);  // major axis
+  const double nx = -std::sin(theta), ny = std::cos(theta);  // across it
+  double var = 0;
+  for (const auto& p : pts) var += std::pow((p.x - mx) * nx + (p.y - my) * ny, 2);
+  return {(x - mx) * nx + (y - my) * ny, std::sqrt(var / n)};
+}
+
+// Predicted standard deviation (largest axis, mm) of the floor point
+// (x_mm, y_mm) that an image point maps to, from the fit of the floor -> image
+// homography G to the chain's corners (Gauss-Newton covariance, DESIGN
+// "Position"): Sigma_g = s^2 (J^T J)^-1 over G's 8 parameters with s the
+// corners' residual RMS (at least 0.05 px), and Sigma_p = A Sigma_g A^T with
+// A = (dG/dp)^-1 dG/dg at the point. Small inside the glyphs, growing the
+// further the point is from them: the honest limit of extrapolation.
+double floor_sigma_mm(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, double x_mm, double y_mm) {
+  const std::size_t n = floor.size();
+  if (n < 5) return 1e9;
+  double mx = 0, my = 0;
+  for (const auto& p : floor) {
+    mx += p.x;
+    my += p.y;
+  }
+  mx /= static_cast<double>(n);
+  my /= static_cast<double>(n);
+  const double scale = 100;  // mm per unit: conditioning
+  std::vector<cv::Point2f> f;
+  for (const auto& p : floor) f.emplace_back(static_cast<float>((p.x - mx) / scale), static_cast<float>((p.y - my) / scale));
+  cv::Mat Hm = cv::findHomography(f, image, 0);
+  if (Hm.empty()) return 1e9;
+  Hm /= Hm.at<double>(2, 2);
+  const cv::Matx33d G(Hm);
+  auto jac = [&](double x, double y, double& pu, double& pv, double Ju[8], double Jv[8]) {
+    const double w = G(2, 0) * x + G(2, 1) * y + 1;
+    pu = (G(0, 0) * x + G(0, 1) * y + G(0, 2)) / w;
+    pv = (G(1, 0) * x + G(1, 1) * y + G(1, 2)) / w;
+    const double a[8] = {x / w, y / w, 1 / w, 0, 0, 0, -pu * x / w, -pu * y / w};
+    const double b[8] = {0, 0, 0, x / w, y / w, 1 / w, -pv * x / w, -pv * y / w};
+    for (int k = 0; k < 8; ++k) {
+      Ju[k] = a[k];
+      Jv[k] = b[k];
+    }
+  };
+  cv::Matx<double, 8, 8> JtJ = cv::Matx<double, 8, 8>::zeros();
+  double ssr = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double pu, pv, Ju[8], Jv[8];
+    jac(f[i].x, f[i].y, pu, pv, Ju, Jv);
+    ssr += std::pow(pu - image[i].x, 2) + std::pow(pv - image[i].y, 2);
+    for (int r = 0; r < 8; ++r)
+      for (int c = 0; c < 8; ++c) JtJ(r, c) += Ju[r] * Ju[c] + Jv[r] * Jv[c];
+  }
+  const double s2 = std::max(0.05 * 0.05, ssr / std::max<double>(1, 2.0 * static_cast<double>(n) - 8));
+  cv::Matx<double, 8, 8> Sg;
+  if (cv::invert(JtJ, Sg, cv::DECOMP_SVD) <= 0) return 1e9;
+  Sg *= s2;
+  const double x = (x_mm - mx) / scale, y = (y_mm - my) / scale;
+  double pu, pv, Ju[8], Jv[8];
+  jac(x, y, pu, pv, Ju, Jv);
+  const double w = G(2, 0) * x + G(2, 1) * y + 1;
+  const cv::Matx22d Dp((G(0, 0) - pu * G(2, 0)) / w, (G(0, 1) - pu * G(2, 1)) / w, (G(1, 0) - pv * G(2, 0)) / w, (G(1, 1) - pv * G(2, 1)) / w);
+  cv::Matx<double, 2, 8> Dg;
+  for (int k = 0; k < 8; ++k) {
+    Dg(0, k) = Ju[k];
+    Dg(1, k) = Jv[k];
+  }
+  const cv::Matx<double, 2, 8> A = Dp.inv() * Dg;
+  const cv::Matx22d Sp = A * Sg * A.t();
+  const double tr = Sp(0, 0) + Sp(1, 1), det = Sp(0, 0) * Sp(1, 1) - Sp(0, 1) * Sp(1, 0);
+  const double lmax = 0.5 * tr + std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+  return std::sqrt(std::max(0.0, lmax)) * scale;
+}
+
+}  // namespace
 
 struct Decoder::Impl {
   gen::Layout layout;
@@ -72,7 +169,7 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
     const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
     const int p = match.reversed ? span - 1 - chain.offset[k] : chain.offset[k];
     const std::uint64_t index = match.first_index + static_cast<std::uint64_t>(p);
-    if (route.is_omitted(index)) continue;
+    if (route.is_omitted(index) || g.sampled) continue;  // sampled cells' corners are predictions
     const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, layout.tape.pitch_mm()));
     const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
     static const double cc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
@@ -90,7 +187,25 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
       cg.image.emplace_back(ip);
     }
   }
-  if (cg.image.size() >= 4) cg.H = cv::findHomography(cg.image, cg.floor, 0);
+  // Fitted floor -> image, where the corner errors are (a far glyph's
+  // half-pixel error is many millimetres on the floor: fitting image ->
+  // floor would let the far glyphs pull the fit), then inverted.
+  // Floor points relative to their mean (plant coordinates reach tens of
+  // metres; float precision and conditioning).
+  if (cg.image.size() >= 4) {
+    double mx = 0, my = 0;
+    for (const auto& p : cg.floor) {
+      mx += p.x;
+      my += p.y;
+    }
+    mx /= static_cast<double>(cg.floor.size());
+    my /= static_cast<double>(cg.floor.size());
+    std::vector<cv::Point2d> f, im;
+    for (const auto& p : cg.floor) f.emplace_back(p.x - mx, p.y - my);
+    for (const auto& p : cg.image) im.emplace_back(p.x, p.y);
+    const cv::Mat G = cv::findHomography(f, im, 0);
+    if (!G.empty() && std::abs(cv::determinant(G)) > 1e-300) cg.H = cv::Mat(cv::Matx33d(1, 0, mx, 0, 1, my, 0, 0, 1) * cv::Matx33d(G).inv());
+  }
   return cg;
 }
 
@@ -142,6 +257,7 @@ Fix Decoder::decode(const cv::Mat& image) const {
     else g = grey;
     std::vector<GlyphRead> gl = detect_glyphs(g, *impl_->tmpl, o);
     std::vector<Chain> ch = chain_glyphs(gl, *impl_->tmpl);
+    fill_chains(g, gl, ch, *impl_->tmpl, o);
     const std::size_t have = chains.empty() ? 0 : chains.front().glyph.size();
     if (pass == 0 || (!ch.empty() && ch.front().glyph.size() > have)) {
       glyphs = std::move(gl);
@@ -211,14 +327,24 @@ Fix Decoder::decode(const cv::Mat& image) const {
   const gen::TrackPoint tp = route.geometry.project(fix.x_mm, fix.y_mm);
   fix.s_mm = tp.s_mm;
   fix.lateral_mm = tp.lateral_mm;
-  // One tape is a narrow strip of points: far off it, the homography
-  // extrapolates its corner errors many times over (measured: 79 mm at
-  // 409 mm lateral). Such a position is not a fix.
-  const double max_lateral = o.max_lateral_bands * layout.tape.band_mm();
-  if (std::abs(tp.lateral_mm) > max_lateral) {
-    fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(tp.lateral_mm)))) +
-                 " mm off the tape read (more than " + std::to_string(static_cast<int>(std::lround(max_lateral))) +
-                 " mm: the position would be extrapolated)";
+  // One straight tape is a narrow strip of points: far off it, the
+  // homography extrapolates its corner errors many times over (measured: 79
+  // mm at 409 mm and 3 mm at 110 mm lateral, where the fit's own covariance
+  // predicts 0.1 mm: corner errors are not independent). Two guards:
+  // (a) the principal point at most max_lateral_bands code bands across the
+  //     corners' major axis, or four standard deviations of the corners
+  //     across it where a curved tape spans the floor in two directions;
+  // (b) the position's predicted standard deviation (floor_sigma_mm) at most
+  //     max_position_sigma pitches.
+  fix.position_sigma_mm = floor_sigma_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm);
+  const auto [across_mm, spread_mm] = across_spread_mm(floor_pts, fix.x_mm, fix.y_mm);
+  const double max_across = std::max(o.max_lateral_bands * layout.tape.band_mm(), 4 * spread_mm);
+  const double max_sigma = o.max_position_sigma * layout.tape.pitch_mm();
+  if (std::abs(across_mm) > max_across || !(fix.position_sigma_mm <= max_sigma)) {
+    fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(across_mm)))) +
+                 " mm off the tape read (at most " + std::to_string(static_cast<int>(std::lround(max_across))) +
+                 " mm here), its position uncertain by " + fmt(fix.position_sigma_mm, 2) + " mm (at most " + fmt(max_sigma, 2) +
+                 " mm): the position would be extrapolated";
     fix.symbols = wm.symbols;
     return done();
   }
@@ -284,7 +410,7 @@ cv::Mat Decoder::debug_overlay(const cv::Mat& image, const Fix& fix) const {
     std::vector<cv::Point> q;
     for (const auto& c : g.corners) q.emplace_back(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y)));
     const cv::Scalar colour = g.confidence < impl_->options.min_confidence ? cv::Scalar(0, 200, 255) : g.bit ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 80, 0);
-    cv::polylines(out, q, true, colour, 2, cv::LINE_AA);
+    cv::polylines(out, q, true, colour, g.sampled ? 1 : 2, cv::LINE_AA);
     cv::arrowedLine(out, g.centre, g.centre + 0.5 * (g.corners[1] - g.corners[0]), colour, 1, cv::LINE_AA);
     cv::putText(out, g.bit ? "E" : "H", g.centre + cv::Point2d(4, -4), cv::FONT_HERSHEY_SIMPLEX, 0.4, colour, 1, cv::LINE_AA);
   }

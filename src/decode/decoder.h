@@ -23,8 +23,11 @@ struct DecodeOptions {
   double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
   int max_image_side = 8192;          // larger images are refused
-  double max_lateral_bands = 2;       // principal point at most this many code-band widths off the tape read
+  double max_lateral_bands = 2;       // principal point at most this many code bands across a straight tape read
+  double max_position_sigma = 0.1;    // predicted sigma of the position at most this many pitches (else no_fix)
   bool both_polarities = true;
+  bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)
+  int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   bool debug = false;                 // keep per-stage images in the result
   void check() const;
 };
@@ -36,6 +39,7 @@ struct GlyphRead {
   double confidence = 0;
   bool directed = false;               // E: its open side gives the direction
   double module_px = 0;
+  bool sampled = false;                // read at a cell predicted by its chain, not detected
 };
 
 struct Fix {
@@ -47,6 +51,7 @@ struct Fix {
   std::string window;              // bits read along the chain ('-' erasure), in index order
   int symbols = 0, corrected = 0;
   double wrong_fix_bound = 1;      // bound on P(wrong) under the acceptance rule
+  double position_sigma_mm = 0;    // predicted standard deviation of (x_mm, y_mm), largest axis
   double time_ms = 0;
   struct CameraPoseOut {
     double s_mm = 0, lateral_mm = 0, x_mm = 0, y_mm = 0, height_mm = 0;

@@ -13,14 +13,6 @@ namespace guidepath::decode {
 
 namespace {
 
-double sample(const cv::Mat& g, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  if (x0 < 0 || y0 < 0 || x0 + 1 >= g.cols || y0 + 1 >= g.rows) return -1;
-  const double fx = x - x0, fy = y - y0;
-  const auto* r0 = g.ptr<unsigned char>(y0);
-  const auto* r1 = g.ptr<unsigned char>(y0 + 1);
-  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
-}
 
 // Four corners of a convex point set: the farthest pair, then the farthest
 // points on each side of their line; ordered clockwise in the image.
@@ -66,6 +58,15 @@ cv::Point2d intersect(const cv::Vec4f& l1, const cv::Vec4f& l2) {
 }
 
 }  // namespace
+
+double sample_bilinear(const cv::Mat& g, double x, double y) {
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= g.cols || y0 + 1 >= g.rows) return -1;
+  const double fx = x - x0, fy = y - y0;
+  const auto* r0 = g.ptr<unsigned char>(y0);
+  const auto* r1 = g.ptr<unsigned char>(y0 + 1);
+  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+}
 
 std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o) {
   std::vector<GlyphRead> out;
@@ -167,7 +168,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       for (int r = 0; r < M && inside; ++r)
         for (int cc = 0; cc < M && inside; ++cc) {
           const cv::Vec3d p = Hs[rot] * cv::Vec3d(cc + 0.5, r + 0.5, 1);
-          const double s = sample(grey, p[0] / p[2], p[1] / p[2]);
+          const double s = sample_bilinear(grey, p[0] / p[2], p[1] / p[2]);
           if (s < 0) inside = false;
           v[r][cc] = std::clamp((paper - s) / (paper - ink), 0.0, 1.0);
         }

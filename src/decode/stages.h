@@ -3,6 +3,7 @@
 //   glyph_detect.cc  adaptive threshold, components, glyph quads, 5x5 module
 //                    sampling through each glyph's homography
 //   tape_chain.cc    ordering glyphs along the tape (gaps allowed)
+//   chain_fill.cc    reading missed glyphs where the chain predicts them
 //   window_match.cc  all-k window decoding with erasures and the acceptance rule
 //   decoder.cc       the entry point and the position from all glyph corners
 #include <cstdint>
@@ -16,6 +17,9 @@
 
 namespace guidepath::decode {
 
+// Grey level at (x, y) by bilinear interpolation; -1 outside the image.
+double sample_bilinear(const cv::Mat& g, double x, double y);
+
 // Stage 1: glyphs in a grey image (dark ink). `invert` reads light-on-dark.
 std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o);
 
@@ -27,6 +31,12 @@ struct Chain {
   bool oriented = false;     // direction known from E glyphs
 };
 std::vector<Chain> chain_glyphs(std::vector<GlyphRead>& glyphs, const GlyphTemplate& tmpl);
+
+// Stage 2b: every chain of two or more glyphs read on through its gaps and
+// past its ends where its glyphs' homographies predict cells (new glyphs are
+// appended, marked `sampled`); detected glyphs found there are adopted, so
+// chains split by an occluder join. Chains stay sorted, longest first.
+void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& tmpl, const DecodeOptions& o);
 
 // Stage 3: the index of the chain's offset 0, if the acceptance rule allows.
 struct WindowMatch {

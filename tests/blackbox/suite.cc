@@ -32,9 +32,35 @@ render::RenderOptions condition(const nlohmann::json& c) {
   return o;
 }
 
+// Each confident glyph read against the printed glyph whose centre projects
+// nearest to it (within a module).
+void count_glyph_errors(const render::Scene& scene, const render::ViewGeometry& view, const decode::Fix& f, double min_confidence, SuiteResult& r) {
+  const auto vis = render::visible_glyphs(scene, view);
+  std::vector<std::pair<cv::Point2d, int>> printed;
+  for (int gi : vis.glyphs) {
+    const gen::Glyph& g = scene.glyphs()[static_cast<std::size_t>(gi)];
+    double u, v;
+    if (view.pixel_of_floor(g.pose.x_mm, g.pose.y_mm, u, v)) printed.emplace_back(cv::Point2d(u, v), g.bit);
+  }
+  for (const auto& g : f.glyphs) {
+    if (g.confidence < min_confidence) continue;
+    int bit = -1;
+    double best = g.module_px;
+    for (const auto& [p, b] : printed)
+      if (cv::norm(p - g.centre) < best) {
+        best = cv::norm(p - g.centre);
+        bit = b;
+      }
+    if (bit < 0) continue;  // clutter, or a glyph cut by the image border
+    const int bin = g.confidence < 0.5 ? 0 : g.confidence < 0.75 ? 1 : 2;
+    ++r.glyph_reads[g.sampled][bin];
+    r.glyph_errors[g.sampled][bin] += g.bit != bit;
+  }
+}
+
 }  // namespace
 
-std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed) {
+std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed, const std::string& filter) {
   const std::string file = root + "/tests/blackbox/conditions.json";
   const nlohmann::json j = read_json_file(file);
   expect_format(j, "guidepath-blackbox/1", file);
@@ -57,6 +83,7 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
   for (const auto& s : j["suites"]) {
     SuiteResult r;
     r.name = s["name"];
+    if (!filter.empty() && r.name.find(filter) == std::string::npos) continue;
     r.min_read_rate = s.value("min_read_rate", 0.0);
     const Camera& cam = cameras.at(s["camera"]);
     const gen::Layout& layout = *layouts.at(s["layout"]);
@@ -81,6 +108,7 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
       const decode::Fix f = decoder.decode(img);
       ++r.frames;
       times.push_back(f.time_ms);
+      count_glyph_errors(scene, view, f, decode::DecodeOptions{}.min_confidence, r);
       if (f.status != "fix") {
         ++r.reasons[f.reason.substr(0, 48)];
         continue;
@@ -99,7 +127,8 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
         ++r.wrong;
         r.reasons["WRONG " + truth.value("status", std::string()) + " " + truth.value("reason", std::string()) + " " + f.route + " s=" + std::to_string(f.s_mm) + " lat=" + std::to_string(f.lateral_mm) + " truth " +
                     truth.value("route", std::string("?")) + " s=" + std::to_string(truth.value("s_mm", 0.0)) + " x=" + std::to_string(f.x_mm) +
-                    " tx=" + std::to_string(truth.value("x_mm", 0.0)) + " y=" + std::to_string(f.y_mm) + " ty=" + std::to_string(truth.value("y_mm", 0.0)) + " window=" + f.window + " k=" + std::to_string(f.symbols) + " errors=" + std::to_string(f.corrected)] += 1;
+                    " tx=" + std::to_string(truth.value("x_mm", 0.0)) + " y=" + std::to_string(f.y_mm) + " ty=" + std::to_string(truth.value("y_mm", 0.0)) + " window=" + f.window + " k=" + std::to_string(f.symbols) + " errors=" + std::to_string(f.corrected) + " sigma=" + std::to_string(f.position_sigma_mm) +
+                    " pose route=" + t.route + ",s=" + std::to_string(t.s_mm) + ",lateral=" + std::to_string(t.lateral_mm) + ",yaw=" + std::to_string(t.yaw_deg) + " seed=" + std::to_string(o.degrade.seed)] += 1;
         continue;
       }
       s2 += ds * ds;

@@ -21,11 +21,16 @@ struct SuiteResult {
   double median_ms = 0;
   double min_read_rate = 0;
   std::map<std::string, int> reasons;  // no_fix reasons (first 48 characters)
+  // Glyph reads that count in the acceptance rule (confidence at least the
+  // decoder's minimum), against the printed glyph under them: [sampled][bin]
+  // with confidence bins [min, 0.5), [0.5, 0.75), [0.75, 1].
+  long glyph_reads[2][3] = {}, glyph_errors[2][3] = {};
   double read_rate() const { return frames ? static_cast<double>(fixes) / frames : 0; }
 };
 
 // Runs every suite of conditions.json (below `root`, the source tree) with
-// `frames` frames each (0: the suite's ci_frames).
-std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed);
+// `frames` frames each (0: the suite's ci_frames); with `filter`, only the
+// suites whose name contains it.
+std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed, const std::string& filter = "");
 
 }  // namespace guidepath::blackbox

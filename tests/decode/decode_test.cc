@@ -217,5 +217,36 @@ TEST(Decode, PrincipalPointFarOffTheTapeIsNoFix) {
   EXPECT_NE(f.reason.find("off the tape read"), std::string::npos) << f.reason;
 }
 
+// Glyphs broken into pieces (a paper-coloured scratch through each of eight
+// consecutive glyphs) are no components the detector accepts; the chain fill
+// reads them where the chain predicts them, so the window is whole and the
+// fix is right. Without the fill, the same frame has no 9-glyph run.
+TEST(Decode, ChainFillReadsGlyphsTheDetectorMissed) {
+  const gen::Layout& layout = loop_layout();
+  const render::Scene scene(layout);
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  const render::ViewGeometry view(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500.3, 0, 400, 90, 90, 0}, "t"), {});
+  cv::Mat img = render::render_view(scene, view, ro);
+  const auto truth = render::view_truth(scene, view, "v");
+  // Scratches every other glyph: 54 px = one pitch at 2.25 px/mm.
+  const double pitch_px = layout.tape.pitch_mm() * 900 / 400;
+  for (int k = -6; k <= 6; k += 2) {
+    const int x = static_cast<int>(std::lround(639.5 + k * pitch_px));
+    cv::line(img, cv::Point(x - 14, 330), cv::Point(x + 14, 390), cv::Scalar(235), 3);
+    cv::line(img, cv::Point(x - 14, 390), cv::Point(x + 14, 330), cv::Scalar(235), 3);
+  }
+  DecodeOptions no_fill;
+  no_fill.fill_chains = false;
+  const Fix without = Decoder(layout, std::nullopt, no_fill).decode(img);
+  EXPECT_EQ(without.status, "no_fix") << "the scratches should defeat the detector alone";
+  const Fix with = Decoder(layout, std::nullopt).decode(img);
+  ASSERT_EQ(with.status, "fix") << with.reason;
+  EXPECT_NEAR(with.s_mm, truth["s_mm"].get<double>(), 0.5);
+  int sampled = 0;
+  for (const auto& g : with.glyphs) sampled += g.sampled && g.confidence >= DecodeOptions{}.min_confidence;
+  EXPECT_GE(sampled, 4);
+}
+
 }  // namespace
 }  // namespace guidepath::decode

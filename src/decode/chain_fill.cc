@@ -1,0 +1,322 @@
+// Stage 2b: glyphs the detector missed, read where the chain predicts them.
+//
+// The detector needs each glyph as one clean connected component; damage,
+// wear scratches, dirt and shadows break or merge components, and an
+// occluder splits the tape into pieces. But once a chain is known, the tape
+// itself says where every other glyph must be: glyph p's corners lie at
+// tape coordinates (p P + {0, M}, {0, M}) modules, and the homography of the
+// nearest read glyphs maps them into the image (the thesis' neighbour
+// prediction, DESIGN "ordering", carried through gaps and past the ends).
+// At each predicted cell the 5 x 5 grid is aligned by the modules that every
+// glyph shares (ink in both bits, paper in both) and then classified on the
+// modules where the bits differ. A detected glyph found where the chain
+// predicts one is adopted, so chains broken by an occluder are joined.
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "decode/stages.h"
+
+namespace guidepath::decode {
+
+namespace {
+
+cv::Point2d apply(const cv::Matx33d& H, double x, double y) {
+  const cv::Vec3d v = H * cv::Vec3d(x, y, 1);
+  return {v[0] / v[2], v[1] / v[2]};
+}
+
+constexpr double kCorner[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+
+// The template's modules by role, and the 180-degree turned patterns (a
+// glyph read against the chain's direction) that are not themselves a bit.
+struct Roles {
+  std::vector<std::pair<int, int>> common_ink, common_paper;
+  std::vector<std::vector<std::vector<bool>>> patterns;  // [0], [1]: the bits; then turned ones
+  int differ = 1;
+  explicit Roles(const GlyphTemplate& t) {
+    const int M = t.modules;
+    differ = 0;
+    for (int r = 0; r < M; ++r)
+      for (int c = 0; c < M; ++c) {
+        const bool a = t.inked(0, r, c), b = t.inked(1, r, c);
+        if (a && b) common_ink.emplace_back(r, c);
+        else if (!a && !b) common_paper.emplace_back(r, c);
+        else ++differ;
+      }
+    differ = std::max(1, differ);
+    patterns = {t.ink[0], t.ink[1]};
+    for (int bit = 0; bit < 2; ++bit) {
+      std::vector<std::vector<bool>> turned(static_cast<std::size_t>(M), std::vector<bool>(static_cast<std::size_t>(M)));
+      for (int r = 0; r < M; ++r)
+        for (int c = 0; c < M; ++c) turned[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] = t.inked(bit, M - 1 - r, M - 1 - c);
+      if (turned != t.ink[0] && turned != t.ink[1]) patterns.push_back(turned);
+    }
+  }
+};
+
+struct Sample {
+  bool present = false;
+  GlyphRead glyph;
+};
+
+// Reads the cell whose corners are predicted at q (chain frame: column axis
+// towards higher offsets). The grid is shifted by up to 3/4 module to where
+// the shared modules show the most contrast.
+Sample read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const Roles& roles, double min_contrast) {
+  const int M = t.modules;
+  const std::vector<cv::Point2f> canon = {{0, 0}, {static_cast<float>(M), 0}, {static_cast<float>(M), static_cast<float>(M)}, {0, static_cast<float>(M)}};
+  std::vector<cv::Point2f> img;
+  for (const auto& c : q) img.emplace_back(c);
+  const cv::Matx33d H = cv::getPerspectiveTransform(canon, img);
+  double v[8][8];
+  double best = -1e9, bu = 0, bv = 0;
+  for (int i = -3; i <= 3; ++i)
+    for (int j = -3; j <= 3; ++j) {
+      const double du = 0.25 * i, dv = 0.25 * j;
+      double ink = 0, paper = 0;
+      bool inside = true;
+      for (const auto& [r, c] : roles.common_ink) {
+        const cv::Point2d p = apply(H, c + 0.5 + du, r + 0.5 + dv);
+        const double s = sample_bilinear(grey, p.x, p.y);
+        if (s < 0) inside = false;
+        ink += s;
+      }
+      for (const auto& [r, c] : roles.common_paper) {
+        const cv::Point2d p = apply(H, c + 0.5 + du, r + 0.5 + dv);
+        const double s = sample_bilinear(grey, p.x, p.y);
+        if (s < 0) inside = false;
+        paper += s;
+      }
+      if (!inside) continue;
+      const double contrast = paper / static_cast<double>(roles.common_paper.size()) - ink / static_cast<double>(roles.common_ink.size());
+      // Prefer the predicted place on ties (no drift on blank tape).
+      const double score = contrast - 0.5 * (std::abs(du) + std::abs(dv));
+      if (score > best) {
+        best = score;
+        bu = du;
+        bv = dv;
+      }
+    }
+  Sample out;
+  if (best < -1e8) return out;
+  for (int r = 0; r < M; ++r)
+    for (int c = 0; c < M; ++c) {
+      const cv::Point2d p = apply(H, c + 0.5 + bu, r + 0.5 + bv);
+      v[r][c] = sample_bilinear(grey, p.x, p.y);
+    }
+  double ink = 0, paper = 0;
+  for (const auto& [r, c] : roles.common_ink) ink += v[r][c];
+  for (const auto& [r, c] : roles.common_paper) paper += v[r][c];
+  ink /= static_cast<double>(roles.common_ink.size());
+  paper /= static_cast<double>(roles.common_paper.size());
+  if (paper - ink < min_contrast) return out;  // blank tape, an occluder, floor
+  // The shared modules on their side of the middle, but for a few (damaged
+  // modules, a scratch): the bits are told apart on the other modules.
+  const double mid = 0.5 * (ink + paper);
+  int wrong = 0;
+  for (const auto& [r, c] : roles.common_ink) wrong += v[r][c] >= mid;
+  for (const auto& [r, c] : roles.common_paper) wrong += v[r][c] <= mid;
+  if (wrong > 3) return out;
+  double score[8] = {};
+  const std::size_t np = roles.patterns.size();
+  for (std::size_t k = 0; k < np; ++k) {
+    score[k] = 0;
+    for (int r = 0; r < M; ++r)
+      for (int c = 0; c < M; ++c) {
+        const double x = std::clamp((paper - v[r][c]) / (paper - ink), 0.0, 1.0);
+        score[k] += std::abs(x - (roles.patterns[k][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] ? 1.0 : 0.0));
+      }
+  }
+  std::size_t k1 = 0;
+  for (std::size_t k = 1; k < np; ++k)
+    if (score[k] < score[k1]) k1 = k;
+  double second = 1e9;
+  for (std::size_t k = 0; k < np; ++k)
+    if (k != k1) second = std::min(second, score[k]);
+  if (score[k1] > 0.25 * M * M) return out;
+  out.present = true;
+  GlyphRead& g = out.glyph;
+  g.sampled = true;
+  if (k1 >= 2) {
+    // Turned against the chain: the cell holds a glyph but not one we can
+    // read forwards. An erasure.
+    g.bit = 0;
+    g.confidence = 0;
+  } else {
+    g.bit = static_cast<int>(k1);
+    g.confidence = std::clamp((second - score[k1]) / roles.differ, 0.0, 1.0);
+  }
+  g.directed = false;
+  for (int k = 0; k < 4; ++k) g.corners[static_cast<std::size_t>(k)] = apply(H, kCorner[k][0] * M + bu, kCorner[k][1] * M + bv);
+  g.centre = apply(H, M / 2.0 + bu, M / 2.0 + bv);
+  g.module_px = 0.25 * (cv::norm(g.corners[1] - g.corners[0]) + cv::norm(g.corners[2] - g.corners[1]) + cv::norm(g.corners[3] - g.corners[2]) +
+                        cv::norm(g.corners[0] - g.corners[3])) / M;
+  return out;
+}
+
+}  // namespace
+
+void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& t, const DecodeOptions& o) {
+  if (!o.fill_chains) return;
+  const int M = t.modules, P = t.pitch_modules;
+  const Roles roles(t);
+  std::vector<int> owner(glyphs.size(), -1);
+  for (std::size_t c = 0; c < chains.size(); ++c)
+    for (int g : chains[c].glyph) owner[static_cast<std::size_t>(g)] = static_cast<int>(c);
+  const std::size_t detected = glyphs.size();
+  for (std::size_t ci = 0; ci < chains.size(); ++ci) {
+    Chain& ch = chains[ci];
+    if (ch.glyph.size() < 2) continue;  // one glyph's own frame predicts too loosely
+    std::map<int, int> at;              // offset -> glyph
+    for (std::size_t k = 0; k < ch.glyph.size(); ++k) at[ch.offset[k]] = ch.glyph[k];
+    auto predict = [&](int p, std::array<cv::Point2d, 4>& q) -> bool {
+      std::vector<std::pair<int, int>> near;  // |offset - p|, offset
+      for (const auto& [off, g] : at) near.emplace_back(std::abs(off - p), off);
+      const std::size_t K = std::min<std::size_t>(4, near.size());
+      std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(K), near.end());
+      std::vector<cv::Point2f> src, dst;
+      for (std::size_t k = 0; k < K; ++k) {
+        const GlyphRead& g = glyphs[static_cast<std::size_t>(at[near[k].second])];
+        for (int c = 0; c < 4; ++c) {
+          src.emplace_back(static_cast<float>(near[k].second * P + kCorner[c][0] * M), static_cast<float>(kCorner[c][1] * M));
+          dst.emplace_back(g.corners[static_cast<std::size_t>(c)]);
+        }
+      }
+      const cv::Mat H = src.size() == 4 ? cv::getPerspectiveTransform(src, dst) : cv::findHomography(src, dst, 0);
+      if (H.empty()) return false;
+      const cv::Matx33d Hm(H);
+      for (int c = 0; c < 4; ++c) {
+        const cv::Vec3d v = Hm * cv::Vec3d(p * P + kCorner[c][0] * M, kCorner[c][1] * M, 1);
+        if (v[2] <= 0) return false;
+        q[static_cast<std::size_t>(c)] = {v[0] / v[2], v[1] / v[2]};
+      }
+      return true;
+    };
+    // Contrast of the chain's own glyphs: a predicted cell must show a good
+    // part of it.
+    double contrast = 1e9;
+    {
+      std::vector<double> cs;
+      for (const auto& [off, g] : at) {
+        double ink = 0, paper = 0;
+        const std::vector<cv::Point2f> canon = {{0, 0}, {static_cast<float>(M), 0}, {static_cast<float>(M), static_cast<float>(M)}, {0, static_cast<float>(M)}};
+        std::vector<cv::Point2f> img;
+        for (const auto& c : glyphs[static_cast<std::size_t>(g)].corners) img.emplace_back(c);
+        const cv::Matx33d H = cv::getPerspectiveTransform(canon, img);
+        for (const auto& [r, c] : roles.common_ink) {
+          const cv::Point2d p = apply(H, c + 0.5, r + 0.5);
+          ink += std::max(0.0, sample_bilinear(grey, p.x, p.y));
+        }
+        for (const auto& [r, c] : roles.common_paper) {
+          const cv::Point2d p = apply(H, c + 0.5, r + 0.5);
+          paper += std::max(0.0, sample_bilinear(grey, p.x, p.y));
+        }
+        cs.push_back(paper / static_cast<double>(roles.common_paper.size()) - ink / static_cast<double>(roles.common_ink.size()));
+      }
+      std::nth_element(cs.begin(), cs.begin() + static_cast<std::ptrdiff_t>(cs.size() / 2), cs.end());
+      contrast = cs[cs.size() / 2];
+    }
+    const double min_contrast = std::max(12.0, 0.35 * contrast);
+    // Visit one cell: adopt a detected glyph there, or read the cell.
+    // Returns false when nothing was found.
+    auto visit = [&](int p) -> bool {
+      std::array<cv::Point2d, 4> q;
+      if (!predict(p, q)) return false;
+      cv::Point2d centre(0, 0);
+      for (const auto& c : q) centre += 0.25 * c;
+      const double module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
+      const cv::Point2d axis = q[1] - q[0];
+      for (std::size_t gi = 0; gi < detected; ++gi) {
+        GlyphRead& g = glyphs[gi];
+        if (owner[gi] == static_cast<int>(ci) || g.sampled) continue;
+        if (cv::norm(g.centre - centre) > 1.5 * module_px || std::abs(g.module_px - module_px) > 0.35 * module_px) continue;
+        // Its corners turned to the chain's frame.
+        int rot = 0;
+        double best = 1e300;
+        for (int r = 0; r < 4; ++r) {
+          double d = 0;
+          for (int k = 0; k < 4; ++k) d += cv::norm(g.corners[static_cast<std::size_t>((k + r) % 4)] - q[static_cast<std::size_t>(k)]);
+          if (d < best) {
+            best = d;
+            rot = r;
+          }
+        }
+        const cv::Point2d gaxis = g.corners[static_cast<std::size_t>((1 + rot) % 4)] - g.corners[static_cast<std::size_t>(rot)];
+        if (gaxis.dot(axis) < 0.9 * cv::norm(gaxis) * cv::norm(axis)) continue;  // another tape's glyph
+        std::array<cv::Point2d, 4> turned;
+        for (int k = 0; k < 4; ++k) turned[static_cast<std::size_t>(k)] = g.corners[static_cast<std::size_t>((k + rot) % 4)];
+        // Read it again in the chain's frame (an E turned against it is an erasure).
+        Sample s = read_cell(grey, turned, t, roles, 0);
+        g.corners = turned;
+        if (s.present) {
+          g.bit = s.glyph.bit;
+          g.confidence = s.glyph.confidence;
+        } else {
+          g.confidence = 0;
+        }
+        g.directed = false;
+        if (owner[gi] >= 0) {
+          Chain& other = chains[static_cast<std::size_t>(owner[gi])];
+          for (std::size_t k = 0; k < other.glyph.size(); ++k)
+            if (other.glyph[k] == static_cast<int>(gi)) other.glyph[k] = -1;
+        }
+        owner[gi] = static_cast<int>(ci);
+        at[p] = static_cast<int>(gi);
+        return true;
+      }
+      if (module_px < 1.5) return false;
+      Sample s = read_cell(grey, q, t, roles, min_contrast);
+      if (!s.present) return false;
+      glyphs.push_back(s.glyph);
+      owner.push_back(static_cast<int>(ci));
+      at[p] = static_cast<int>(glyphs.size()) - 1;
+      return true;
+    };
+    // Interior gaps first, then outwards from both ends while the
+    // prediction stays in the image.
+    const int lo = at.begin()->first, hi = at.rbegin()->first;
+    for (int p = lo + 1; p < hi; ++p)
+      if (!at.count(p)) visit(p);
+    for (int dir : {1, -1}) {
+      int misses = 0;
+      for (int p = dir > 0 ? hi + 1 : lo - 1, steps = 0; misses < o.fill_max_misses && steps < 400; p += dir, ++steps) {
+        std::array<cv::Point2d, 4> q;
+        if (!predict(p, q)) break;
+        bool inside = true;
+        for (const auto& c : q) inside = inside && c.x >= 0 && c.y >= 0 && c.x <= grey.cols - 1 && c.y <= grey.rows - 1;
+        if (!inside) break;
+        if (visit(p)) misses = 0;
+        else ++misses;
+      }
+    }
+    ch.glyph.clear();
+    ch.offset.clear();
+    const int first = at.begin()->first;
+    for (const auto& [off, g] : at) {
+      ch.glyph.push_back(g);
+      ch.offset.push_back(off - first);
+    }
+  }
+  // Chains whose glyphs were adopted by a longer one keep the rest.
+  for (auto& ch : chains) {
+    Chain kept;
+    kept.oriented = ch.oriented;
+    for (std::size_t k = 0; k < ch.glyph.size(); ++k)
+      if (ch.glyph[k] >= 0) {
+        kept.glyph.push_back(ch.glyph[k]);
+        kept.offset.push_back(ch.offset[k]);
+      }
+    if (!kept.offset.empty()) {
+      const int first = kept.offset.front();
+      for (int& off : kept.offset) off -= first;
+    }
+    ch = std::move(kept);
+  }
+  chains.erase(std::remove_if(chains.begin(), chains.end(), [](const Chain& c) { return c.glyph.empty(); }), chains.end());
+  std::stable_sort(chains.begin(), chains.end(), [](const Chain& a, const Chain& b) { return a.glyph.size() > b.glyph.size(); });
+}
+
+}  // namespace guidepath::decode
