@@ -45,6 +45,7 @@ add_subdirectory(src/common)
 add_subdirectory(src/gen)
 add_subdirectory(src/render)
 add_subdirectory(src/decode)
+add_subdirectory(src/verify)
 add_subdirectory(src/app)
 
 if(GUIDEPATH_BUILD_TESTS)

@@ -4,6 +4,9 @@
 //   ./build/bench/bench_decode
 #include <benchmark/benchmark.h>
 
+#include <map>
+
+#include "common/camera.h"
 #include "common/json_file.h"
 #include "decode/decoder.h"
 #include "gen/layout.h"
@@ -35,6 +38,44 @@ void BM_Decode(benchmark::State& state) {
 }
 BENCHMARK(BM_Decode)->Args({640, 480})->Args({1280, 720})->Args({1920, 1080})->Unit(benchmark::kMillisecond);
 
+// The verify camera (bench/cart_landscape.json: 1280x720, 400 mm up, 32
+// glyphs in view) over the warehouse example with floor clutter and the
+// moderate degradations, as verify's frames are.
+void BM_DecodeCartModerate(benchmark::State& state) {
+  static const gen::Layout layout = gen::build_layout(gen::read_path_file(GUIDEPATH_SOURCE_DIR "/examples/warehouse.json"), gen::GenOptions{});
+  const Camera cam = read_camera(GUIDEPATH_SOURCE_DIR "/bench/cart_landscape.json");
+  const render::Scene scene(layout);
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  ro.clutter = true;
+  ro.degrade.blur_sigma_px = 0.8;
+  ro.degrade.noise_sigma = 4;
+  ro.degrade.gradient = 0.3;
+  ro.degrade.jpeg_quality = 80;
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, 3, 400, 90, 90, 0}, "b"), {});
+  const cv::Mat img = render::render_view(scene, view, ro).clone();
+  const decode::Decoder decoder(layout, std::nullopt);
+  int fixes = 0;
+  std::map<std::string, double> stages;
+  for (auto _ : state) {
+    const decode::Fix f = decoder.decode(img);
+    fixes += f.status == "fix";
+    for (const auto& [name, ms] : f.stage_ms) stages[name] += ms;
+  }
+  state.counters["fix_rate"] = static_cast<double>(fixes) / static_cast<double>(state.iterations());
+  for (const auto& [name, ms] : stages) state.counters[name + "_ms"] = ms / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_DecodeCartModerate)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
-BENCHMARK_MAIN();
+// One thread: OpenCV's own thread pool off, as in guidepath (which runs
+// frames in parallel instead).
+int main(int argc, char** argv) {
+  cv::setNumThreads(1);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

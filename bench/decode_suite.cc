@@ -4,9 +4,12 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include <opencv2/core.hpp>
+
 #include "tests/blackbox/suite.h"
 
 int main(int argc, char** argv) {
+  cv::setNumThreads(1);  // one thread, as guidepath runs
   const int frames = argc > 1 ? std::atoi(argv[1]) : 300;
   const auto results = guidepath::blackbox::run_suites(GUIDEPATH_SOURCE_DIR, frames, 7, argc > 2 ? argv[2] : "");
   std::printf("| suite | frames | correct fixes | read rate | wrong | on another tape | RMS s (mm) | RMS lateral (mm) | median ms | main no_fix reason |\n");

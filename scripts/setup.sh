@@ -11,7 +11,7 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev libcairo2-dev
   libgtest-dev libbenchmark-dev
   libapriltag-dev
-  poppler-utils python3
+  poppler-utils python3 chromium
 )
 
 missing=()

@@ -57,3 +57,19 @@ guidepath_test(blackbox_test
   LIBS guidepath_blackbox
   LABELS blackbox)
 target_compile_definitions(blackbox_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+guidepath_test(verify_test
+  SOURCES verify/verify_test.cc
+  LIBS guidepath_verify guidepath_render
+  LABELS unit)
+target_compile_definitions(verify_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(verify_test PRIVATE ${PROJECT_SOURCE_DIR})
+
+# verify end to end: simulated drives over faulty and correct installations
+# (black box), and report.html in headless Chromium.
+add_test(NAME blackbox.verify_drives COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/verify/verify_blackbox.sh
+         $<TARGET_FILE:guidepath> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/verify_blackbox.work)
+set_tests_properties(blackbox.verify_drives PROPERTIES LABELS "blackbox" TIMEOUT 900)
+add_test(NAME cli.verify_report_html COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/verify/report_html.sh
+         $<TARGET_FILE:guidepath> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/verify_html.work)
+set_tests_properties(cli.verify_report_html PROPERTIES LABELS "cli" TIMEOUT 300)

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <atomic>
 #include <filesystem>
-#include <glob.h>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -12,6 +11,8 @@
 #include <thread>
 
 #include "app/commands.h"
+#include "app/inputs.h"
+#include "app/work_queue.h"
 #include "common/atomic_file.h"
 #include "common/camera.h"
 #include "common/error.h"
@@ -30,40 +31,6 @@ struct DecodeFlags {
   int threads = 1;
   bool quiet = false;
 };
-
-bool is_video(const fs::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), ::tolower);
-  return e == ".avi" || e == ".mp4" || e == ".mkv" || e == ".mov";
-}
-bool is_image(const fs::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), ::tolower);
-  return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".pgm" || e == ".ppm" || e == ".bmp" || e == ".tif" || e == ".tiff";
-}
-
-// Expands folders (sorted, images and videos inside) and glob patterns.
-std::vector<std::string> expand(const std::vector<std::string>& inputs) {
-  std::vector<std::string> out;
-  for (const auto& in : inputs) {
-    std::error_code ec;
-    if (fs::is_directory(in, ec)) {
-      std::vector<std::string> files;
-      for (const auto& e : fs::directory_iterator(in))
-        if (e.is_regular_file() && (is_image(e.path()) || is_video(e.path()))) files.push_back(e.path().string());
-      std::sort(files.begin(), files.end());
-      out.insert(out.end(), files.begin(), files.end());
-    } else if (in.find_first_of("*?[") != std::string::npos) {
-      glob_t g;
-      if (::glob(in.c_str(), 0, nullptr, &g) == 0)
-        for (std::size_t k = 0; k < g.gl_pathc; ++k) out.emplace_back(g.gl_pathv[k]);
-      globfree(&g);
-    } else {
-      out.push_back(in);
-    }
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -88,7 +55,7 @@ Command add_decode_command(CLI::App& parent) {
             if (!f->camera.empty()) camera = read_camera(f->camera);
             const decode::Decoder decoder(layout, camera);
             if (!f->debug.empty()) ensure_directory(f->debug, "--debug");
-            const auto files = expand(f->inputs);
+            const auto files = expand_inputs(f->inputs);
             if (files.empty()) throw_input_error("IMAGE", "no images found in the given paths");
             struct Job {
               std::string name;
@@ -118,25 +85,13 @@ Command add_decode_command(CLI::App& parent) {
               std::lock_guard<std::mutex> lock(out_mutex);
               std::cout << line << "\n";
             };
-            // A simple pool over a list of jobs (images read by the workers).
-            std::vector<Job> jobs;
-            for (const auto& file : files) {
-              if (is_video(file)) {
-                cv::VideoCapture cap(file);
-                if (!cap.isOpened()) {
-                  jobs.push_back({file, {}, "cannot open video"});
-                  continue;
-                }
-                cv::Mat frame;
-                for (int k = 0; cap.read(frame); ++k) jobs.push_back({file + "#" + std::to_string(k), frame.clone(), ""});
-              } else {
-                jobs.push_back({file, {}, ""});
-              }
-            }
-            std::atomic<std::size_t> next{0};
+            // The reader (this thread) hands frames to the workers through a
+            // bounded queue: images are read by the workers, video frames
+            // decoded here in order, never all held at once.
+            WorkQueue<Job> queue(static_cast<std::size_t>(f->threads) * 4);
             auto worker = [&] {
-              for (std::size_t k = next++; k < jobs.size(); k = next++) {
-                Job& job = jobs[k];
+              Job job;
+              while (queue.pop(job)) {
                 if (job.image.empty() && job.error.empty()) {
                   std::error_code ec;
                   if (!fs::exists(job.name, ec)) job.error = "no such file";
@@ -150,12 +105,24 @@ Command add_decode_command(CLI::App& parent) {
                   }
                 }
                 emit(job.name, job.image, job.error);
-                job.image.release();
               }
             };
             std::vector<std::thread> pool;
-            for (int t = 1; t < f->threads; ++t) pool.emplace_back(worker);
-            worker();
+            for (int t = 0; t < f->threads; ++t) pool.emplace_back(worker);
+            for (const auto& file : files) {
+              if (is_video(file)) {
+                cv::VideoCapture cap(file);
+                if (!cap.isOpened()) {
+                  queue.push({file, {}, "cannot open video"});
+                  continue;
+                }
+                cv::Mat frame;
+                for (int k = 0; cap.read(frame); ++k) queue.push({file + "#" + std::to_string(k), frame.clone(), ""});
+              } else {
+                queue.push({file, {}, ""});
+              }
+            }
+            queue.close();
             for (auto& t : pool) t.join();
             if (!f->quiet)
               std::cerr << "decode: " << frames << " frames, " << fixes << " fixes, " << (frames - fixes) << " no_fix"

@@ -11,6 +11,7 @@
 #include "gen/layout.h"
 #include "render/plan.h"
 #include "render/render_view.h"
+#include "render/installation.h"
 #include "render/simulate.h"
 #include "render/track_pose.h"
 #include "render/truth.h"
@@ -134,6 +135,7 @@ Command add_simulate_command(CLI::App& parent) {
   auto f = std::make_shared<SceneFlags>();
   auto d = std::make_shared<render::DriveOptions>();
   auto out = std::make_shared<std::string>();
+  auto install = std::make_shared<std::string>();
   CLI::App* sub = parent.add_subcommand("simulate", "Drive a camera along a route: frames (PNG folder or video) and truth.jsonl");
   add_scene_flags(sub, *f);
   sub->add_option("--route", d->route, "Route id (default: the first)");
@@ -150,15 +152,21 @@ Command add_simulate_command(CLI::App& parent) {
   sub->add_option("--rock-roll", d->rock_roll_deg, "Body rocking in roll, degrees");
   sub->add_option("--height", d->height_mm, "Camera height, mm (default: the camera's mount)");
   sub->add_option("--frames", d->max_frames, "At most this many frames");
+  sub->add_option("--install", *install,
+                  "Install file (guidepath-install/1): strips reversed, swapped, foreign, missing or shifted and glyphs damaged, as laid "
+                  "differently from the layout; the truth stays the layout's");
   sub->add_option("-o,--out", *out, "Folder for frame_NNNNNN.png + truth.jsonl, or a video name (.avi) with truth.jsonl beside it")->required();
   sub->footer(
       "Example:\n"
       "  guidepath simulate --layout out/wh/layout.json --camera examples/cameras/forward.json --route main --from 1000 --to 3000 \\\n"
-      "      --speed 1500 --lateral-wander 20 --rock-pitch 1 -o out/drive");
-  return {sub, [f, d, out] {
+      "      --speed 1500 --lateral-wander 20 --rock-pitch 1 -o out/drive\n"
+      "  guidepath simulate --layout out/wh/layout.json --camera examples/cameras/cart.json --install examples/install-faulty.json \\\n"
+      "      --route main --from 1500 --to 5500 -o out/faulty-drive");
+  return {sub, [f, d, out, install] {
             const auto s = load_scene(*f);
             d->seed = f->d.seed;
-            const render::Scene scene(s->layout);
+            const render::Installation inst = install->empty() ? render::Installation{} : render::read_installation(*install, s->layout);
+            const render::Scene scene(s->layout, render::lay_tape(s->layout, inst));
             const int n = render::run_simulation(scene, s->camera, s->options, *d, *out, [](int k, int total) {
               if (k % 25 == 0 || k == total) std::cerr << "simulate: frame " << k << "/" << total << "\r" << (k == total ? "\n" : "") << std::flush;
             });

@@ -20,5 +20,6 @@ Command add_render_command(CLI::App& parent);
 Command add_simulate_command(CLI::App& parent);
 Command add_plan_command(CLI::App& parent);
 Command add_decode_command(CLI::App& parent);
+Command add_verify_command(CLI::App& parent);
 
 }  // namespace guidepath::app

@@ -1,7 +1,11 @@
 // guidepath: one program, a table of sub-commands (SPEC §4).
+#include <malloc.h>
+
 #include <exception>
 #include <iostream>
 #include <new>
+#include <opencv2/core.hpp>
+#include <opencv2/core/utils/logger.hpp>
 
 #include "app/commands.h"
 #include "common/error.h"
@@ -17,6 +21,17 @@ std::string first_line(const std::string& s) {
 
 int main(int argc, char** argv) {
   using namespace guidepath;
+  // OpenCV's own log lines (a video backend that declines a file) would break
+  // the one-line messages of SPEC §4; failures reach the user as our message.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  // Frames run in parallel on our threads (--threads); OpenCV's own pool
+  // would only compete with them (and spin: sched_yield in the profiles).
+  cv::setNumThreads(1);
+  // Frame-sized buffers are allocated and freed per frame; served by mmap,
+  // each one page-faults afresh (a fifth of verify's time in the profile).
+  // Keep them in the heap instead.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   CLI::App app{"guidepath: print absolute-position guide tapes (m-sequence of E/H glyphs) and read camera images of them back to track coordinates."};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("guidepath 0.1.0"));
@@ -30,6 +45,7 @@ int main(int argc, char** argv) {
   commands.push_back(app::add_simulate_command(app));
   commands.push_back(app::add_plan_command(app));
   commands.push_back(app::add_decode_command(app));
+  commands.push_back(app::add_verify_command(app));
 
   try {
     app.parse(argc, argv);

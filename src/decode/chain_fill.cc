@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -57,15 +58,19 @@ struct Roles {
   }
 };
 
-struct Sample {
-  bool present = false;
-  GlyphRead glyph;
-};
+}  // namespace
 
 // Reads the cell whose corners are predicted at q (chain frame: column axis
 // towards higher offsets). The grid is shifted by up to 3/4 module to where
 // the shared modules show the most contrast.
-Sample read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const Roles& roles, double min_contrast) {
+CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, double min_contrast) {
+  thread_local const GlyphTemplate* cached = nullptr;
+  thread_local std::unique_ptr<Roles> roles_cache;
+  if (cached != &t) {
+    roles_cache = std::make_unique<Roles>(t);
+    cached = &t;
+  }
+  const Roles& roles = *roles_cache;
   const int M = t.modules;
   const std::vector<cv::Point2f> canon = {{0, 0}, {static_cast<float>(M), 0}, {static_cast<float>(M), static_cast<float>(M)}, {0, static_cast<float>(M)}};
   std::vector<cv::Point2f> img;
@@ -100,8 +105,10 @@ Sample read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const
         bv = dv;
       }
     }
-  Sample out;
+  CellRead out;
   if (best < -1e8) return out;
+  out.shift_u = bu;
+  out.shift_v = bv;
   for (int r = 0; r < M; ++r)
     for (int c = 0; c < M; ++c) {
       const cv::Point2d p = apply(H, c + 0.5 + bu, r + 0.5 + bv);
@@ -112,6 +119,7 @@ Sample read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const
   for (const auto& [r, c] : roles.common_paper) paper += v[r][c];
   ink /= static_cast<double>(roles.common_ink.size());
   paper /= static_cast<double>(roles.common_paper.size());
+  out.contrast = paper - ink;
   if (paper - ink < min_contrast) return out;  // blank tape, an occluder, floor
   // The shared modules on their side of the middle, but for a few (damaged
   // modules, a scratch): the bits are told apart on the other modules.
@@ -145,6 +153,7 @@ Sample read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const
     // read forwards. An erasure.
     g.bit = 0;
     g.confidence = 0;
+    out.turned = true;
   } else {
     g.bit = static_cast<int>(k1);
     g.confidence = std::clamp((second - score[k1]) / roles.differ, 0.0, 1.0);
@@ -157,12 +166,10 @@ Sample read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const
   return out;
 }
 
-}  // namespace
-
 void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& t, const DecodeOptions& o) {
   if (!o.fill_chains) return;
   const int M = t.modules, P = t.pitch_modules;
-  const Roles roles(t);
+  const Roles roles(t);  // shared modules, for the chain's own contrast
   std::vector<int> owner(glyphs.size(), -1);
   for (std::size_t c = 0; c < chains.size(); ++c)
     for (int g : chains[c].glyph) owner[static_cast<std::size_t>(g)] = static_cast<int>(c);
@@ -249,7 +256,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         std::array<cv::Point2d, 4> turned;
         for (int k = 0; k < 4; ++k) turned[static_cast<std::size_t>(k)] = g.corners[static_cast<std::size_t>((k + rot) % 4)];
         // Read it again in the chain's frame (an E turned against it is an erasure).
-        Sample s = read_cell(grey, turned, t, roles, 0);
+        const CellRead s = read_cell_at(grey, turned, t, 0);
         g.corners = turned;
         if (s.present) {
           g.bit = s.glyph.bit;
@@ -268,7 +275,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         return true;
       }
       if (module_px < 1.5) return false;
-      Sample s = read_cell(grey, q, t, roles, min_contrast);
+      const CellRead s = read_cell_at(grey, q, t, min_contrast);
       if (!s.present) return false;
       glyphs.push_back(s.glyph);
       owner.push_back(static_cast<int>(ci));

@@ -22,6 +22,7 @@ void DecodeOptions::check() const {
   if (!(min_confidence >= 0 && min_confidence <= 1)) throw_input_error("min_confidence", "must be in [0, 1]");
   if (!(assumed_glyph_error > 0 && assumed_glyph_error < 0.5)) throw_input_error("assumed_glyph_error", "must be in (0, 0.5)");
   if (!(max_wrong_fix > 0 && max_wrong_fix < 1)) throw_input_error("max_wrong_fix", "must be in (0, 1)");
+  if (detect_scale < 0 || detect_scale > 4) throw_input_error("detect_scale", "must be 0 (auto) or 1..4");
   if (fill_max_misses < 0 || fill_max_misses > 50) throw_input_error("fill_max_misses", "must be in [0, 50]");
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
   if (!(max_lateral_bands > 0)) throw_input_error("max_lateral_bands", "must be positive");
@@ -51,6 +52,9 @@ nlohmann::json Fix::to_json(const std::string& image) const {
   j["symbols"] = symbols;
   j["corrected"] = corrected;
   j["time_ms"] = time_ms;
+  nlohmann::json st = nlohmann::json::object();
+  for (const auto& [name, ms] : stage_ms) st[name] = ms;
+  j["stage_ms"] = st;
   return j;
 }
 
@@ -147,6 +151,12 @@ double floor_sigma_mm(const std::vector<cv::Point2f>& floor, const std::vector<c
 
 }  // namespace
 
+static int route_index_of(const gen::Layout& layout, const std::string& id) {
+  for (std::size_t r = 0; r < layout.routes.size(); ++r)
+    if (layout.routes[r].id == id) return static_cast<int>(r);
+  return -1;
+}
+
 struct Decoder::Impl {
   gen::Layout layout;
   std::optional<Camera> camera;
@@ -222,9 +232,38 @@ Decoder::~Decoder() = default;
 
 const gen::Layout& Decoder::layout() const { return impl_->layout; }
 
-Fix Decoder::decode(const cv::Mat& image) const {
+CellRead Decoder::read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& corners, double min_contrast) const {
+  return read_cell_at(grey, corners, *impl_->tmpl, min_contrast);
+}
+
+Fix Decoder::decode(const cv::Mat& image) const { return decode_impl(image, nullptr); }
+
+Fix Decoder::decode_near(const cv::Mat& image, const Prior& prior) const {
+  const int r = route_index_of(impl_->layout, prior.route);
+  if (r < 0) {
+    Fix f;
+    f.reason = "no route '" + prior.route + "' in the layout";
+    return f;
+  }
+  return decode_impl(image, &prior);
+}
+
+Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   const auto t0 = std::chrono::steady_clock::now();
   Fix fix;
+  auto t_lap = t0;
+  // Per-stage wall time (Fix::stage_ms), summed over both polarity passes.
+  auto lap = [&](const char* stage) {
+    const auto now = std::chrono::steady_clock::now();
+    const double ms = std::chrono::duration<double, std::milli>(now - t_lap).count();
+    t_lap = now;
+    for (auto& [name, t] : fix.stage_ms)
+      if (name == stage) {
+        t += ms;
+        return;
+      }
+    fix.stage_ms.emplace_back(stage, ms);
+  };
   auto done = [&]() {
     fix.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return fix;
@@ -255,9 +294,13 @@ Fix Decoder::decode(const cv::Mat& image) const {
     cv::Mat g;  // a new buffer: the caller's image stays untouched
     if (invert) cv::bitwise_not(grey, g);
     else g = grey;
+    lap("grey");
     std::vector<GlyphRead> gl = detect_glyphs(g, *impl_->tmpl, o);
+    lap("detect");
     std::vector<Chain> ch = chain_glyphs(gl, *impl_->tmpl);
+    lap("chain");
     fill_chains(g, gl, ch, *impl_->tmpl, o);
+    lap("fill");
     const std::size_t have = chains.empty() ? 0 : chains.front().glyph.size();
     if (pass == 0 || (!ch.empty() && ch.front().glyph.size() > have)) {
       glyphs = std::move(gl);
@@ -281,12 +324,26 @@ Fix Decoder::decode(const cv::Mat& image) const {
   std::vector<WindowMatch> matches(chains.size());
   std::vector<ChainGeometry> geometry(chains.size());
   for (std::size_t c = 0; c < chains.size(); ++c) {
-    matches[c] = impl_->matcher->match(glyphs, chains[c]);
+    if (prior) {
+      // The chain's offset 0 lies within its span (plus the prior's radius)
+      // before the principal point's cell.
+      const int r = route_index_of(layout, prior->route);
+      const auto& rl = layout.routes[static_cast<std::size_t>(r)];
+      const double pitch = layout.tape.pitch_mm();
+      const double k = std::round((prior->s_mm - rl.offset_mm) / pitch), rad = std::ceil(prior->radius_mm / pitch);
+      const double span = chains[c].offset.back() + 1;
+      const double lo = std::max(0.0, k - span - rad), hi = std::max(0.0, k + rad);
+      matches[c] = impl_->matcher->match_near(glyphs, chains[c], r, rl.first_index + static_cast<std::uint64_t>(lo), rl.first_index + static_cast<std::uint64_t>(hi));
+    } else {
+      matches[c] = impl_->matcher->match(glyphs, chains[c]);
+    }
+    lap("match");
     if (!matches[c].accepted) {
       if (first_reason.empty()) first_reason = matches[c].reason;
       continue;
     }
     geometry[c] = chain_geometry(glyphs, chains[c], matches[c]);
+    lap("geometry");
     if (geometry[c].H.empty()) continue;
     const cv::Vec3d q = cv::Matx33d(geometry[c].H) * cv::Vec3d(cx, cy, 1);
     const double dist = layout.routes[static_cast<std::size_t>(matches[c].route)].geometry.project(q[0] / q[2], q[1] / q[2]).distance_mm;
@@ -348,6 +405,12 @@ Fix Decoder::decode(const cv::Mat& image) const {
     fix.symbols = wm.symbols;
     return done();
   }
+  if (prior && (route.id != prior->route || std::abs(tp.s_mm - prior->s_mm) > prior->radius_mm + pitch)) {
+    fix.reason = "the position read (" + route.id + ", s = " + fmt(tp.s_mm, 6) + " mm) is outside the expected " + prior->route + ", s = " + fmt(prior->s_mm, 6) +
+                 " +- " + fmt(prior->radius_mm, 3) + " mm";
+    fix.symbols = wm.symbols;
+    return done();
+  }
   const double kcell = std::floor((tp.s_mm - route.offset_mm) / pitch + 0.5);
   fix.index = route.first_index + static_cast<std::uint64_t>(std::clamp(kcell, 0.0, static_cast<double>(route.count - 1)));
   const gen::Pose2 tpose = route.geometry.pose_at(tp.s_mm);
@@ -355,6 +418,7 @@ Fix Decoder::decode(const cv::Mat& image) const {
   const cv::Vec3d a = Hinv * cv::Vec3d(fix.x_mm, fix.y_mm, 1);
   const cv::Vec3d b = Hinv * cv::Vec3d(fix.x_mm + std::cos(tpose.heading_rad), fix.y_mm + std::sin(tpose.heading_rad), 1);
   fix.track_angle_deg = std::atan2(-(b[1] / b[2] - a[1] / a[2]), b[0] / b[2] - a[0] / a[2]) * 180 / std::numbers::pi;
+  lap("position");
   // With a calibrated camera: its pose from all glyph corners (planar PnP,
   // IPPE, then Levenberg-Marquardt over all of them), as SPEC §4's track
   // frame at the nadir.
@@ -394,8 +458,11 @@ Fix Decoder::decode(const cv::Mat& image) const {
       if (cp.height_mm > 0) fix.camera = cp;
     }
   }
+  if (impl_->camera) lap("camera_pose");
   fix.status = "fix";
   fix.route = route.id;
+  fix.route_index = wm.route;
+  fix.floor_from_image = H;
   fix.symbols = wm.symbols;
   fix.corrected = wm.errors;
   fix.wrong_fix_bound = wm.bound;

@@ -26,6 +26,7 @@ struct DecodeOptions {
   double max_lateral_bands = 2;       // principal point at most this many code bands across a straight tape read
   double max_position_sigma = 0.1;    // predicted sigma of the position at most this many pitches (else no_fix)
   bool both_polarities = true;
+  int detect_scale = 0;               // components found at 1/scale resolution (0: 2 for frames of 1280x720 and more)
   bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   bool debug = false;                 // keep per-stage images in the result
@@ -42,6 +43,15 @@ struct GlyphRead {
   bool sampled = false;                // read at a cell predicted by its chain, not detected
 };
 
+// A glyph cell read at predicted corners (Decoder::read_cell).
+struct CellRead {
+  bool present = false;      // the shared modules show a glyph
+  bool turned = false;       // a glyph that reads only turned by 180 degrees (an E pointing backwards)
+  GlyphRead glyph;           // bit and confidence (0 when turned), aligned corners
+  double shift_u = 0, shift_v = 0;  // grid alignment found, modules along / across
+  double contrast = 0;       // paper minus ink on the shared modules, grey levels
+};
+
 struct Fix {
   std::string status = "no_fix";  // "fix" | "no_fix"
   std::string reason;
@@ -53,6 +63,7 @@ struct Fix {
   double wrong_fix_bound = 1;      // bound on P(wrong) under the acceptance rule
   double position_sigma_mm = 0;    // predicted standard deviation of (x_mm, y_mm), largest axis
   double time_ms = 0;
+  std::vector<std::pair<std::string, double>> stage_ms;  // wall time per stage, in order
   struct CameraPoseOut {
     double s_mm = 0, lateral_mm = 0, x_mm = 0, y_mm = 0, height_mm = 0;
     double yaw_deg = 0, pitch_deg = 0, roll_deg = 0, focal_px = 0;
@@ -61,6 +72,8 @@ struct Fix {
   std::optional<CameraPoseOut> camera;  // with a calibrated camera (--camera)
   std::vector<GlyphRead> glyphs;   // everything classified (for --debug)
   std::vector<std::string> other_routes;  // other tapes seen in the view
+  int route_index = -1;                   // into the layout's routes
+  cv::Matx33d floor_from_image = cv::Matx33d::eye();  // plant mm from (undistorted) pixels, of the fix's chain
   nlohmann::json to_json(const std::string& image) const;
 };
 
@@ -75,15 +88,30 @@ class Decoder {
   Decoder& operator=(const Decoder&) = delete;
   // CV_8UC1 or CV_8UC3 image.
   Fix decode(const cv::Mat& image) const;
+  // With a prior from outside the frame (a drive's continuity, odometry):
+  // the principal point is within radius_mm of s_mm on `route`. Only
+  // positions there are candidates, which lets the window decoder accept a
+  // read with more misread glyphs (and without an error-free run of n) at
+  // the same wrong-fix bound (WindowMatcher::match_near).
+  struct Prior {
+    std::string route;
+    double s_mm = 0, radius_mm = 0;
+  };
+  Fix decode_near(const cv::Mat& image, const Prior& prior) const;
   // Overlay of a result on its image (glyph outlines by bit, chain, fix).
   cv::Mat debug_overlay(const cv::Mat& image, const Fix& fix) const;
   const gen::Layout& layout() const;
+  // Reads one glyph cell of a grey (dark-on-light) image at the given
+  // corners, ordered as GlyphRead::corners with the column axis towards
+  // higher indices (verify inspects every cell of the layout this way).
+  CellRead read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& corners, double min_contrast) const;
 
  private:
   struct ChainGeometry {
     std::vector<cv::Point2f> image, floor, raw;
     cv::Mat H;  // image -> floor; empty when degenerate
   };
+  Fix decode_impl(const cv::Mat& image, const Prior* prior) const;
   ChainGeometry chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;

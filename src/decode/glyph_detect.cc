@@ -71,13 +71,54 @@ double sample_bilinear(const cv::Mat& g, double x, double y) {
 std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o) {
   std::vector<GlyphRead> out;
   const int W = grey.cols, H = grey.rows;
-  const int win = std::max(15, (std::min(W, H) / 10) | 1);
+  // Components are found at 1/S resolution (S = 2 for frames of 1280x720
+  // and more: the threshold and the labelling cost a quarter, and averaging
+  // 2x2 pixels removes most noise specks), corners and modules at full
+  // resolution. Glyphs too small for that are left to the chain fill.
+  const int S = o.detect_scale > 0 ? o.detect_scale : (static_cast<long>(W) * H >= 1280L * 700 ? 2 : 1);
   // Per-thread buffers, reused from frame to frame (fresh megabytes cost a
   // page fault per 4 KiB).
-  thread_local cv::Mat bin, labels, stats, centroids;
+  thread_local cv::Mat small, bin, labels, stats, lab_up;
+  if (S > 1) cv::resize(grey, small, cv::Size(W / S, H / S), 0, 0, cv::INTER_AREA);
+  const cv::Mat& det = S > 1 ? small : grey;
+  const int Ws = det.cols, Hgt = det.rows;
+  const int win = std::max(15, (std::min(W, H) / 10) | 1) / S | 1;
   // Dark where below the local mean by more than the offset.
-  cv::adaptiveThreshold(grey, bin, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, win, o.threshold_offset);
-  const int n = cv::connectedComponentsWithStats(bin, labels, stats, centroids, 8, CV_32S);
+  cv::adaptiveThreshold(det, bin, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, win, o.threshold_offset);
+  // Labels, then each component's box and area in one pass of our own:
+  // OpenCV 4.6's connectedComponentsWithStats takes 7 ms on a noisy 1280x720
+  // frame where the labelling alone takes 0.9 ms (measured).
+  const int n = cv::connectedComponents(bin, labels, 8, CV_32S);
+  stats.create(n, 5, CV_32S);
+  {
+    for (int c = 0; c < n; ++c) {
+      int* st = stats.ptr<int>(c);
+      st[cv::CC_STAT_LEFT] = Ws;
+      st[cv::CC_STAT_TOP] = Hgt;
+      st[cv::CC_STAT_WIDTH] = -1;   // right edge until the end
+      st[cv::CC_STAT_HEIGHT] = -1;  // bottom edge until the end
+      st[cv::CC_STAT_AREA] = 0;
+    }
+    int* St = stats.ptr<int>(0);
+    for (int y = 0; y < Hgt; ++y) {
+      const int* row = labels.ptr<int>(y);
+      for (int x = 0; x < Ws; ++x) {
+        const int l = row[x];
+        if (l == 0) continue;
+        int* st = St + 5 * l;
+        if (x < st[cv::CC_STAT_LEFT]) st[cv::CC_STAT_LEFT] = x;
+        if (x > st[cv::CC_STAT_WIDTH]) st[cv::CC_STAT_WIDTH] = x;
+        if (y < st[cv::CC_STAT_TOP]) st[cv::CC_STAT_TOP] = y;
+        st[cv::CC_STAT_HEIGHT] = y;
+        ++st[cv::CC_STAT_AREA];
+      }
+    }
+    for (int c = 1; c < n; ++c) {
+      int* st = St + 5 * c;
+      st[cv::CC_STAT_WIDTH] = st[cv::CC_STAT_WIDTH] - st[cv::CC_STAT_LEFT] + 1;
+      st[cv::CC_STAT_HEIGHT] = st[cv::CC_STAT_HEIGHT] - st[cv::CC_STAT_TOP] + 1;
+    }
+  }
   const int M = tmpl.modules;
   // Confidence is the score gap as a fraction of the modules where E and H
   // differ (8 of 25 for eh5): 1 when every one of them is read cleanly.
@@ -85,16 +126,26 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   for (int r = 0; r < M; ++r)
     for (int cc = 0; cc < M; ++cc) differ += tmpl.inked(0, r, cc) != tmpl.inked(1, r, cc);
   for (int c = 1; c < n; ++c) {
-    const int area = stats.at<int>(c, cv::CC_STAT_AREA);
-    const int bw = stats.at<int>(c, cv::CC_STAT_WIDTH), bh = stats.at<int>(c, cv::CC_STAT_HEIGHT);
-    const int bx = stats.at<int>(c, cv::CC_STAT_LEFT), by = stats.at<int>(c, cv::CC_STAT_TOP);
+    // Box and area in full-resolution pixels.
+    const int area = stats.at<int>(c, cv::CC_STAT_AREA) * S * S;
+    const int bw = stats.at<int>(c, cv::CC_STAT_WIDTH) * S, bh = stats.at<int>(c, cv::CC_STAT_HEIGHT) * S;
+    const int bx = stats.at<int>(c, cv::CC_STAT_LEFT) * S, by = stats.at<int>(c, cv::CC_STAT_TOP) * S;
     if (area < 20 || bw < 6 || bh < 6 || bw > W / 2 || bh > H / 2) continue;
     const double fill = static_cast<double>(area) / (bw * bh);
     if (fill < 0.2 || fill > 0.95) continue;
     // Ink and paper levels around this component; re-threshold at 50 %.
     const int pad = std::max(2, std::max(bw, bh) / 6);
-    const cv::Rect roi = cv::Rect(bx - pad, by - pad, bw + 2 * pad, bh + 2 * pad) & cv::Rect(0, 0, W, H);
-    const cv::Mat lab = labels(roi), g = grey(roi);
+    cv::Rect roi = cv::Rect(bx - pad, by - pad, bw + 2 * pad, bh + 2 * pad) & cv::Rect(0, 0, W, H);
+    if (S > 1) {
+      // Whole label cells only, then the labels at full resolution.
+      roi = cv::Rect(roi.x / S * S, roi.y / S * S, (roi.x + roi.width + S - 1) / S * S - roi.x / S * S,
+                     (roi.y + roi.height + S - 1) / S * S - roi.y / S * S) &
+            cv::Rect(0, 0, Ws * S, Hgt * S);
+      const cv::Rect rs(roi.x / S, roi.y / S, roi.width / S, roi.height / S);
+      if (rs.area() == 0) continue;
+      cv::resize(labels(rs), lab_up, roi.size(), 0, 0, cv::INTER_NEAREST);
+    }
+    const cv::Mat lab = S > 1 ? lab_up : labels(roi), g = grey(roi);
     double ink = 0, paper = 0;
     int ni = 0, np = 0;
     for (int y = 0; y < roi.height; ++y)

@@ -32,6 +32,11 @@ struct Chain {
 };
 std::vector<Chain> chain_glyphs(std::vector<GlyphRead>& glyphs, const GlyphTemplate& tmpl);
 
+// One glyph cell read where its corners are predicted (q: corners in the
+// chain's frame, column axis towards higher indices): present when the
+// modules shared by all glyphs show at least min_contrast grey levels.
+CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, double min_contrast);
+
 // Stage 2b: every chain of two or more glyphs read on through its gaps and
 // past its ends where its glyphs' homographies predict cells (new glyphs are
 // appended, marked `sampled`); detected glyphs found there are adopted, so
@@ -53,6 +58,16 @@ class WindowMatcher {
  public:
   WindowMatcher(const gen::Layout& layout, const DecodeOptions& o);
   WindowMatch match(const std::vector<GlyphRead>& glyphs, const Chain& chain) const;
+  // With a prior (Decoder::decode_near): the chain's offset 0 lies at an
+  // index in [lo, hi] of route `route`. Every position there is scored over
+  // all read glyphs (no error-free n-run needed) in both directions unless
+  // the chain is oriented; the best is accepted iff its errors e <= E and no
+  // other position has e <= E, E the largest e with
+  //   B(E) = sum over the other positions j of C(w_j, E) eps^(w_j - E) <= max_wrong_fix
+  // (w_j: the glyphs where position j's bits differ from the best's; the
+  // union bound of match() restricted to the window), and
+  //   (hi - lo + 1) sum_{i <= E} C(k, i) 2^-k <= max_foreign_match.
+  WindowMatch match_near(const std::vector<GlyphRead>& glyphs, const Chain& chain, int route, std::uint64_t lo, std::uint64_t hi) const;
   // Largest number of misread glyphs accepted for k symbols and distance d,
   // and the bound N * C(d, d - e) * eps^(d - e) it leaves.
   double bound(int d, int e) const;

@@ -251,4 +251,102 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   return best;
 }
 
+WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, const Chain& chain, int route, std::uint64_t lo, std::uint64_t hi) const {
+  WindowMatch best;
+  const int span = chain.offset.back() + 1;
+  std::vector<int> sym(static_cast<std::size_t>(span), -1);
+  for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
+    const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
+    if (g.confidence >= o_.min_confidence) sym[static_cast<std::size_t>(chain.offset[k])] = g.bit;
+  }
+  const int k_read = static_cast<int>(std::count_if(sym.begin(), sym.end(), [](int b) { return b >= 0; }));
+  best.symbols = k_read;
+  const auto& rl = layout_.routes[static_cast<std::size_t>(route)];
+  if (k_read < 4) {
+    best.reason = "too few glyphs read near the expected position (" + std::to_string(k_read) + ")";
+    return best;
+  }
+  lo = std::max(lo, rl.first_index);
+  const std::uint64_t last_first = rl.first_index + rl.count - static_cast<std::uint64_t>(std::min<std::uint64_t>(rl.count, static_cast<std::uint64_t>(span)));
+  hi = std::min(hi, last_first);
+  if (lo > hi) {
+    best.reason = "the expected position leaves no room for the chain on route " + rl.id;
+    return best;
+  }
+  // Expected symbol per candidate (2: no glyph printed there), per direction.
+  struct Cand {
+    std::uint64_t first;
+    bool reversed;
+    std::vector<int> expect;
+    int errors;
+  };
+  std::vector<Cand> cands;
+  for (std::uint64_t first = lo; first <= hi; ++first) {
+    const auto bits = seq_.generate_packed(first, static_cast<std::uint64_t>(span));
+    std::vector<int> e(static_cast<std::size_t>(span));
+    for (int q = 0; q < span; ++q)
+      e[static_cast<std::size_t>(q)] = rl.is_omitted(first + static_cast<std::uint64_t>(q)) ? 2 : MSequence::packed_bit(bits, static_cast<std::uint64_t>(q));
+    for (int dir = 0; dir < (chain.oriented ? 1 : 2); ++dir) {
+      Cand c{first, dir == 1, e, 0};
+      if (c.reversed) std::reverse(c.expect.begin(), c.expect.end());  // chain order
+      for (int q = 0; q < span; ++q)
+        if (sym[static_cast<std::size_t>(q)] >= 0 && sym[static_cast<std::size_t>(q)] != c.expect[static_cast<std::size_t>(q)]) ++c.errors;
+      cands.push_back(std::move(c));
+    }
+  }
+  std::size_t b = 0;
+  for (std::size_t i = 1; i < cands.size(); ++i)
+    if (cands[i].errors < cands[b].errors) b = i;
+  // Distances from the best to every other candidate over the read glyphs.
+  std::vector<int> w;
+  for (std::size_t i = 0; i < cands.size(); ++i) {
+    if (i == b) continue;
+    int d = 0;
+    for (int q = 0; q < span; ++q)
+      if (sym[static_cast<std::size_t>(q)] >= 0 && cands[i].expect[static_cast<std::size_t>(q)] != cands[b].expect[static_cast<std::size_t>(q)]) ++d;
+    w.push_back(d);
+  }
+  auto bound_at = [&](int E) {
+    double B = 0;
+    for (int x : w) {
+      if (x <= E) return 1.0;
+      double c = 1;
+      for (int j = 1; j <= E; ++j) c = c * (x - E + j) / j;
+      B += c * std::pow(o_.assumed_glyph_error, x - E);
+    }
+    return std::min(1.0, B);
+  };
+  const double N = static_cast<double>(cands.size());
+  int E = -1;
+  double tail = 0, c = 1;
+  for (int e = 0; e <= k_read; ++e) {
+    if (e > 0) c = c * (k_read - e + 1) / e;
+    tail += c;
+    if (bound_at(e) > o_.max_wrong_fix || N * tail * std::pow(0.5, k_read) > o_.max_foreign_match) break;
+    E = e;
+  }
+  best.errors = cands[b].errors;
+  best.bound = E >= 0 ? bound_at(E) : bound_at(0);
+  if (E < 0) {
+    best.reason = "too few glyphs for a trustworthy fix near the expected position: " + std::to_string(k_read) + " read";
+    return best;
+  }
+  if (cands[b].errors > E) {
+    best.reason = "best position near the expected one disagrees with " + std::to_string(cands[b].errors) + " of " + std::to_string(k_read) +
+                  " glyphs (at most " + std::to_string(E) + " allowed)";
+    return best;
+  }
+  int within = 0;
+  for (const auto& x : cands) within += x.errors <= E;
+  if (within > 1) {
+    best.reason = "ambiguous near the expected position: " + std::to_string(within) + " positions agree within " + std::to_string(E) + " glyphs";
+    return best;
+  }
+  best.accepted = true;
+  best.route = route;
+  best.first_index = cands[b].first;
+  best.reversed = cands[b].reversed;
+  return best;
+}
+
 }  // namespace guidepath::decode

@@ -6,6 +6,7 @@
 #include "gen/symbols_csv.h"
 #include "gen/tape_pdf.h"
 #include "gen/tape_strips.h"
+#include "common/format.h"
 
 namespace guidepath::gen {
 
@@ -39,8 +40,20 @@ GenReport write_gen_outputs(const Layout& layout, const GenOutputOptions& o, con
   ensure_directory(dir, "-o");
   FileBatch batch(dir);
   say("writing layout.json, symbols.csv (" + std::to_string(glyphs.size()) + " glyphs)");
-  batch.add("layout.json", layout_to_json(layout).dump(1) + "\n");
+  {
+    Layout with_page = layout;
+    with_page.page = o.page;
+    batch.add("layout.json", layout_to_json(with_page).dump(1) + "\n");
+  }
   batch.add("symbols.csv", symbols_csv(layout, glyphs));
+  {
+    // The strips as cut (tape.pdf's numbers), for laying and for verify's reports.
+    std::string csv = "strip,route,index_from,index_to,s_from_mm,s_to_mm,page\n";
+    for (const auto& st : plan.strips)
+      csv += std::to_string(st.number) + "," + layout.routes[static_cast<std::size_t>(st.route)].id + "," + std::to_string(st.first) + "," +
+             std::to_string(st.last) + "," + fmt(st.s_from_mm, 3) + "," + fmt(st.s_to_mm, 3) + "," + std::to_string(st.page + 1) + "\n";
+    batch.add("strips.csv", csv);
+  }
   say("writing milestones.csv/.json/.h (every " + std::to_string(layout.milestone_period) + ")");
   add_milestones(batch, layout, layout.milestone_period, rep.milestones);
   if (o.svg) {
@@ -53,7 +66,7 @@ GenReport write_gen_outputs(const Layout& layout, const GenOutputOptions& o, con
     rep.pdf_pages = info.pages;
   }
   batch.commit();
-  for (const char* f : {"layout.json", "symbols.csv", "milestones.csv", "milestones.json", "milestones.h"}) rep.files.push_back(f);
+  for (const char* f : {"layout.json", "symbols.csv", "strips.csv", "milestones.csv", "milestones.json", "milestones.h"}) rep.files.push_back(f);
   if (o.svg) rep.files.push_back("overview.svg");
   if (o.pdf) rep.files.push_back("tape.pdf");
   return rep;

@@ -221,7 +221,8 @@ nlohmann::json layout_to_json(const Layout& layout) {
             {"band_mm", t.band_mm()},
             {"polarity", t.polarity}}},
           {"routes", routes},
-          {"milestone_period", layout.milestone_period}};
+          {"milestone_period", layout.milestone_period},
+          {"page", layout.page}};
 }
 
 Layout layout_from_json(const nlohmann::json& j, const std::string& file) {
@@ -255,6 +256,7 @@ Layout layout_from_json(const nlohmann::json& j, const std::string& file) {
     throw_input_error(wt + ".pitch_mm", "disagrees with module_mm x pitch_modules");
   layout.tape.polarity = t.value("polarity", "dark-on-light");
   layout.milestone_period = static_cast<std::uint64_t>(json_number_or(j, "milestone_period", 64, file));
+  if (j.contains("page") && j["page"].is_string()) layout.page = j["page"].get<std::string>();
 
   BuildOptions bo;
   bo.min_radius_mm = 0;  // the layout was checked when made; read what is laid

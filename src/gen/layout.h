@@ -53,6 +53,7 @@ struct Layout {
   std::vector<RouteLayout> routes;
   std::uint64_t milestone_period = 64;
   std::string source;  // path file it was made from
+  std::string page = "a4";  // the tape.pdf page it was cut for (strip numbers depend on it)
   // The sequence (built on demand, shared).
   const MSequence& sequence() const;
 

@@ -66,7 +66,21 @@ void RenderOptions::check() const {
   degrade.check();
 }
 
-Scene::Scene(const gen::Layout& layout) : layout_(layout), glyphs_(gen::layout_glyphs(layout)) {
+Scene::Scene(const gen::Layout& layout) : layout_(layout), glyphs_(gen::layout_glyphs(layout)) { index_glyphs(); }
+
+Scene::Scene(const gen::Layout& layout, LaidTape laid)
+    : layout_(layout), glyphs_(std::move(laid.glyphs)), damage_(std::move(laid.damage)), gaps_(std::move(laid.gaps)) {
+  index_glyphs();
+}
+
+bool Scene::band_gap(int route, double s_mm) const {
+  for (const auto& g : gaps_)
+    if (g.route == route && s_mm > g.s_from_mm && s_mm < g.s_to_mm) return true;
+  return false;
+}
+
+void Scene::index_glyphs() {
+  const gen::Layout& layout = layout_;
   cell_mm_ = std::max(50.0, 2 * layout.tape.pitch_mm());
   for (std::size_t k = 0; k < glyphs_.size(); ++k) {
     const auto& g = glyphs_[k];
@@ -516,6 +530,7 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
     for (std::size_t k = 1; k < line.size(); ++k) {
       const auto& a = line[k - 1];
       const auto& b = line[k];
+      if (scene.band_gap(static_cast<int>(r), 0.5 * (a.s_mm + b.s_mm))) continue;
       if (std::max(a.x_mm, b.x_mm) < x0 || std::min(a.x_mm, b.x_mm) > x1 || std::max(a.y_mm, b.y_mm) < y0 || std::min(a.y_mm, b.y_mm) > y1) continue;
       const double h = band / 2;
       const std::vector<cv::Point2d> q = {{a.x_mm - h * std::sin(a.heading_rad), a.y_mm + h * std::cos(a.heading_rad)},
@@ -545,11 +560,12 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
     if (!g.printed) continue;
     std::vector<std::vector<bool>> ink = tmpl.ink[static_cast<std::size_t>(g.bit)];
     bool damaged = false;
-    if (dg.damage > 0)
+    const double p_damage = std::max(dg.damage, scene.glyph_damage(static_cast<std::size_t>(gi)));
+    if (p_damage > 0)
       for (int rr = 0; rr < tmpl.modules; ++rr)
         for (int cc = 0; cc < tmpl.modules; ++cc)
           if (ink[static_cast<std::size_t>(rr)][static_cast<std::size_t>(cc)] &&
-              unit_hash(dg.seed, g.index, static_cast<std::uint64_t>(rr * 16 + cc)) < dg.damage) {
+              unit_hash(dg.seed, g.index, static_cast<std::uint64_t>(rr * 16 + cc)) < p_damage) {
             ink[static_cast<std::size_t>(rr)][static_cast<std::size_t>(cc)] = false;
             damaged = true;
           }

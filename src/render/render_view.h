@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "gen/layout.h"
+#include "render/installation.h"
 #include "render/view_geometry.h"
 
 namespace guidepath::render {
@@ -56,6 +57,8 @@ struct RenderOptions {
 class Scene {
  public:
   explicit Scene(const gen::Layout& layout);
+  // The tape as laid (installation defects), not as the layout says.
+  Scene(const gen::Layout& layout, LaidTape laid);
   const gen::Layout& layout() const { return layout_; }
   const std::vector<gen::Glyph>& glyphs() const { return glyphs_; }
   // Glyph positions (in glyphs()) whose centres fall in the box.
@@ -64,13 +67,20 @@ class Scene {
     double s_mm, x_mm, y_mm, heading_rad;
   };
   const std::vector<std::vector<Sample>>& centrelines() const { return lines_; }
+  // Extra damage of glyph k (probability that an inked module is erased).
+  double glyph_damage(std::size_t k) const { return k < damage_.size() ? damage_[k] : 0; }
+  // True where route r has no tape at s (a strip missing).
+  bool band_gap(int route, double s_mm) const;
 
  private:
+  void index_glyphs();
   const gen::Layout& layout_;
   std::vector<gen::Glyph> glyphs_;
   double cell_mm_;
   std::unordered_map<std::int64_t, std::vector<int>> grid_;
   std::vector<std::vector<Sample>> lines_;
+  std::vector<double> damage_;
+  std::vector<BandGap> gaps_;
 };
 
 struct RenderStats {

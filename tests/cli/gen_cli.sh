@@ -2,7 +2,7 @@
 . "$(dirname "$0")/lib.sh"
 SRC="$(cd "$(dirname "$0")/../.." && pwd)"
 
-expect 0 'wrote .*layout.json, symbols.csv, milestones.csv, milestones.json, milestones.h, overview.svg, tape.pdf' -- gen "$SRC/examples/loop.json" -o "$WORK/loop" -q
+expect 0 'wrote .*layout.json, symbols.csv, strips.csv, milestones.csv, milestones.json, milestones.h, overview.svg, tape.pdf' -- gen "$SRC/examples/loop.json" -o "$WORK/loop" -q
 for f in layout.json symbols.csv milestones.csv milestones.json milestones.h overview.svg tape.pdf; do
   if [ ! -s "$WORK/loop/$f" ]; then echo "FAIL: $f missing"; FAILS=$((FAILS + 1)); fi
 done
