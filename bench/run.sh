@@ -2,6 +2,8 @@
 # Runs the benchmarks by hand and writes bench/RESULTS.md: machine, command,
 # the Google Benchmark tables, and each issue target against what was
 # measured. Usage: bash bench/run.sh   (builds ./build with GUIDEPATH_BUILD_BENCH=ON)
+# DECODE_FRAMES=N frames per black-box suite (default 300; 2300 gives the
+# 20,000-frame wrong-fix run of issue 5).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh -DGUIDEPATH_BUILD_BENCH=ON -DGUIDEPATH_BUILD_TESTS=ON >/dev/null
@@ -13,9 +15,10 @@ TMP=$(mktemp -d)
   --benchmark_out="$TMP/gen.json" --benchmark_out_format=json > "$TMP/gen.txt" 2>&1
 ./build/bench/bench_render --benchmark_counters_tabular=true \
   --benchmark_out="$TMP/render.json" --benchmark_out_format=json > "$TMP/render.txt" 2>&1
-./build/bench/decode_suite 300 > "$TMP/decode.txt" 2>&1 || true
+./build/bench/decode_suite "${DECODE_FRAMES:-300}" > "$TMP/decode.txt" 2>&1 || true
 ./build/bench/bench_decode --benchmark_counters_tabular=true \
   --benchmark_out="$TMP/decode_speed.json" --benchmark_out_format=json > "$TMP/decode_speed.txt" 2>&1
+bash bench/verify_speed.sh > "$TMP/verify.txt" 2>&1
 {
   echo "# Benchmark results"
   echo
@@ -52,7 +55,7 @@ TMP=$(mktemp -d)
   grep -v '^\*\*\*' "$TMP/render.txt"
   echo '```'
   echo
-  echo "## decode black-box suites (\`./build/bench/decode_suite 300\`)"
+  echo "## decode black-box suites (\`./build/bench/decode_suite ${DECODE_FRAMES:-300}\`)"
   echo
   echo "Suites and conditions: \`tests/blackbox/conditions.json\` (random poses along the layout's first route; default pipeline, one thread, no camera file). 'Correct' = a fix within half a pitch of the truth on the nearest tape; 'on another tape' = right floor position reported on a crossing or branching tape."
   echo
@@ -60,11 +63,17 @@ TMP=$(mktemp -d)
   echo
   echo "## decode speed (\`./build/bench/bench_decode --benchmark_counters_tabular=true\`)"
   echo
-  echo "One rendered view (downward camera 400 mm over the loop, the same field of view at each size) decoded repeatedly, one thread, default pipeline."
+  echo "BM_Decode: one rendered view (downward camera 400 mm over the loop, the same field of view at each size) decoded repeatedly, one thread, default pipeline. BM_DecodeCartModerate: the verify camera (bench/cart_landscape.json) over the warehouse with clutter and moderate degradations; the *_ms counters are the stages (Fix::stage_ms)."
   echo
   echo '```'
   grep -v '^\*\*\*' "$TMP/decode_speed.txt"
   echo '```'
+  echo
+  echo "## verify (\`bash bench/verify_speed.sh\`)"
+  echo
+  echo "A drive along the whole main route of the warehouse example (15.6 m at 1 m/s, 30 frames/s) over examples/install-faulty.json, with the 1280x720 verify camera (bench/cart_landscape.json), clutter and moderate degradations, rendered once to MJPEG video; then \`guidepath verify\` with one thread and with every core. Seconds: reading, decoding and the second pass, not the report."
+  echo
+  cat "$TMP/verify.txt"
 } > "$OUT.tmp"
 mv "$OUT.tmp" "$OUT"
 rm -rf "$TMP"

@@ -20,4 +20,12 @@ s = json.load(open(sys.argv[1]))["summary"]
 print("| %s | %d | %d | %.2f | %.0f | %d |" % (sys.argv[2], s["frames"], s["frames_with_fix"], s["seconds"], s["frames_per_second"], s["defects"]))
 PY
 done
+python3 - "$W/report$(nproc)/report.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))["summary"]
+fps = s["frames_per_second"]
+print()
+print("Target (issue 7): >= 300 frames/s with both cores: %s (%.0f frames/s; per frame, median: decoder %.2f ms, cell reading %.2f ms, "
+      "one thread decoding the MJPEG video for the workers)." % ("met" if fps >= 300 else "**not met**", fps, s["median_decode_ms"], s["median_cells_ms"]))
+PY
 rm -rf "$W"

@@ -117,7 +117,10 @@ Command add_decode_command(CLI::App& parent) {
                   continue;
                 }
                 cv::Mat frame;
-                for (int k = 0; cap.read(frame); ++k) queue.push({file + "#" + std::to_string(k), frame.clone(), ""});
+                for (int k = 0; cap.read(frame); ++k) {
+                  queue.push({file + "#" + std::to_string(k), frame, ""});
+                  frame = cv::Mat();  // the next frame into a fresh buffer: no copy
+                }
               } else {
                 queue.push({file, {}, ""});
               }

@@ -201,8 +201,10 @@ Command add_verify_command(CLI::App& parent) {
                     const int fr = frame++;
                     const auto w = wanted(fr);
                     if (!w) continue;
+                    // A fresh Mat per frame: retrieve() decodes into it, no copy.
+                    img = cv::Mat();
                     if (!videos[k]->retrieve(img)) continue;
-                    queue.push({fr, files[k] + "#" + std::to_string(i), "", img.clone(), *w});
+                    queue.push({fr, files[k] + "#" + std::to_string(i), "", img, *w});
                   }
                 } else {
                   const int fr = frame++;

@@ -61,9 +61,9 @@ struct Roles {
 }  // namespace
 
 // Reads the cell whose corners are predicted at q (chain frame: column axis
-// towards higher offsets). The grid is shifted by up to 3/4 module to where
-// the shared modules show the most contrast.
-CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, double min_contrast) {
+// towards higher offsets). The grid is shifted by up to max_shift_quarters / 4
+// module to where the shared modules show the most contrast.
+CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, double min_contrast, int max_shift_quarters) {
   thread_local const GlyphTemplate* cached = nullptr;
   thread_local std::unique_ptr<Roles> roles_cache;
   if (cached != &t) {
@@ -78,8 +78,8 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   const cv::Matx33d H = cv::getPerspectiveTransform(canon, img);
   double v[8][8];
   double best = -1e9, bu = 0, bv = 0;
-  for (int i = -3; i <= 3; ++i)
-    for (int j = -3; j <= 3; ++j) {
+  for (int i = -max_shift_quarters; i <= max_shift_quarters; ++i)
+    for (int j = -max_shift_quarters; j <= max_shift_quarters; ++j) {
       const double du = 0.25 * i, dv = 0.25 * j;
       double ink = 0, paper = 0;
       bool inside = true;
@@ -256,7 +256,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         std::array<cv::Point2d, 4> turned;
         for (int k = 0; k < 4; ++k) turned[static_cast<std::size_t>(k)] = g.corners[static_cast<std::size_t>((k + rot) % 4)];
         // Read it again in the chain's frame (an E turned against it is an erasure).
-        const CellRead s = read_cell_at(grey, turned, t, 0);
+        const CellRead s = read_cell_at(grey, turned, t, 0, 3);
         g.corners = turned;
         if (s.present) {
           g.bit = s.glyph.bit;
@@ -275,7 +275,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         return true;
       }
       if (module_px < 1.5) return false;
-      const CellRead s = read_cell_at(grey, q, t, min_contrast);
+      const CellRead s = read_cell_at(grey, q, t, min_contrast, 3);
       if (!s.present) return false;
       glyphs.push_back(s.glyph);
       owner.push_back(static_cast<int>(ci));

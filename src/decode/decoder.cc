@@ -21,6 +21,9 @@ void DecodeOptions::check() const {
   if (!(threshold_offset >= 0 && threshold_offset < 128)) throw_input_error("threshold_offset", "must be in [0, 128)");
   if (!(min_confidence >= 0 && min_confidence <= 1)) throw_input_error("min_confidence", "must be in [0, 1]");
   if (!(assumed_glyph_error > 0 && assumed_glyph_error < 0.5)) throw_input_error("assumed_glyph_error", "must be in (0, 0.5)");
+  if (!(assumed_sure_glyph_error > 0 && assumed_sure_glyph_error <= assumed_glyph_error))
+    throw_input_error("assumed_sure_glyph_error", "must be positive and at most assumed_glyph_error");
+  if (!(sure_confidence >= min_confidence && sure_confidence <= 1)) throw_input_error("sure_confidence", "must be in [min_confidence, 1]");
   if (!(max_wrong_fix > 0 && max_wrong_fix < 1)) throw_input_error("max_wrong_fix", "must be in (0, 1)");
   if (detect_scale < 0 || detect_scale > 4) throw_input_error("detect_scale", "must be 0 (auto) or 1..4");
   if (fill_max_misses < 0 || fill_max_misses > 50) throw_input_error("fill_max_misses", "must be in [0, 50]");
@@ -232,8 +235,8 @@ Decoder::~Decoder() = default;
 
 const gen::Layout& Decoder::layout() const { return impl_->layout; }
 
-CellRead Decoder::read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& corners, double min_contrast) const {
-  return read_cell_at(grey, corners, *impl_->tmpl, min_contrast);
+CellRead Decoder::read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& corners, double min_contrast, int max_shift_quarters) const {
+  return read_cell_at(grey, corners, *impl_->tmpl, min_contrast, max_shift_quarters);
 }
 
 Fix Decoder::decode(const cv::Mat& image) const { return decode_impl(image, nullptr); }
@@ -306,7 +309,9 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       glyphs = std::move(gl);
       chains = std::move(ch);
     }
-    if (!chains.empty() && static_cast<int>(chains.front().glyph.size()) >= 2 * layout.order) break;
+    // A chain of n glyphs in the layout's polarity: the tape is there as printed;
+    // the other polarity (a tape printed inverted) is not tried.
+    if (!chains.empty() && static_cast<int>(chains.front().glyph.size()) >= layout.order) break;
   }
   fix.glyphs = glyphs;
   if (glyphs.empty()) {

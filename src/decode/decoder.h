@@ -19,7 +19,9 @@ namespace guidepath::decode {
 struct DecodeOptions {
   double threshold_offset = 8;        // adaptive threshold: dark if below the local mean minus this
   double min_confidence = 0.25;       // glyphs classified less surely are erasures
-  double assumed_glyph_error = 1e-3;  // probability that a confident glyph is misread (acceptance rule)
+  double assumed_glyph_error = 1e-3;  // probability that a glyph read with min_confidence is misread (acceptance rule)
+  double sure_confidence = 0.75;      // glyphs read at least this surely are misread with the probability below
+  double assumed_sure_glyph_error = 1e-4;  // (bench/decode_suite measures both; docs/DECISIONS.md)
   double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
   int max_image_side = 8192;          // larger images are refused
@@ -104,7 +106,7 @@ class Decoder {
   // Reads one glyph cell of a grey (dark-on-light) image at the given
   // corners, ordered as GlyphRead::corners with the column axis towards
   // higher indices (verify inspects every cell of the layout this way).
-  CellRead read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& corners, double min_contrast) const;
+  CellRead read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& corners, double min_contrast, int max_shift_quarters = 3) const;
 
  private:
   struct ChainGeometry {

@@ -34,8 +34,9 @@ std::vector<Chain> chain_glyphs(std::vector<GlyphRead>& glyphs, const GlyphTempl
 
 // One glyph cell read where its corners are predicted (q: corners in the
 // chain's frame, column axis towards higher indices): present when the
-// modules shared by all glyphs show at least min_contrast grey levels.
-CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, double min_contrast);
+// modules shared by all glyphs show at least min_contrast grey levels; the
+// grid is aligned within max_shift_quarters quarter modules.
+CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, double min_contrast, int max_shift_quarters);
 
 // Stage 2b: every chain of two or more glyphs read on through its gaps and
 // past its ends where its glyphs' homographies predict cells (new glyphs are
@@ -74,11 +75,15 @@ class WindowMatcher {
   int distance(int span, int erasures, int longest_run) const;
   // Union bound over every other shift j of the sequence: the read pattern
   // (erasures excluded) differs from shift j in w_j glyphs, and a wrong shift
-  // passes with e <= E only if w_j - E of them were misread:
-  //   B(E) = sum_j C(w_j, E) eps^(w_j - E)  (terms with w_j <= E count as 1).
-  // The w_j are the weights of the pattern's windows over the whole period
+  // passes with e <= E only if w_j - E of them were misread. Glyphs read with
+  // confidence >= sure_confidence (`sure`) are misread with probability
+  // eps1, the others with eps0 (DecodeOptions); with w0 + w1 = w_j of each:
+  //   B(E) = sum_j misread_bound(w0_j, w1_j, E)  (a term with w_j <= E makes B = 1).
+  // The (w0, w1) come from the pattern's windows over the whole period
   // (shift-and-add: the difference of two shifts is a third shift).
-  double exact_bound(const std::vector<int>& sym, int E) const;
+  double exact_bound(const std::vector<int>& sym, const std::vector<int>& sure, int E) const;
+  // P(at least w0 + w1 - E of w0 ordinary and w1 sure glyphs misread) bound.
+  double misread_bound(int w0, int w1, int E) const;
 
  private:
   const gen::Layout& layout_;

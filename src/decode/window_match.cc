@@ -24,7 +24,9 @@
 // misread: B bounds that probability (union over positions). Where the
 // period is small enough (orders <= 22) the bound is computed exactly over
 // the read pattern's weight distribution instead (WindowMatcher::exact_bound),
-// which counts the few shifts at distance d rather than assuming all N are.
+// which counts the few shifts at distance d rather than assuming all N are,
+// and there glyphs read with confidence >= sure_confidence count with their
+// own, smaller eps (both measured by bench/decode_suite: docs/DECISIONS.md).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -71,36 +73,60 @@ double WindowMatcher::bound(int d, int e) const {
   return std::min(1.0, static_cast<double>(seq_.period()) * c * std::pow(o_.assumed_glyph_error, d - e));
 }
 
-double WindowMatcher::exact_bound(const std::vector<int>& sym, int E) const {
+double WindowMatcher::misread_bound(int w0, int w1, int E) const {
+  // P(at least w0 + w1 - E of the differing glyphs misread) <= the
+  // elementary symmetric sum over their error probabilities:
+  //   sum_{a + b = m} C(w0, a) eps0^a C(w1, b) eps1^b,  m = w0 + w1 - E.
+  const int m = w0 + w1 - E;
+  if (m <= 0) return 1;
+  const double e0 = o_.assumed_glyph_error, e1 = o_.assumed_sure_glyph_error;
+  double t = 0;
+  for (int a = std::max(0, m - w1); a <= std::min(w0, m); ++a) {
+    const int b = m - a;
+    double c0 = 1, c1 = 1;
+    for (int k = 1; k <= a; ++k) c0 = c0 * (w0 - a + k) / k;
+    for (int k = 1; k <= b; ++k) c1 = c1 * (w1 - b + k) / k;
+    t += c0 * std::pow(e0, a) * c1 * std::pow(e1, b);
+  }
+  return t;
+}
+
+double WindowMatcher::exact_bound(const std::vector<int>& sym, const std::vector<int>& sure, int E) const {
   if (prefix_.empty() || sym.size() + 1 > prefix_.size() - seq_.period()) return -1;  // not available: use bound()
-  // Erasure-free runs of the pattern.
-  std::vector<std::pair<int, int>> runs;
+  // Runs of read glyphs of one class (ordinary, sure), erasures excluded.
+  std::vector<std::pair<int, int>> runs[2];
   for (int p = 0, n = static_cast<int>(sym.size()); p < n;) {
     if (sym[static_cast<std::size_t>(p)] < 0) {
       ++p;
       continue;
     }
+    const int cls = sure[static_cast<std::size_t>(p)];
     int q = p;
-    while (q < n && sym[static_cast<std::size_t>(q)] >= 0) ++q;
-    runs.emplace_back(p, q);
+    while (q < n && sym[static_cast<std::size_t>(q)] >= 0 && sure[static_cast<std::size_t>(q)] == cls) ++q;
+    runs[cls].emplace_back(p, q);
     p = q;
   }
-  const int k = static_cast<int>(std::count_if(sym.begin(), sym.end(), [](int b) { return b >= 0; }));
-  std::vector<std::uint64_t> A(static_cast<std::size_t>(k) + 1, 0);
+  int k[2] = {0, 0};
+  for (int c = 0; c < 2; ++c)
+    for (const auto& [a, b] : runs[c]) k[c] += b - a;
+  // A[w0][w1]: shifts whose pattern differs in w0 ordinary and w1 sure glyphs.
+  const std::size_t K1 = static_cast<std::size_t>(k[1]) + 1;
+  std::vector<std::uint64_t> A((static_cast<std::size_t>(k[0]) + 1) * K1, 0);
   const std::uint64_t N = seq_.period();
   for (std::uint64_t i = 0; i < N; ++i) {
-    int w = 0;
-    for (const auto& [a, b] : runs) w += prefix_[i + static_cast<std::uint64_t>(b)] - prefix_[i + static_cast<std::uint64_t>(a)];
-    ++A[static_cast<std::size_t>(w)];
+    int w[2] = {0, 0};
+    for (int c = 0; c < 2; ++c)
+      for (const auto& [a, b] : runs[c]) w[c] += prefix_[i + static_cast<std::uint64_t>(b)] - prefix_[i + static_cast<std::uint64_t>(a)];
+    ++A[static_cast<std::size_t>(w[0]) * K1 + static_cast<std::size_t>(w[1])];
   }
   double B = 0;
-  for (int w = 1; w <= k; ++w) {
-    if (A[static_cast<std::size_t>(w)] == 0) continue;
-    if (w <= E) return 1;
-    double c = 1;  // C(w, E)
-    for (int j = 1; j <= E; ++j) c = c * (w - E + j) / j;
-    B += static_cast<double>(A[static_cast<std::size_t>(w)]) * c * std::pow(o_.assumed_glyph_error, w - E);
-  }
+  for (int w0 = 0; w0 <= k[0]; ++w0)
+    for (int w1 = 0; w1 <= k[1]; ++w1) {
+      const std::uint64_t n = A[static_cast<std::size_t>(w0) * K1 + static_cast<std::size_t>(w1)];
+      if (n == 0 || w0 + w1 == 0) continue;
+      if (w0 + w1 <= E) return 1;
+      B += static_cast<double>(n) * misread_bound(w0, w1, E);
+    }
   return std::min(1.0, B);
 }
 
@@ -109,10 +135,11 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   const int n = layout_.order;
   const int span = chain.offset.back() + 1;
   // Symbols by offset: -1 erasure.
-  std::vector<int> sym(static_cast<std::size_t>(span), -1);
+  std::vector<int> sym(static_cast<std::size_t>(span), -1), sure(static_cast<std::size_t>(span), 0);
   for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
     const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
     if (g.confidence >= o_.min_confidence) sym[static_cast<std::size_t>(chain.offset[k])] = g.bit;
+    sure[static_cast<std::size_t>(chain.offset[k])] = g.confidence >= o_.sure_confidence;
   }
   int k_read = 0, longest = 0, run = 0, runs_n = 0;
   for (int p = 0; p <= span; ++p) {
@@ -134,7 +161,7 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   // The bound over the actual read pattern where the period allows, else the
   // distance-profile bound (looser).
   auto B = [&](int e) {
-    const double x = exact_bound(sym, e);
+    const double x = exact_bound(sym, sure, e);
     return x >= 0 ? x : bound(d, e);
   };
   int E = -1;
@@ -254,10 +281,11 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
 WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, const Chain& chain, int route, std::uint64_t lo, std::uint64_t hi) const {
   WindowMatch best;
   const int span = chain.offset.back() + 1;
-  std::vector<int> sym(static_cast<std::size_t>(span), -1);
+  std::vector<int> sym(static_cast<std::size_t>(span), -1), sure(static_cast<std::size_t>(span), 0);
   for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
     const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
     if (g.confidence >= o_.min_confidence) sym[static_cast<std::size_t>(chain.offset[k])] = g.bit;
+    sure[static_cast<std::size_t>(chain.offset[k])] = g.confidence >= o_.sure_confidence;
   }
   const int k_read = static_cast<int>(std::count_if(sym.begin(), sym.end(), [](int b) { return b >= 0; }));
   best.symbols = k_read;
@@ -297,22 +325,22 @@ WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, cons
   std::size_t b = 0;
   for (std::size_t i = 1; i < cands.size(); ++i)
     if (cands[i].errors < cands[b].errors) b = i;
-  // Distances from the best to every other candidate over the read glyphs.
-  std::vector<int> w;
+  // Distances from the best to every other candidate over the read glyphs,
+  // ordinary and sure ones apart.
+  std::vector<std::pair<int, int>> w;
   for (std::size_t i = 0; i < cands.size(); ++i) {
     if (i == b) continue;
-    int d = 0;
+    int d[2] = {0, 0};
     for (int q = 0; q < span; ++q)
-      if (sym[static_cast<std::size_t>(q)] >= 0 && cands[i].expect[static_cast<std::size_t>(q)] != cands[b].expect[static_cast<std::size_t>(q)]) ++d;
-    w.push_back(d);
+      if (sym[static_cast<std::size_t>(q)] >= 0 && cands[i].expect[static_cast<std::size_t>(q)] != cands[b].expect[static_cast<std::size_t>(q)])
+        ++d[sure[static_cast<std::size_t>(q)]];
+    w.emplace_back(d[0], d[1]);
   }
   auto bound_at = [&](int E) {
     double B = 0;
-    for (int x : w) {
-      if (x <= E) return 1.0;
-      double c = 1;
-      for (int j = 1; j <= E; ++j) c = c * (x - E + j) / j;
-      B += c * std::pow(o_.assumed_glyph_error, x - E);
+    for (const auto& [w0, w1] : w) {
+      if (w0 + w1 <= E) return 1.0;
+      B += misread_bound(w0, w1, E);
     }
     return std::min(1.0, B);
   };

@@ -323,7 +323,8 @@ FrameResult Verifier::observe(int frame, const std::string& name, const cv::Mat&
         bool inside = true;
         for (const auto& p : q) inside = inside && p.x >= module_px && p.y >= module_px && p.x <= grey.cols - 1 - module_px && p.y <= grey.rows - 1 - module_px;
         if (!inside) continue;
-        Read rd{&c, I.decoder->read_cell(grey, q, 0), false};
+        // The refitted homography puts cells within a fraction of a module: align within half a module.
+        Read rd{&c, I.decoder->read_cell(grey, q, 0, 2), false};
         // Tape test: the band's paper margins against the floor beside the band.
         const std::vector<cv::Point2f> canon = {{0, 0}, {static_cast<float>(M), 0}, {static_cast<float>(M), static_cast<float>(M)}, {0, static_cast<float>(M)}};
         std::vector<cv::Point2f> qi(q.begin(), q.end());

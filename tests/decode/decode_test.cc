@@ -13,6 +13,7 @@
 #include "render/track_pose.h"
 #include "render/truth.h"
 #include "tests/gen/test_util.h"
+#include "decode/stages.h"
 
 namespace guidepath::decode {
 namespace {
@@ -246,6 +247,24 @@ TEST(Decode, ChainFillReadsGlyphsTheDetectorMissed) {
   int sampled = 0;
   for (const auto& g : with.glyphs) sampled += g.sampled && g.confidence >= DecodeOptions{}.min_confidence;
   EXPECT_GE(sampled, 4);
+}
+
+// The acceptance rule's misread bound: with one error probability it is
+// C(w, w - E) eps^(w - E); with sure glyphs apart, the elementary symmetric
+// sum over both classes (checked against a hand count).
+TEST(WindowMatcher, MisreadBoundOverTwoClasses) {
+  DecodeOptions same;
+  same.assumed_sure_glyph_error = same.assumed_glyph_error = 1e-3;
+  const WindowMatcher m1(loop_layout(), same);
+  EXPECT_NEAR(m1.misread_bound(3, 2, 1), 5 * 1e-12, 1e-24);  // C(5, 4) eps^4
+  EXPECT_EQ(m1.misread_bound(2, 1, 3), 1.0);                 // w <= E: no protection
+  DecodeOptions two;
+  two.assumed_glyph_error = 1e-3;
+  two.assumed_sure_glyph_error = 1e-4;
+  const WindowMatcher m2(loop_layout(), two);
+  EXPECT_NEAR(m2.misread_bound(0, 4, 0), 1e-16, 1e-30);
+  // m = 3 of (2 ordinary, 2 sure): 2 e0 e1^2 + 2 e0^2 e1.
+  EXPECT_NEAR(m2.misread_bound(2, 2, 1), 2e-3 * 1e-8 + 2 * 1e-6 * 1e-4, 1e-22);
 }
 
 }  // namespace
