@@ -99,6 +99,8 @@ Command add_verify_command(CLI::App& parent) {
             constexpr std::size_t kKeepBytes = std::size_t(1) << 30;
             std::map<int, std::pair<std::string, cv::Mat>> kept;  // frame -> (name, image) without a fix
             std::size_t kept_bytes = 0;
+            constexpr int kMaxThumbnails = 2000;  // about 0.5 GiB at 640x360
+            int thumbs = 0;
             std::vector<verify::FrameResult> results;
             std::vector<std::string> unreadable;
             std::atomic<long> done{0};
@@ -151,6 +153,11 @@ Command add_verify_command(CLI::App& parent) {
                   if (ok && !r.fix && kept_bytes + job.image.total() * job.image.elemSize() <= kKeepBytes) {
                     kept_bytes += job.image.total() * job.image.elemSize();
                     kept[job.frame] = {job.name, job.image};
+                  }
+                  // Thumbnails (for the report's pictures) up to a memory cap.
+                  if (!r.thumbnail.empty()) {
+                    if (thumbs >= kMaxThumbnails) r.thumbnail.release();
+                    else ++thumbs;
                   }
                   if (!ok) {
                     if (!want) unreadable.push_back(job.name);

@@ -20,6 +20,9 @@ namespace guidepath::decode {
 void DecodeOptions::check() const {
   if (!(threshold_offset >= 0 && threshold_offset < 128)) throw_input_error("threshold_offset", "must be in [0, 128)");
   if (!(min_confidence >= 0 && min_confidence <= 1)) throw_input_error("min_confidence", "must be in [0, 1]");
+  if (!(assumed_weak_glyph_error >= assumed_glyph_error && assumed_weak_glyph_error < 0.5))
+    throw_input_error("assumed_weak_glyph_error", "must be in [assumed_glyph_error, 0.5)");
+  if (!(weak_sampled_confidence >= min_confidence && weak_sampled_confidence <= 1)) throw_input_error("weak_sampled_confidence", "must be in [min_confidence, 1]");
   if (!(assumed_glyph_error > 0 && assumed_glyph_error < 0.5)) throw_input_error("assumed_glyph_error", "must be in (0, 0.5)");
   if (!(assumed_sure_glyph_error > 0 && assumed_sure_glyph_error <= assumed_glyph_error))
     throw_input_error("assumed_sure_glyph_error", "must be positive and at most assumed_glyph_error");

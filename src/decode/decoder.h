@@ -20,8 +20,10 @@ struct DecodeOptions {
   double threshold_offset = 8;        // adaptive threshold: dark if below the local mean minus this
   double min_confidence = 0.25;       // glyphs classified less surely are erasures
   double assumed_glyph_error = 1e-3;  // probability that a glyph read with min_confidence is misread (acceptance rule)
-  double sure_confidence = 0.75;      // glyphs read at least this surely are misread with the probability below
-  double assumed_sure_glyph_error = 1e-4;  // (bench/decode_suite measures both; docs/DECISIONS.md)
+  double sure_confidence = 0.75;      // detected glyphs read at least this surely are misread with the probability below
+  double assumed_sure_glyph_error = 1e-4;
+  double weak_sampled_confidence = 0.5;   // cells read where the chain predicts them (chain_fill.cc) below this
+  double assumed_weak_glyph_error = 3e-3;  // are misread with this probability (all three measured by bench/decode_suite; docs/DECISIONS.md)
   double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
   int max_image_side = 8192;          // larger images are refused

@@ -6,6 +6,7 @@
 //   chain_fill.cc    reading missed glyphs where the chain predicts them
 //   window_match.cc  all-k window decoding with erasures and the acceptance rule
 //   decoder.cc       the entry point and the position from all glyph corners
+#include <array>
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <vector>
@@ -75,15 +76,26 @@ class WindowMatcher {
   int distance(int span, int erasures, int longest_run) const;
   // Union bound over every other shift j of the sequence: the read pattern
   // (erasures excluded) differs from shift j in w_j glyphs, and a wrong shift
-  // passes with e <= E only if w_j - E of them were misread. Glyphs read with
-  // confidence >= sure_confidence (`sure`) are misread with probability
-  // eps1, the others with eps0 (DecodeOptions); with w0 + w1 = w_j of each:
-  //   B(E) = sum_j misread_bound(w0_j, w1_j, E)  (a term with w_j <= E makes B = 1).
-  // The (w0, w1) come from the pattern's windows over the whole period
+  // passes with e <= E only if w_j - E of them were misread. Glyphs count
+  // with the error probability of their class (glyph_class: detected and
+  // sure, ordinary, sampled and weak; DecodeOptions, measured by
+  // bench/decode_suite); w_j split by class:
+  //   B(E) = sum_j misread_bound(w_j, E)  (a term with |w_j| <= E makes B = 1).
+  // The w_j come from the pattern's windows over the whole period
   // (shift-and-add: the difference of two shifts is a third shift).
-  double exact_bound(const std::vector<int>& sym, const std::vector<int>& sure, int E) const;
-  // P(at least w0 + w1 - E of w0 ordinary and w1 sure glyphs misread) bound.
-  double misread_bound(int w0, int w1, int E) const;
+  static constexpr int kOrdinary = 0, kSure = 1, kWeak = 2, kClasses = 3;
+  int glyph_class(const GlyphRead& g) const {
+    if (g.sampled) return g.confidence < o_.weak_sampled_confidence ? kWeak : kOrdinary;
+    return g.confidence >= o_.sure_confidence ? kSure : kOrdinary;
+  }
+  double class_error(int cls) const;
+  double exact_bound(const std::vector<int>& sym, const std::vector<int>& cls, int E) const;
+  // The (w_j by class, number of shifts) pairs of a pattern (empty where the
+  // period is too long to scan), and B(E) over them.
+  std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>> weight_histogram(const std::vector<int>& sym, const std::vector<int>& cls) const;
+  double bound_over(const std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>>& hist, int E) const;
+  // P(at least |w| - E of the differing glyphs, w[c] of class c, misread) bound.
+  double misread_bound(const std::array<int, kClasses>& w, int E) const;
 
  private:
   const gen::Layout& layout_;

@@ -28,9 +28,11 @@
 // and there glyphs read with confidence >= sure_confidence count with their
 // own, smaller eps (both measured by bench/decode_suite: docs/DECISIONS.md).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <utility>
 
 #include "common/window_profile.h"
 #include "decode/stages.h"
@@ -73,61 +75,80 @@ double WindowMatcher::bound(int d, int e) const {
   return std::min(1.0, static_cast<double>(seq_.period()) * c * std::pow(o_.assumed_glyph_error, d - e));
 }
 
-double WindowMatcher::misread_bound(int w0, int w1, int E) const {
-  // P(at least w0 + w1 - E of the differing glyphs misread) <= the
-  // elementary symmetric sum over their error probabilities:
-  //   sum_{a + b = m} C(w0, a) eps0^a C(w1, b) eps1^b,  m = w0 + w1 - E.
-  const int m = w0 + w1 - E;
-  if (m <= 0) return 1;
-  const double e0 = o_.assumed_glyph_error, e1 = o_.assumed_sure_glyph_error;
-  double t = 0;
-  for (int a = std::max(0, m - w1); a <= std::min(w0, m); ++a) {
-    const int b = m - a;
-    double c0 = 1, c1 = 1;
-    for (int k = 1; k <= a; ++k) c0 = c0 * (w0 - a + k) / k;
-    for (int k = 1; k <= b; ++k) c1 = c1 * (w1 - b + k) / k;
-    t += c0 * std::pow(e0, a) * c1 * std::pow(e1, b);
-  }
-  return t;
+double WindowMatcher::class_error(int cls) const {
+  return cls == kSure ? o_.assumed_sure_glyph_error : cls == kWeak ? o_.assumed_weak_glyph_error : o_.assumed_glyph_error;
 }
 
-double WindowMatcher::exact_bound(const std::vector<int>& sym, const std::vector<int>& sure, int E) const {
-  if (prefix_.empty() || sym.size() + 1 > prefix_.size() - seq_.period()) return -1;  // not available: use bound()
-  // Runs of read glyphs of one class (ordinary, sure), erasures excluded.
-  std::vector<std::pair<int, int>> runs[2];
+double WindowMatcher::misread_bound(const std::array<int, kClasses>& w, int E) const {
+  // P(at least m = sum(w) - E of the differing glyphs misread) <= the
+  // elementary symmetric sum of degree m over their error probabilities:
+  //   sum_{a0 + a1 + a2 = m} prod_c C(w_c, a_c) eps_c^a_c.
+  const int m = w[0] + w[1] + w[2] - E;
+  if (m <= 0) return 1;
+  // Per class, C(w_c, a) eps_c^a for a = 0..w_c, then their convolution.
+  std::vector<double> acc{1.0};
+  for (int c = 0; c < kClasses; ++c) {
+    std::vector<double> t(static_cast<std::size_t>(w[static_cast<std::size_t>(c)]) + 1);
+    double binom = 1;
+    for (int a = 0; a <= w[static_cast<std::size_t>(c)]; ++a) {
+      if (a > 0) binom = binom * (w[static_cast<std::size_t>(c)] - a + 1) / a;
+      t[static_cast<std::size_t>(a)] = binom * std::pow(class_error(c), a);
+    }
+    std::vector<double> next(acc.size() + t.size() - 1, 0.0);
+    for (std::size_t i = 0; i < acc.size(); ++i)
+      for (std::size_t j = 0; j < t.size(); ++j) next[i + j] += acc[i] * t[j];
+    acc.swap(next);
+  }
+  return static_cast<std::size_t>(m) < acc.size() ? acc[static_cast<std::size_t>(m)] : 0.0;
+}
+
+std::vector<std::pair<std::array<int, WindowMatcher::kClasses>, std::uint64_t>> WindowMatcher::weight_histogram(const std::vector<int>& sym,
+                                                                                                              const std::vector<int>& cls) const {
+  std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>> out;
+  if (prefix_.empty() || sym.size() + 1 > prefix_.size() - seq_.period()) return out;
+  // Runs of read glyphs of one class, erasures excluded.
+  std::vector<std::pair<int, int>> runs[kClasses];
+  std::array<int, kClasses> k{};
   for (int p = 0, n = static_cast<int>(sym.size()); p < n;) {
     if (sym[static_cast<std::size_t>(p)] < 0) {
       ++p;
       continue;
     }
-    const int cls = sure[static_cast<std::size_t>(p)];
+    const int c = cls[static_cast<std::size_t>(p)];
     int q = p;
-    while (q < n && sym[static_cast<std::size_t>(q)] >= 0 && sure[static_cast<std::size_t>(q)] == cls) ++q;
-    runs[cls].emplace_back(p, q);
+    while (q < n && sym[static_cast<std::size_t>(q)] >= 0 && cls[static_cast<std::size_t>(q)] == c) ++q;
+    runs[c].emplace_back(p, q);
+    k[static_cast<std::size_t>(c)] += q - p;
     p = q;
   }
-  int k[2] = {0, 0};
-  for (int c = 0; c < 2; ++c)
-    for (const auto& [a, b] : runs[c]) k[c] += b - a;
-  // A[w0][w1]: shifts whose pattern differs in w0 ordinary and w1 sure glyphs.
-  const std::size_t K1 = static_cast<std::size_t>(k[1]) + 1;
-  std::vector<std::uint64_t> A((static_cast<std::size_t>(k[0]) + 1) * K1, 0);
+  // Shifts by how many glyphs of each class their pattern differs in.
+  const std::size_t d1 = static_cast<std::size_t>(k[1]) + 1, d2 = static_cast<std::size_t>(k[2]) + 1;
+  std::vector<std::uint64_t> A((static_cast<std::size_t>(k[0]) + 1) * d1 * d2, 0);
   const std::uint64_t N = seq_.period();
   for (std::uint64_t i = 0; i < N; ++i) {
-    int w[2] = {0, 0};
-    for (int c = 0; c < 2; ++c)
-      for (const auto& [a, b] : runs[c]) w[c] += prefix_[i + static_cast<std::uint64_t>(b)] - prefix_[i + static_cast<std::uint64_t>(a)];
-    ++A[static_cast<std::size_t>(w[0]) * K1 + static_cast<std::size_t>(w[1])];
+    std::size_t w[kClasses] = {0, 0, 0};
+    for (int c = 0; c < kClasses; ++c)
+      for (const auto& [a, b] : runs[c]) w[c] += static_cast<std::size_t>(prefix_[i + static_cast<std::uint64_t>(b)] - prefix_[i + static_cast<std::uint64_t>(a)]);
+    ++A[(w[0] * d1 + w[1]) * d2 + w[2]];
   }
+  for (std::size_t idx = 0; idx < A.size(); ++idx)
+    if (A[idx] && idx)
+      out.push_back({{static_cast<int>(idx / (d1 * d2)), static_cast<int>(idx / d2 % d1), static_cast<int>(idx % d2)}, A[idx]});
+  return out;
+}
+
+double WindowMatcher::bound_over(const std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>>& hist, int E) const {
   double B = 0;
-  for (int w0 = 0; w0 <= k[0]; ++w0)
-    for (int w1 = 0; w1 <= k[1]; ++w1) {
-      const std::uint64_t n = A[static_cast<std::size_t>(w0) * K1 + static_cast<std::size_t>(w1)];
-      if (n == 0 || w0 + w1 == 0) continue;
-      if (w0 + w1 <= E) return 1;
-      B += static_cast<double>(n) * misread_bound(w0, w1, E);
-    }
+  for (const auto& [w, n] : hist) {
+    if (w[0] + w[1] + w[2] <= E) return 1;
+    B += static_cast<double>(n) * misread_bound(w, E);
+  }
   return std::min(1.0, B);
+}
+
+double WindowMatcher::exact_bound(const std::vector<int>& sym, const std::vector<int>& cls, int E) const {
+  if (prefix_.empty() || sym.size() + 1 > prefix_.size() - seq_.period()) return -1;  // not available: use bound()
+  return bound_over(weight_histogram(sym, cls), E);
 }
 
 WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Chain& chain) const {
@@ -135,11 +156,11 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   const int n = layout_.order;
   const int span = chain.offset.back() + 1;
   // Symbols by offset: -1 erasure.
-  std::vector<int> sym(static_cast<std::size_t>(span), -1), sure(static_cast<std::size_t>(span), 0);
+  std::vector<int> sym(static_cast<std::size_t>(span), -1), sure(static_cast<std::size_t>(span), kOrdinary);
   for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
     const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
     if (g.confidence >= o_.min_confidence) sym[static_cast<std::size_t>(chain.offset[k])] = g.bit;
-    sure[static_cast<std::size_t>(chain.offset[k])] = g.confidence >= o_.sure_confidence;
+    sure[static_cast<std::size_t>(chain.offset[k])] = glyph_class(g);
   }
   int k_read = 0, longest = 0, run = 0, runs_n = 0;
   for (int p = 0; p <= span; ++p) {
@@ -160,10 +181,9 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   const int d = distance(span, span - k_read, longest);
   // The bound over the actual read pattern where the period allows, else the
   // distance-profile bound (looser).
-  auto B = [&](int e) {
-    const double x = exact_bound(sym, sure, e);
-    return x >= 0 ? x : bound(d, e);
-  };
+  const bool exact = !prefix_.empty() && sym.size() + 1 <= prefix_.size() - seq_.period();
+  const auto hist = exact ? weight_histogram(sym, sure) : decltype(weight_histogram(sym, sure)){};
+  auto B = [&](int e) { return exact ? bound_over(hist, e) : bound(d, e); };
   int E = -1;
   double bE = 1;
   for (int e = 0; e < runs_n; ++e) {
@@ -281,11 +301,11 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
 WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, const Chain& chain, int route, std::uint64_t lo, std::uint64_t hi) const {
   WindowMatch best;
   const int span = chain.offset.back() + 1;
-  std::vector<int> sym(static_cast<std::size_t>(span), -1), sure(static_cast<std::size_t>(span), 0);
+  std::vector<int> sym(static_cast<std::size_t>(span), -1), sure(static_cast<std::size_t>(span), kOrdinary);
   for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
     const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
     if (g.confidence >= o_.min_confidence) sym[static_cast<std::size_t>(chain.offset[k])] = g.bit;
-    sure[static_cast<std::size_t>(chain.offset[k])] = g.confidence >= o_.sure_confidence;
+    sure[static_cast<std::size_t>(chain.offset[k])] = glyph_class(g);
   }
   const int k_read = static_cast<int>(std::count_if(sym.begin(), sym.end(), [](int b) { return b >= 0; }));
   best.symbols = k_read;
@@ -327,20 +347,20 @@ WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, cons
     if (cands[i].errors < cands[b].errors) b = i;
   // Distances from the best to every other candidate over the read glyphs,
   // ordinary and sure ones apart.
-  std::vector<std::pair<int, int>> w;
+  std::vector<std::array<int, kClasses>> w;
   for (std::size_t i = 0; i < cands.size(); ++i) {
     if (i == b) continue;
-    int d[2] = {0, 0};
+    std::array<int, kClasses> d{};
     for (int q = 0; q < span; ++q)
       if (sym[static_cast<std::size_t>(q)] >= 0 && cands[i].expect[static_cast<std::size_t>(q)] != cands[b].expect[static_cast<std::size_t>(q)])
-        ++d[sure[static_cast<std::size_t>(q)]];
-    w.emplace_back(d[0], d[1]);
+        ++d[static_cast<std::size_t>(sure[static_cast<std::size_t>(q)])];
+    w.push_back(d);
   }
   auto bound_at = [&](int E) {
     double B = 0;
-    for (const auto& [w0, w1] : w) {
-      if (w0 + w1 <= E) return 1.0;
-      B += misread_bound(w0, w1, E);
+    for (const auto& d : w) {
+      if (d[0] + d[1] + d[2] <= E) return 1.0;
+      B += misread_bound(d, E);
     }
     return std::min(1.0, B);
   };

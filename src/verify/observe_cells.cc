@@ -135,11 +135,18 @@ std::vector<std::pair<int, decode::Decoder::Prior>> Verifier::priors(const std::
       // At an end of the drive (or across a change of route): from the
       // nearer fix and the speed its neighbours show, with a wider radius.
       const FrameResult* n = a && b ? (f - a->frame <= b->frame - f ? a : b) : a ? a : b;
+      // The speed from another fix within ten frames of it.
       double step = 0;
-      for (const auto* m : order)
-        if (m != n && m->fix && m->route == n->route && std::abs(m->frame - n->frame) <= 10) {
-          step = (m->s_mm - n->s_mm) / (m->frame - n->frame);
-          break;
+      const auto at = std::lower_bound(order.begin(), order.end(), n, [](const FrameResult* x, const FrameResult* y) { return x->frame < y->frame; });
+      const std::ptrdiff_t i0 = at - order.begin();
+      for (std::ptrdiff_t d = 1; d <= 10 && step == 0; ++d)
+        for (const std::ptrdiff_t j : {i0 - d, i0 + d}) {
+          if (j < 0 || j >= static_cast<std::ptrdiff_t>(order.size())) continue;
+          const FrameResult* m = order[static_cast<std::size_t>(j)];
+          if (m->fix && m->route == n->route && m->frame != n->frame) {
+            step = (m->s_mm - n->s_mm) / (m->frame - n->frame);
+            break;
+          }
         }
       p.route = impl_->layout.routes[static_cast<std::size_t>(n->route)].id;
       p.s_mm = n->s_mm + step * (f - n->frame);

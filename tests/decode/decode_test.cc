@@ -254,17 +254,22 @@ TEST(Decode, ChainFillReadsGlyphsTheDetectorMissed) {
 // sum over both classes (checked against a hand count).
 TEST(WindowMatcher, MisreadBoundOverTwoClasses) {
   DecodeOptions same;
-  same.assumed_sure_glyph_error = same.assumed_glyph_error = 1e-3;
+  same.assumed_weak_glyph_error = same.assumed_sure_glyph_error = same.assumed_glyph_error = 1e-3;
   const WindowMatcher m1(loop_layout(), same);
-  EXPECT_NEAR(m1.misread_bound(3, 2, 1), 5 * 1e-12, 1e-24);  // C(5, 4) eps^4
-  EXPECT_EQ(m1.misread_bound(2, 1, 3), 1.0);                 // w <= E: no protection
+  using W = std::array<int, WindowMatcher::kClasses>;
+  EXPECT_NEAR(m1.misread_bound(W{3, 2, 0}, 1), 5 * 1e-12, 1e-24);  // C(5, 4) eps^4
+  EXPECT_NEAR(m1.misread_bound(W{1, 2, 2}, 1), 5 * 1e-12, 1e-24);  // the same, however split
+  EXPECT_EQ(m1.misread_bound(W{2, 1, 0}, 3), 1.0);                 // w <= E: no protection
   DecodeOptions two;
   two.assumed_glyph_error = 1e-3;
   two.assumed_sure_glyph_error = 1e-4;
+  two.assumed_weak_glyph_error = 3e-3;
   const WindowMatcher m2(loop_layout(), two);
-  EXPECT_NEAR(m2.misread_bound(0, 4, 0), 1e-16, 1e-30);
+  EXPECT_NEAR(m2.misread_bound(W{0, 4, 0}, 0), 1e-16, 1e-30);
   // m = 3 of (2 ordinary, 2 sure): 2 e0 e1^2 + 2 e0^2 e1.
-  EXPECT_NEAR(m2.misread_bound(2, 2, 1), 2e-3 * 1e-8 + 2 * 1e-6 * 1e-4, 1e-22);
+  EXPECT_NEAR(m2.misread_bound(W{2, 2, 0}, 1), 2e-3 * 1e-8 + 2 * 1e-6 * 1e-4, 1e-22);
+  // m = 2 of (1 ordinary, 1 weak): e0 e2.
+  EXPECT_NEAR(m2.misread_bound(W{1, 0, 1}, 0), 1e-3 * 3e-3, 1e-18);
 }
 
 }  // namespace
