@@ -176,9 +176,10 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
   const std::size_t detected = glyphs.size();
   for (std::size_t ci = 0; ci < chains.size(); ++ci) {
     Chain& ch = chains[ci];
-    if (ch.glyph.size() < 2) continue;  // one glyph's own frame predicts too loosely
-    std::map<int, int> at;              // offset -> glyph
-    for (std::size_t k = 0; k < ch.glyph.size(); ++k) at[ch.offset[k]] = ch.glyph[k];
+    std::map<int, int> at;  // offset -> glyph; glyphs adopted by a longer chain (-1) are gone
+    for (std::size_t k = 0; k < ch.glyph.size(); ++k)
+      if (ch.glyph[k] >= 0) at[ch.offset[k]] = ch.glyph[k];
+    if (at.size() < 2) continue;  // one glyph's own frame predicts too loosely
     auto predict = [&](int p, std::array<cv::Point2d, 4>& q) -> bool {
       std::vector<std::pair<int, int>> near;  // |offset - p|, offset
       for (const auto& [off, g] : at) near.emplace_back(std::abs(off - p), off);
