@@ -89,11 +89,14 @@ class WindowMatcher {
     return g.confidence >= o_.sure_confidence ? kSure : kOrdinary;
   }
   double class_error(int cls) const;
-  double exact_bound(const std::vector<int>& sym, const std::vector<int>& cls, int E) const;
   // The (w_j by class, number of shifts) pairs of a pattern (empty where the
   // period is too long to scan), and B(E) over them.
   std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>> weight_histogram(const std::vector<int>& sym, const std::vector<int>& cls) const;
   double bound_over(const std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>>& hist, int E) const;
+  // Whether the period is short enough to scan for a pattern of this span.
+  bool scans_period(std::size_t span) const;
+  // The chain's symbols by offset (-1: erasure) and each glyph's class.
+  void read_pattern(const std::vector<GlyphRead>& glyphs, const Chain& chain, std::vector<int>& sym, std::vector<int>& cls) const;
   // P(at least |w| - E of the differing glyphs, w[c] of class c, misread) bound.
   double misread_bound(const std::array<int, kClasses>& w, int E) const;
 

@@ -23,7 +23,7 @@
 // at least d - e of the glyphs where it differs from the truth were all
 // misread: B bounds that probability (union over positions). Where the
 // period is small enough (orders <= 22) the bound is computed exactly over
-// the read pattern's weight distribution instead (WindowMatcher::exact_bound),
+// the read pattern's weight distribution instead (WindowMatcher::weight_histogram, bound_over),
 // which counts the few shifts at distance d rather than assuming all N are,
 // and there glyphs read with confidence >= sure_confidence count with their
 // own, smaller eps (both measured by bench/decode_suite: docs/DECISIONS.md).
@@ -44,7 +44,7 @@ WindowMatcher::WindowMatcher(const gen::Layout& layout, const DecodeOptions& o)
   IndexerOptions io;
   io.max_table_order = 22;
   indexer_ = make_indexer(seq_, layout.order <= 22 ? IndexMethod::table : IndexMethod::dlog, io);
-  // Prefix sums of one period (for exact_bound) and the distance profile
+  // Prefix sums of one period (for weight_histogram) and the distance profile
   // d(k), k = n .. kmax (for the looser bound), orders up to 22.
   const int n = layout.order;
   const int kmax = 160;
@@ -105,7 +105,7 @@ double WindowMatcher::misread_bound(const std::array<int, kClasses>& w, int E) c
 std::vector<std::pair<std::array<int, WindowMatcher::kClasses>, std::uint64_t>> WindowMatcher::weight_histogram(const std::vector<int>& sym,
                                                                                                               const std::vector<int>& cls) const {
   std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>> out;
-  if (prefix_.empty() || sym.size() + 1 > prefix_.size() - seq_.period()) return out;
+  if (!scans_period(sym.size())) return out;
   // Runs of read glyphs of one class, erasures excluded.
   std::vector<std::pair<int, int>> runs[kClasses];
   std::array<int, kClasses> k{};
@@ -146,22 +146,26 @@ double WindowMatcher::bound_over(const std::vector<std::pair<std::array<int, kCl
   return std::min(1.0, B);
 }
 
-double WindowMatcher::exact_bound(const std::vector<int>& sym, const std::vector<int>& cls, int E) const {
-  if (prefix_.empty() || sym.size() + 1 > prefix_.size() - seq_.period()) return -1;  // not available: use bound()
-  return bound_over(weight_histogram(sym, cls), E);
+bool WindowMatcher::scans_period(std::size_t span) const { return !prefix_.empty() && span + 1 <= prefix_.size() - seq_.period(); }
+
+void WindowMatcher::read_pattern(const std::vector<GlyphRead>& glyphs, const Chain& chain, std::vector<int>& sym, std::vector<int>& cls) const {
+  const std::size_t span = static_cast<std::size_t>(chain.offset.back() + 1);
+  sym.assign(span, -1);  // -1: erasure
+  cls.assign(span, kOrdinary);
+  for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
+    const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
+    const auto at = static_cast<std::size_t>(chain.offset[k]);
+    if (g.confidence >= o_.min_confidence) sym[at] = g.bit;
+    cls[at] = glyph_class(g);
+  }
 }
 
 WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Chain& chain) const {
   WindowMatch best;
   const int n = layout_.order;
   const int span = chain.offset.back() + 1;
-  // Symbols by offset: -1 erasure.
-  std::vector<int> sym(static_cast<std::size_t>(span), -1), sure(static_cast<std::size_t>(span), kOrdinary);
-  for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
-    const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
-    if (g.confidence >= o_.min_confidence) sym[static_cast<std::size_t>(chain.offset[k])] = g.bit;
-    sure[static_cast<std::size_t>(chain.offset[k])] = glyph_class(g);
-  }
+  std::vector<int> sym, cls;
+  read_pattern(glyphs, chain, sym, cls);
   int k_read = 0, longest = 0, run = 0, runs_n = 0;
   for (int p = 0; p <= span; ++p) {
     if (p < span && sym[static_cast<std::size_t>(p)] >= 0) {
@@ -181,8 +185,8 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   const int d = distance(span, span - k_read, longest);
   // The bound over the actual read pattern where the period allows, else the
   // distance-profile bound (looser).
-  const bool exact = !prefix_.empty() && sym.size() + 1 <= prefix_.size() - seq_.period();
-  const auto hist = exact ? weight_histogram(sym, sure) : decltype(weight_histogram(sym, sure)){};
+  const bool exact = scans_period(sym.size());
+  const auto hist = exact ? weight_histogram(sym, cls) : decltype(weight_histogram(sym, cls)){};
   auto B = [&](int e) { return exact ? bound_over(hist, e) : bound(d, e); };
   int E = -1;
   double bE = 1;
@@ -301,12 +305,8 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
 WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, const Chain& chain, int route, std::uint64_t lo, std::uint64_t hi) const {
   WindowMatch best;
   const int span = chain.offset.back() + 1;
-  std::vector<int> sym(static_cast<std::size_t>(span), -1), sure(static_cast<std::size_t>(span), kOrdinary);
-  for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
-    const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
-    if (g.confidence >= o_.min_confidence) sym[static_cast<std::size_t>(chain.offset[k])] = g.bit;
-    sure[static_cast<std::size_t>(chain.offset[k])] = glyph_class(g);
-  }
+  std::vector<int> sym, cls;
+  read_pattern(glyphs, chain, sym, cls);
   const int k_read = static_cast<int>(std::count_if(sym.begin(), sym.end(), [](int b) { return b >= 0; }));
   best.symbols = k_read;
   const auto& rl = layout_.routes[static_cast<std::size_t>(route)];
@@ -353,7 +353,7 @@ WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, cons
     std::array<int, kClasses> d{};
     for (int q = 0; q < span; ++q)
       if (sym[static_cast<std::size_t>(q)] >= 0 && cands[i].expect[static_cast<std::size_t>(q)] != cands[b].expect[static_cast<std::size_t>(q)])
-        ++d[static_cast<std::size_t>(sure[static_cast<std::size_t>(q)])];
+        ++d[static_cast<std::size_t>(cls[static_cast<std::size_t>(q)])];
     w.push_back(d);
   }
   auto bound_at = [&](int E) {
