@@ -5,6 +5,7 @@ add_executable(guidepath
   cmd_render.cc
   cmd_decode.cc
   cmd_verify.cc
+  cmd_rect.cc
   inputs.cc
 )
 target_compile_options(guidepath PRIVATE ${GUIDEPATH_WARNINGS})

@@ -21,5 +21,6 @@ Command add_simulate_command(CLI::App& parent);
 Command add_plan_command(CLI::App& parent);
 Command add_decode_command(CLI::App& parent);
 Command add_verify_command(CLI::App& parent);
+Command add_rect_command(CLI::App& parent);
 
 }  // namespace guidepath::app

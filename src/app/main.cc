@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   commands.push_back(app::add_plan_command(app));
   commands.push_back(app::add_decode_command(app));
   commands.push_back(app::add_verify_command(app));
+  commands.push_back(app::add_rect_command(app));
 
   try {
     app.parse(argc, argv);

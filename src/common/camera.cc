@@ -1,5 +1,6 @@
 #include "common/camera.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <fstream>
@@ -264,6 +265,28 @@ CameraFrame::CameraFrame(const CameraPose& p) {
   C[0] = p.x_mm;
   C[1] = p.y_mm;
   C[2] = p.z_mm;
+}
+
+CameraPose pose_from_frame(const double R[3][3], const double C[3]) {
+  CameraPose p;
+  p.x_mm = C[0];
+  p.y_mm = C[1];
+  p.z_mm = C[2];
+  const double* z = R[2];
+  const double th = std::asin(std::clamp(-z[2], -1.0, 1.0));  // z = cos(th) forward - sin(th) up
+  double h;
+  const double horiz = std::hypot(z[0], z[1]);
+  if (horiz > 1e-9) h = std::atan2(z[1], z[0]);
+  else h = std::atan2(R[0][0], -R[0][1]);  // x = right = (sin h, -cos h)
+  const double right[3] = {std::sin(h), -std::cos(h), 0};
+  // y0 = z x right
+  const double y0[3] = {z[1] * right[2] - z[2] * right[1], z[2] * right[0] - z[0] * right[2], z[0] * right[1] - z[1] * right[0]};
+  const double* x = R[0];
+  const double ph = std::atan2(x[0] * y0[0] + x[1] * y0[1] + x[2] * y0[2], x[0] * right[0] + x[1] * right[1] + x[2] * right[2]);
+  p.heading_deg = h * 180 / std::numbers::pi;
+  p.pitch_deg = th * 180 / std::numbers::pi;
+  p.roll_deg = ph * 180 / std::numbers::pi;
+  return p;
 }
 
 void CameraFrame::cam_from_plant(const double p[3], double out[3]) const {

@@ -57,4 +57,9 @@ struct CameraFrame {
   void plant_dir_from_cam(const double d[3], double out[3]) const;  // R^T d
 };
 
+// The pose whose CameraFrame has rows R (the camera's x, y, z axes in plant
+// coordinates) and centre C: the inverse of CameraFrame(pose). Straight
+// down or up (pitch +-90) the heading is taken from the x axis, roll 0.
+CameraPose pose_from_frame(const double R[3][3], const double C[3]);
+
 }  // namespace guidepath

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numbers>
 #include <sstream>
 
 #include "common/error.h"
@@ -49,6 +50,50 @@ void GenOptions::check() const {
       throw_input_error("--poly", check_primitive(*polynomial).reason);
   }
 }
+
+namespace {
+// Dock markers at a route end sit on the route's extension beyond it, the
+// width across the track (X axis = route heading + 90 degrees); a marker
+// may not lie on any tape.
+void place_markers(Layout& layout, const PathSpec& paths) {
+  for (const MarkerSpec& ms : paths.markers) {
+    Marker m;
+    m.id = ms.id;
+    m.width_mm = ms.width_mm;
+    m.height_mm = ms.height_mm;
+    m.frame_mm = ms.frame_mm;
+    if (ms.x_mm) {
+      m.x_mm = *ms.x_mm;
+      m.y_mm = *ms.y_mm;
+      m.heading_deg = ms.heading_deg.value_or(0);
+    } else {
+      const auto it = std::find_if(layout.routes.begin(), layout.routes.end(), [&](const RouteLayout& r) { return r.id == ms.route; });
+      const RouteGeometry& g = it->geometry;
+      if (g.closed()) throw_input_error(ms.where + ".route", "route '" + ms.route + "' is closed: it has no end; give the marker a pose");
+      const bool end = ms.at == "end";
+      const Pose2 p = g.pose_at(end ? g.length_mm() : 0);
+      const double d = (end ? 1 : -1) * (ms.gap_mm + ms.height_mm / 2);
+      m.x_mm = p.x_mm + d * std::cos(p.heading_rad);
+      m.y_mm = p.y_mm + d * std::sin(p.heading_rad);
+      m.heading_deg = p.heading_rad * 180 / std::numbers::pi + 90;
+      m.route = ms.route;
+      m.at = ms.at;
+    }
+    const double clear = layout.tape.band_mm() / 2;
+    for (int a = 0; a <= 8; ++a)
+      for (int b = 0; b <= 8; ++b) {
+        const double u = (a / 8.0 - 0.5) * m.width_mm, v = (b / 8.0 - 0.5) * m.height_mm;
+        const double h = m.heading_deg * std::numbers::pi / 180;
+        const double x = m.x_mm + u * std::cos(h) - v * std::sin(h), y = m.y_mm + u * std::sin(h) + v * std::cos(h);
+        for (const RouteLayout& r : layout.routes)
+          if (r.geometry.project(x, y).distance_mm < clear)
+            throw_input_error(ms.where, "marker '" + ms.id + "' lies on the tape of route '" + r.id + "' (at x = " + fmt(x, 1) + ", y = " + fmt(y, 1) +
+                                            " mm); move it or increase gap_mm");
+      }
+    layout.markers.push_back(m);
+  }
+}
+}  // namespace
 
 Layout build_layout(const PathSpec& paths, const GenOptions& o) {
   o.check();
@@ -158,6 +203,7 @@ Layout build_layout(const PathSpec& paths, const GenOptions& o) {
   }
   layout.polynomial = o.polynomial.value_or(default_polynomial(order));
   apply_clearances(layout, paths.crossings, paths.file);
+  place_markers(layout, paths);
   return layout;
 }
 
@@ -185,6 +231,29 @@ std::vector<Glyph> layout_glyphs(const Layout& layout) {
     }
   }
   return out;
+}
+
+namespace {
+nlohmann::json markers_to_json(const std::vector<Marker>& ms) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const Marker& m : ms) {
+    nlohmann::json j = {{"id", m.id}, {"x_mm", m.x_mm}, {"y_mm", m.y_mm}, {"heading_deg", m.heading_deg},
+                        {"width_mm", m.width_mm}, {"height_mm", m.height_mm}, {"frame_mm", m.frame_mm}};
+    if (!m.route.empty()) {
+      j["route"] = m.route;
+      j["at"] = m.at;
+    }
+    a.push_back(j);
+  }
+  return a;
+}
+}  // namespace
+
+Pose2 Marker::corner(int i, double inset_mm) const {
+  const double sx = (i == 1 || i == 2) ? 1 : -1, sy = (i >= 2) ? 1 : -1;
+  const double u = sx * (width_mm / 2 - inset_mm), v = sy * (height_mm / 2 - inset_mm);
+  const double h = heading_deg * std::numbers::pi / 180, c = std::cos(h), sn = std::sin(h);
+  return {x_mm + u * c - v * sn, y_mm + u * sn + v * c, h};
 }
 
 nlohmann::json layout_to_json(const Layout& layout) {
@@ -222,7 +291,8 @@ nlohmann::json layout_to_json(const Layout& layout) {
             {"polarity", t.polarity}}},
           {"routes", routes},
           {"milestone_period", layout.milestone_period},
-          {"page", layout.page}};
+          {"page", layout.page},
+          {"markers", markers_to_json(layout.markers)}};
 }
 
 Layout layout_from_json(const nlohmann::json& j, const std::string& file) {
@@ -285,6 +355,26 @@ Layout layout_from_json(const nlohmann::json& j, const std::string& file) {
     if (rj.contains("length_mm") && std::abs(json_number(rj, "length_mm", wr) - r.geometry.length_mm()) > 1e-3)
       throw_input_error(wr + ".length_mm", "recorded length disagrees with the path (" + fmt(r.geometry.length_mm(), 3) + " mm)");
     layout.routes.push_back(std::move(r));
+  }
+  if (j.contains("markers")) {
+    const auto& ms = j["markers"];
+    if (!ms.is_array()) throw_input_error(file + ": markers", "expected a list");
+    for (std::size_t i = 0; i < ms.size(); ++i) {
+      const std::string wm = file + ": markers[" + std::to_string(i) + "]";
+      Marker m;
+      m.id = json_string(ms[i], "id", wm);
+      m.x_mm = json_number(ms[i], "x_mm", wm);
+      m.y_mm = json_number(ms[i], "y_mm", wm);
+      m.heading_deg = json_number_or(ms[i], "heading_deg", 0.0, wm);
+      m.width_mm = json_number(ms[i], "width_mm", wm);
+      m.height_mm = json_number(ms[i], "height_mm", wm);
+      m.frame_mm = json_number_or(ms[i], "frame_mm", 0.0, wm);
+      if (!(m.width_mm > 0 && m.height_mm > 0 && m.frame_mm >= 0 && 2 * m.frame_mm < std::min(m.width_mm, m.height_mm)))
+        throw_input_error(wm, "width_mm, height_mm must be positive and the frame narrower than half of each");
+      m.route = ms[i].value("route", "");
+      m.at = ms[i].value("at", "");
+      layout.markers.push_back(m);
+    }
   }
   return layout;
 }

@@ -45,6 +45,17 @@ struct RouteLayout {
   bool is_omitted(std::uint64_t index) const;
 };
 
+// A dock marker as placed (MarkerSpec resolved to a pose).
+struct Marker {
+  std::string id;
+  double x_mm = 0, y_mm = 0, heading_deg = 0;  // centre; the X axis (width) heading
+  double width_mm = 0, height_mm = 0, frame_mm = 0;
+  std::string route, at;                        // where it was placed, if at a route end
+  // Corner i of the outer edge (V0..V3 of CLC.md §0) in plant mm; inset
+  // moves it inwards by that many mm (the frame's inner edge: frame_mm).
+  Pose2 corner(int i, double inset_mm = 0) const;
+};
+
 struct Layout {
   int order = 0;
   gf2::Poly polynomial = 0;
@@ -53,7 +64,8 @@ struct Layout {
   std::vector<RouteLayout> routes;
   std::uint64_t milestone_period = 64;
   std::string source;  // path file it was made from
-  std::string page = "a4";  // the tape.pdf page it was cut for (strip numbers depend on it)
+  std::string page = "a4";
+  std::vector<Marker> markers;  // dock markers (optional)  // the tape.pdf page it was cut for (strip numbers depend on it)
   // The sequence (built on demand, shared).
   const MSequence& sequence() const;
 

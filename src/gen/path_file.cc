@@ -113,6 +113,42 @@ PathSpec parse_path_spec(const nlohmann::json& j, const std::string& file) {
       spec.crossings.push_back(c);
     }
   }
+  if (j.contains("markers")) {
+    const auto& ms = j["markers"];
+    if (!ms.is_array()) throw_input_error(file + ": markers", "expected a list of dock markers");
+    std::set<std::string> mids;
+    for (std::size_t k = 0; k < ms.size(); ++k) {
+      const std::string where = file + ": markers[" + std::to_string(k) + "]";
+      const auto& mj = ms[k];
+      MarkerSpec m;
+      m.where = where;
+      m.id = json_string(mj, "id", where);
+      if (m.id.empty() || m.id.find_first_of(",\"\n\r") != std::string::npos)
+        throw_input_error(where + ".id", "marker ids must be non-empty, without commas, quotes or line breaks");
+      if (!mids.insert(m.id).second) throw_input_error(where + ".id", "marker id '" + m.id + "' is used twice");
+      m.width_mm = json_number(mj, "width_mm", where);
+      m.height_mm = json_number(mj, "height_mm", where);
+      m.frame_mm = json_number_or(mj, "frame_mm", 0.0, where);
+      if (!(m.width_mm >= 20 && m.width_mm <= 5000 && m.height_mm >= 20 && m.height_mm <= 5000))
+        throw_input_error(where, "width_mm and height_mm must be 20..5000 mm");
+      if (!(m.frame_mm >= 0 && 2 * m.frame_mm < std::min(m.width_mm, m.height_mm) - 10))
+        throw_input_error(where + ".frame_mm", "the frame must leave an opening of at least 10 mm (0: a filled rectangle)");
+      if (mj.contains("pose")) {
+        const auto& pj = mj["pose"];
+        m.x_mm = json_number(pj, "x", where + ".pose");
+        m.y_mm = json_number(pj, "y", where + ".pose");
+        m.heading_deg = json_number_or(pj, "heading", 0.0, where + ".pose");
+      } else {
+        m.route = json_string(mj, "route", where);
+        if (!ids.count(m.route)) throw_input_error(where + ".route", "no route with id '" + m.route + "'");
+        m.at = mj.contains("at") ? json_string(mj, "at", where) : "end";
+        if (m.at != "start" && m.at != "end") throw_input_error(where + ".at", "expected \"start\" or \"end\", got '" + m.at + "'");
+        m.gap_mm = json_number_or(mj, "gap_mm", 100.0, where);
+        if (!(m.gap_mm >= 0)) throw_input_error(where + ".gap_mm", "must be >= 0");
+      }
+      spec.markers.push_back(std::move(m));
+    }
+  }
   return spec;
 }
 

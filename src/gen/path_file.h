@@ -35,10 +35,24 @@ struct CrossingSpec {
   std::string where;
 };
 
+// A rectangular dock marker (a bold frame, or a filled rectangle with
+// frame_mm 0) at one end of a route or at a pose: its frame X axis runs
+// V0 -> V1 (width), Y V1 -> V2 (height), Z up.
+struct MarkerSpec {
+  std::string id;
+  double width_mm = 0, height_mm = 0, frame_mm = 0;
+  std::string route;            // placed at this route's "start" or "end" ...
+  std::string at;               // ... "start" | "end", centred on the route's extension
+  double gap_mm = 100;          // from the route end to the marker's near edge
+  std::optional<double> x_mm, y_mm, heading_deg;  // ... or at this pose (centre, X axis heading)
+  std::string where;            // for messages
+};
+
 struct PathSpec {
   std::string file;
   std::vector<RouteSpec> routes;
   std::vector<CrossingSpec> crossings;
+  std::vector<MarkerSpec> markers;
 };
 
 // Parses a path file's JSON; every error names file and key path.

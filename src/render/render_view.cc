@@ -515,10 +515,10 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
   }
 
   // Coverage layers on the supersampled grid.
-  Layer band_l, ink_l, paint_l, shape_l, dirt_l, occ_l, scratch_l;
+  Layer band_l, ink_l, paint_l, shape_l, dirt_l, occ_l, scratch_l, marker_paper_l, marker_ink_l;
   {
     int id = 0;
-    for (Layer* l : {&band_l, &ink_l, &paint_l, &shape_l, &dirt_l, &occ_l, &scratch_l}) l->id = id++;
+    for (Layer* l : {&band_l, &ink_l, &paint_l, &shape_l, &dirt_l, &occ_l, &scratch_l, &marker_paper_l, &marker_ink_l}) l->id = id++;
   }
   std::vector<std::vector<cv::Point2d>> polys;
   std::vector<cv::Point2d> poly;
@@ -647,6 +647,35 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
         }
     paint_l.fill(paint);
     shape_l.fill(shapes);
+  }
+
+  // Dock markers: a bold frame printed on paper (a margin of half the
+  // frame around it), or a filled rectangle on the floor (frame_mm 0).
+  for (const gen::Marker& mk : layout.markers) {
+    auto outline = [&](double inset) {
+      std::vector<cv::Point2d> q;
+      for (int i = 0; i < 4; ++i) {
+        const gen::Pose2 a = mk.corner(i, inset), b = mk.corner((i + 1) % 4, inset);
+        const int n = pieces == 1 ? 1 : std::max(2, static_cast<int>(std::hypot(b.x_mm - a.x_mm, b.y_mm - a.y_mm) / 10));
+        for (int j = 0; j < n; ++j) q.emplace_back(a.x_mm + (b.x_mm - a.x_mm) * j / n, a.y_mm + (b.y_mm - a.y_mm) * j / n);
+      }
+      return q;
+    };
+    std::vector<std::vector<cv::Point2d>> group;
+    if (mk.frame_mm > 0) {
+      if (proj.polygon(outline(-std::max(10.0, mk.frame_mm / 2)), 1, poly)) {
+        group.push_back(poly);
+        marker_paper_l.fill_group(group);
+      }
+      std::vector<cv::Point2d> outer, inner;
+      if (proj.polygon(outline(0), 1, outer) && proj.polygon(outline(mk.frame_mm), 1, inner)) {
+        group = {outer, inner};
+        marker_ink_l.fill_group(group);
+      }
+    } else if (proj.polygon(outline(0), 1, poly)) {
+      group.push_back(poly);
+      marker_ink_l.fill_group(group);
+    }
   }
 
   // Dirt: spots fixed in the plant, `dirt` per 100 x 100 mm cell on average.
@@ -782,6 +811,8 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
   };
   blend(paint_l, 215);
   blend(shape_l, 70);
+  blend(marker_paper_l, o.paper_grey);
+  blend(marker_ink_l, o.ink_grey);
   const double paper = light_on_dark ? o.ink_grey : o.paper_grey - 30 * dg.wear;
   const double ink = light_on_dark ? o.paper_grey : o.ink_grey + 90 * dg.wear;
   const cv::Mat band_c = blend(band_l, paper);

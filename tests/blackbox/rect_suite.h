@@ -1,0 +1,32 @@
+#pragma once
+// Rendered views of one rectangle for `guidepath rect`'s detector and
+// solvers: CLC.md §8's random views restricted to the well-conditioned ones
+// (side angle >= 10 deg, angular size >= 20 deg, tilt >= 20 deg), a filled
+// rectangle or a dock marker's frame on a cluttered floor, rendered with
+// noise and blur. Shared by the CI test (few views) and bench/rect_suite.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace guidepath::blackbox {
+
+struct RectSuiteOptions {
+  int views = 100;
+  bool frame = false;          // a dock marker (bold frame on paper); else a filled rectangle
+  bool clutter = true;
+  double noise = 3, blur = 0.7;
+  bool calibrated = false;     // the known-f path (camera file) instead of CLC
+  std::uint64_t seed = 1;
+};
+
+struct RectSuiteResult {
+  int views = 0, found = 0, solved = 0;  // found: every corner within 2 px of the truth
+  std::vector<double> f_err, aspect_err, rotation_deg, position_err;  // relative, of the solved views
+  std::vector<double> corner_err_px;                                  // largest corner error of the found views
+  double mean_ms = 0;
+};
+
+RectSuiteResult run_rect_suite(const RectSuiteOptions& o);
+double median(std::vector<double> v);
+
+}  // namespace guidepath::blackbox
