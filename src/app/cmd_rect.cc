@@ -55,7 +55,7 @@ Command add_rect_command(CLI::App& parent) {
   CLI::App* sub = parent.add_subcommand("rect", "One rectangle in an image -> focal length, aspect ratio and camera pose (coupled line cameras)");
   sub->add_option("IMAGE", f->inputs, "Images or folders")->required();
   sub->add_option("--quad", f->quad, "The corners x0,y0,x1,y1,x2,y2,x3,y3 (pixels, in order around the rectangle) instead of detecting them");
-  sub->add_option("--width-mm", f->o.width_mm, "Length of side V0V1 in mm: positions in mm (default: half-diagonal = 1)");
+  sub->add_option("--width-mm", f->o.width_mm, "Length of side V0V1 in mm (of a detected rectangle: its longer side): positions in mm (default: half-diagonal = 1)");
   sub->add_option("--aspect", f->o.aspect, "Known aspect |V0V1|/|V1V2| (the pose by IPPE at the focal length found or given)");
   sub->add_option("--camera", f->camera, "Calibration file: the known-f path (no focal length estimated)");
   sub->add_option("--max-sigma-f", f->o.max_sigma_f, "Trust gate: predicted sigma of f at most this fraction of f (default 0.05)");
@@ -86,6 +86,8 @@ Command add_rect_command(CLI::App& parent) {
             int found = 0;
             for (const auto& file : files) {
               if (is_video(file)) throw_input_error(file, "rect reads images; extract the frames first (or use decode for videos)");
+              std::error_code ec;
+              if (!fs::exists(file, ec)) throw_input_error(file, "no such file or folder");
               cv::Mat img;
               try {
                 img = cv::imread(file, cv::IMREAD_GRAYSCALE);

@@ -3,6 +3,7 @@
 #include <iostream>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "app/commands.h"
 #include "common/atomic_file.h"
@@ -10,6 +11,7 @@
 #include "common/error.h"
 #include "gen/layout.h"
 #include "render/plan.h"
+#include "render/rect_sim.h"
 #include "render/render_view.h"
 #include "render/installation.h"
 #include "render/simulate.h"
@@ -28,8 +30,9 @@ struct SceneFlags {
   render::Degradations d;
 };
 
-void add_scene_flags(CLI::App* sub, SceneFlags& f) {
-  sub->add_option("--layout", f.layout, "layout.json written by gen")->required();
+void add_scene_flags(CLI::App* sub, SceneFlags& f, bool layout_required = true) {
+  auto* opt = sub->add_option("--layout", f.layout, layout_required ? "layout.json written by gen" : "layout.json written by gen (not with --rect)");
+  if (layout_required) opt->required();
   sub->add_option("--camera", f.camera, "camera.json, OpenCV calibration YAML/XML or ROS camera_info YAML")->required();
   sub->add_option("--ramp", f.ramps, "Floor ramp: route=ID,s=MM,grade=PERCENT or x=,y=,heading=,grade= (repeatable)");
   sub->add_option("--bump", f.bumps, "Floor bump: route=ID,s=MM[,lateral=MM],height=MM,radius=MM or x=,y=,height=,radius= (repeatable)");
@@ -64,9 +67,9 @@ struct LoadedScene {
   render::RenderOptions options;
 };
 
-std::unique_ptr<LoadedScene> load_scene(const SceneFlags& f) {
+std::unique_ptr<LoadedScene> load_scene(const SceneFlags& f, const gen::Layout* given = nullptr) {
   auto s = std::make_unique<LoadedScene>();
-  s->layout = gen::read_layout(f.layout);
+  s->layout = given ? *given : gen::read_layout(f.layout);
   s->camera = read_camera(f.camera);
   for (const auto& r : f.ramps) s->options.floor.ramps.push_back(render::parse_ramp(r, s->layout, "--ramp"));
   for (const auto& b : f.bumps) s->options.floor.bumps.push_back(render::parse_bump(b, s->layout, "--bump"));
@@ -136,8 +139,13 @@ Command add_simulate_command(CLI::App& parent) {
   auto d = std::make_shared<render::DriveOptions>();
   auto out = std::make_shared<std::string>();
   auto install = std::make_shared<std::string>();
-  CLI::App* sub = parent.add_subcommand("simulate", "Drive a camera along a route: frames (PNG folder or video) and truth.jsonl");
-  add_scene_flags(sub, *f);
+  auto rect = std::make_shared<std::string>();
+  auto approach = std::make_shared<double>(30);
+  CLI::App* sub = parent.add_subcommand("simulate", "Drive a camera along a route (or towards a rectangle): frames (PNG folder or video) and truth.jsonl");
+  add_scene_flags(sub, *f, false);
+  sub->add_option("--rect", *rect, "W,H[,FRAME] mm: drive towards one rectangle (a filled one, or a dock marker's frame FRAME mm wide) instead of a layout; "
+                                   "--from/--to are then distances from its centre (default 3000 to 1200)");
+  sub->add_option("--approach", *approach, "With --rect: approach direction from the rectangle's -Y axis, degrees (default 30; 0 looks square on and f is unobservable)");
   sub->add_option("--route", d->route, "Route id (default: the first)");
   sub->add_option("--from", d->from_mm, "Start arc length, mm (default 0)");
   sub->add_option("--to", d->to_mm, "End arc length, mm (default: the route's end)");
@@ -161,8 +169,50 @@ Command add_simulate_command(CLI::App& parent) {
       "  guidepath simulate --layout out/wh/layout.json --camera examples/cameras/forward.json --route main --from 1000 --to 3000 \\\n"
       "      --speed 1500 --lateral-wander 20 --rock-pitch 1 -o out/drive\n"
       "  guidepath simulate --layout out/wh/layout.json --camera examples/cameras/cart.json --install examples/install-faulty.json \\\n"
-      "      --route main --from 1500 --to 5500 -o out/faulty-drive");
-  return {sub, [f, d, out, install] {
+      "      --route main --from 1500 --to 5500 -o out/faulty-drive\n"
+      "  guidepath simulate --rect 600,400,50 --camera examples/cameras/forward.json --clutter --from 2500 --to 900 -o out/dock-drive");
+  return {sub, [f, d, out, install, rect, approach] {
+            if (!rect->empty()) {
+              if (!f->layout.empty()) throw_input_error("--rect", "drives towards a rectangle without a layout; leave out --layout");
+              std::vector<double> v;
+              std::stringstream ss(*rect);
+              std::string item;
+              while (std::getline(ss, item, ',')) {
+                try {
+                  std::size_t used = 0;
+                  v.push_back(std::stod(item, &used));
+                  if (used != item.size()) throw std::invalid_argument(item);
+                } catch (const std::exception&) {
+                  throw_input_error("--rect", "'" + item + "' is not a number; give W,H or W,H,FRAME in mm");
+                }
+              }
+              if (v.size() != 2 && v.size() != 3) throw_input_error("--rect", "give W,H or W,H,FRAME in mm");
+              render::RectDriveOptions ro;
+              ro.rect_width_mm = v[0];
+              ro.rect_height_mm = v[1];
+              ro.frame_mm = v.size() == 3 ? v[2] : 0;
+              ro.from_mm = d->from_mm >= 0 ? d->from_mm : 3000;
+              ro.to_mm = d->to_mm >= 0 ? d->to_mm : 1200;
+              ro.approach_deg = *approach;
+              ro.lateral_mm = d->lateral_mm;
+              ro.lateral_wander_mm = d->lateral_wander_mm;
+              ro.yaw_deg = d->yaw_deg;
+              ro.yaw_wander_deg = d->yaw_wander_deg;
+              ro.speed_mm_s = d->speed_mm_s;
+              ro.fps = d->fps;
+              ro.height_mm = d->height_mm;
+              ro.max_frames = d->max_frames;
+              ro.check();
+              const gen::Layout layout = render::rect_layout(ro.rect_width_mm, ro.rect_height_mm, ro.frame_mm);
+              const auto s = load_scene(*f, &layout);
+              const render::Scene scene(s->layout);
+              const int n = render::run_rect_simulation(scene, s->camera, s->options, ro, *out, [](int k, int total) {
+                if (k % 10 == 0 || k == total) std::cerr << "simulate: frame " << k << "/" << total << "\r" << (k == total ? "\n" : "") << std::flush;
+              });
+              std::cout << "wrote " << n << " frames and truth.jsonl to " << *out << "\n";
+              return 0;
+            }
+            if (f->layout.empty()) throw_input_error("--layout", "is required (or --rect W,H[,FRAME] for a drive towards a rectangle)");
             const auto s = load_scene(*f);
             d->seed = f->d.seed;
             const render::Installation inst = install->empty() ? render::Installation{} : render::read_installation(*install, s->layout);

@@ -114,6 +114,20 @@ RectResult RectReader::read(const cv::Mat& grey, const std::optional<rect::Quad>
     cand = found.front();
   }
   r = solve(cand.corners, grey.size());
+  if (!given && r.status == "ok") {
+    // A detected quad has no labels of its own: V0V1 the longer side and
+    // the camera on the +Z side of the rectangle (so --width-mm is the long side).
+    if (r.solution.camera_rect[2] < 0) {
+      const rect::Quad c = cand.corners;
+      cand.corners = rect::Quad{c[0], c[3], c[2], c[1]};
+      r = solve(cand.corners, grey.size());
+    }
+    if (r.status == "ok" && r.solution.aspect < 1) {
+      const rect::Quad c = cand.corners;
+      cand.corners = rect::Quad{c[1], c[2], c[3], c[0]};
+      r = solve(cand.corners, grey.size());
+    }
+  }
   r.quad = cand;
   r.detected = !given;
   r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

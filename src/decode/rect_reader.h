@@ -42,6 +42,8 @@ class RectReader {
  public:
   RectReader(std::optional<Camera> camera, RectReadOptions options);
   // `grey` CV_8UC1; `given` corners in pixels (checked by the caller).
+  // Detected corners are labelled so that V0V1 is the longer side and the
+  // camera is on the rectangle's +Z side; given corners keep their labels.
   RectResult read(const cv::Mat& grey, const std::optional<rect::Quad>& given = std::nullopt) const;
   // Solves given corners (pixels, as imaged) without an image.
   RectResult solve(const rect::Quad& corners, cv::Size image_size) const;

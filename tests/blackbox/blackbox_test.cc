@@ -25,3 +25,32 @@ TEST(Blackbox, SuitesMeetTheirReadRatesWithZeroWrongFixes) {
 
 }  // namespace
 }  // namespace guidepath::blackbox
+
+#include "tests/blackbox/rect_suite.h"
+
+namespace guidepath::blackbox {
+namespace {
+
+// `guidepath rect` on rendered, well-conditioned views (issue 6): the quad
+// found in >= 95 % of them and the pose within the 0.5 px accuracy of CLC.md §9
+// (f <= 1.5 %, aspect <= 0.6 %, rotation <= 0.4 deg, medians).
+void expect_rect_suite(bool frame) {
+  RectSuiteOptions o;
+  o.views = 40;
+  o.frame = frame;
+  o.seed = frame ? 11 : 7;
+  const RectSuiteResult r = run_rect_suite(o);
+  std::printf("rect %-6s %d views, %d found, %d solved: f %.3f %%, aspect %.3f %%, rotation %.3f deg, corners %.3f px\n", frame ? "frame" : "plain", r.views,
+              r.found, r.solved, 100 * median(r.f_err), 100 * median(r.aspect_err), median(r.rotation_deg), median(r.corner_err_px));
+  EXPECT_GE(r.found, 0.95 * r.views);
+  EXPECT_GE(r.solved, 0.95 * r.found);
+  EXPECT_LE(median(r.f_err), 0.015);
+  EXPECT_LE(median(r.aspect_err), 0.006);
+  EXPECT_LE(median(r.rotation_deg), 0.4);
+}
+
+TEST(RectBlackbox, FilledRectangleOnAClutteredFloor) { expect_rect_suite(false); }
+TEST(RectBlackbox, DockMarkerFrame) { expect_rect_suite(true); }
+
+}  // namespace
+}  // namespace guidepath::blackbox

@@ -106,3 +106,23 @@ TEST(CameraModel, FrameConventions) {
 
 }  // namespace
 }  // namespace guidepath
+
+TEST(CameraPose, FromFrameInvertsTheFrame) {
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (int t = 0; t < 2000; ++t) {
+    guidepath::CameraPose p;
+    p.x_mm = 1000 * U(rng);
+    p.y_mm = 1000 * U(rng);
+    p.z_mm = 500 + 400 * U(rng);
+    p.heading_deg = 180 * U(rng);
+    p.pitch_deg = t % 100 == 0 ? 90 : 89.9 * U(rng);
+    p.roll_deg = t % 100 == 0 ? 0 : 179 * U(rng);
+    const guidepath::CameraFrame F(p);
+    const guidepath::CameraPose q = guidepath::pose_from_frame(F.R, F.C);
+    const guidepath::CameraFrame G(q);
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) ASSERT_NEAR(F.R[a][b], G.R[a][b], 1e-9) << t;
+    EXPECT_DOUBLE_EQ(q.z_mm, p.z_mm);
+  }
+}
