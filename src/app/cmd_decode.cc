@@ -4,6 +4,7 @@
 #include <atomic>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
@@ -30,6 +31,7 @@ struct DecodeFlags {
   std::string layout, camera, debug;
   int threads = 1;
   bool quiet = false;
+  bool same_camera = false;
 };
 
 }  // namespace
@@ -43,6 +45,8 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_option("--debug", f->debug, "Folder for an overlay per frame (glyphs by bit, window, fix)");
   sub->add_option("--threads", f->threads, "Frames decoded in parallel (default 1)");
   sub->add_flag("-q,--quiet", f->quiet, "No summary line on stderr");
+  sub->add_flag("--same-camera", f->same_camera,
+                "Without --camera: all images come from one camera, so keep one running estimate of its focal length over them (videos always keep one each)");
   sub->footer(
       "Examples:\n"
       "  guidepath decode out/drive --layout out/wh/layout.json\n"
@@ -61,10 +65,23 @@ Command add_decode_command(CLI::App& parent) {
               std::string name;
               cv::Mat image;
               std::string error;
+              int stream = -1;  // frames of one camera (a video; all images with --same-camera): one running focal estimate
+            };
+            // Self-calibration across frames of one camera (self_calibrate.h): each frame's f
+            // joins the running estimate, and frames are posed with it once it is surer than theirs.
+            std::map<int, decode::FocalTracker> trackers;
+            std::mutex tracker_mutex;
+            auto running_focal = [&](int stream, decode::Fix& fix) {
+              if (stream < 0 || camera || fix.status != "fix") return;
+              std::lock_guard<std::mutex> lock(tracker_mutex);
+              decode::FocalTracker& tr = trackers[stream];
+              if (fix.camera && fix.camera->focal_source == "frame") tr.add(fix.camera->focal_px, fix.camera->focal_sigma_px);
+              const double own = fix.camera ? fix.camera->focal_sigma_px : 1e300;
+              if (tr.frames() >= 3 && tr.sigma_px() < own) decoder.repose(fix, tr.f_px(), tr.sigma_px());
             };
             std::mutex out_mutex;
             std::atomic<int> fixes{0}, frames{0}, unreadable{0};
-            auto emit = [&](const std::string& name, const cv::Mat& img, const std::string& err) {
+            auto emit = [&](const std::string& name, const cv::Mat& img, const std::string& err, int stream) {
               nlohmann::json j;
               decode::Fix fix;
               if (!err.empty()) {
@@ -72,6 +89,7 @@ Command add_decode_command(CLI::App& parent) {
                 ++unreadable;
               } else {
                 fix = decoder.decode(img);
+                running_focal(stream, fix);
                 if (!f->debug.empty()) {
                   std::string safe = name;
                   for (char& ch : safe)
@@ -104,25 +122,27 @@ Command add_decode_command(CLI::App& parent) {
                     if (job.image.empty()) job.error = "not a readable image";
                   }
                 }
-                emit(job.name, job.image, job.error);
+                emit(job.name, job.image, job.error, job.stream);
               }
             };
             std::vector<std::thread> pool;
             for (int t = 0; t < f->threads; ++t) pool.emplace_back(worker);
+            int videos = 0;
             for (const auto& file : files) {
               if (is_video(file)) {
                 cv::VideoCapture cap(file);
+                ++videos;
                 if (!cap.isOpened()) {
-                  queue.push({file, {}, "cannot open video"});
+                  queue.push({file, {}, "cannot open video", -1});
                   continue;
                 }
                 cv::Mat frame;
                 for (int k = 0; cap.read(frame); ++k) {
-                  queue.push({file + "#" + std::to_string(k), frame, ""});
+                  queue.push({file + "#" + std::to_string(k), frame, "", videos});
                   frame = cv::Mat();  // the next frame into a fresh buffer: no copy
                 }
               } else {
-                queue.push({file, {}, ""});
+                queue.push({file, {}, "", f->same_camera ? 0 : -1});
               }
             }
             queue.close();

@@ -53,6 +53,11 @@ nlohmann::json Fix::to_json(const std::string& image) const {
                      {"y_mm", camera->y_mm},         {"height_mm", camera->height_mm},   {"yaw_deg", camera->yaw_deg},
                      {"pitch_deg", camera->pitch_deg}, {"roll_deg", camera->roll_deg},  {"focal_px", camera->focal_px},
                      {"self_calibrated", camera->self_calibrated}};
+    if (camera && camera->self_calibrated) {
+      j["camera"]["focal_sigma_px"] = camera->focal_sigma_px;
+      j["camera"]["focal_source"] = camera->focal_source;
+    }
+    if (!self_calibration.empty()) j["self_calibration"] = self_calibration;
   }
   j["window"] = window;
   j["symbols"] = symbols;
@@ -170,6 +175,37 @@ struct Decoder::Impl {
   const GlyphTemplate* tmpl = nullptr;
   std::unique_ptr<WindowMatcher> matcher;
 };
+
+// A camera pose (camera from floor: rotation R, translation t, the floor
+// relative to the fix) as SPEC §4's camera fields: the nadir in track
+// coordinates, the height, and yaw, pitch and roll relative to the track.
+namespace {
+std::optional<Fix::CameraPoseOut> track_camera_pose(const cv::Matx33d& R, const cv::Vec3d& tvec, const Fix& fix, const gen::RouteLayout& route) {
+  const cv::Vec3d C = -(R.t() * tvec);
+  const cv::Vec3d xc(R(0, 0), R(0, 1), R(0, 2)), zc(R(2, 0), R(2, 1), R(2, 2));
+  // The plant z axis points up; the floor frame is x, y on the floor, z = x cross y (up).
+  const double pitch_rad = std::asin(std::clamp(-zc[2], -1.0, 1.0));
+  cv::Vec3d right;
+  const cv::Vec3d up(0, 0, 1);
+  if (std::cos(pitch_rad) > 1e-6) right = cv::normalize(zc.cross(up));
+  else right = cv::normalize(cv::Vec3d(xc[0], xc[1], 0));
+  const double heading = std::atan2(right[0], -right[1]);
+  const cv::Vec3d y0 = zc.cross(right);
+  const double roll = std::atan2(xc.dot(y0), xc.dot(right));
+  Fix::CameraPoseOut cp;
+  cp.x_mm = fix.x_mm + C[0];
+  cp.y_mm = fix.y_mm + C[1];
+  cp.height_mm = C[2];
+  if (!(cp.height_mm > 0)) return std::nullopt;
+  const gen::TrackPoint nad = route.geometry.project(cp.x_mm, cp.y_mm);
+  cp.s_mm = nad.s_mm;
+  cp.lateral_mm = nad.lateral_mm;
+  cp.yaw_deg = gen::wrap_deg(gen::deg(heading - route.geometry.pose_at(nad.s_mm).heading_rad));
+  cp.pitch_deg = pitch_rad * 180 / std::numbers::pi;
+  cp.roll_deg = roll * 180 / std::numbers::pi;
+  return cp;
+}
+}  // namespace
 
 // Image corners of a chain's glyphs (undistorted with a camera; as read, for
 // PnP), the floor (plant) coordinates of the same corners, and the
@@ -427,6 +463,11 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   const cv::Vec3d b = Hinv * cv::Vec3d(fix.x_mm + std::cos(tpose.heading_rad), fix.y_mm + std::sin(tpose.heading_rad), 1);
   fix.track_angle_deg = std::atan2(-(b[1] / b[2] - a[1] / a[2]), b[0] / b[2] - a[0] / a[2]) * 180 / std::numbers::pi;
   lap("position");
+  // The chain's corners relative to the fix (plant coordinates reach tens of metres).
+  for (std::size_t k = 0; k < floor_pts.size(); ++k) {
+    fix.corners_floor_mm.emplace_back(floor_pts[k].x - fix.x_mm, floor_pts[k].y - fix.y_mm);
+    fix.corners_image_px.emplace_back(cg.image[k].x, cg.image[k].y);
+  }
   // With a calibrated camera: its pose from all glyph corners (planar PnP,
   // IPPE, then Levenberg-Marquardt over all of them), as SPEC §4's track
   // frame at the nadir.
@@ -441,40 +482,54 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       cv::solvePnPRefineLM(obj, raw_pts, K, D, rvec, tvec);
       cv::Matx33d R;
       cv::Rodrigues(rvec, R);
-      const cv::Vec3d C = -(R.t() * tvec);
-      const cv::Vec3d xc(R(0, 0), R(0, 1), R(0, 2)), zc(R(2, 0), R(2, 1), R(2, 2));
-      // The plant z axis points up; our floor frame for PnP is x, y on the floor, z = x cross y (up).
-      const double pitch_rad = std::asin(std::clamp(-zc[2], -1.0, 1.0));
-      cv::Vec3d right;
-      const cv::Vec3d up(0, 0, 1);
-      if (std::cos(pitch_rad) > 1e-6) right = cv::normalize(zc.cross(up));
-      else right = cv::normalize(cv::Vec3d(xc[0], xc[1], 0));
-      const double heading = std::atan2(right[0], -right[1]);
-      const cv::Vec3d y0 = zc.cross(right);
-      const double roll = std::atan2(xc.dot(y0), xc.dot(right));
-      Fix::CameraPoseOut cp;
-      cp.x_mm = fix.x_mm + C[0];
-      cp.y_mm = fix.y_mm + C[1];
-      cp.height_mm = C[2];
-      const gen::TrackPoint nad = route.geometry.project(cp.x_mm, cp.y_mm);
-      cp.s_mm = nad.s_mm;
-      cp.lateral_mm = nad.lateral_mm;
-      cp.yaw_deg = gen::wrap_deg(gen::deg(heading - route.geometry.pose_at(nad.s_mm).heading_rad));
-      cp.pitch_deg = pitch_rad * 180 / std::numbers::pi;
-      cp.roll_deg = roll * 180 / std::numbers::pi;
-      cp.focal_px = cam.fx;
-      if (cp.height_mm > 0) fix.camera = cp;
+      const auto cp = track_camera_pose(R, tvec, fix, route);
+      if (cp) {
+        fix.camera = *cp;
+        fix.camera->focal_px = cam.fx;
+      }
     }
+  } else if (o.self_calibrate) {
+    // Without one: f from the glyphs themselves (self_calibrate.h), where observable.
+    const SelfCalibration sc = self_calibrate(fix.corners_floor_mm, fix.corners_image_px, cv::Vec2d(cx, cy), o.self_calibration);
+    std::optional<Fix::CameraPoseOut> cp;
+    if (sc.ok()) cp = track_camera_pose(sc.R, sc.t, fix, route);
+    if (cp) {
+      fix.camera = *cp;
+      fix.camera->focal_px = sc.f_px;
+      fix.camera->focal_sigma_px = sc.sigma_f_px;
+      fix.camera->self_calibrated = true;
+      fix.camera->focal_source = "frame";
+    } else {
+      fix.self_calibration = sc.reason.empty() ? "no camera pose fits the glyphs" : sc.reason;
+    }
+    lap("self_calibration");
   }
   if (impl_->camera) lap("camera_pose");
   fix.status = "fix";
   fix.route = route.id;
   fix.route_index = wm.route;
   fix.floor_from_image = H;
+  fix.principal_point = cv::Vec2d(cx, cy);
   fix.symbols = wm.symbols;
   fix.corrected = wm.errors;
   fix.wrong_fix_bound = wm.bound;
   return done();
+}
+
+bool Decoder::repose(Fix& fix, double f_px, double sigma_f_px) const {
+  if (impl_->camera || fix.status != "fix" || fix.route_index < 0) return false;
+  const double cx = fix.principal_point[0], cy = fix.principal_point[1];
+  const SelfCalibration sc = self_calibrate(fix.corners_floor_mm, fix.corners_image_px, cv::Vec2d(cx, cy), impl_->options.self_calibration, f_px);
+  if (!sc.ok()) return false;
+  const auto cp = track_camera_pose(sc.R, sc.t, fix, impl_->layout.routes[static_cast<std::size_t>(fix.route_index)]);
+  if (!cp) return false;
+  fix.camera = *cp;
+  fix.camera->focal_px = f_px;
+  fix.camera->focal_sigma_px = sigma_f_px;
+  fix.camera->self_calibrated = true;
+  fix.camera->focal_source = "running";
+  fix.self_calibration.clear();
+  return true;
 }
 
 cv::Mat Decoder::debug_overlay(const cv::Mat& image, const Fix& fix) const {

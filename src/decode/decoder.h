@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/camera.h"
+#include "decode/self_calibrate.h"
 #include "gen/layout.h"
 
 namespace guidepath::decode {
@@ -33,6 +34,8 @@ struct DecodeOptions {
   int detect_scale = 0;               // components found at 1/scale resolution (0: 2 for frames of 1280x720 and more)
   bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
+  bool self_calibrate = true;         // without a camera file: f and the camera pose from the glyphs (self_calibrate.h)
+  SelfCalibrationOptions self_calibration;
   bool debug = false;                 // keep per-stage images in the result
   void check() const;
 };
@@ -72,8 +75,15 @@ struct Fix {
     double s_mm = 0, lateral_mm = 0, x_mm = 0, y_mm = 0, height_mm = 0;
     double yaw_deg = 0, pitch_deg = 0, roll_deg = 0, focal_px = 0;
     bool self_calibrated = false;
+    double focal_sigma_px = -1;     // self-calibrated: the predicted sigma of focal_px
+    std::string focal_source;       // self-calibrated: "frame" (this frame's glyphs) or "running" (the video's running estimate)
   };
-  std::optional<CameraPoseOut> camera;  // with a calibrated camera (--camera)
+  std::optional<CameraPoseOut> camera;  // with a calibrated camera (--camera), or self-calibrated where f is observable
+  std::string self_calibration;         // without a camera: why f is not given (empty when it is)
+  // The chain's glyph corners: floor (plant mm minus (x_mm, y_mm)) and image
+  // (pixels, undistorted with a camera), for re-posing with another f.
+  std::vector<cv::Point2d> corners_floor_mm, corners_image_px;
+  cv::Vec2d principal_point{0, 0};
   std::vector<GlyphRead> glyphs;   // everything classified (for --debug)
   std::vector<std::string> other_routes;  // other tapes seen in the view
   int route_index = -1;                   // into the layout's routes
@@ -102,6 +112,10 @@ class Decoder {
     double s_mm = 0, radius_mm = 0;
   };
   Fix decode_near(const cv::Mat& image, const Prior& prior) const;
+  // Without a camera file: the camera pose of a fix recomputed with a focal
+  // length from outside the frame (FocalTracker's running estimate); false
+  // when it does not fit.
+  bool repose(Fix& fix, double f_px, double sigma_f_px) const;
   // Overlay of a result on its image (glyph outlines by bit, chain, fix).
   cv::Mat debug_overlay(const cv::Mat& image, const Fix& fix) const;
   const gen::Layout& layout() const;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "common/atomic_file.h"
@@ -144,6 +145,54 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
     out.push_back(r);
   }
   return out;
+}
+
+CameraPoseResult run_camera_pose_suite(const std::string& root, const std::string& camera_file, const std::string& condition_name, double yaw_deg,
+                                       int frames, unsigned seed, bool calibrated) {
+  const std::string file = root + "/tests/blackbox/conditions.json";
+  const nlohmann::json j = read_json_file(file);
+  const Camera cam = read_camera(root + "/" + camera_file);
+  const gen::Layout layout = gen::build_layout(gen::read_path_file(root + "/examples/warehouse.json"), gen::GenOptions{});
+  const render::Scene scene(layout);
+  const render::RenderOptions ro = condition(j["conditions"].at(condition_name));
+  const decode::Decoder decoder(layout, calibrated ? std::optional<Camera>(cam) : std::nullopt);
+  CameraPoseResult r;
+  r.name = camera_file + " " + condition_name + " yaw " + std::to_string(static_cast<int>(yaw_deg)) + (calibrated ? " calibrated" : " self-calibrated");
+  std::mt19937 rng(seed);
+  const auto& route = layout.routes.front();
+  const double L = route.geometry.length_mm();
+  std::uniform_real_distribution<double> us(0.05 * L, 0.95 * L), ul(-10, 10);
+  std::vector<double> times;
+  for (int k = 0; k < frames; ++k) {
+    // The vehicle offset so that a yawed camera's principal point still
+    // looks at the tape (the decoder does not extrapolate a position far off it).
+    const double ahead = cam.mount->height_mm / std::tan(cam.mount->pitch_deg * std::numbers::pi / 180);
+    const double lateral = -ahead * std::sin(yaw_deg * std::numbers::pi / 180) + ul(rng);
+    const render::TrackPose t{route.id, us(rng), lateral, cam.mount->height_mm, yaw_deg, cam.mount->pitch_deg, 0};
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, t, r.name), ro.floor);
+    render::RenderOptions o = ro;
+    o.degrade.seed = rng();
+    const cv::Mat img = render::render_view(scene, view, o);
+    const auto truth = render::view_truth(scene, view, "v");
+    const decode::Fix f = decoder.decode(img);
+    ++r.frames;
+    times.push_back(f.time_ms);
+    if (f.status != "fix") continue;
+    ++r.fixes;
+    if (!f.camera) continue;
+    ++r.with_camera;
+    const auto& tc = truth["camera"];
+    r.focal_err.push_back(std::abs(f.camera->focal_px - cam.fx) / cam.fx);
+    r.focal_signed.push_back((f.camera->focal_px - cam.fx) / cam.fx);
+    r.height_err.push_back(std::abs(f.camera->height_mm - tc["height_mm"].get<double>()) / tc["height_mm"].get<double>());
+    r.nadir_mm.push_back(std::hypot(f.camera->x_mm - tc["x_mm"].get<double>(), f.camera->y_mm - tc["y_mm"].get<double>()));
+    r.yaw_err_deg.push_back(std::abs(gen::wrap_deg(f.camera->yaw_deg - tc["yaw_deg"].get<double>())));
+    r.pitch_err_deg.push_back(std::abs(f.camera->pitch_deg - tc["pitch_deg"].get<double>()));
+    if (f.camera->focal_sigma_px > 0) r.focal_sigma.push_back(f.camera->focal_sigma_px / f.camera->focal_px);
+  }
+  std::sort(times.begin(), times.end());
+  r.median_ms = times.empty() ? 0 : times[times.size() / 2];
+  return r;
 }
 
 }  // namespace guidepath::blackbox

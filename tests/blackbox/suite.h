@@ -33,4 +33,17 @@ struct SuiteResult {
 // suites whose name contains it.
 std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed, const std::string& filter = "");
 
+// The camera's pose from decode (issue 6): self-calibrated (no camera file)
+// or calibrated, against the truth, at one yaw.
+struct CameraPoseResult {
+  std::string name;
+  int frames = 0, fixes = 0, with_camera = 0;  // with_camera: fixes that carry the camera pose
+  std::vector<double> focal_err, height_err, nadir_mm, yaw_err_deg, pitch_err_deg;  // relative; mm; degrees
+  std::vector<double> focal_sigma;             // predicted sigma_f / f (self-calibrated)
+  std::vector<double> focal_signed;            // (f - truth) / truth
+  double median_ms = 0;
+};
+CameraPoseResult run_camera_pose_suite(const std::string& root, const std::string& camera_file, const std::string& condition_name, double yaw_deg,
+                                       int frames, unsigned seed, bool calibrated);
+
 }  // namespace guidepath::blackbox

@@ -274,3 +274,68 @@ TEST(WindowMatcher, MisreadBoundOverTwoClasses) {
 
 }  // namespace
 }  // namespace guidepath::decode
+
+namespace guidepath::decode {
+namespace {
+
+// Without a camera file (issue 6): f and the camera's pose from the glyphs
+// where the view has perspective; a camera looking straight down gets its
+// fix but no focal length, with the reason.
+TEST(SelfCalibration, ObliqueViewsGiveFocalAndPoseStraightDownDoesNot) {
+  const gen::Layout& layout = loop_layout();
+  const render::Scene scene(layout);
+  Camera cam = down_camera();
+  const Decoder decoder(layout, std::nullopt);
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  int with = 0;
+  for (const auto& t : {render::TrackPose{"loop", 1500.3, -40, 400, 5, 40, 1}, render::TrackPose{"loop", 2200.7, 30, 420, -4, 42, -1.5},
+                        render::TrackPose{"loop", 700.2, 5, 380, 0, 45, 0.5}}) {
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, t, "t"), {});
+    const Fix f = decoder.decode(render::render_view(scene, view, ro));
+    if (f.status != "fix" || !f.camera) continue;
+    ++with;
+    EXPECT_TRUE(f.camera->self_calibrated);
+    EXPECT_EQ(f.camera->focal_source, "frame");
+    EXPECT_NEAR(f.camera->focal_px, 900, 0.04 * 900);
+    EXPECT_GT(f.camera->focal_sigma_px, 0);
+    EXPECT_NEAR(f.camera->height_mm, t.height_mm, 0.04 * t.height_mm);
+    EXPECT_NEAR(f.camera->pitch_deg, t.pitch_deg, 2.0);
+    EXPECT_NEAR(f.camera->yaw_deg, t.yaw_deg, 1.0);
+    const auto j = f.to_json("v");
+    EXPECT_TRUE(j["camera"]["self_calibrated"].get<bool>());
+    // A known f (a running estimate) poses the same frame without estimating it.
+    Fix g = f;
+    ASSERT_TRUE(decoder.repose(g, 900, 1));
+    EXPECT_EQ(g.camera->focal_source, "running");
+    EXPECT_NEAR(g.camera->height_mm, t.height_mm, 0.02 * t.height_mm);
+  }
+  EXPECT_GE(with, 2);
+  // Straight down: the floor face on, f unobservable.
+  const render::TrackPose down{"loop", 1200.5, 2, 400, 90, 90, 0};
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, down, "t"), {});
+  const Fix f = decoder.decode(render::render_view(scene, view, ro));
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_FALSE(f.camera.has_value());
+  EXPECT_FALSE(f.self_calibration.empty());
+  const auto j = f.to_json("v");
+  EXPECT_FALSE(j.contains("camera"));
+  EXPECT_TRUE(j.contains("self_calibration"));
+  EXPECT_TRUE(j.contains("s_mm"));
+}
+
+TEST(SelfCalibration, RunningEstimateCombinesAndRejects) {
+  FocalTracker tr;
+  EXPECT_TRUE(tr.add(900, 10));
+  EXPECT_TRUE(tr.add(910, 10));
+  EXPECT_NEAR(tr.f_px(), 905, 1e-9);
+  EXPECT_NEAR(tr.sigma_px(), 10 / std::sqrt(2.0), 1e-9);
+  EXPECT_FALSE(tr.add(1200, 10));  // 4 sigma away
+  EXPECT_EQ(tr.rejected(), 1);
+  for (int k = 0; k < 1000; ++k) tr.add(905, 10);
+  EXPECT_NEAR(tr.sigma_px(), 0.002 * 905, 1e-9);  // the floor: frames' errors are correlated
+  EXPECT_FALSE(tr.add(-1, 1));
+}
+
+}  // namespace
+}  // namespace guidepath::decode
