@@ -71,13 +71,15 @@ Command add_decode_command(CLI::App& parent) {
             // joins the running estimate, and frames are posed with it once it is surer than theirs.
             std::map<int, decode::FocalTracker> trackers;
             std::mutex tracker_mutex;
-            auto running_focal = [&](int stream, decode::Fix& fix) {
-              if (stream < 0 || camera || fix.status != "fix") return;
+            auto running_focal = [&](int stream, const cv::Mat& img, decode::Fix& fix) {
+              if (stream < 0 || camera) return;
               std::lock_guard<std::mutex> lock(tracker_mutex);
               decode::FocalTracker& tr = trackers[stream];
-              if (fix.camera && fix.camera->focal_source == "frame") tr.add(fix.camera->focal_px, fix.camera->focal_sigma_px);
+              if (fix.status == "fix" && fix.camera && fix.camera->focal_source == "frame") tr.add(fix.camera->focal_px, fix.camera->focal_sigma_px);
+              if (tr.frames() < 3) return;
               const double own = fix.camera ? fix.camera->focal_sigma_px : 1e300;
-              if (tr.frames() >= 3 && tr.sigma_px() < own) decoder.repose(fix, tr.f_px(), tr.sigma_px());
+              if (fix.status == "fix" && tr.sigma_px() < own) decoder.repose(fix, tr.f_px(), tr.sigma_px());
+              decoder.reread_marker(img, fix, tr.f_px());
             };
             std::mutex out_mutex;
             std::atomic<int> fixes{0}, frames{0}, unreadable{0};
@@ -89,7 +91,7 @@ Command add_decode_command(CLI::App& parent) {
                 ++unreadable;
               } else {
                 fix = decoder.decode(img);
-                running_focal(stream, fix);
+                running_focal(stream, img, fix);
                 if (!f->debug.empty()) {
                   std::string safe = name;
                   for (char& ch : safe)

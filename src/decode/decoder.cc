@@ -18,6 +18,8 @@ namespace guidepath::decode {
 
 
 void DecodeOptions::check() const {
+  self_calibration.check();
+  markers.check();
   if (!(threshold_offset >= 0 && threshold_offset < 128)) throw_input_error("threshold_offset", "must be in [0, 128)");
   if (!(min_confidence >= 0 && min_confidence <= 1)) throw_input_error("min_confidence", "must be in [0, 1]");
   if (!(assumed_weak_glyph_error >= assumed_glyph_error && assumed_weak_glyph_error < 0.5))
@@ -59,6 +61,7 @@ nlohmann::json Fix::to_json(const std::string& image) const {
     }
     if (!self_calibration.empty()) j["self_calibration"] = self_calibration;
   }
+  if (marker) j["marker"] = marker->to_json();
   j["window"] = window;
   j["symbols"] = symbols;
   j["corrected"] = corrected;
@@ -278,7 +281,39 @@ CellRead Decoder::read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4
   return read_cell_at(grey, corners, *impl_->tmpl, min_contrast, max_shift_quarters);
 }
 
-Fix Decoder::decode(const cv::Mat& image) const { return decode_impl(image, nullptr); }
+Fix Decoder::decode(const cv::Mat& image) const {
+  Fix f = decode_impl(image, nullptr);
+  add_marker(image, f, std::nullopt);
+  return f;
+}
+
+void Decoder::reread_marker(const cv::Mat& image, Fix& fix, double f_px) const {
+  if (fix.marker || impl_->camera) return;
+  add_marker(image, fix, f_px);
+  if (fix.marker) fix.marker->focal_source = "running";
+}
+
+void Decoder::add_marker(const cv::Mat& image, Fix& fix, std::optional<double> focal_hint) const {
+  const DecodeOptions& o = impl_->options;
+  if (!o.read_markers || impl_->layout.markers.empty() || image.empty() || image.cols > o.max_image_side || image.rows > o.max_image_side) return;
+  if (fix.status == "fix") {
+    bool near = false;
+    for (const auto& m : impl_->layout.markers) near |= std::hypot(m.x_mm - fix.x_mm, m.y_mm - fix.y_mm) < o.marker_range_mm;
+    if (!near) return;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  cv::Mat grey;
+  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else if (image.channels() == 4) cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+  else grey = image;
+  if (grey.depth() != CV_8U) return;
+  std::optional<double> hint = focal_hint;
+  if (!hint && fix.camera && fix.camera->self_calibrated) hint = fix.camera->focal_px;
+  fix.marker = read_marker(grey, impl_->layout.markers, impl_->camera, hint, o.markers);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  fix.stage_ms.emplace_back("markers", ms);
+  fix.time_ms += ms;
+}
 
 Fix Decoder::decode_near(const cv::Mat& image, const Prior& prior) const {
   const int r = route_index_of(impl_->layout, prior.route);
@@ -287,7 +322,9 @@ Fix Decoder::decode_near(const cv::Mat& image, const Prior& prior) const {
     f.reason = "no route '" + prior.route + "' in the layout";
     return f;
   }
-  return decode_impl(image, &prior);
+  Fix f = decode_impl(image, &prior);
+  add_marker(image, f, std::nullopt);
+  return f;
 }
 
 Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/camera.h"
+#include "decode/marker_pose.h"
 #include "decode/self_calibrate.h"
 #include "gen/layout.h"
 
@@ -36,6 +37,9 @@ struct DecodeOptions {
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   bool self_calibrate = true;         // without a camera file: f and the camera pose from the glyphs (self_calibrate.h)
   SelfCalibrationOptions self_calibration;
+  bool read_markers = true;           // the layout's dock markers in view: the camera's pose relative to them (marker_pose.h)
+  MarkerOptions markers;
+  double marker_range_mm = 3000;      // with a fix, markers are looked for only this near it (the search costs 10-50 ms)
   bool debug = false;                 // keep per-stage images in the result
   void check() const;
 };
@@ -84,6 +88,7 @@ struct Fix {
   // (pixels, undistorted with a camera), for re-posing with another f.
   std::vector<cv::Point2d> corners_floor_mm, corners_image_px;
   cv::Vec2d principal_point{0, 0};
+  std::optional<MarkerRead> marker;     // a dock marker of the layout in view (with or without a fix)
   std::vector<GlyphRead> glyphs;   // everything classified (for --debug)
   std::vector<std::string> other_routes;  // other tapes seen in the view
   int route_index = -1;                   // into the layout's routes
@@ -116,6 +121,10 @@ class Decoder {
   // length from outside the frame (FocalTracker's running estimate); false
   // when it does not fit.
   bool repose(Fix& fix, double f_px, double sigma_f_px) const;
+  // Looks again for a dock marker with a focal length from outside the
+  // frame (the running estimate), where none was read (without a camera
+  // file a marker seen square on has no f of its own).
+  void reread_marker(const cv::Mat& image, Fix& fix, double f_px) const;
   // Overlay of a result on its image (glyph outlines by bit, chain, fix).
   cv::Mat debug_overlay(const cv::Mat& image, const Fix& fix) const;
   const gen::Layout& layout() const;
@@ -130,6 +139,7 @@ class Decoder {
     cv::Mat H;  // image -> floor; empty when degenerate
   };
   Fix decode_impl(const cv::Mat& image, const Prior* prior) const;
+  void add_marker(const cv::Mat& image, Fix& fix, std::optional<double> focal_hint) const;
   ChainGeometry chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;

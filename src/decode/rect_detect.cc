@@ -274,6 +274,15 @@ std::vector<QuadCandidate> detect_quads(const cv::Mat& grey, const RectDetectOpt
         std::vector<cv::Point> poly;
         cv::approxPolyDP(c, poly, eps * per, true);
         if (poly.size() != 4 || !cv::isContourConvex(poly)) continue;
+        {
+          // The same region comes out of several thresholds: skip it before fitting.
+          rect::Quad v;
+          for (int i = 0; i < 4; ++i)
+            v[static_cast<std::size_t>(i)] = cv::Vec2d(poly[static_cast<std::size_t>(i)].x * scale + (scale - 1) * 0.5, poly[static_cast<std::size_t>(i)].y * scale + (scale - 1) * 0.5);
+          bool seen = false;
+          for (const auto& r : raw) seen |= same_quad(v, r, std::max(3.0, 0.01 * per * scale));
+          if (seen) break;
+        }
         // Each side from a line through its contour points (away from the
         // vertices), a better start than approxPolyDP's vertices.
         std::array<std::size_t, 4> at{};
@@ -293,13 +302,14 @@ std::vector<QuadCandidate> detect_quads(const cv::Mat& grey, const RectDetectOpt
           const std::size_t k0 = at[static_cast<std::size_t>(i)], k1 = at[static_cast<std::size_t>((i + 1) % 4)];
           const std::size_t len = (k1 + c.size() - k0) % c.size();
           std::vector<cv::Point2f> pts;
-          for (std::size_t j = len / 8; j + len / 8 < len; ++j) pts.emplace_back(c[(k0 + j) % c.size()]);
+          const std::size_t step = std::max<std::size_t>(1, len / 150);  // at most ~150 points a side: the fit is a start
+          for (std::size_t j = len / 8; j + len / 8 < len; j += step) pts.emplace_back(c[(k0 + j) % c.size()]);
           if (pts.size() < 4) {
             ok = false;
             break;
           }
           cv::Vec4f lf;
-          cv::fitLine(pts, lf, cv::DIST_HUBER, 0, 0.01, 0.01);
+          cv::fitLine(pts, lf, cv::DIST_HUBER, 0, 0.01, 0.01);  // robust: a region may touch clutter along part of a side
           side[i] = {cv::Vec2d(lf[2], lf[3]), cv::Vec2d(lf[0], lf[1])};
         }
         if (!ok) break;

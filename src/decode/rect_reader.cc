@@ -62,8 +62,8 @@ RectResult RectReader::solve(const rect::Quad& corners, cv::Size image_size) con
       if (!(r.solution.sigma_f_px <= o_.max_sigma_f * r.solution.f_px)) {
         r.status = "uncertain";
         r.reason = rect::explain(rect::Status::uncertain) + ": predicted sigma of f " +
-                   (std::isfinite(r.solution.sigma_f_px) ? fmt(100 * r.solution.sigma_f_px / r.solution.f_px, 3) + " %" : std::string("unbounded")) +
-                   " (at most " + fmt(100 * o_.max_sigma_f, 3) + " %); give the camera, or view the rectangle more obliquely";
+                   (std::isfinite(r.solution.sigma_f_px) ? fmt(100 * r.solution.sigma_f_px / r.solution.f_px, 2) + " %" : std::string("unbounded")) +
+                   " (at most " + fmt(100 * o_.max_sigma_f, 1) + " %); give the camera, or view the rectangle more obliquely";
         return r;
       }
       if (o_.aspect > 0) {
@@ -195,7 +195,7 @@ cv::Mat RectReader::overlay(const cv::Mat& grey, const RectResult& r) const {
   cv::drawMarker(out, cv::Point(static_cast<int>(std::lround(r.principal_point[0])), static_cast<int>(std::lround(r.principal_point[1]))), cv::Scalar(230, 80, 80),
                  cv::MARKER_CROSS, 16, 1);
   std::string text = r.status;
-  if (r.status == "ok") text += "  f " + fmt(r.solution.f_px, 5) + " px  aspect " + fmt(r.solution.aspect, 4) + "  distance " + fmt(r.solution.distance(), 4);
+  if (r.status == "ok") text += "  f " + fmt(r.solution.f_px, 1) + " px  aspect " + fmt(r.solution.aspect, 3) + "  distance " + fmt(r.solution.distance(), 1);
   cv::putText(out, text, cv::Point(10, 24), cv::FONT_HERSHEY_SIMPLEX, 0.6, colour, 2, cv::LINE_AA);
   return out;
 }

@@ -217,8 +217,8 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
   sc.sigma_f_px = sc.f_px * std::sqrt(std::max(0.0, var_log_f));
   if (!(sc.sigma_f_px <= o.max_focal_sigma * sc.f_px) || !(sc.t[2] > 0)) {
     sc.status = "uncertain";
-    sc.reason = "the focal length is too uncertain in this view (predicted sigma " + fmt(100 * sc.sigma_f_px / sc.f_px, 3) + " % of f, at most " +
-                fmt(100 * o.max_focal_sigma, 3) + " %; a camera looking straight down sees the floor face on)";
+    sc.reason = "the focal length is too uncertain in this view (predicted sigma " + fmt(100 * sc.sigma_f_px / sc.f_px, 1) + " % of f, at most " +
+                fmt(100 * o.max_focal_sigma, 1) + " %; a camera looking straight down sees the floor face on)";
     return sc;
   }
   sc.status = "ok";

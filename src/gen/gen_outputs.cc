@@ -64,11 +64,16 @@ GenReport write_gen_outputs(const Layout& layout, const GenOutputOptions& o, con
     say("writing tape.pdf (" + std::to_string(plan.strips.size()) + " strips on " + std::to_string(plan.pages) + " " + page.name + " pages)");
     const TapePdfInfo info = write_tape_pdf(layout, glyphs, plan, batch.temp_path("tape.pdf").string());
     rep.pdf_pages = info.pages;
+    if (!layout.markers.empty()) {
+      say("writing markers.pdf (" + std::to_string(layout.markers.size()) + " dock markers at 1:1)");
+      write_markers_pdf(layout, batch.temp_path("markers.pdf").string());
+    }
   }
   batch.commit();
   for (const char* f : {"layout.json", "symbols.csv", "strips.csv", "milestones.csv", "milestones.json", "milestones.h"}) rep.files.push_back(f);
   if (o.svg) rep.files.push_back("overview.svg");
   if (o.pdf) rep.files.push_back("tape.pdf");
+  if (o.pdf && !layout.markers.empty()) rep.files.push_back("markers.pdf");
   return rep;
 }
 

@@ -256,6 +256,16 @@ Pose2 Marker::corner(int i, double inset_mm) const {
   return {x_mm + u * c - v * sn, y_mm + u * sn + v * c, h};
 }
 
+std::vector<std::pair<double, double>> marker_key_square(const Marker& m) {
+  if (!(m.frame_mm > 0)) return {};
+  const double f = m.frame_mm, u0 = -m.width_mm / 2 + f, v0 = -m.height_mm / 2 + f;
+  const double h = m.heading_deg * std::numbers::pi / 180, c = std::cos(h), sn = std::sin(h);
+  std::vector<std::pair<double, double>> q;
+  for (const auto& [u, v] : {std::pair{u0, v0}, std::pair{u0 + f, v0}, std::pair{u0 + f, v0 + f}, std::pair{u0, v0 + f}})
+    q.emplace_back(m.x_mm + u * c - v * sn, m.y_mm + u * sn + v * c);
+  return q;
+}
+
 nlohmann::json layout_to_json(const Layout& layout) {
   nlohmann::json routes = nlohmann::json::array();
   for (const auto& r : layout.routes) {

@@ -55,6 +55,9 @@ struct Marker {
   // moves it inwards by that many mm (the frame's inner edge: frame_mm).
   Pose2 corner(int i, double inset_mm = 0) const;
 };
+// Plant corners of a framed marker's key square (the opening's V0 corner,
+// frame_mm a side), in V0..V3 order; empty for a filled marker.
+std::vector<std::pair<double, double>> marker_key_square(const Marker& m);
 
 struct Layout {
   int order = 0;

@@ -131,8 +131,8 @@ PathSpec parse_path_spec(const nlohmann::json& j, const std::string& file) {
       m.frame_mm = json_number_or(mj, "frame_mm", 0.0, where);
       if (!(m.width_mm >= 20 && m.width_mm <= 5000 && m.height_mm >= 20 && m.height_mm <= 5000))
         throw_input_error(where, "width_mm and height_mm must be 20..5000 mm");
-      if (!(m.frame_mm >= 0 && 2 * m.frame_mm < std::min(m.width_mm, m.height_mm) - 10))
-        throw_input_error(where + ".frame_mm", "the frame must leave an opening of at least 10 mm (0: a filled rectangle)");
+      if (!(m.frame_mm >= 0 && 4 * m.frame_mm <= std::min(m.width_mm, m.height_mm)))
+        throw_input_error(where + ".frame_mm", "the frame may be at most a quarter of the marker's smaller side (its opening holds a key square as wide as the frame); 0: a filled rectangle");
       if (mj.contains("pose")) {
         const auto& pj = mj["pose"];
         m.x_mm = json_number(pj, "x", where + ".pose");

@@ -21,6 +21,14 @@ void draw_plant(cairo_t* cr, const Layout& layout, const std::vector<Glyph>& gly
       y1 = std::max(y1, p.y_mm);
     }
   }
+  for (const Marker& m : layout.markers)
+    for (int i = 0; i < 4; ++i) {
+      const Pose2 c = m.corner(i);
+      x0 = std::min(x0, c.x_mm);
+      x1 = std::max(x1, c.x_mm);
+      y0 = std::min(y0, c.y_mm);
+      y1 = std::max(y1, c.y_mm);
+    }
   const double band = layout.tape.band_mm();
   x0 -= 2 * band;
   y0 -= 2 * band;
@@ -37,6 +45,29 @@ void draw_plant(cairo_t* cr, const Layout& layout, const std::vector<Glyph>& gly
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
   cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+
+  // Dock markers to scale: the frame, its key corner, the id.
+  for (const Marker& m : layout.markers) {
+    double px, py;
+    cairo_new_path(cr);
+    for (int i = 0; i < 4; ++i) {
+      const Pose2 c = m.corner(i);
+      map(c.x_mm, c.y_mm, px, py);
+      cairo_line_to(cr, px, py);
+    }
+    cairo_close_path(cr);
+    cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
+    cairo_set_line_width(cr, std::max(m.frame_mm * scale, 0.4));
+    cairo_stroke(cr);
+    const Pose2 k = m.corner(0, m.frame_mm * 1.5);
+    map(k.x_mm, k.y_mm, px, py);
+    cairo_arc(cr, px, py, std::max(m.frame_mm * scale / 2, 0.4), 0, 2 * 3.14159265358979);
+    cairo_fill(cr);
+    map(m.x_mm, m.y_mm, px, py);
+    cairo_set_font_size(cr, font);
+    cairo_move_to(cr, px + 1, py - 1);
+    cairo_show_text(cr, m.id.c_str());
+  }
 
   // Code bands to scale (at least a hairline), then centrelines.
   for (std::size_t r = 0; r < lines.size(); ++r) {

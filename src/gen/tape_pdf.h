@@ -20,6 +20,9 @@ TapePdfInfo write_tape_pdf(const Layout& layout, const std::vector<Glyph>& glyph
 
 // overview.svg: the plant map (routes, direction, index ranges, crossings,
 // strip boundaries).
+// markers.pdf (marker_pdf.cc): one page per dock marker at 1:1; returns the page count (0: no markers, no file).
+int write_markers_pdf(const Layout& layout, const std::string& path);
+
 void write_overview_svg(const Layout& layout, const std::vector<Glyph>& glyphs, const StripPlan& plan, const std::string& path);
 
 }  // namespace guidepath::gen

@@ -16,8 +16,8 @@ namespace guidepath::render {
 void RectDriveOptions::check() const {
   if (!(rect_width_mm >= 20 && rect_height_mm >= 20 && rect_width_mm <= 20000 && rect_height_mm <= 20000))
     throw_input_error("--rect", "width and height must be 20..20000 mm");
-  if (!(frame_mm >= 0 && 2 * frame_mm < std::min(rect_width_mm, rect_height_mm) - 10))
-    throw_input_error("--rect", "the frame must leave an opening of at least 10 mm (0: a filled rectangle)");
+  if (!(frame_mm >= 0 && 4 * frame_mm <= std::min(rect_width_mm, rect_height_mm)))
+    throw_input_error("--rect", "the frame may be at most a quarter of the smaller side (its opening holds a key square as wide as the frame); 0: a filled rectangle");
   if (!(from_mm > 0 && to_mm > 0)) throw_input_error("--from/--to", "distances from the rectangle's centre must be positive");
   if (!(speed_mm_s > 0)) throw_input_error("--speed", "must be positive");
   if (!(fps > 0 && fps <= 1000)) throw_input_error("--fps", "must be in (0, 1000]");

@@ -667,9 +667,17 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
         group.push_back(poly);
         marker_paper_l.fill_group(group);
       }
-      std::vector<cv::Point2d> outer, inner;
+      std::vector<cv::Point2d> outer, inner, key;
       if (proj.polygon(outline(0), 1, outer) && proj.polygon(outline(mk.frame_mm), 1, inner)) {
         group = {outer, inner};
+        marker_ink_l.fill_group(group);
+      }
+      // The key: a frame-wide square in the opening's V0 corner, which tells
+      // the marker's orientation (a bare frame looks the same turned 180 degrees).
+      std::vector<cv::Point2d> kq;
+      for (const auto& [u, v] : marker_key_square(mk)) kq.emplace_back(u, v);
+      if (proj.polygon(kq, pieces == 1 ? 1 : 4, key)) {
+        group = {key};
         marker_ink_l.fill_group(group);
       }
     } else if (proj.polygon(outline(0), 1, poly)) {

@@ -54,3 +54,64 @@ TEST(RectBlackbox, DockMarkerFrame) { expect_rect_suite(true); }
 
 }  // namespace
 }  // namespace guidepath::blackbox
+
+namespace guidepath::blackbox {
+namespace {
+
+// decode's dock markers (issue 6): seen by the forward camera, with a camera
+// file and without one (f from the marker, oblique views), never another
+// marker or a position off by more than 100 mm.
+TEST(MarkerBlackbox, DockMarkerPoseWithAndWithoutACameraFile) {
+  for (bool calibrated : {true, false}) {
+    MarkerSuiteOptions o;
+    o.views = 20;
+    o.calibrated = calibrated;
+    o.min_bearing_deg = calibrated ? 0 : 15;
+    o.seed = calibrated ? 21 : 22;
+    const MarkerSuiteResult r = run_marker_suite(GUIDEPATH_SOURCE_DIR, o);
+    std::printf("markers %s: %d views, %d found, %d wrong, position %.2f mm, height %.3f %%\n", calibrated ? "calibrated" : "self-calibrated", r.views, r.found,
+                r.wrong, median(r.position_mm), 100 * median(r.height_err));
+    EXPECT_EQ(r.wrong, 0);
+    EXPECT_GE(r.found, 0.9 * r.views);
+    EXPECT_LE(median(r.position_mm), 5.0);
+    EXPECT_LE(median(r.height_err), 0.01);
+  }
+}
+
+}  // namespace
+}  // namespace guidepath::blackbox
+
+#include "decode/decoder.h"
+#include "render/track_pose.h"
+#include "render/truth.h"
+#include "common/json_file.h"
+
+namespace guidepath::blackbox {
+namespace {
+
+// Views along the dock layout's route among clutter: a marker is reported
+// only where one is in view, and then with the camera where it is.
+TEST(MarkerBlackbox, NoFalseMarkersAlongTheRoute) {
+  const std::string root = GUIDEPATH_SOURCE_DIR;
+  const gen::Layout layout = gen::build_layout(gen::read_path_file(root + "/examples/dock.json"), gen::GenOptions{});
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(root + "/examples/cameras/forward.json");
+  const decode::Decoder decoder(layout, cam);
+  int seen = 0;
+  for (int k = 0; k < 16; ++k) {
+    const render::TrackPose t{"approach", 150.0 + 190 * k, (k % 3 - 1) * 15.0, 400, (k % 5 - 2) * 4.0, 40, 0};
+    render::RenderOptions ro;
+    ro.clutter = true;
+    ro.clutter_seed = 100 + static_cast<std::uint64_t>(k);
+    ro.degrade.noise_sigma = 3;
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, t, "t"), ro.floor);
+    const decode::Fix f = decoder.decode(render::render_view(scene, view, ro));
+    if (!f.marker) continue;
+    ++seen;
+    EXPECT_LT(std::hypot(f.marker->x_mm - view.pose().x_mm, f.marker->y_mm - view.pose().y_mm), 50) << "view " << k << " marker " << f.marker->id;
+  }
+  std::printf("markers along the route: %d of 16 views report one\n", seen);
+}
+
+}  // namespace
+}  // namespace guidepath::blackbox

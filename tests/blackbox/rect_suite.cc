@@ -5,10 +5,13 @@
 #include <cmath>
 #include <cstdlib>
 #include <opencv2/imgcodecs.hpp>
+#include <numbers>
 #include <random>
 
 #include "common/rect_scene.h"
+#include "decode/decoder.h"
 #include "decode/rect_reader.h"
+#include "gen/layout.h"
 #include "render/rect_sim.h"
 
 namespace guidepath::blackbox {
@@ -97,6 +100,57 @@ RectSuiteResult run_rect_suite(const RectSuiteOptions& o) {
     res.aspect_err.push_back(std::abs(s.solution.aspect - sc.w / sc.h) / (sc.w / sc.h));
     res.rotation_deg.push_back(rect::rotation_error_deg(s.solution.R, truth.scene.R));
     res.position_err.push_back(cv::norm(s.solution.camera_rect - truth.scene.C) / cv::norm(truth.scene.C));
+  }
+  res.mean_ms = total_ms / std::max(1, res.views);
+  return res;
+}
+
+MarkerSuiteResult run_marker_suite(const std::string& root, const MarkerSuiteOptions& o) {
+  MarkerSuiteResult res;
+  const gen::Layout layout = gen::build_layout(gen::read_path_file(root + "/examples/dock.json"), gen::GenOptions{});
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(root + "/examples/cameras/forward.json");
+  const decode::Decoder decoder(layout, o.calibrated ? std::optional<Camera>(cam) : std::nullopt);
+  const gen::Marker& m = layout.markers.front();
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  const double pi = std::numbers::pi;
+  double total_ms = 0;
+  while (res.views < o.views) {
+    const double side = U(rng) < 0.5 ? -1 : 1;
+    const double bearing = side * (o.min_bearing_deg + (o.bearing_deg - o.min_bearing_deg) * U(rng));
+    const double d = 700 + 600 * U(rng);
+    const double axis = (m.heading_deg + 90 + bearing) * pi / 180;  // the marker's +Y side, where the route comes from
+    CameraPose p;
+    p.x_mm = m.x_mm + d * std::cos(axis);
+    p.y_mm = m.y_mm + d * std::sin(axis);
+    p.z_mm = cam.mount->height_mm;
+    p.heading_deg = m.heading_deg - 90 + bearing + 10 * (U(rng) - 0.5);
+    p.pitch_deg = cam.mount->pitch_deg;
+    p.roll_deg = 0;
+    const render::RectTruth truth = render::rect_truth(cam, p, m);
+    if (!truth.in_view) continue;
+    render::RenderOptions ro;
+    ro.clutter = true;
+    ro.clutter_seed = rng();
+    ro.degrade.noise_sigma = o.noise;
+    ro.degrade.blur_sigma_px = o.blur;
+    ro.degrade.seed = rng();
+    const render::ViewGeometry view(cam, p, ro.floor);
+    const cv::Mat img = render::render_view(scene, view, ro);
+    ++res.views;
+    const decode::Fix f = decoder.decode(img);
+    total_ms += f.time_ms;
+    if (!f.marker) continue;
+    const double err = std::hypot(f.marker->x_mm - p.x_mm, f.marker->y_mm - p.y_mm);
+    if (f.marker->id != m.id || err > 100) {
+      ++res.wrong;
+      continue;
+    }
+    ++res.found;
+    res.position_mm.push_back(err);
+    res.height_err.push_back(std::abs(f.marker->z_mm - p.z_mm) / p.z_mm);
+    res.focal_err.push_back(std::abs(f.marker->focal_px - cam.fx) / cam.fx);
   }
   res.mean_ms = total_ms / std::max(1, res.views);
   return res;

@@ -27,6 +27,25 @@ struct RectSuiteResult {
 };
 
 RectSuiteResult run_rect_suite(const RectSuiteOptions& o);
+
+// decode's dock markers (examples/dock.json, marker dock-a) seen by the
+// forward example camera from 0.7-1.3 m, within +-bearing_deg of the
+// marker's approach axis, looking at it (+-5 deg): the camera's plant
+// position and height through the marker against the truth.
+struct MarkerSuiteOptions {
+  int views = 60;
+  bool calibrated = true;     // else no camera file: f from the marker itself (or from the glyphs in view)
+  double bearing_deg = 35;
+  double min_bearing_deg = 0; // views closer to square on than this are skipped
+  double noise = 3, blur = 0.7;
+  std::uint64_t seed = 1;
+};
+struct MarkerSuiteResult {
+  int views = 0, found = 0, wrong = 0;  // wrong: another marker's id, or the position off by more than 100 mm
+  std::vector<double> position_mm, height_err, focal_err;
+  double mean_ms = 0;
+};
+MarkerSuiteResult run_marker_suite(const std::string& root, const MarkerSuiteOptions& o);
 double median(std::vector<double> v);
 
 }  // namespace guidepath::blackbox

@@ -44,4 +44,29 @@ expect 2 'layout.json: no such file' -- milestones --layout "$WORK/none/layout.j
 echo '{"format": "guidepath-layout/7"}' > "$WORK/l7.json"
 expect 2 'is not one this version reads' -- milestones --layout "$WORK/l7.json" -o "$WORK/y"
 expect 2 'required' -- gen "$SRC/examples/loop.json"
+# Dock markers (issue 6): markers.pdf, the layout's markers, and bad marker specs.
+expect 0 'markers.pdf' -- gen "$SRC/examples/dock.json" -o "$WORK/dock"
+[ -s "$WORK/dock/markers.pdf" ] || { echo "FAIL: markers.pdf"; FAILS=$((FAILS + 1)); }
+python3 -c "
+import json
+j = json.load(open('$WORK/dock/layout.json'))
+m = {x['id']: x for x in j['markers']}
+assert set(m) == {'dock-a', 'charger'}, m
+assert m['dock-a']['route'] == 'approach' and m['dock-a']['at'] == 'end'
+assert abs(m['charger']['x_mm'] + 700) < 1e-9 and m['charger']['frame_mm'] == 50
+" || { echo "FAIL: layout markers"; FAILS=$((FAILS + 1)); }
+mk() { printf '{"format": "guidepath-paths/1", "routes": [{"id": "r", "start": {"x": 0, "y": 0}, "segments": [{"line": 1000}]}], "markers": [%s]}' "$1" > "$WORK/mk.json"; }
+mk '{"id": "a", "route": "zz", "width_mm": 400, "height_mm": 300, "frame_mm": 40}'
+expect 2 "markers\[0\].route: no route with id 'zz'" -- gen "$WORK/mk.json" -o "$WORK/mk"
+mk '{"id": "a", "route": "r", "width_mm": 400, "height_mm": 300, "frame_mm": 90}'
+expect 2 'markers\[0\].frame_mm: the frame may be at most a quarter' -- gen "$WORK/mk.json" -o "$WORK/mk"
+mk '{"id": "a", "pose": {"x": 500, "y": 0}, "width_mm": 400, "height_mm": 300, "frame_mm": 40}'
+expect 2 "marker 'a' lies on the tape of route 'r'" -- gen "$WORK/mk.json" -o "$WORK/mk"
+mk '{"id": "a", "route": "r", "at": "middle", "width_mm": 400, "height_mm": 300}'
+expect 2 'markers\[0\].at: expected "start" or "end"' -- gen "$WORK/mk.json" -o "$WORK/mk"
+mk '{"id": "a", "route": "r", "width_mm": 400, "height_mm": 300}, {"id": "a", "route": "r", "at": "start", "width_mm": 400, "height_mm": 300}'
+expect 2 "marker id 'a' is used twice" -- gen "$WORK/mk.json" -o "$WORK/mk"
+mk '{"id": "a", "route": "r", "width_mm": 4, "height_mm": 300}'
+expect 2 'width_mm and height_mm must be 20..5000 mm' -- gen "$WORK/mk.json" -o "$WORK/mk"
+[ ! -e "$WORK/mk" ] || [ -z "$(ls -A "$WORK/mk")" ] || { echo "FAIL: a refused marker left files"; FAILS=$((FAILS + 1)); }
 finish

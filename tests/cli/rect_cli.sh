@@ -34,6 +34,20 @@ for k in 'xyz':
 expect 0 '"method":"ippe"' -- rect "$WORK/dock/frame_000003.png" --width-mm 600 --aspect 1.5 --camera "$FWD"
 expect 0 '"status":"no_rect"' -- rect "$WORK/blank.pgm"
 
+# decode reports the camera's pose through a dock marker in view (examples/dock.json).
+"$GP" gen "$SRC/examples/dock.json" -o "$WORK/dockl" -q > /dev/null
+expect 0 'wrote' -- render --layout "$WORK/dockl/layout.json" --camera "$FWD" --pose x=803.8,y=2845.7,z=400,heading=85,pitch=40 --clutter --noise 3 -o "$WORK/dockview.png"
+for cam in "--camera $FWD" ""; do
+  "$GP" decode "$WORK/dockview.png" --layout "$WORK/dockl/layout.json" $cam 2>/dev/null | python3 -c "
+import json, sys
+j = json.loads(sys.stdin.read())
+m = j['marker']
+assert m['id'] == 'dock-a', m
+assert abs(m['camera']['x_mm'] - 803.8) < 10 and abs(m['camera']['y_mm'] - 2845.7) < 10, m['camera']
+assert abs(m['camera']['height_mm'] - 400) < 8, m['camera']
+" || { echo "FAIL: decode marker ($cam)"; FAILS=$((FAILS + 1)); }
+done
+
 # Bad input: exit 2, one line.
 expect 2 'quadrilateral is not convex' -- rect "$WORK/blank.pgm" --quad 500,400,700,400,560,440,500,560
 expect 2 'crosses itself' -- rect "$WORK/blank.pgm" --quad 500,400,700,560,700,400,500,560
@@ -46,7 +60,7 @@ expect 2 'nothing-here: no such file' -- rect "$WORK/nothing-here"
 expect 2 'is for 1280x720' -- rect "$WORK/blank.pgm" --camera "$FWD"
 expect 2 'max-sigma-f' -- rect "$WORK/blank.pgm" --max-sigma-f -1
 expect 2 'W,H or W,H,FRAME' -- simulate --rect 600 --camera "$FWD" -o "$WORK/x"
-expect 2 'opening of at least 10 mm' -- simulate --rect 600,400,200 --camera "$FWD" -o "$WORK/x"
+expect 2 'at most a quarter' -- simulate --rect 600,400,120 --camera "$FWD" -o "$WORK/x"
 expect 2 'leave out --layout' -- simulate --rect 600,400 --layout "$WORK/l.json" --camera "$FWD" -o "$WORK/x"
 expect 2 'layout.*is required' -- simulate --camera "$FWD" -o "$WORK/x"
 finish
