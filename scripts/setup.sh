@@ -12,6 +12,7 @@ PACKAGES=(
   libgtest-dev libbenchmark-dev
   libapriltag-dev
   poppler-utils python3 chromium
+  clang libclang-rt-14-dev
 )
 
 missing=()

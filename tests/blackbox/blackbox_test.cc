@@ -2,6 +2,17 @@
 // zero for wrong fixes. CI runs ci_frames per suite; bench/decode_suite the full set.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
+#include "common/camera.h"
+#include "common/json_file.h"
+#include "decode/decoder.h"
+#include "gen/path_file.h"
+#include "render/installation.h"
+#include "render/track_pose.h"
+#include "render/truth.h"
+#include "tests/blackbox/rect_suite.h"
 #include "tests/blackbox/suite.h"
 
 namespace guidepath::blackbox {
@@ -25,8 +36,6 @@ TEST(Blackbox, SuitesMeetTheirReadRatesWithZeroWrongFixes) {
 
 }  // namespace
 }  // namespace guidepath::blackbox
-
-#include "tests/blackbox/rect_suite.h"
 
 namespace guidepath::blackbox {
 namespace {
@@ -81,11 +90,6 @@ TEST(MarkerBlackbox, DockMarkerPoseWithAndWithoutACameraFile) {
 }  // namespace
 }  // namespace guidepath::blackbox
 
-#include "decode/decoder.h"
-#include "render/track_pose.h"
-#include "render/truth.h"
-#include "common/json_file.h"
-
 namespace guidepath::blackbox {
 namespace {
 
@@ -111,6 +115,90 @@ TEST(MarkerBlackbox, NoFalseMarkersAlongTheRoute) {
     EXPECT_LT(std::hypot(f.marker->x_mm - view.pose().x_mm, f.marker->y_mm - view.pose().y_mm), 50) << "view " << k << " marker " << f.marker->id;
   }
   std::printf("markers along the route: %d of 16 views report one\n", seen);
+}
+
+}  // namespace
+}  // namespace guidepath::blackbox
+
+namespace guidepath::blackbox {
+namespace {
+
+// The thesis' two experiments (issue 5): an order-8 track read with at least
+// 24 glyphs in view, and an obstacle hiding part of the track with one of
+// the visible glyphs missed (unreadable) — the position still recovered.
+gen::Layout order8_track() {
+  const nlohmann::json paths = {{"format", "guidepath-paths/1"},
+                                {"routes", {{{"id", "t8"}, {"start", {{"x", 0}, {"y", 0}, {"heading", 0}}}, {"segments", {{{"line", 5000}}}}}}}};
+  gen::GenOptions o;
+  o.order = 8;
+  return gen::build_layout(gen::parse_path_spec(paths, "order8"), o);
+}
+
+TEST(ThesisExperiments, Order8TrackWithTwentyFourGlyphsInView) {
+  const gen::Layout layout = order8_track();
+  ASSERT_EQ(layout.order, 8);
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(std::string(GUIDEPATH_SOURCE_DIR) + "/examples/cameras/cart.json");
+  const decode::Decoder decoder(layout, std::nullopt);
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> us(500, 4500), ul(-5, 5), uy(-3, 3);
+  int fixes = 0;
+  for (int k = 0; k < 20; ++k) {
+    const render::TrackPose t{"t8", us(rng), ul(rng), cam.mount->height_mm, uy(rng), 90, 0};
+    render::RenderOptions ro;
+    ro.degrade.noise_sigma = 3;
+    ro.degrade.blur_sigma_px = 0.7;
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, t, "t"), ro.floor);
+    const auto truth = render::view_truth(scene, view, "v");
+    const decode::Fix f = decoder.decode(render::render_view(scene, view, ro));
+    ASSERT_EQ(f.status, "fix") << f.reason;
+    EXPECT_GE(f.symbols, 24);
+    EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 1.0);
+    ++fixes;
+  }
+  EXPECT_EQ(fixes, 20);
+}
+
+TEST(ThesisExperiments, ObstacleAndAMissedGlyph) {
+  const gen::Layout layout = order8_track();
+  const Camera cam = read_camera(std::string(GUIDEPATH_SOURCE_DIR) + "/examples/cameras/cart.json");
+  // The obstacle hides 5-6 cells in a row: the chains on either side are
+  // joined only when the fill reads on through 8 empty cells (the default 5
+  // leaves two halves of 15-20 glyphs, too few for the foreign-tape rule).
+  decode::DecodeOptions dopt;
+  dopt.fill_max_misses = 8;
+  const decode::Decoder decoder(layout, std::nullopt, dopt);
+  const double pitch = layout.tape.pitch_mm();
+  int fixes = 0, wrong = 0;
+  for (int k = 0; k < 12; ++k) {
+    const double s = 800 + 290 * k;
+    // The glyph under the principal point unreadable, and an obstacle over 15 % of the visible tape (with 30 %
+    // the 17-20 glyphs left are too few for the foreign-tape rule of an order-8 sequence: no_fix, not a guess).
+    render::Installation inst;
+    render::InstallDefect d;
+    d.type = "unreadable";
+    d.route = "t8";
+    d.index_from = d.index_to = static_cast<std::uint64_t>(std::lround((s - layout.routes[0].offset_mm) / pitch));
+    d.damage = 1;
+    inst.defects.push_back(d);
+    const render::Scene scene(layout, render::lay_tape(layout, inst));
+    render::RenderOptions ro;
+    ro.degrade.noise_sigma = 3;
+    ro.degrade.occlusion = 0.15;
+    ro.degrade.seed = 40 + static_cast<std::uint64_t>(k);
+    const render::TrackPose t{"t8", s, 0, cam.mount->height_mm, 0, 90, 0};
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, t, "t"), ro.floor);
+    const auto truth = render::view_truth(scene, view, "v");
+    const decode::Fix f = decoder.decode(render::render_view(scene, view, ro));
+    if (f.status != "fix") {
+      std::printf("no_fix at s = %.0f: %s\n", s, f.reason.c_str());
+      continue;
+    }
+    ++fixes;
+    if (std::abs(f.s_mm - truth["s_mm"].get<double>()) > pitch / 2) ++wrong;
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GE(fixes, 11);
 }
 
 }  // namespace

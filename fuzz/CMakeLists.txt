@@ -1,0 +1,10 @@
+# libFuzzer targets (clang: -DGUIDEPATH_FUZZ=ON, see scripts/test_fuzz.sh).
+foreach(t fuzz_decode fuzz_readers fuzz_rect)
+  add_executable(${t} ${t}.cc)
+  target_compile_options(${t} PRIVATE ${GUIDEPATH_WARNINGS})
+  target_link_options(${t} PRIVATE -fsanitize=fuzzer)
+  target_compile_definitions(${t} PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endforeach()
+target_link_libraries(fuzz_decode PRIVATE guidepath_decode opencv_imgcodecs)
+target_link_libraries(fuzz_readers PRIVATE guidepath_gen)
+target_link_libraries(fuzz_rect PRIVATE guidepath_common)
