@@ -20,6 +20,7 @@ TMP=$(mktemp -d)
   --benchmark_out="$TMP/decode_speed.json" --benchmark_out_format=json > "$TMP/decode_speed.txt" 2>&1
 bash bench/verify_speed.sh > "$TMP/verify.txt" 2>&1
 bash bench/run_rect.sh --section > "$TMP/rect.txt" 2>&1
+bash bench/run_tags.sh --section > "$TMP/tags.txt" 2>&1
 {
   echo "# Benchmark results"
   echo
@@ -75,6 +76,8 @@ bash bench/run_rect.sh --section > "$TMP/rect.txt" 2>&1
   echo "A drive along the whole main route of the warehouse example (15.6 m at 1 m/s, 30 frames/s) over examples/install-faulty.json, with the 1280x720 verify camera (bench/cart_landscape.json), clutter and moderate degradations, rendered once to MJPEG video; then \`guidepath verify\` with one thread and with every core. Seconds: reading, decoding and the second pass, not the report."
   echo
   cat "$TMP/verify.txt"
+  echo
+  cat "$TMP/tags.txt"
   echo
   cat "$TMP/rect.txt"
 } > "$OUT.tmp"

@@ -55,14 +55,6 @@ fi
 TMP=$(mktemp)
 section > "$TMP"
 OUT=bench/RESULTS.md
-python3 - "$OUT" "$TMP" <<'PY'
-import re, sys
-out, sec = sys.argv[1], open(sys.argv[2]).read()
-text = open(out).read() if __import__("os").path.exists(out) else "# Benchmark results\n"
-pat = re.compile(r"<!-- issue6:begin.*?<!-- issue6:end -->\n?", re.S)
-text = pat.sub(lambda m: sec, text) if pat.search(text) else text.rstrip("\n") + "\n\n" + sec
-open(out + ".tmp", "w").write(text)
-PY
-mv "$OUT.tmp" "$OUT"
+python3 bench/splice_section.py issue6 "$TMP" "$OUT"
 rm -f "$TMP"
 echo "wrote the issue 6 section of $OUT"

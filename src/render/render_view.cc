@@ -555,36 +555,41 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
   const GlyphTemplate& tmpl = glyph_template(layout.tape.template_name);
   const auto candidates = scene.glyphs_in(x0, y0, x1, y1);
   std::map<int, std::vector<std::vector<cv::Point>>> loops_cache;
+  // Other art in the glyph cells (a tape of fiducial markers, for the
+  // comparison benchmarks): its own cell grid and cell size.
+  const GlyphArt* art = scene.glyph_art();
+  const int cells = art ? art->cells : tmpl.modules;
+  const double cm = art ? art->cell_mm : m;
   for (int gi : candidates) {
     const gen::Glyph& g = scene.glyphs()[static_cast<std::size_t>(gi)];
     if (!g.printed) continue;
-    std::vector<std::vector<bool>> ink = tmpl.ink[static_cast<std::size_t>(g.bit)];
+    std::vector<std::vector<bool>> ink = art ? art->ink(g) : tmpl.ink[static_cast<std::size_t>(g.bit)];
     bool damaged = false;
     const double p_damage = std::max(dg.damage, scene.glyph_damage(static_cast<std::size_t>(gi)));
     if (p_damage > 0)
-      for (int rr = 0; rr < tmpl.modules; ++rr)
-        for (int cc = 0; cc < tmpl.modules; ++cc)
+      for (int rr = 0; rr < cells; ++rr)
+        for (int cc = 0; cc < cells; ++cc)
           if (ink[static_cast<std::size_t>(rr)][static_cast<std::size_t>(cc)] &&
               unit_hash(dg.seed, g.index, static_cast<std::uint64_t>(rr * 16 + cc)) < p_damage) {
             ink[static_cast<std::size_t>(rr)][static_cast<std::size_t>(cc)] = false;
             damaged = true;
           }
-    const auto loops = damaged ? ink_loops(ink) : (loops_cache.count(g.bit) ? loops_cache[g.bit] : (loops_cache[g.bit] = ink_loops(ink)));
+    const auto loops = damaged || art ? ink_loops(ink) : (loops_cache.count(g.bit) ? loops_cache[g.bit] : (loops_cache[g.bit] = ink_loops(ink)));
     const double ct = std::cos(g.pose.heading_rad), sn = std::sin(g.pose.heading_rad);
-    const double half = tmpl.modules / 2.0;
+    const double half = cells / 2.0;
     bool any = false;
     std::vector<std::vector<cv::Point2d>> glyph_polys;
     for (const auto& loop : loops) {
       std::vector<cv::Point2d> pts;
       for (const cv::Point& v : loop) {
-        const double u = (v.x - half) * m, w = (half - v.y) * m;  // along, left
+        const double u = (v.x - half) * cm, w = (half - v.y) * cm;  // along, left
         pts.emplace_back(g.pose.x_mm + u * ct - w * sn, g.pose.y_mm + u * sn + w * ct);
       }
       // Module-length edges need no more than `pieces` per module.
       std::vector<cv::Point2d> dense;
       for (std::size_t k = 0; k < pts.size(); ++k) {
         const cv::Point2d a = pts[k], b = pts[(k + 1) % pts.size()];
-        const int n = pieces == 1 ? 1 : std::max(1, static_cast<int>(std::lround(cv::norm(b - a) / m)) * pieces);
+        const int n = pieces == 1 ? 1 : std::max(1, static_cast<int>(std::lround(cv::norm(b - a) / cm)) * pieces);
         for (int j = 0; j < n; ++j) dense.push_back(a + (b - a) * (static_cast<double>(j) / n));
       }
       if (!proj.polygon(dense, 1, poly)) continue;

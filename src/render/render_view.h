@@ -5,6 +5,7 @@
 // carry texture and clutter and need not be flat, then degraded. Shared by
 // `render`, `simulate`, `plan`, the decoder's tests and its benchmarks.
 #include <cstdint>
+#include <functional>
 #include <opencv2/core.hpp>
 #include <unordered_map>
 #include <vector>
@@ -52,10 +53,22 @@ struct RenderOptions {
   void check() const;
 };
 
+// Art drawn in the glyph cells instead of the tape's E and H: a cells x
+// cells bitmap (true = ink, row 0 to the left of the track, column 0
+// towards lower indices) of cell_mm cells, centred on each glyph (the
+// comparison benchmarks' tapes of AprilTags and ArUco markers).
+struct GlyphArt {
+  int cells = 0;
+  double cell_mm = 0;
+  std::function<std::vector<std::vector<bool>>(const gen::Glyph&)> ink;
+};
+
 // Glyphs and route outlines of a layout with a grid for visibility queries;
 // built once, used for many views.
 class Scene {
  public:
+  void set_glyph_art(GlyphArt art) { art_ = std::move(art); }
+  const GlyphArt* glyph_art() const { return art_.cells > 0 ? &art_ : nullptr; }
   explicit Scene(const gen::Layout& layout);
   // The tape as laid (installation defects), not as the layout says.
   Scene(const gen::Layout& layout, LaidTape laid);
@@ -81,6 +94,7 @@ class Scene {
   std::vector<std::vector<Sample>> lines_;
   std::vector<double> damage_;
   std::vector<BandGap> gaps_;
+  GlyphArt art_;
 };
 
 struct RenderStats {

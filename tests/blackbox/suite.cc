@@ -13,8 +13,6 @@
 
 namespace guidepath::blackbox {
 
-namespace {
-
 render::RenderOptions condition(const nlohmann::json& c) {
   render::RenderOptions o;
   o.supersample = 2;
@@ -32,6 +30,8 @@ render::RenderOptions condition(const nlohmann::json& c) {
   d.occlusion = c.value("occlusion", 0.0);
   return o;
 }
+
+namespace {
 
 // Each confident glyph read against the printed glyph whose centre projects
 // nearest to it (within a module).

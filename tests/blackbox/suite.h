@@ -13,6 +13,9 @@
 
 namespace guidepath::blackbox {
 
+// Render options of one condition of conditions.json ("clean", "moderate", ...).
+render::RenderOptions condition(const nlohmann::json& c);
+
 struct SuiteResult {
   std::string name;
   int frames = 0, fixes = 0, wrong = 0;
