@@ -86,12 +86,19 @@ void Camera::check() const {
 
 namespace {
 
+// An image side from a file: a whole number of pixels in 1..65535 (also
+// keeps the double -> int conversion defined).
+int image_side(double v, const std::string& where) {
+  if (!(v >= 1 && v <= 65535) || v != std::floor(v)) throw_input_error(where, "expected a whole number of pixels in 1..65535");
+  return static_cast<int>(v);
+}
+
 Camera camera_from_json(const nlohmann::json& j, const std::string& file) {
   expect_format(j, "guidepath-camera/1", file);
   Camera c;
   c.source = file;
-  c.width = static_cast<int>(json_number(j, "width", file));
-  c.height = static_cast<int>(json_number(j, "height", file));
+  c.width = image_side(json_number(j, "width", file), file + ": width");
+  c.height = image_side(json_number(j, "height", file), file + ": height");
   c.fx = json_number(j, "fx", file);
   c.fy = json_number(j, "fy", file);
   c.cx = json_number_or(j, "cx", (c.width - 1) / 2.0, file);
@@ -166,8 +173,8 @@ Camera camera_from_ros_yaml(const std::string& text, const std::string& file) {
   };
   Camera c;
   c.source = file;
-  c.width = static_cast<int>(number("image_width"));
-  c.height = static_cast<int>(number("image_height"));
+  c.width = image_side(number("image_width"), file + ": image_width");
+  c.height = image_side(number("image_height"), file + ": image_height");
   const auto K = list("camera_matrix.data");
   if (K.size() != 9) throw_input_error(file + ": camera_matrix.data", "expected 9 numbers");
   c.fx = K[0];
@@ -180,19 +187,56 @@ Camera camera_from_ros_yaml(const std::string& text, const std::string& file) {
   return c;
 }
 
+// A calibration matrix node, checked before OpenCV reads it: its reader
+// allocates rows x cols from the file as given (a garbled "rows" is a
+// multi-gigabyte allocation).
+cv::Mat read_small_matrix(const cv::FileNode& n, const std::string& where) {
+  if (n.empty() || n.isNone()) return {};
+  if (!n.isMap()) throw_input_error(where, "expected an opencv-matrix with rows, cols, dt and data");
+  const cv::FileNode r = n["rows"], c = n["cols"], d = n["data"];
+  if (!r.isInt() || !c.isInt()) throw_input_error(where, "rows and cols must be whole numbers");
+  const int rows = static_cast<int>(r), cols = static_cast<int>(c);
+  if (rows < 1 || cols < 1 || rows > 16 || cols > 16) throw_input_error(where, "a " + std::to_string(rows) + "x" + std::to_string(cols) + " matrix is not a calibration matrix");
+  if (!d.isSeq() || static_cast<int>(d.size()) != rows * cols)
+    throw_input_error(where, "data must hold rows x cols = " + std::to_string(rows * cols) + " numbers");
+  cv::Mat m;
+  n >> m;
+  return m;
+}
+
 Camera camera_from_opencv(const std::string& path) {
   cv::FileStorage fs;
+  bool opened = false;
+  // OpenCV's parser throws cv::Exception on most bad files, and standard
+  // exceptions (length_error, bad_alloc) on some garbled ones.
   try {
-    if (!fs.open(path, cv::FileStorage::READ)) throw_input_error(path, "OpenCV cannot read this calibration file");
+    opened = fs.open(path, cv::FileStorage::READ);
   } catch (const cv::Exception& e) {
     throw_input_error(path, "not a valid OpenCV YAML/XML calibration file (" + std::string(e.err) + ")");
+  } catch (const std::exception& e) {
+    throw_input_error(path, std::string("not a valid OpenCV YAML/XML calibration file (") + e.what() + ")");
   }
+  if (!opened) throw_input_error(path, "OpenCV cannot read this calibration file");
   Camera c;
   c.source = path;
   cv::Mat K, D;
-  fs["camera_matrix"] >> K;
-  fs["distortion_coefficients"] >> D;
+  int w = 0, h = 0;
+  // OpenCV's readers throw on malformed nodes (a matrix whose data does not
+  // fill rows x cols, a string where a number belongs): one message.
+  try {
+    K = read_small_matrix(fs["camera_matrix"], path + ": camera_matrix");
+    D = read_small_matrix(fs["distortion_coefficients"], path + ": distortion_coefficients");
+    fs["image_width"] >> w;
+    fs["image_height"] >> h;
+  } catch (const cv::Exception& e) {
+    throw_input_error(path, "a malformed node in this OpenCV calibration file (" + std::string(e.err) + ")");
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw_input_error(path, std::string("a malformed node in this OpenCV calibration file (") + e.what() + ")");
+  }
   if (K.empty()) throw_input_error(path, "no camera_matrix");
+  if (K.channels() != 1) throw_input_error(path + ": camera_matrix", "expected a one-channel 3x3 matrix");
   if (K.rows != 3 || K.cols != 3) throw_input_error(path + ": camera_matrix", "expected a 3x3 matrix");
   K.convertTo(K, CV_64F);
   c.fx = K.at<double>(0, 0);
@@ -204,9 +248,6 @@ Camera camera_from_opencv(const std::string& path) {
     D = D.reshape(1, 1);
     for (int k = 0; k < std::min(5, D.cols); ++k) c.dist[static_cast<std::size_t>(k)] = D.at<double>(0, k);
   }
-  int w = 0, h = 0;
-  fs["image_width"] >> w;
-  fs["image_height"] >> h;
   if (w <= 0 || h <= 0) throw_input_error(path, "no image_width / image_height");
   c.width = w;
   c.height = h;

@@ -39,8 +39,11 @@ Solution from_pose(const cv::Matx33d& R, const cv::Vec3d& t, double r, const Sol
   s.units = o.width_mm > 0 ? 1 : 0;
   s.f_px = f_px;
   s.status = Status::ok;
+  // A sliver of a quad can drive the fit to a degenerate rectangle: refuse
+  // what no camera in front of a real rectangle gives.
+  if (!(r > 1e-6 && r < 1e6) || !std::isfinite(t[0]) || !std::isfinite(t[1]) || !std::isfinite(t[2])) s.status = Status::not_a_rectangle;
   for (const auto& v : s.corners_cam)
-    if (!(v[2] > 0)) s.status = Status::not_a_rectangle;
+    if (!(v[2] > 0) || !std::isfinite(v[0]) || !std::isfinite(v[1])) s.status = Status::not_a_rectangle;
   return s;
 }
 

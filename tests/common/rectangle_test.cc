@@ -303,6 +303,12 @@ TEST(Clc, InvalidQuads) {
   EXPECT_NE(gr::check_quad(nan).find("not a finite"), std::string::npos);
   EXPECT_EQ(gr::solve_vp(dart, o).status, gr::Status::invalid_quad);
   EXPECT_EQ(gr::solve_known_focal(line, 1000, o).status, gr::Status::invalid_quad);
+  // A sliver the fuzzer found (fuzz/fuzz_rect.cc): convex, but no rectangle
+  // in front of a camera gives it; the known-f fit must not call it solved.
+  const gr::Quad sliver = {cv::Vec2d(7.4e-68, -8577.505889892576), cv::Vec2d(-8577.50588235294, -4.785e-63), cv::Vec2d(-8577.630882285914, -8577.50588235294),
+                           cv::Vec2d(-8577.50588235294, -8577.507804960182)};
+  const gr::Solution ks = gr::solve_known_focal(sliver, 1000, o);
+  EXPECT_TRUE(!ks.ok() || (ks.aspect > 0 && std::isfinite(ks.aspect))) << gr::to_string(ks.status) << " aspect " << ks.aspect;
   // Any order of the same corners: cyclic_order repairs it.
   const gr::Quad fixed = gr::cyclic_order(bowtie);
   EXPECT_TRUE(gr::check_quad(fixed).empty());

@@ -5,6 +5,7 @@
 #include <opencv2/calib3d.hpp>
 #include <random>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 
 namespace guidepath {
@@ -47,6 +48,38 @@ TEST(CameraFiles, BadFilesAreInputErrors) {
 }
 
 // Distortion agrees with OpenCV both ways within 0.01 px.
+// Files the fuzzer (fuzz/fuzz_readers.cc) found crashing the readers: a
+// garbled matrix size (OpenCV allocated gigabytes), data that does not fill
+// the matrix, sizes beyond an int, a file OpenCV's parser throws a standard
+// exception on.
+TEST(CameraFiles, FuzzerFindsAreInputErrors) {
+  const std::string dir = testing::TempDir();
+  const std::string good = read_text_file(kData + "opencv.yaml");
+  auto expect_input_error = [&](const std::string& name, const std::string& text, const std::string& part) {
+    const std::string path = dir + "/" + name;
+    write_file_atomic(path, text);
+    try {
+      read_camera(path);
+      ADD_FAILURE() << name << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << name << ": " << e.what();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << name << ": " << e.what();
+    }
+  };
+  std::string rows = good;
+  rows.replace(rows.find("rows: 3"), 7, "rows: h");
+  expect_input_error("rows.yaml", rows, "rows and cols must be whole numbers");
+  std::string big = good;
+  big.replace(big.find("rows: 3"), 7, "rows: 300000");
+  expect_input_error("big.yaml", big, "is not a calibration matrix");
+  std::string short_data = good;
+  short_data.replace(short_data.find("cols: 3"), 7, "cols: 4");
+  expect_input_error("short.yaml", short_data, "data must hold rows x cols = 12 numbers");
+  expect_input_error("wide.json", R"({"format": "guidepath-camera/1", "width": 1e30, "height": 720, "fx": 900, "fy": 900})", "width: expected a whole number of pixels");
+  expect_input_error("ros.yaml", "image_width: 7.2e48\nimage_height: 720\ncamera_matrix:\n  data: [1,0,0,0,1,0,0,0,1]\n", "image_width: expected a whole number");
+}
+
 TEST(CameraModel, DistortionRoundTripsThroughOpenCV) {
   const Camera c = read_camera(kData + "opencv.yaml");
   const cv::Matx33d K(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
