@@ -49,3 +49,7 @@ if(TARGET guidepath_blackbox AND APRILTAG_LIBRARY AND APRILTAG_UTILS_LIBRARY AND
   target_compile_definitions(tag_compare PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(tag_compare PRIVATE guidepath_blackbox ${APRILTAG_LIBRARY} ${APRILTAG_UTILS_LIBRARY} opencv_aruco)
 endif()
+add_executable(corner_bias corner_bias.cc)
+target_compile_options(corner_bias PRIVATE ${GUIDEPATH_WARNINGS})
+target_compile_definitions(corner_bias PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(corner_bias PRIVATE guidepath_decode guidepath_render)
