@@ -206,7 +206,7 @@ cv::Mat RectReader::rectified(const cv::Mat& grey, const RectResult& r, int out_
   so.principal_point = r.principal_point;
   const cv::Matx33d H = rect::rectification(r.solution, so, out_width);
   cv::Mat src = grey;
-  if (camera_ && camera_->distorted()) {
+  if (camera_ && (camera_->distorted() || camera_->fy != camera_->fx)) {
     // The solution lives in undistorted pixels with fx on both axes.
     const cv::Matx33d K(camera_->fx, 0, camera_->cx, 0, camera_->fy, camera_->cy, 0, 0, 1);
     const cv::Matx33d Kn(camera_->fx, 0, camera_->cx, 0, camera_->fx, camera_->cy, 0, 0, 1);

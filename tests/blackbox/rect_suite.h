@@ -26,6 +26,8 @@ struct RectSuiteResult {
   double mean_ms = 0;
 };
 
+// With RECT_SUITE_DEBUG=DIR set, the views whose quad was missed are written
+// there (the overlay and the raw frame) for a look.
 RectSuiteResult run_rect_suite(const RectSuiteOptions& o);
 
 // decode's dock markers (examples/dock.json, marker dock-a) seen by the
