@@ -6,7 +6,6 @@
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <sstream>
 
 #include "app/commands.h"
 #include "app/inputs.h"
@@ -30,18 +29,7 @@ struct RectFlags {
 
 // "x0,y0,x1,y1,x2,y2,x3,y3" (pixels).
 rect::Quad parse_quad(const std::string& s) {
-  std::vector<double> v;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      std::size_t used = 0;
-      v.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw_input_error("--quad", "'" + item + "' is not a number; give x0,y0,x1,y1,x2,y2,x3,y3 in pixels");
-    }
-  }
+  const std::vector<double> v = parse_numbers(s, "--quad", "give x0,y0,x1,y1,x2,y2,x3,y3 in pixels");
   if (v.size() != 8) throw_input_error("--quad", "expected 8 numbers x0,y0,...,x3,y3 (got " + std::to_string(v.size()) + ")");
   rect::Quad q;
   for (int i = 0; i < 4; ++i) q[static_cast<std::size_t>(i)] = cv::Vec2d(v[static_cast<std::size_t>(2 * i)], v[static_cast<std::size_t>(2 * i + 1)]);

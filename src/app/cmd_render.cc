@@ -3,9 +3,9 @@
 #include <iostream>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
-#include <sstream>
 
 #include "app/commands.h"
+#include "app/inputs.h"
 #include "common/atomic_file.h"
 #include "common/camera.h"
 #include "common/error.h"
@@ -174,18 +174,7 @@ Command add_simulate_command(CLI::App& parent) {
   return {sub, [f, d, out, install, rect, approach] {
             if (!rect->empty()) {
               if (!f->layout.empty()) throw_input_error("--rect", "drives towards a rectangle without a layout; leave out --layout");
-              std::vector<double> v;
-              std::stringstream ss(*rect);
-              std::string item;
-              while (std::getline(ss, item, ',')) {
-                try {
-                  std::size_t used = 0;
-                  v.push_back(std::stod(item, &used));
-                  if (used != item.size()) throw std::invalid_argument(item);
-                } catch (const std::exception&) {
-                  throw_input_error("--rect", "'" + item + "' is not a number; give W,H or W,H,FRAME in mm");
-                }
-              }
+              const std::vector<double> v = parse_numbers(*rect, "--rect", "give W,H or W,H,FRAME in mm");
               if (v.size() != 2 && v.size() != 3) throw_input_error("--rect", "give W,H or W,H,FRAME in mm");
               render::RectDriveOptions ro;
               ro.rect_width_mm = v[0];

@@ -1,7 +1,12 @@
 #include "app/inputs.h"
 
-#include <algorithm>
 #include <glob.h>
+
+#include <algorithm>
+#include <sstream>
+#include <stdexcept>
+
+#include "common/error.h"
 
 namespace guidepath::app {
 
@@ -45,6 +50,22 @@ std::vector<std::string> expand_inputs(const std::vector<std::string>& inputs) {
     }
   }
   return out;
+}
+
+std::vector<double> parse_numbers(const std::string& text, const std::string& flag, const std::string& give) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw_input_error(flag, "'" + item + "' is not a number; " + give);
+    }
+  }
+  return v;
 }
 
 }  // namespace guidepath::app

@@ -185,27 +185,22 @@ struct Decoder::Impl {
 namespace {
 std::optional<Fix::CameraPoseOut> track_camera_pose(const cv::Matx33d& R, const cv::Vec3d& tvec, const Fix& fix, const gen::RouteLayout& route) {
   const cv::Vec3d C = -(R.t() * tvec);
-  const cv::Vec3d xc(R(0, 0), R(0, 1), R(0, 2)), zc(R(2, 0), R(2, 1), R(2, 2));
-  // The plant z axis points up; the floor frame is x, y on the floor, z = x cross y (up).
-  const double pitch_rad = std::asin(std::clamp(-zc[2], -1.0, 1.0));
-  cv::Vec3d right;
-  const cv::Vec3d up(0, 0, 1);
-  if (std::cos(pitch_rad) > 1e-6) right = cv::normalize(zc.cross(up));
-  else right = cv::normalize(cv::Vec3d(xc[0], xc[1], 0));
-  const double heading = std::atan2(right[0], -right[1]);
-  const cv::Vec3d y0 = zc.cross(right);
-  const double roll = std::atan2(xc.dot(y0), xc.dot(right));
+  // The floor frame is the plant's (x, y on the floor, z up), shifted to the fix.
+  double Rp[3][3], Cp[3] = {fix.x_mm + C[0], fix.y_mm + C[1], C[2]};
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) Rp[a][b] = R(a, b);
+  const CameraPose pose = pose_from_frame(Rp, Cp);
   Fix::CameraPoseOut cp;
-  cp.x_mm = fix.x_mm + C[0];
-  cp.y_mm = fix.y_mm + C[1];
-  cp.height_mm = C[2];
+  cp.x_mm = pose.x_mm;
+  cp.y_mm = pose.y_mm;
+  cp.height_mm = pose.z_mm;
   if (!(cp.height_mm > 0)) return std::nullopt;
   const gen::TrackPoint nad = route.geometry.project(cp.x_mm, cp.y_mm);
   cp.s_mm = nad.s_mm;
   cp.lateral_mm = nad.lateral_mm;
-  cp.yaw_deg = gen::wrap_deg(gen::deg(heading - route.geometry.pose_at(nad.s_mm).heading_rad));
-  cp.pitch_deg = pitch_rad * 180 / std::numbers::pi;
-  cp.roll_deg = roll * 180 / std::numbers::pi;
+  cp.yaw_deg = gen::wrap_deg(pose.heading_deg - gen::deg(route.geometry.pose_at(nad.s_mm).heading_rad));
+  cp.pitch_deg = pose.pitch_deg;
+  cp.roll_deg = pose.roll_deg;
   return cp;
 }
 }  // namespace

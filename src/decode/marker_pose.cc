@@ -159,14 +159,13 @@ std::optional<MarkerRead> read_marker(const cv::Mat& grey, const std::vector<gen
           r.z_mm = C[2];
           const cv::Matx33d plant_from_marker(ch, -sh, 0, sh, ch, 0, 0, 0, 1);
           const cv::Matx33d cam_from_plant = s.R * plant_from_marker.t();
-          const cv::Vec3d z(cam_from_plant(2, 0), cam_from_plant(2, 1), cam_from_plant(2, 2));  // optical axis in the plant
-          const cv::Vec3d x(cam_from_plant(0, 0), cam_from_plant(0, 1), cam_from_plant(0, 2));
-          r.pitch_deg = std::asin(std::clamp(-z[2], -1.0, 1.0)) * 180 / std::numbers::pi;
-          const double hz = std::hypot(z[0], z[1]);
-          const double heading = hz > 1e-9 ? std::atan2(z[1], z[0]) : std::atan2(x[0], -x[1]);
-          r.heading_deg = heading * 180 / std::numbers::pi;
-          const cv::Vec3d right(std::sin(heading), -std::cos(heading), 0), y0 = z.cross(right);
-          r.roll_deg = std::atan2(x.dot(y0), x.dot(right)) * 180 / std::numbers::pi;
+          double Rp[3][3], Cp[3] = {r.x_mm, r.y_mm, r.z_mm};
+          for (int i = 0; i < 3; ++i)
+            for (int k = 0; k < 3; ++k) Rp[i][k] = cam_from_plant(i, k);
+          const CameraPose pose = pose_from_frame(Rp, Cp);
+          r.heading_deg = pose.heading_deg;
+          r.pitch_deg = pose.pitch_deg;
+          r.roll_deg = pose.roll_deg;
           best = r;
         }
     }

@@ -138,24 +138,7 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
     std::nth_element(fs.begin(), fs.begin() + static_cast<std::ptrdiff_t>(fs.size() / 2), fs.end());
     sc.glyph_f_px = fs[fs.size() / 2];
   }
-  // 2. The rectangle spanned by the first and the last glyph, where the tape between is straight.
-  if (n >= 8) {
-    const std::size_t a = 0, b = n - 4;
-    const cv::Point2d F[4] = {floor_mm[a], floor_mm[b + 1], floor_mm[b + 2], floor_mm[a + 3]};
-    const cv::Point2d e1 = F[1] - F[0], e2 = F[3] - F[0], e3 = F[2] - F[3];
-    const double ortho = std::abs(e1.dot(e2)) / (cv::norm(e1) * cv::norm(e2)), par = std::abs(e1.cross(e3)) / (cv::norm(e1) * cv::norm(e3));
-    if (ortho < 1e-3 && par < 1e-3) {
-      const rect::Quad q = {cv::Vec2d(image_px[a].x, image_px[a].y), cv::Vec2d(image_px[b + 1].x, image_px[b + 1].y), cv::Vec2d(image_px[b + 2].x, image_px[b + 2].y),
-                            cv::Vec2d(image_px[a + 3].x, image_px[a + 3].y)};
-      const rect::Solution r = rect::solve_clc(q, so);
-      if (r.ok()) {
-        sc.span_f_px = r.f_px;
-        const double known = cv::norm(e1) / cv::norm(e2);
-        sc.span_aspect_error = std::abs(r.aspect - known) / known;
-      }
-    }
-  }
-  // 3. The joint estimate.
+  // 2. The joint estimate.
   std::vector<cv::Point2d> u;
   for (std::size_t k = 0; k < n; ++k) u.emplace_back((image_px[k].x - pp[0]) / s, (image_px[k].y - pp[1]) / s);
   const std::vector<cv::Point2d> fl(floor_mm.begin(), floor_mm.begin() + static_cast<std::ptrdiff_t>(n));

@@ -2,12 +2,11 @@
 // Self-calibration of the focal length from the glyphs of one frame (issue 6,
 // CLC.md): every glyph is a square of known size and all are coplanar.
 //   1. the minimal solver per square (coupled line cameras, rect::solve_clc),
-//      a robust median over the glyphs;
-//   2. the long rectangle the chain's end glyphs span on a straight tape
-//      (CLC again; its known aspect checks it);
-//   3. the joint estimate: the floor -> image homography of all glyph corners
-//      with their known floor positions (aspect and size known: over-
-//      determined), f in closed form from its two rotation constraints, then
+//      a robust median over the glyphs: the start where 2 has none;
+//   2. the joint estimate: the floor -> image homography of all glyph corners
+//      with their known floor positions (sizes and aspects known, so every
+//      rectangle the glyphs span is in it: over-determined), f in closed
+//      form from its two rotation constraints, then
 //      Levenberg-Marquardt over f and the pose on every corner's
 //      reprojection error, with sigma_f from the fit's covariance as the gate.
 //      (A fitted growth of the glyph outlines, isotropic or per edge
@@ -37,7 +36,6 @@ struct SelfCalibration {
   double rms_px = 0;                    // reprojection error of the fit
   double glyph_f_px = 0;                // 1. median of the per-square solutions (0: none)
   int glyph_n = 0;
-  double span_f_px = 0, span_aspect_error = 0;  // 2. the end glyphs' rectangle (0: not straight, or unobservable)
   bool ok() const { return status == "ok" || status == "known"; }
 };
 

@@ -2,14 +2,10 @@
 #include "render/rect_sim.h"
 
 #include <cmath>
-#include <filesystem>
 #include <numbers>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
 
-#include "common/atomic_file.h"
 #include "common/error.h"
-#include "common/format.h"
+#include "render/simulate.h"
 
 namespace guidepath::render {
 
@@ -123,50 +119,22 @@ nlohmann::json RectTruth::to_json() const {
 
 int run_rect_simulation(const Scene& scene, const Camera& camera, const RenderOptions& render, const RectDriveOptions& drive, const std::string& out,
                         const std::function<void(int, int)>& progress) {
-  namespace fs = std::filesystem;
   const auto poses = plan_rect_drive(camera, drive);
   const gen::Marker& marker = scene.layout().markers.front();
-  const fs::path outp(out);
-  const std::string ext = outp.extension().string();
-  const bool video = ext == ".avi" || ext == ".mp4";
-  const fs::path dir = video ? (outp.has_parent_path() ? outp.parent_path() : fs::path(".")) : outp;
-  ensure_directory(dir, "-o");
-  FileBatch batch(dir);
-  cv::VideoWriter writer;
-  if (video) {
-    const std::string tmp = batch.temp_path(outp.filename().string()).string();
-    const int fourcc = ext == ".avi" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G') : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
-    if (!writer.open(tmp, fourcc, drive.fps, cv::Size(camera.width, camera.height), false))
-      throw_input_error(out, "OpenCV cannot write this video here; use a .avi name or a folder for PNG frames");
-  }
+  FrameWriter writer(out, cv::Size(camera.width, camera.height), drive.fps);
   std::string truth;
-  int n = 0;
   for (const CameraPose& p : poses) {
+    const int n = writer.frames();
     RenderOptions ro = render;
     ro.degrade.seed = render.degrade.seed * 1000003ULL + static_cast<std::uint64_t>(n);
     const ViewGeometry view(camera, p, render.floor);
-    const cv::Mat img = render_view(scene, view, ro);
-    char name[64];
-    std::snprintf(name, sizeof name, "frame_%06d.png", n);
-    std::string image_name = name;
-    if (video) {
-      writer.write(img);
-      image_name = outp.filename().string() + "#" + std::to_string(n);
-    } else {
-      std::vector<unsigned char> buf;
-      cv::imencode(".png", img, buf);
-      batch.add(name, std::string(buf.begin(), buf.end()));
-    }
-    nlohmann::json line = {{"image", image_name}, {"frame", n}, {"t_s", n / drive.fps}};
+    nlohmann::json line = {{"image", writer.add(render_view(scene, view, ro))}, {"frame", n}, {"t_s", n / drive.fps}};
     line.update(rect_truth(camera, p, marker).to_json());
     truth += line.dump() + "\n";
-    ++n;
-    if (progress) progress(n, static_cast<int>(poses.size()));
+    if (progress) progress(n + 1, static_cast<int>(poses.size()));
   }
-  if (video) writer.release();
-  batch.add("truth.jsonl", truth);
-  batch.commit();
-  return n;
+  writer.finish(truth);
+  return writer.frames();
 }
 
 }  // namespace guidepath::render

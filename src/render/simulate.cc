@@ -72,55 +72,67 @@ std::vector<DriveFrame> plan_drive(const gen::Layout& layout, const Camera& came
   return frames;
 }
 
-int run_simulation(const Scene& scene, const Camera& camera, const RenderOptions& render, const DriveOptions& drive, const std::string& out,
-                   const std::function<void(int, int)>& progress) {
-  namespace fs = std::filesystem;
-  const auto frames = plan_drive(scene.layout(), camera, render.floor, drive);
-  const fs::path outp(out);
-  const std::string ext = outp.extension().string();
-  const bool video = ext == ".avi" || ext == ".mp4";
-  const fs::path dir = video ? (outp.has_parent_path() ? outp.parent_path() : fs::path(".")) : outp;
+namespace {
+// The folder the frames (or the video) and truth.jsonl go to, created.
+std::filesystem::path output_dir(const std::filesystem::path& out, bool video) {
+  const std::filesystem::path dir = video ? (out.has_parent_path() ? out.parent_path() : std::filesystem::path(".")) : out;
   ensure_directory(dir, "-o");
-  cv::VideoWriter writer;
-  FileBatch batch(dir);
-  std::string video_tmp;
-  if (video) {
-    video_tmp = batch.temp_path(outp.filename().string()).string();  // keeps the extension OpenCV needs
-    const int fourcc = ext == ".avi" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G') : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
-    if (!writer.open(video_tmp, fourcc, drive.fps, cv::Size(camera.width, camera.height), false))
+  return dir;
+}
+bool is_video_name(const std::filesystem::path& out) { return out.extension() == ".avi" || out.extension() == ".mp4"; }
+}  // namespace
+
+FrameWriter::FrameWriter(const std::string& out, cv::Size size, double fps)
+    : out_(out), video_(is_video_name(out_)), batch_(output_dir(out_, video_)) {
+  if (video_) {
+    const std::string tmp = batch_.temp_path(out_.filename().string()).string();  // keeps the extension OpenCV needs
+    const int fourcc = out_.extension() == ".avi" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G') : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+    if (!writer_.open(tmp, fourcc, fps, size, false))
       throw_input_error(out, "OpenCV cannot write this video here; use a .avi name or a folder for PNG frames");
   }
+}
+
+std::string FrameWriter::add(const cv::Mat& grey) {
+  const int k = n_++;
+  if (video_) {
+    writer_.write(grey);
+    return out_.filename().string() + "#" + std::to_string(k);
+  }
+  char name[64];
+  std::snprintf(name, sizeof name, "frame_%06d.png", k);
+  std::vector<unsigned char> buf;
+  cv::imencode(".png", grey, buf);
+  batch_.add(name, std::string(buf.begin(), buf.end()));
+  return name;
+}
+
+void FrameWriter::finish(const std::string& truth_jsonl) {
+  if (video_) writer_.release();
+  batch_.add("truth.jsonl", truth_jsonl);
+  batch_.commit();
+}
+
+int run_simulation(const Scene& scene, const Camera& camera, const RenderOptions& render, const DriveOptions& drive, const std::string& out,
+                   const std::function<void(int, int)>& progress) {
+  const auto frames = plan_drive(scene.layout(), camera, render.floor, drive);
+  FrameWriter writer(out, cv::Size(camera.width, camera.height), drive.fps);
   std::string truth;
-  int n = 0;
   for (const DriveFrame& f : frames) {
+    const int n = writer.frames();
     RenderOptions ro = render;
     ro.degrade.seed = render.degrade.seed * 1000003ULL + static_cast<std::uint64_t>(n);
     ro.degrade.motion_blur_px = std::max(render.degrade.motion_blur_px, f.motion_blur_px);
     if (f.motion_blur_px > render.degrade.motion_blur_px) ro.degrade.motion_blur_deg = f.motion_blur_deg;
     const ViewGeometry view(camera, f.pose, render.floor);
-    const cv::Mat img = render_view(scene, view, ro);
-    char name[64];
-    std::snprintf(name, sizeof name, "frame_%06d.png", n);
-    std::string image_name = name;
-    if (video) {
-      writer.write(img);
-      image_name = outp.filename().string() + "#" + std::to_string(n);
-    } else {
-      std::vector<unsigned char> buf;
-      cv::imencode(".png", img, buf);
-      batch.add(name, std::string(buf.begin(), buf.end()));
-    }
+    const std::string image_name = writer.add(render_view(scene, view, ro));
     nlohmann::json t = view_truth(scene, view, image_name);
     t["frame"] = n;
     t["t_s"] = f.t_s;
     truth += t.dump() + "\n";
-    ++n;
-    if (progress) progress(n, static_cast<int>(frames.size()));
+    if (progress) progress(n + 1, static_cast<int>(frames.size()));
   }
-  if (video) writer.release();
-  batch.add("truth.jsonl", truth);
-  batch.commit();
-  return n;
+  writer.finish(truth);
+  return writer.frames();
 }
 
 }  // namespace guidepath::render

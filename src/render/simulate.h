@@ -2,10 +2,13 @@
 // Driving a camera along a route: poses per frame (speed, frame rate,
 // lateral and yaw wander, pitch and roll rocking of the body), frames
 // rendered with motion blur from speed and exposure, and truth.jsonl.
+#include <filesystem>
 #include <functional>
+#include <opencv2/videoio.hpp>
 #include <string>
 #include <vector>
 
+#include "common/atomic_file.h"
 #include "render/render_view.h"
 #include "render/track_pose.h"
 
@@ -34,6 +37,25 @@ struct DriveFrame {
 };
 
 std::vector<DriveFrame> plan_drive(const gen::Layout& layout, const Camera& camera, const FloorShape& floor, const DriveOptions& o);
+
+// A drive's output: frames as OUT/frame_000000.png (OUT a folder) or one
+// video (OUT ending in .avi or .mp4), and truth.jsonl beside them, all put
+// in place together by finish() (nothing half-written on an error).
+class FrameWriter {
+ public:
+  FrameWriter(const std::string& out, cv::Size size, double fps);
+  // Adds a frame; returns its name for the truth ("frame_000007.png" or "drive.avi#7").
+  std::string add(const cv::Mat& grey);
+  void finish(const std::string& truth_jsonl);
+  int frames() const { return n_; }
+
+ private:
+  std::filesystem::path out_;
+  bool video_ = false;
+  FileBatch batch_;
+  cv::VideoWriter writer_;
+  int n_ = 0;
+};
 
 // Writes frames as OUT/frame_000000.png (OUT a folder) or one video (OUT ends
 // in .avi or .mp4), and truth.jsonl beside them; returns the frame count.

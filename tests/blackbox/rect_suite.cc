@@ -22,6 +22,21 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+namespace {
+// One view of the scene on a floor with (or without) clutter, noise and
+// blur; the clutter and degradation seeds drawn from rng, in that order.
+cv::Mat render_with(const render::Scene& scene, const Camera& cam, const CameraPose& pose, bool clutter, double noise, double blur, std::mt19937_64& rng) {
+  render::RenderOptions ro;
+  ro.clutter = clutter;
+  ro.clutter_seed = rng();
+  ro.degrade.noise_sigma = noise;
+  ro.degrade.blur_sigma_px = blur;
+  ro.degrade.seed = rng();
+  const render::ViewGeometry view(cam, pose, ro.floor);
+  return render::render_view(scene, view, ro);
+}
+}  // namespace
+
 RectSuiteResult run_rect_suite(const RectSuiteOptions& o) {
   RectSuiteResult res;
   std::mt19937_64 rng(o.seed);
@@ -48,14 +63,7 @@ RectSuiteResult run_rect_suite(const RectSuiteOptions& o) {
     const CameraPose pose = pose_from_frame(Rr, Cc);
     const render::RectTruth truth = render::rect_truth(cam, pose, layout.markers.front());
     if (!truth.in_view) continue;
-    render::RenderOptions ro;
-    ro.clutter = o.clutter;
-    ro.clutter_seed = rng();
-    ro.degrade.noise_sigma = o.noise;
-    ro.degrade.blur_sigma_px = o.blur;
-    ro.degrade.seed = rng();
-    const render::ViewGeometry view(cam, pose, ro.floor);
-    const cv::Mat img = render::render_view(scene, view, ro);
+    const cv::Mat img = render_with(scene, cam, pose, o.clutter, o.noise, o.blur, rng);
     ++res.views;
     decode::RectReadOptions rop;
     rop.width_mm = w;
@@ -130,14 +138,7 @@ MarkerSuiteResult run_marker_suite(const std::string& root, const MarkerSuiteOpt
     p.roll_deg = 0;
     const render::RectTruth truth = render::rect_truth(cam, p, m);
     if (!truth.in_view) continue;
-    render::RenderOptions ro;
-    ro.clutter = true;
-    ro.clutter_seed = rng();
-    ro.degrade.noise_sigma = o.noise;
-    ro.degrade.blur_sigma_px = o.blur;
-    ro.degrade.seed = rng();
-    const render::ViewGeometry view(cam, p, ro.floor);
-    const cv::Mat img = render::render_view(scene, view, ro);
+    const cv::Mat img = render_with(scene, cam, p, true, o.noise, o.blur, rng);
     ++res.views;
     const decode::Fix f = decoder.decode(img);
     total_ms += f.time_ms;
