@@ -1,6 +1,6 @@
 // The black-box decode suites of tests/blackbox/conditions.json with many
 // frames each: read rate, wrong fixes, accuracy and time per frame.
-//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter]
+//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis]
 #include <cstdio>
 #include <cstdlib>
 
@@ -11,7 +11,10 @@
 int main(int argc, char** argv) {
   cv::setNumThreads(1);  // one thread, as guidepath runs
   const int frames = argc > 1 ? std::atoi(argv[1]) : 300;
-  const auto results = guidepath::blackbox::run_suites(GUIDEPATH_SOURCE_DIR, frames, 7, argc > 2 ? argv[2] : "");
+  guidepath::decode::DecodeOptions options;
+  if (argc > 3) options.pipeline = argv[3];
+  options.check();
+  const auto results = guidepath::blackbox::run_suites(GUIDEPATH_SOURCE_DIR, frames, 7, argc > 2 ? argv[2] : "", options);
   std::printf("| suite | frames | correct fixes | read rate | wrong | on another tape | RMS s (mm) | RMS lateral (mm) | median ms | main no_fix reason |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   int total = 0, wrong = 0;

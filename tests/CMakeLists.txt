@@ -49,6 +49,13 @@ guidepath_test(decode_test
 target_compile_definitions(decode_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(decode_test PRIVATE ${PROJECT_SOURCE_DIR})
 
+guidepath_test(thesis_test
+  SOURCES decode/thesis_test.cc
+  LIBS guidepath_decode guidepath_render opencv_calib3d
+  LABELS unit)
+target_compile_definitions(thesis_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(thesis_test PRIVATE ${PROJECT_SOURCE_DIR})
+
 # Black-box suites over rendered scenes (conditions in tests/blackbox/conditions.json).
 add_library(guidepath_blackbox STATIC blackbox/suite.cc blackbox/rect_suite.cc)
 target_include_directories(guidepath_blackbox PUBLIC ${PROJECT_SOURCE_DIR})

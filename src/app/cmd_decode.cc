@@ -32,6 +32,7 @@ struct DecodeFlags {
   int threads = 1;
   bool quiet = false;
   bool same_camera = false;
+  std::string pipeline = "default", thesis_pose = "auto";
 };
 
 }  // namespace
@@ -47,6 +48,15 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_flag("-q,--quiet", f->quiet, "No summary line on stderr");
   sub->add_flag("--same-camera", f->same_camera,
                 "Without --camera: all images come from one camera, so keep one running estimate of its focal length over them (videos always keep one each)");
+  sub->add_option("--pipeline", f->pipeline,
+                  "default, or thesis: the thesis' nine steps (histogram-valley threshold, chain codes, split-and-merge, trusion parser, "
+                  "tree search, geometric hashing, per-glyph 3D, neighbour ordering, Algorithm V.2) for comparison; its window has no "
+                  "error check, so it can give wrong fixes")
+      ->check(CLI::IsMember({"default", "thesis"}));
+  sub->add_option("--thesis-pose", f->thesis_pose,
+                  "With --pipeline thesis, each glyph's 3D position: auto (flat-earth with a camera mount, least squares with a camera, "
+                  "else image positions), flat-earth, least-squares or image")
+      ->check(CLI::IsMember({"auto", "flat-earth", "least-squares", "image"}));
   sub->footer(
       "Examples:\n"
       "  guidepath decode out/drive --layout out/wh/layout.json\n"
@@ -57,7 +67,15 @@ Command add_decode_command(CLI::App& parent) {
             const gen::Layout layout = gen::read_layout(f->layout);
             std::optional<Camera> camera;
             if (!f->camera.empty()) camera = read_camera(f->camera);
-            const decode::Decoder decoder(layout, camera);
+            decode::DecodeOptions options;
+            options.pipeline = f->pipeline;
+            options.thesis.pose = f->thesis_pose;
+            if (f->thesis_pose != "auto" && f->pipeline != "thesis") throw_input_error("--thesis-pose", "needs --pipeline thesis");
+            if ((f->thesis_pose == "flat-earth" || f->thesis_pose == "least-squares") && !camera)
+              throw_input_error("--thesis-pose", f->thesis_pose + " needs --camera");
+            if (f->thesis_pose == "flat-earth" && !camera->mount)
+              throw_input_error("--thesis-pose", "flat-earth needs a camera file with a mount (height_mm, pitch_deg): " + f->camera);
+            const decode::Decoder decoder(layout, camera, options);
             if (!f->debug.empty()) ensure_directory(f->debug, "--debug");
             const auto files = expand_inputs(f->inputs);
             if (files.empty()) throw_input_error("IMAGE", "no images found in the given paths");

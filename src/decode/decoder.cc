@@ -13,11 +13,14 @@
 #include "common/error.h"
 #include "common/format.h"
 #include "decode/stages.h"
+#include "decode/thesis.h"
 
 namespace guidepath::decode {
 
 
 void DecodeOptions::check() const {
+  if (pipeline != "default" && pipeline != "thesis") throw_input_error("pipeline", "must be default or thesis");
+  thesis.check();
   self_calibration.check();
   markers.check();
   if (!(threshold_offset >= 0 && threshold_offset < 128)) throw_input_error("threshold_offset", "must be in [0, 128)");
@@ -64,6 +67,7 @@ nlohmann::json Fix::to_json(const std::string& image) const {
   if (marker) j["marker"] = marker->to_json();
   j["window"] = window;
   j["symbols"] = symbols;
+  if (!pipeline.empty()) j["pipeline"] = pipeline;
   j["corrected"] = corrected;
   j["time_ms"] = time_ms;
   nlohmann::json st = nlohmann::json::object();
@@ -177,6 +181,7 @@ struct Decoder::Impl {
   DecodeOptions options;
   const GlyphTemplate* tmpl = nullptr;
   std::unique_ptr<WindowMatcher> matcher;
+  thesis::ThesisContext thesis;  // --pipeline thesis
 };
 
 // A camera pose (camera from floor: rotation R, translation t, the floor
@@ -266,6 +271,13 @@ Decoder::Decoder(const gen::Layout& layout, std::optional<Camera> camera, Decode
   impl_->options = options;
   impl_->tmpl = &glyph_template(layout.tape.template_name);
   impl_->matcher = std::make_unique<WindowMatcher>(impl_->layout, impl_->options);
+  thesis::ThesisContext& tc = impl_->thesis;
+  tc.tmpl = impl_->tmpl;
+  tc.models = thesis::build_models(*impl_->tmpl);
+  tc.camera = impl_->camera ? &*impl_->camera : nullptr;
+  tc.pitch_mm = impl_->layout.tape.pitch_mm();
+  tc.module_mm = impl_->layout.tape.module_mm;
+  tc.order = impl_->layout.order;
 }
 
 Decoder::~Decoder() = default;
@@ -363,7 +375,25 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   const bool light_first = layout.tape.polarity == "light-on-dark";
   std::vector<GlyphRead> glyphs;
   std::vector<Chain> chains;
-  for (int pass = 0; pass < (o.both_polarities ? 2 : 1); ++pass) {
+  std::vector<WindowMatch> thesis_matches;  // --pipeline thesis: its windows, located
+  const bool thesis = o.pipeline == "thesis";
+  if (thesis) fix.pipeline = "thesis";
+  std::string thesis_reason;
+  for (int pass = 0; thesis && pass < (o.both_polarities ? 2 : 1); ++pass) {
+    const bool dark_objects = (pass == 1) == light_first;  // the ink is the thesis' "object"
+    lap("grey");
+    thesis::ThesisRead tr = thesis::read_thesis(grey, dark_objects, impl_->thesis, o.thesis, lap);
+    if (pass == 0 || tr.glyphs.size() > glyphs.size()) {
+      glyphs = std::move(tr.glyphs);
+      chains = std::move(tr.windows);
+      thesis_matches.clear();
+      for (std::size_t c = 0; c < chains.size(); ++c) thesis_matches.push_back(impl_->matcher->locate_window(glyphs, chains[c], tr.reversed[c]));
+      thesis_reason = tr.reason;
+    }
+    lap("window");
+    if (!chains.empty()) break;
+  }
+  for (int pass = 0; !thesis && pass < (o.both_polarities ? 2 : 1); ++pass) {
     const bool invert = (pass == 1) != light_first;
     cv::Mat g;  // a new buffer: the caller's image stays untouched
     if (invert) cv::bitwise_not(grey, g);
@@ -386,7 +416,11 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   }
   fix.glyphs = glyphs;
   if (glyphs.empty()) {
-    fix.reason = "no glyphs found";
+    fix.reason = thesis && !thesis_reason.empty() ? thesis_reason : "no glyphs found";
+    return done();
+  }
+  if (thesis && chains.empty()) {
+    fix.reason = thesis_reason;
     return done();
   }
   // Match every chain; the fix is on the tape nearest the principal point:
@@ -400,7 +434,9 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   std::vector<WindowMatch> matches(chains.size());
   std::vector<ChainGeometry> geometry(chains.size());
   for (std::size_t c = 0; c < chains.size(); ++c) {
-    if (prior) {
+    if (thesis) {
+      matches[c] = thesis_matches[c];
+    } else if (prior) {
       // The chain's offset 0 lies within its span (plus the prior's radius)
       // before the principal point's cell.
       const int r = route_index_of(layout, prior->route);

@@ -14,11 +14,14 @@
 #include "common/camera.h"
 #include "decode/marker_pose.h"
 #include "decode/self_calibrate.h"
+#include "decode/thesis_options.h"
 #include "gen/layout.h"
 
 namespace guidepath::decode {
 
 struct DecodeOptions {
+  std::string pipeline = "default";   // "default" or "thesis" (the thesis' nine steps, thesis.h, for comparison)
+  thesis::ThesisOptions thesis;
   double threshold_offset = 8;        // adaptive threshold: dark if below the local mean minus this
   double min_confidence = 0.25;       // glyphs classified less surely are erasures
   double assumed_glyph_error = 1e-3;  // probability that a glyph read with min_confidence is misread (acceptance rule)
@@ -66,6 +69,7 @@ struct CellRead {
 struct Fix {
   std::string status = "no_fix";  // "fix" | "no_fix"
   std::string reason;
+  std::string pipeline;            // "thesis" when read by the thesis' pipeline (empty: the default)
   std::string route;
   std::uint64_t index = 0;
   double s_mm = 0, lateral_mm = 0, x_mm = 0, y_mm = 0, track_angle_deg = 0;

@@ -70,6 +70,11 @@ class WindowMatcher {
   // union bound of match() restricted to the window), and
   //   (hi - lo + 1) sum_{i <= E} C(k, i) 2^-k <= max_foreign_match.
   WindowMatch match_near(const std::vector<GlyphRead>& glyphs, const Chain& chain, int route, std::uint64_t lo, std::uint64_t hi) const;
+  // The thesis' window (Algorithm V.2): n glyphs in chain order, looked up
+  // with no check beyond the window's existence on one route; the bound is
+  // the chance that one of them was misread, 1 - (1 - eps)^n (d(n) = 1: one
+  // misread glyph makes another valid window).
+  WindowMatch locate_window(const std::vector<GlyphRead>& glyphs, const Chain& chain, bool reversed) const;
   // Largest number of misread glyphs accepted for k symbols and distance d,
   // and the bound N * C(d, d - e) * eps^(d - e) it leaves.
   double bound(int d, int e) const;

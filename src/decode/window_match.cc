@@ -397,4 +397,40 @@ WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, cons
   return best;
 }
 
+WindowMatch WindowMatcher::locate_window(const std::vector<GlyphRead>& glyphs, const Chain& chain, bool reversed) const {
+  WindowMatch m;
+  const int n = layout_.order;
+  const int span = static_cast<int>(chain.glyph.size());
+  m.symbols = span;
+  if (span != n) {
+    m.reason = "the window holds " + std::to_string(span) + " glyphs, not " + std::to_string(n);
+    return m;
+  }
+  Window w = 0;
+  for (int p = 0; p < n; ++p) {
+    const int q = reversed ? n - 1 - p : p;
+    w = (w << 1) | static_cast<Window>(glyphs[static_cast<std::size_t>(chain.glyph[static_cast<std::size_t>(q)])].bit & 1);
+  }
+  if (w == 0) {
+    m.reason = "the window reads all H: no position has it";
+    return m;
+  }
+  const std::uint64_t first = indexer_->index_of(w);
+  for (std::size_t r = 0; r < layout_.routes.size(); ++r) {
+    const auto& rl = layout_.routes[r];
+    if (!rl.holds(first) || !rl.holds(first + static_cast<std::uint64_t>(n) - 1)) continue;
+    bool omitted = false;
+    for (int p = 0; p < n; ++p) omitted |= rl.is_omitted(first + static_cast<std::uint64_t>(p));
+    if (omitted) continue;
+    m.accepted = true;
+    m.route = static_cast<int>(r);
+    m.first_index = first;
+    m.reversed = reversed;
+    m.bound = 1 - std::pow(1 - o_.assumed_glyph_error, n);
+    return m;
+  }
+  m.reason = "the window exists nowhere in the layout (a tape of another layout or sequence?)";
+  return m;
+}
+
 }  // namespace guidepath::decode

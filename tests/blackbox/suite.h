@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/camera.h"
+#include "decode/decoder.h"
 #include "gen/layout.h"
 #include "render/render_view.h"
 
@@ -34,7 +35,9 @@ struct SuiteResult {
 // Runs every suite of conditions.json (below `root`, the source tree) with
 // `frames` frames each (0: the suite's ci_frames); with `filter`, only the
 // suites whose name contains it.
-std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed, const std::string& filter = "");
+// `options` configure the decoder (e.g. the thesis' pipeline).
+std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed, const std::string& filter = "",
+                                    const decode::DecodeOptions& options = {});
 
 // The camera's pose from decode (issue 6): self-calibrated (no camera file)
 // or calibrated, against the truth, at one yaw.
