@@ -57,7 +57,7 @@ target_compile_definitions(thesis_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_S
 target_include_directories(thesis_test PRIVATE ${PROJECT_SOURCE_DIR})
 
 # Black-box suites over rendered scenes (conditions in tests/blackbox/conditions.json).
-add_library(guidepath_blackbox STATIC blackbox/suite.cc blackbox/rect_suite.cc)
+add_library(guidepath_blackbox STATIC blackbox/suite.cc blackbox/rect_suite.cc blackbox/profile_suite.cc)
 target_include_directories(guidepath_blackbox PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(guidepath_blackbox PUBLIC guidepath_decode guidepath_render)
 guidepath_test(blackbox_test

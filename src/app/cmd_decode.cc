@@ -33,6 +33,8 @@ struct DecodeFlags {
   bool quiet = false;
   bool same_camera = false;
   std::string pipeline = "default", thesis_pose = "auto";
+  bool profile = false;
+  int profile_patch = 2;
 };
 
 }  // namespace
@@ -48,6 +50,12 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_flag("-q,--quiet", f->quiet, "No summary line on stderr");
   sub->add_flag("--same-camera", f->same_camera,
                 "Without --camera: all images come from one camera, so keep one running estimate of its focal length over them (videos always keep one each)");
+  sub->add_flag("--profile", f->profile,
+                "With --camera: the 3D profile of the visible track, each glyph's position in the vehicle frame (x forward, y left, "
+                "z up; with the camera file's mount) or the camera frame, beside the flat-earth model's");
+  sub->add_option("--profile-patch", f->profile_patch,
+                  "Each profile point from the pose of its glyph and this many neighbours each side (default 2; 0: the glyph alone, as the thesis)")
+      ->check(CLI::Range(0, 20));
   sub->add_option("--pipeline", f->pipeline,
                   "default, or thesis: the thesis' nine steps (histogram-valley threshold, chain codes, split-and-merge, trusion parser, "
                   "tree search, geometric hashing, per-glyph 3D, neighbour ordering, Algorithm V.2) for comparison; its window has no "
@@ -70,6 +78,9 @@ Command add_decode_command(CLI::App& parent) {
             decode::DecodeOptions options;
             options.pipeline = f->pipeline;
             options.thesis.pose = f->thesis_pose;
+            options.profile = f->profile;
+            options.profile_patch_glyphs = f->profile_patch;
+            if (f->profile && !camera) throw_input_error("--profile", "needs --camera (the profile is metric 3D)");
             if (f->thesis_pose != "auto" && f->pipeline != "thesis") throw_input_error("--thesis-pose", "needs --pipeline thesis");
             if ((f->thesis_pose == "flat-earth" || f->thesis_pose == "least-squares") && !camera)
               throw_input_error("--thesis-pose", f->thesis_pose + " needs --camera");

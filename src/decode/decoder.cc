@@ -63,6 +63,18 @@ nlohmann::json Fix::to_json(const std::string& image) const {
       j["camera"]["focal_source"] = camera->focal_source;
     }
     if (!self_calibration.empty()) j["self_calibration"] = self_calibration;
+    if (flat_earth)
+      j["flat_earth"] = {{"s_mm", flat_earth->s_mm}, {"lateral_mm", flat_earth->lateral_mm}, {"x_mm", flat_earth->x_mm},
+                         {"y_mm", flat_earth->y_mm}, {"yaw_deg", flat_earth->yaw_deg},       {"rms_mm", flat_earth_rms_mm}};
+    if (!profile_frame.empty()) {
+      nlohmann::json pts = nlohmann::json::array();
+      for (const auto& p : profile) {
+        nlohmann::json q = {{"index", p.index}, {"s_mm", p.s_mm}, {"x_mm", p.x_mm}, {"y_mm", p.y_mm}, {"z_mm", p.z_mm}};
+        if (p.flat_earth_mm) q["flat_earth_mm"] = {p.flat_earth_mm->x, p.flat_earth_mm->y};
+        pts.push_back(q);
+      }
+      j["profile"] = {{"frame", profile_frame}, {"points", pts}};
+    }
   }
   if (marker) j["marker"] = marker->to_json();
   j["window"] = window;
@@ -231,6 +243,7 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
     for (int c = 0; c < 4; ++c) {
       const int ci = match.reversed ? (c + 2) % 4 : c;
       const double u = (cc[c][0] * 2 * half - half) * m, v = (half - cc[c][1] * 2 * half) * m;
+      if (c == 0) cg.index.push_back(index);
       cg.floor.emplace_back(static_cast<float>(pose.x_mm + u * ct - v * sn), static_cast<float>(pose.y_mm + u * sn + v * ct));
       cv::Point2d ip = g.corners[static_cast<std::size_t>(ci)];
       cg.raw.emplace_back(ip);
@@ -572,7 +585,45 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     }
     lap("self_calibration");
   }
-  if (impl_->camera) lap("camera_pose");
+  if (impl_->camera) {
+    lap("camera_pose");
+    const Camera& cam = *impl_->camera;
+    ChainCorners cc;
+    cc.image_px = raw_pts;
+    for (const auto& p : floor_pts) cc.floor_mm.emplace_back(static_cast<float>(p.x - fix.x_mm), static_cast<float>(p.y - fix.y_mm));
+    cc.index = cg.index;
+    if (const auto fe = flat_earth_pose(cc, cam)) {
+      Fix::CameraPoseOut out;
+      out.x_mm = fix.x_mm + fe->x_mm;
+      out.y_mm = fix.y_mm + fe->y_mm;
+      const gen::TrackPoint nad = route.geometry.project(out.x_mm, out.y_mm);
+      out.s_mm = nad.s_mm;
+      out.lateral_mm = nad.lateral_mm;
+      out.yaw_deg = gen::wrap_deg(gen::deg(fe->heading_rad - route.geometry.pose_at(nad.s_mm).heading_rad));
+      out.height_mm = cam.mount->height_mm;
+      out.pitch_deg = cam.mount->pitch_deg;
+      out.roll_deg = cam.mount->roll_deg;
+      out.focal_px = cam.fx;
+      fix.flat_earth = out;
+      fix.flat_earth_rms_mm = fe->rms_mm;
+      lap("flat_earth");
+    }
+    if (o.profile) {
+      bool vehicle = false;
+      for (const ProfilePoint& p : track_profile(cc, cam, o.profile_patch_glyphs, vehicle)) {
+        Fix::ProfileOut q;
+        q.index = p.index;
+        q.s_mm = route.s_of(p.index, pitch);
+        q.x_mm = p.position_mm.x;
+        q.y_mm = p.position_mm.y;
+        q.z_mm = p.position_mm.z;
+        q.flat_earth_mm = p.flat_earth_mm;
+        fix.profile.push_back(q);
+      }
+      fix.profile_frame = vehicle ? "vehicle" : "camera";
+      lap("profile");
+    }
+  }
   fix.status = "fix";
   fix.route = route.id;
   fix.route_index = wm.route;

@@ -15,6 +15,7 @@
 #include "decode/marker_pose.h"
 #include "decode/self_calibrate.h"
 #include "decode/thesis_options.h"
+#include "decode/track_profile.h"
 #include "gen/layout.h"
 
 namespace guidepath::decode {
@@ -42,6 +43,8 @@ struct DecodeOptions {
   SelfCalibrationOptions self_calibration;
   bool read_markers = true;           // the layout's dock markers in view: the camera's pose relative to them (marker_pose.h)
   MarkerOptions markers;
+  bool profile = false;               // with a camera file: the 3D profile of the visible track (track_profile.h)
+  int profile_patch_glyphs = 2;       // each glyph's 3D position from the pose of itself and this many neighbours each side (0: its own)
   double marker_range_mm = 3000;      // with a fix, markers are looked for only this near it (the search costs 10-50 ms)
   bool debug = false;                 // keep per-stage images in the result
   void check() const;
@@ -88,6 +91,19 @@ struct Fix {
   };
   std::optional<CameraPoseOut> camera;  // with a calibrated camera (--camera), or self-calibrated where f is observable
   std::string self_calibration;         // without a camera: why f is not given (empty when it is)
+  // With a camera file that gives a mount: the nadir and yaw by the
+  // flat-earth model (track_profile.h; height, pitch and roll are the mount's).
+  std::optional<CameraPoseOut> flat_earth;
+  double flat_earth_rms_mm = 0;
+  // --profile: each glyph's 3D position, in the vehicle frame (x forward, y
+  // left, z up from the floor under the camera; with a mount) or the camera's.
+  struct ProfileOut {
+    std::uint64_t index = 0;
+    double s_mm = 0, x_mm = 0, y_mm = 0, z_mm = 0;
+    std::optional<cv::Point2d> flat_earth_mm;
+  };
+  std::vector<ProfileOut> profile;
+  std::string profile_frame;
   // The chain's glyph corners: floor (plant mm minus (x_mm, y_mm)) and image
   // (pixels, undistorted with a camera), for re-posing with another f.
   std::vector<cv::Point2d> corners_floor_mm, corners_image_px;
@@ -140,6 +156,7 @@ class Decoder {
  private:
   struct ChainGeometry {
     std::vector<cv::Point2f> image, floor, raw;
+    std::vector<std::uint64_t> index;  // per glyph (four corners each)
     cv::Mat H;  // image -> floor; empty when degenerate
   };
   Fix decode_impl(const cv::Mat& image, const Prior* prior) const;

@@ -12,6 +12,7 @@
 #include "render/installation.h"
 #include "render/track_pose.h"
 #include "render/truth.h"
+#include "tests/blackbox/profile_suite.h"
 #include "tests/blackbox/rect_suite.h"
 #include "tests/blackbox/suite.h"
 
@@ -70,6 +71,32 @@ namespace {
 // decode's dock markers (issue 6): seen by the forward camera, with a camera
 // file and without one (f from the marker, oblique views), never another
 // marker or a position off by more than 100 mm.
+// decode --profile and the flat-earth model (bench/profile_suite has the
+// full table): the forward camera, calibrated, with its mount.
+TEST(ProfileBlackbox, RampAheadReadFromTheProfileNotTheFlatEarthModel) {
+  const auto r = run_profile_suite(GUIDEPATH_SOURCE_DIR, "clean", 10, 700, 2, 12, 5);
+  EXPECT_GE(r.fixes, 10) << r.name;
+  ASSERT_GT(r.points_on_ramp, 50);
+  // The profile follows the 10 % ramp; the flat-earth model puts it on the floor.
+  EXPECT_LT(r.profile_rms_z_ramp, 0.6 * r.flat_rms_z_ramp) << r.profile_rms_z_ramp << " vs " << r.flat_rms_z_ramp;
+  EXPECT_LT(r.profile_rms_xy_ramp, 0.6 * r.flat_rms_xy_ramp) << r.profile_rms_xy_ramp << " vs " << r.flat_rms_xy_ramp;
+  EXPECT_NEAR(r.grade_read_percent, 10, 3);
+  // Neighbouring points do not saw-tooth.
+  EXPECT_LT(r.profile_rms_dz, 6);
+}
+
+TEST(ProfileBlackbox, FlatEarthModelExactOnAFlatFloorAndHurtByRocking) {
+  const auto flat = run_profile_suite(GUIDEPATH_SOURCE_DIR, "clean", 0, 700, 2, 10, 6);
+  EXPECT_GE(flat.fixes, 9);
+  EXPECT_LT(flat.profile_rms_z, 12);
+  EXPECT_LT(flat.flat_rms_xy, 3);          // per glyph
+  EXPECT_LT(flat.flat_nadir_rms_mm, 1.5);  // the camera's nadir, three unknowns with the mount known
+  const auto rocked = run_profile_suite(GUIDEPATH_SOURCE_DIR, "clean", 0, 700, 2, 10, 7, 2.0);
+  EXPECT_GE(rocked.fixes, 7);
+  EXPECT_GT(rocked.flat_nadir_rms_mm, 20);  // 2 degrees of pitch the mount does not know
+  EXPECT_LT(rocked.pnp_nadir_rms_mm, 5);    // PnP estimates the pitch
+}
+
 TEST(MarkerBlackbox, DockMarkerPoseWithAndWithoutACameraFile) {
   for (bool calibrated : {true, false}) {
     MarkerSuiteOptions o;

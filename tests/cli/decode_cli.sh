@@ -43,4 +43,18 @@ expect 0 'no such file' -- decode "$WORK/none.png" --layout "$L" -q
 expect 2 'layout.json: no such file' -- decode "$WORK/v.png" --layout "$WORK/nope/layout.json"
 expect 2 'no images found' -- decode "$WORK/empty_dir_*" --layout "$L"
 expect 2 'threads: must be' -- decode "$WORK/v.png" --layout "$L" --threads 0
+
+# The thesis' pipeline beside the default one, on the same view.
+expect 0 '"index":62.*"pipeline":"thesis"' -- decode "$WORK/v.png" --layout "$L" --pipeline thesis -q
+expect 0 '"stage_ms":{.*"contours".*"match_vertices".*"window"' -- decode "$WORK/v.png" --layout "$L" --pipeline thesis -q
+expect 0 '"pipeline":"thesis"' -- decode "$WORK/v.png" --layout "$L" --pipeline thesis --camera "$WORK/down.json" --thesis-pose least-squares -q
+expect 2 'pipeline' -- decode "$WORK/v.png" --layout "$L" --pipeline fast
+expect 2 'thesis-pose: needs --pipeline thesis' -- decode "$WORK/v.png" --layout "$L" --thesis-pose image
+expect 2 'thesis-pose: flat-earth needs --camera' -- decode "$WORK/v.png" --layout "$L" --pipeline thesis --thesis-pose flat-earth
+# --profile and the flat-earth model (a camera file with a mount).
+"$GP" gen "$SRC/examples/warehouse.json" -o "$WORK/wh" -q > /dev/null
+"$GP" render --layout "$WORK/wh/layout.json" --camera "$SRC/examples/cameras/forward.json" --pose route=main,s=3000 -o "$WORK/fw.png" > /dev/null
+expect 0 '"flat_earth":{"lateral_mm".*"profile":{"frame":"vehicle","points":\[{"flat_earth_mm":\[' -- decode "$WORK/fw.png" --layout "$WORK/wh/layout.json" --camera "$SRC/examples/cameras/forward.json" --profile -q
+expect 2 'profile: needs --camera' -- decode "$WORK/fw.png" --layout "$WORK/wh/layout.json" --profile
+expect 2 'profile-patch' -- decode "$WORK/fw.png" --layout "$WORK/wh/layout.json" --camera "$SRC/examples/cameras/forward.json" --profile --profile-patch 99
 finish
