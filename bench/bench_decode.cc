@@ -1,6 +1,7 @@
 // Decoder speed (issue 5): one rendered view decoded repeatedly, at 640x480,
 // 1280x720 and 1920x1080 (a downward camera 400 mm over the loop, the same
-// field of view at each size), one thread.
+// field of view at each size), one thread; the default pipeline (third
+// argument 0) and the thesis' (1), with the time of every stage.
 //   ./build/bench/bench_decode
 #include <benchmark/benchmark.h>
 
@@ -31,12 +32,27 @@ void BM_Decode(benchmark::State& state) {
   ro.supersample = 2;
   const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500.3, 2, 400, 90, 90, 0}, "b"), {});
   const cv::Mat img = render::render_view(scene, view, ro).clone();
-  const decode::Decoder decoder(layout, std::nullopt);
+  decode::DecodeOptions opt;
+  opt.pipeline = state.range(2) ? "thesis" : "default";
+  const decode::Decoder decoder(layout, std::nullopt, opt);
   int fixes = 0;
-  for (auto _ : state) fixes += decoder.decode(img).status == "fix";
+  std::map<std::string, double> stages;
+  for (auto _ : state) {
+    const decode::Fix f = decoder.decode(img);
+    fixes += f.status == "fix";
+    for (const auto& [name, ms] : f.stage_ms) stages[name] += ms;
+  }
   state.counters["fix_rate"] = static_cast<double>(fixes) / static_cast<double>(state.iterations());
+  for (const auto& [name, ms] : stages) state.counters[name + "_ms"] = ms / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_Decode)->Args({640, 480})->Args({1280, 720})->Args({1920, 1080})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Decode)
+    ->Args({640, 480, 0})
+    ->Args({1280, 720, 0})
+    ->Args({1920, 1080, 0})
+    ->Args({640, 480, 1})
+    ->Args({1280, 720, 1})
+    ->Args({1920, 1080, 1})
+    ->Unit(benchmark::kMillisecond);
 
 // The verify camera (bench/cart_landscape.json: 1280x720, 400 mm up, 32
 // glyphs in view) over the warehouse example with floor clutter and the

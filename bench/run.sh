@@ -21,6 +21,7 @@ TMP=$(mktemp -d)
 bash bench/verify_speed.sh > "$TMP/verify.txt" 2>&1
 bash bench/run_rect.sh --section > "$TMP/rect.txt" 2>&1
 bash bench/run_tags.sh --section > "$TMP/tags.txt" 2>&1
+bash bench/run_thesis.sh --section > "$TMP/thesis.txt" 2>&1
 {
   echo "# Benchmark results"
   echo
@@ -78,6 +79,8 @@ bash bench/run_tags.sh --section > "$TMP/tags.txt" 2>&1
   cat "$TMP/verify.txt"
   echo
   cat "$TMP/tags.txt"
+  echo
+  cat "$TMP/thesis.txt"
   echo
   cat "$TMP/rect.txt"
 } > "$OUT.tmp"

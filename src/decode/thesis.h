@@ -84,6 +84,9 @@ std::vector<cv::Point2d> parse_corners(const std::vector<cv::Point2d>& polygon, 
 struct Models {
   std::array<std::vector<cv::Point2d>, 2> polygon;           // per bit
   std::array<std::array<std::vector<double>, 2>, 2> ratios;  // per bit, per direction family: sorted lengths / longest
+  // Geometric hashing's model table: [bit][basis j][vertex i], the affine
+  // coordinates of vertex i in the basis (v_j, v_j-1 - v_j, v_j+1 - v_j).
+  std::array<std::vector<std::vector<cv::Point2d>>, 2> basis_coords;
   int modules = 5;
 };
 Models build_models(const GlyphTemplate& t);

@@ -29,6 +29,15 @@ namespace guidepath::decode::thesis {
 
 namespace {
 
+// Affine coordinates (a, b) of q in the basis (p0, p1 - p0, p2 - p0).
+bool affine_coords(const cv::Point2d& p0, const cv::Point2d& p1, const cv::Point2d& p2, const cv::Point2d& q, cv::Point2d& ab) {
+  const cv::Point2d u = p1 - p0, v = p2 - p0, w = q - p0;
+  const double det = u.x * v.y - u.y * v.x;
+  if (std::abs(det) < 1e-12) return false;
+  ab = {(w.x * v.y - w.y * v.x) / det, (u.x * w.y - u.y * w.x) / det};
+  return true;
+}
+
 // Sorted lengths / longest for both direction families (sides alternate).
 std::array<std::vector<double>, 2> family_ratios(const std::vector<cv::Point2d>& poly) {
   std::array<std::vector<double>, 2> f;
@@ -80,7 +89,13 @@ Models build_models(const GlyphTemplate& t) {
       const int cross = (b.first - a.first) * (c.second - b.second) - (b.second - a.second) * (c.first - b.first);
       if (cross != 0) m.polygon[static_cast<std::size_t>(bit)].emplace_back(b.first, b.second);
     }
-    m.ratios[static_cast<std::size_t>(bit)] = family_ratios(m.polygon[static_cast<std::size_t>(bit)]);
+    const auto& P = m.polygon[static_cast<std::size_t>(bit)];
+    m.ratios[static_cast<std::size_t>(bit)] = family_ratios(P);
+    const std::size_t np = P.size();
+    auto& table = m.basis_coords[static_cast<std::size_t>(bit)];
+    table.assign(np, std::vector<cv::Point2d>(np));
+    for (std::size_t j = 0; j < np; ++j)
+      for (std::size_t i = 0; i < np; ++i) affine_coords(P[j], P[(j + np - 1) % np], P[(j + 1) % np], P[i], table[j][i]);
   }
   return m;
 }
@@ -144,14 +159,7 @@ bool match_vertices(const std::vector<cv::Point2d>& S, const Models& m, int bit,
   const int n = static_cast<int>(S.size()), nm = static_cast<int>(M.size());
   if (n < 4 || nm < 4) return false;
   auto at = [](const std::vector<cv::Point2d>& v, int k) { return v[static_cast<std::size_t>((k % static_cast<int>(v.size()) + static_cast<int>(v.size())) % static_cast<int>(v.size()))]; };
-  // Affine coordinates (a, b) of q in the basis (p0, p1 - p0, p2 - p0).
-  auto coords = [](const cv::Point2d& p0, const cv::Point2d& p1, const cv::Point2d& p2, const cv::Point2d& q, cv::Point2d& ab) {
-    const cv::Point2d u = p1 - p0, v = p2 - p0, w = q - p0;
-    const double det = u.x * v.y - u.y * v.x;
-    if (std::abs(det) < 1e-12) return false;
-    ab = {(w.x * v.y - w.y * v.x) / det, (u.x * w.y - u.y * w.x) / det};
-    return true;
-  };
+  const auto& coords = affine_coords;
   // Scene basis: the vertex between the two longest adjacent sides, judged
   // by the shorter of the two (a short side amplifies its corners' errors
   // at every other vertex).
@@ -168,7 +176,7 @@ bool match_vertices(const std::vector<cv::Point2d>& S, const Models& m, int bit,
   std::vector<cv::Point2d> scene_ab(static_cast<std::size_t>(n));
   for (int k = 0; k < n; ++k)
     if (!coords(at(S, sb), at(S, sb - 1), at(S, sb + 1), at(S, k), scene_ab[static_cast<std::size_t>(k)])) return false;
-  // Votes per model basis (the model table is small: every basis is tried).
+  // Votes per model basis from the model table (small: every basis is tried).
   int best_basis = -1, best_votes = 0;
   double best_cost = 1e300;
   for (int j = 0; j < nm; ++j) {
@@ -178,8 +186,7 @@ bool match_vertices(const std::vector<cv::Point2d>& S, const Models& m, int bit,
     for (int k = 0; k < n; ++k) {
       double dmin = 1e300;
       for (int i = 0; i < nm; ++i) {
-        cv::Point2d ab;
-        if (!coords(p0, at(M, j - 1), at(M, j + 1), at(M, i), ab)) break;
+        const cv::Point2d& ab = m.basis_coords[static_cast<std::size_t>(bit)][static_cast<std::size_t>(j)][static_cast<std::size_t>(i)];
         const cv::Point2d d = (scene_ab[static_cast<std::size_t>(k)].x - ab.x) * u + (scene_ab[static_cast<std::size_t>(k)].y - ab.y) * v;  // in modules
         dmin = std::min(dmin, std::hypot(d.x, d.y));
       }
