@@ -37,6 +37,7 @@ void DecodeOptions::check() const {
   if (fill_max_misses < 0 || fill_max_misses > 50) throw_input_error("fill_max_misses", "must be in [0, 50]");
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
   if (!(max_lateral_bands > 0)) throw_input_error("max_lateral_bands", "must be positive");
+  if (!(max_lateral_fraction >= 0 && max_lateral_fraction < 1)) throw_input_error("max_lateral_fraction", "must be in [0, 1)");
   if (!(max_position_sigma > 0)) throw_input_error("max_position_sigma", "must be positive");
 }
 
@@ -91,8 +92,12 @@ nlohmann::json Fix::to_json(const std::string& image) const {
 namespace {
 
 // The floor points' principal axes: the offset of (x, y) from their mean
-// across the major axis, and the points' standard deviation across it.
-std::pair<double, double> across_spread_mm(const std::vector<cv::Point2f>& pts, double x, double y) {
+// across the major axis, the points' standard deviation across it and their
+// extent along it.
+struct AxisSpread {
+  double across_mm, spread_mm, length_mm;
+};
+AxisSpread across_spread_mm(const std::vector<cv::Point2f>& pts, double x, double y) {
   double mx = 0, my = 0;
   for (const auto& p : pts) {
     mx += p.x;
@@ -109,9 +114,14 @@ std::pair<double, double> across_spread_mm(const std::vector<cv::Point2f>& pts, 
   }
   const double theta = 0.5 * std::atan2(2 * sxy, sxx - syy);  // major axis
   const double nx = -std::sin(theta), ny = std::cos(theta);  // across it
-  double var = 0;
-  for (const auto& p : pts) var += std::pow((p.x - mx) * nx + (p.y - my) * ny, 2);
-  return {(x - mx) * nx + (y - my) * ny, std::sqrt(var / n)};
+  double var = 0, lo = 1e300, hi = -1e300;
+  for (const auto& p : pts) {
+    var += std::pow((p.x - mx) * nx + (p.y - my) * ny, 2);
+    const double along = (p.x - mx) * ny - (p.y - my) * nx;
+    lo = std::min(lo, along);
+    hi = std::max(hi, along);
+  }
+  return {(x - mx) * nx + (y - my) * ny, std::sqrt(var / n), hi - lo};
 }
 
 // Predicted standard deviation (largest axis, mm) of the floor point
@@ -511,16 +521,22 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   fix.lateral_mm = tp.lateral_mm;
   // One straight tape is a narrow strip of points: far off it, the
   // homography extrapolates its corner errors many times over (measured: 79
-  // mm at 409 mm and 3 mm at 110 mm lateral, where the fit's own covariance
-  // predicts 0.1 mm: corner errors are not independent). Two guards:
+  // mm at 409 mm and 3 mm at 110 mm lateral off a 570 mm strip, where the
+  // fit's own covariance predicts 0.1 mm: corner errors are not
+  // independent). Two guards:
   // (a) the principal point at most max_lateral_bands code bands across the
   //     corners' major axis, or four standard deviations of the corners
-  //     across it where a curved tape spans the floor in two directions;
+  //     across it where a curved tape spans the floor in two directions, or
+  //     max_lateral_fraction of the strip's length (a forward camera's
+  //     metre-long strip holds a point 150 mm to its side as well as a
+  //     downward camera's half metre holds 60 mm: bench/decode_suite, the
+  //     forward suites' RMS unchanged);
   // (b) the position's predicted standard deviation (floor_sigma_mm) at most
   //     max_position_sigma pitches.
   fix.position_sigma_mm = floor_sigma_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm);
-  const auto [across_mm, spread_mm] = across_spread_mm(floor_pts, fix.x_mm, fix.y_mm);
-  const double max_across = std::max(o.max_lateral_bands * layout.tape.band_mm(), 4 * spread_mm);
+  const auto [across_mm, spread_mm, length_mm] = across_spread_mm(floor_pts, fix.x_mm, fix.y_mm);
+  const double max_across =
+      std::max({o.max_lateral_bands * layout.tape.band_mm(), 4 * spread_mm, o.max_lateral_fraction * length_mm});
   const double max_sigma = o.max_position_sigma * layout.tape.pitch_mm();
   if (std::abs(across_mm) > max_across || !(fix.position_sigma_mm <= max_sigma)) {
     fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(across_mm)))) +

@@ -34,6 +34,7 @@ struct DecodeOptions {
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
   int max_image_side = 8192;          // larger images are refused
   double max_lateral_bands = 2;       // principal point at most this many code bands across a straight tape read
+  double max_lateral_fraction = 0.12; // ... or this fraction of the strip's length
   double max_position_sigma = 0.1;    // predicted sigma of the position at most this many pitches (else no_fix)
   bool both_polarities = true;
   int detect_scale = 0;               // components found at 1/scale resolution (0: 2 for frames of 1280x720 and more)

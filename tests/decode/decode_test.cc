@@ -2,6 +2,8 @@
 // allows, sub-millimetre positions, and never a wrong fix.
 #include "decode/decoder.h"
 
+#include "common/camera.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -216,6 +218,27 @@ TEST(Decode, PrincipalPointFarOffTheTapeIsNoFix) {
   const Fix f = decoder.decode(render::render_view(scene, far, ro));
   EXPECT_EQ(f.status, "no_fix");
   EXPECT_NE(f.reason.find("off the tape read"), std::string::npos) << f.reason;
+}
+
+// A forward camera on a bend looks past the tape's outside: on the
+// warehouse's 1 m radius the principal point lies 108 mm off the tape, which
+// the metre of tape in view holds (max_lateral_fraction), so it is a fix,
+// and an accurate one.
+TEST(Decode, ForwardCameraOnABendLooksOffTheTape) {
+  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  const Decoder decoder(layout, std::nullopt);
+  render::RenderOptions ro;
+  for (const double s : {10200.0, 10800.0}) {
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", s, 0, 400, 0, 40, 0}, "t"), {});
+    const auto truth = render::view_truth(scene, view, "v");
+    ASSERT_LT(truth["lateral_mm"].get<double>(), -100);
+    const Fix f = decoder.decode(render::render_view(scene, view, ro));
+    ASSERT_EQ(f.status, "fix") << s << ": " << f.reason;
+    EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 1.0) << s;
+    EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 1.0) << s;
+  }
 }
 
 // Glyphs broken into pieces (a paper-coloured scratch through each of eight
