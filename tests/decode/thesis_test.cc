@@ -141,7 +141,9 @@ TEST(ThesisCorners, TwelveCornersOfUprightAndTurnedGlyphs) {
           worst = std::max(worst, std::hypot(q[0] / q[2] - t[0], q[1] / q[2] - t[1]));
         }
         if (turn == 0 && worst < 1.2) break;
-        if (turn == 1 || bit == 1) EXPECT_LT(worst, 1.2) << "bit " << bit << " deg " << deg;
+        if (turn == 1 || bit == 1) {
+          EXPECT_LT(worst, 1.2) << "bit " << bit << " deg " << deg;
+        }
         if (bit == 1) break;
       }
     }
