@@ -72,10 +72,7 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   }
   const Roles& roles = *roles_cache;
   const int M = t.modules;
-  const std::vector<cv::Point2f> canon = {{0, 0}, {static_cast<float>(M), 0}, {static_cast<float>(M), static_cast<float>(M)}, {0, static_cast<float>(M)}};
-  std::vector<cv::Point2f> img;
-  for (const auto& c : q) img.emplace_back(c);
-  const cv::Matx33d H = cv::getPerspectiveTransform(canon, img);
+  const cv::Matx33d H = square_to_quad(q, M);
   double v[8][8];
   double best = -1e9, bu = 0, bv = 0;
   for (int i = -max_shift_quarters; i <= max_shift_quarters; ++i)
@@ -210,10 +207,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       std::vector<double> cs;
       for (const auto& [off, g] : at) {
         double ink = 0, paper = 0;
-        const std::vector<cv::Point2f> canon = {{0, 0}, {static_cast<float>(M), 0}, {static_cast<float>(M), static_cast<float>(M)}, {0, static_cast<float>(M)}};
-        std::vector<cv::Point2f> img;
-        for (const auto& c : glyphs[static_cast<std::size_t>(g)].corners) img.emplace_back(c);
-        const cv::Matx33d H = cv::getPerspectiveTransform(canon, img);
+        const cv::Matx33d H = square_to_quad(glyphs[static_cast<std::size_t>(g)].corners, M);
         for (const auto& [r, c] : roles.common_ink) {
           const cv::Point2d p = apply(H, c + 0.5, r + 0.5);
           ink += std::max(0.0, sample_bilinear(grey, p.x, p.y));

@@ -131,7 +131,11 @@ AxisSpread across_spread_mm(const std::vector<cv::Point2f>& pts, double x, doubl
 // corners' residual RMS (at least 0.05 px), and Sigma_p = A Sigma_g A^T with
 // A = (dG/dp)^-1 dG/dg at the point. Small inside the glyphs, growing the
 // further the point is from them: the honest limit of extrapolation.
-double floor_sigma_mm(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, double x_mm, double y_mm) {
+// `fitted`: that homography already fitted to the same points, floor relative
+// to their mean (chain_geometry's; the fit minimises image residuals, so a
+// change of floor coordinates only reparametrises it).
+double floor_sigma_mm(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, double x_mm, double y_mm,
+                      const cv::Matx33d* fitted = nullptr) {
   const std::size_t n = floor.size();
   if (n < 5) return 1e9;
   double mx = 0, my = 0;
@@ -142,12 +146,18 @@ double floor_sigma_mm(const std::vector<cv::Point2f>& floor, const std::vector<c
   mx /= static_cast<double>(n);
   my /= static_cast<double>(n);
   const double scale = 100;  // mm per unit: conditioning
-  std::vector<cv::Point2f> f;
-  for (const auto& p : floor) f.emplace_back(static_cast<float>((p.x - mx) / scale), static_cast<float>((p.y - my) / scale));
-  cv::Mat Hm = cv::findHomography(f, image, 0);
-  if (Hm.empty()) return 1e9;
-  Hm /= Hm.at<double>(2, 2);
-  const cv::Matx33d G(Hm);
+  std::vector<cv::Point2d> f;
+  for (const auto& p : floor) f.emplace_back((p.x - mx) / scale, (p.y - my) / scale);
+  cv::Matx33d G;
+  if (fitted) {
+    G = *fitted * cv::Matx33d(scale, 0, 0, 0, scale, 0, 0, 0, 1);
+  } else {
+    const cv::Mat Hm = cv::findHomography(f, image, 0);
+    if (Hm.empty()) return 1e9;
+    G = cv::Matx33d(Hm);
+  }
+  if (!(std::abs(G(2, 2)) > 1e-300)) return 1e9;
+  G *= 1 / G(2, 2);
   auto jac = [&](double x, double y, double& pu, double& pv, double Ju[8], double Jv[8]) {
     const double w = G(2, 0) * x + G(2, 1) * y + 1;
     pu = (G(0, 0) * x + G(0, 1) * y + G(0, 2)) / w;
@@ -282,7 +292,11 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
     for (const auto& p : cg.floor) f.emplace_back(p.x - mx, p.y - my);
     for (const auto& p : cg.image) im.emplace_back(p.x, p.y);
     const cv::Mat G = cv::findHomography(f, im, 0);
-    if (!G.empty() && std::abs(cv::determinant(G)) > 1e-300) cg.H = cv::Mat(cv::Matx33d(1, 0, mx, 0, 1, my, 0, 0, 1) * cv::Matx33d(G).inv());
+    if (!G.empty() && std::abs(cv::determinant(G)) > 1e-300) {
+      cg.H = cv::Mat(cv::Matx33d(1, 0, mx, 0, 1, my, 0, 0, 1) * cv::Matx33d(G).inv());
+      cg.image_from_floor = cv::Matx33d(G);
+      cg.floor_mean = {mx, my};
+    }
   }
   return cg;
 }
@@ -533,7 +547,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   //     forward suites' RMS unchanged);
   // (b) the position's predicted standard deviation (floor_sigma_mm) at most
   //     max_position_sigma pitches.
-  fix.position_sigma_mm = floor_sigma_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm);
+  fix.position_sigma_mm = floor_sigma_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, &cg.image_from_floor);
   const auto [across_mm, spread_mm, length_mm] = across_spread_mm(floor_pts, fix.x_mm, fix.y_mm);
   const double max_across =
       std::max({o.max_lateral_bands * layout.tape.band_mm(), 4 * spread_mm, o.max_lateral_fraction * length_mm});
@@ -587,7 +601,9 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     }
   } else if (o.self_calibrate) {
     // Without one: f from the glyphs themselves (self_calibrate.h), where observable.
-    const SelfCalibration sc = self_calibrate(fix.corners_floor_mm, fix.corners_image_px, cv::Vec2d(cx, cy), o.self_calibration);
+    // The chain's homography, from the corners relative to the fix.
+    const cv::Matx33d from_fix = cg.image_from_floor * cv::Matx33d(1, 0, fix.x_mm - cg.floor_mean.x, 0, 1, fix.y_mm - cg.floor_mean.y, 0, 0, 1);
+    const SelfCalibration sc = self_calibrate(fix.corners_floor_mm, fix.corners_image_px, cv::Vec2d(cx, cy), o.self_calibration, std::nullopt, from_fix);
     std::optional<Fix::CameraPoseOut> cp;
     if (sc.ok()) cp = track_camera_pose(sc.R, sc.t, fix, route);
     if (cp) {

@@ -159,6 +159,8 @@ class Decoder {
     std::vector<cv::Point2f> image, floor, raw;
     std::vector<std::uint64_t> index;  // per glyph (four corners each)
     cv::Mat H;  // image -> floor; empty when degenerate
+    cv::Matx33d image_from_floor;  // the fit H inverts: floor relative to floor_mean -> image
+    cv::Point2d floor_mean;
   };
   Fix decode_impl(const cv::Mat& image, const Prior* prior) const;
   void add_marker(const cv::Mat& image, Fix& fix, std::optional<double> focal_hint) const;

@@ -68,6 +68,20 @@ double sample_bilinear(const cv::Mat& g, double x, double y) {
   return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
 }
 
+cv::Matx33d square_to_quad(const std::array<cv::Point2d, 4>& q, double side) {
+  const double x0 = q[0].x, y0 = q[0].y, x1 = q[1].x, y1 = q[1].y, x2 = q[2].x, y2 = q[2].y, x3 = q[3].x, y3 = q[3].y;
+  const double dx1 = x1 - x2, dx2 = x3 - x2, dx3 = x0 - x1 + x2 - x3;
+  const double dy1 = y1 - y2, dy2 = y3 - y2, dy3 = y0 - y1 + y2 - y3;
+  double g = 0, h = 0;
+  const double den = dx1 * dy2 - dx2 * dy1;
+  if ((dx3 != 0 || dy3 != 0) && std::abs(den) > 1e-12) {
+    g = (dx3 * dy2 - dx2 * dy3) / den;
+    h = (dx1 * dy3 - dx3 * dy1) / den;
+  }
+  const double k = 1 / side;
+  return cv::Matx33d((x1 - x0 + g * x1) * k, (x3 - x0 + h * x3) * k, x0, (y1 - y0 + g * y1) * k, (y3 - y0 + h * y3) * k, y0, g * k, h * k, 1);
+}
+
 std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o) {
   std::vector<GlyphRead> out;
   const int W = grey.cols, H = grey.rows;
@@ -165,7 +179,16 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     paper /= np;
     if (paper - ink < 15) continue;
     const double mid = 0.5 * (ink + paper);
-    cv::Mat mask = (g < mid) & ((lab == c) | (lab == 0));
+    // Below the midpoint and ours or background (one pass; four Mat
+    // expressions here cost a tenth of the frame in allocations).
+    thread_local cv::Mat mask;
+    mask.create(roi.size(), CV_8UC1);
+    for (int y = 0; y < roi.height; ++y) {
+      const int* lr = lab.ptr<int>(y);
+      const unsigned char* gr = g.ptr<unsigned char>(y);
+      unsigned char* mr = mask.ptr<unsigned char>(y);
+      for (int x = 0; x < roi.width; ++x) mr[x] = (gr[x] < mid && (lr[x] == c || lr[x] == 0)) ? 255 : 0;
+    }
     // Keep the part connected to our component.
     std::vector<std::vector<cv::Point>> contours;
     cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, roi.tl());
@@ -206,14 +229,13 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     for (int s = 0; s < 4; ++s) corners[s] = intersect(lines[(s + 3) % 4], lines[s]);
     // Sample the module grid through the homography for each of the four
     // corner assignments; score against E and H.
-    const std::vector<cv::Point2f> canon = {{0, 0}, {static_cast<float>(M), 0}, {static_cast<float>(M), static_cast<float>(M)}, {0, static_cast<float>(M)}};
     double best_score[2] = {1e9, 1e9};
     int best_rot[2] = {0, 0};
     std::array<cv::Matx33d, 4> Hs;
     for (int rot = 0; rot < 4; ++rot) {
-      std::vector<cv::Point2f> img(4);
-      for (int k = 0; k < 4; ++k) img[k] = cv::Point2f(corners[(k + rot) % 4]);
-      Hs[rot] = cv::getPerspectiveTransform(canon, img);
+      std::array<cv::Point2d, 4> img;
+      for (int k = 0; k < 4; ++k) img[static_cast<std::size_t>(k)] = corners[static_cast<std::size_t>((k + rot) % 4)];
+      Hs[static_cast<std::size_t>(rot)] = square_to_quad(img, M);
       double v[8][8];
       bool inside = true;
       for (int r = 0; r < M && inside; ++r)

@@ -115,7 +115,7 @@ bool pose_from_homography(const cv::Matx33d& H, double f, cv::Matx33d& R, cv::Ve
 }  // namespace
 
 SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const std::vector<cv::Point2d>& image_px, const cv::Vec2d& pp,
-                               const SelfCalibrationOptions& o, std::optional<double> known_f) {
+                               const SelfCalibrationOptions& o, std::optional<double> known_f, std::optional<cv::Matx33d> image_from_floor) {
   SelfCalibration sc;
   const std::size_t n = std::min(floor_mm.size(), image_px.size());
   if (n < 8) {
@@ -142,12 +142,18 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
   std::vector<cv::Point2d> u;
   for (std::size_t k = 0; k < n; ++k) u.emplace_back((image_px[k].x - pp[0]) / s, (image_px[k].y - pp[1]) / s);
   const std::vector<cv::Point2d> fl(floor_mm.begin(), floor_mm.begin() + static_cast<std::ptrdiff_t>(n));
-  const cv::Mat Hm = cv::findHomography(fl, u, 0);
-  if (Hm.empty()) {
-    sc.reason = "degenerate glyph geometry";
-    return sc;
+  cv::Matx33d H;
+  if (image_from_floor) {
+    // u = (image - pp) / s of the same fit.
+    H = cv::Matx33d(1 / s, 0, -pp[0] / s, 0, 1 / s, -pp[1] / s, 0, 0, 1) * *image_from_floor;
+  } else {
+    const cv::Mat Hm = cv::findHomography(fl, u, 0);
+    if (Hm.empty()) {
+      sc.reason = "degenerate glyph geometry";
+      return sc;
+    }
+    H = cv::Matx33d(Hm);
   }
-  const cv::Matx33d H(Hm);
   double f0;
   if (known_f) {
     f0 = *known_f / s;

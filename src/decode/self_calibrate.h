@@ -41,8 +41,11 @@ struct SelfCalibration {
 
 // floor_mm: corners on the floor (z = 0), image_px: the same corners in the
 // image, four per glyph in the glyph's corner order; pp: principal point.
+// `image_from_floor`: the homography of these points, already fitted (the
+// decoder's chain fit), floor_mm -> image pixels.
 SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const std::vector<cv::Point2d>& image_px, const cv::Vec2d& pp,
-                               const SelfCalibrationOptions& o, std::optional<double> known_f = std::nullopt);
+                               const SelfCalibrationOptions& o, std::optional<double> known_f = std::nullopt,
+                               std::optional<cv::Matx33d> image_from_floor = std::nullopt);
 
 // The running estimate of f over a video: frames' estimates combined by
 // their variances, those more than 4 combined sigmas away rejected; its

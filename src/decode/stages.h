@@ -21,6 +21,11 @@ namespace guidepath::decode {
 // Grey level at (x, y) by bilinear interpolation; -1 outside the image.
 double sample_bilinear(const cv::Mat& g, double x, double y);
 
+// The homography taking the square (0,0), (side,0), (side,side), (0,side) to
+// the quad q, in closed form (Heckbert's square-to-quad): no linear solve,
+// which made up a tenth of a frame's time through getPerspectiveTransform.
+cv::Matx33d square_to_quad(const std::array<cv::Point2d, 4>& q, double side);
+
 // Stage 1: glyphs in a grey image (dark ink). `invert` reads light-on-dark.
 std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o);
 

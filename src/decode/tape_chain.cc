@@ -18,11 +18,8 @@ struct Frame {
 };
 
 Frame frame_of(const GlyphRead& g, int M) {
-  const std::vector<cv::Point2f> canon = {{0, 0}, {static_cast<float>(M), 0}, {static_cast<float>(M), static_cast<float>(M)}, {0, static_cast<float>(M)}};
-  std::vector<cv::Point2f> img;
-  for (const auto& c : g.corners) img.emplace_back(c);
   Frame f;
-  f.H = cv::getPerspectiveTransform(canon, img);
+  f.H = square_to_quad(g.corners, M);
   f.Hinv = f.H.inv();
   return f;
 }

@@ -362,3 +362,34 @@ TEST(SelfCalibration, RunningEstimateCombinesAndRejects) {
 
 }  // namespace
 }  // namespace guidepath::decode
+
+namespace guidepath::decode {
+namespace {
+
+// The closed-form square-to-quad homography equals OpenCV's linear solve.
+TEST(Decode, SquareToQuadMatchesGetPerspectiveTransform) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-20, 20);
+  for (int t = 0; t < 200; ++t) {
+    std::array<cv::Point2d, 4> q = {cv::Point2d(100 + u(rng), 100 + u(rng)), cv::Point2d(200 + u(rng), 90 + u(rng)),
+                                    cv::Point2d(210 + u(rng), 220 + u(rng)), cv::Point2d(95 + u(rng), 200 + u(rng))};
+    if (t == 0) q = {cv::Point2d(0, 0), cv::Point2d(10, 0), cv::Point2d(12, 7), cv::Point2d(2, 7)};  // a parallelogram: affine
+    const std::vector<cv::Point2f> canon = {{0, 0}, {5, 0}, {5, 5}, {0, 5}};
+    std::vector<cv::Point2f> img;
+    for (const auto& p : q) img.emplace_back(p);
+    const cv::Matx33d ref = cv::getPerspectiveTransform(canon, img);
+    const cv::Matx33d H = square_to_quad(q, 5);
+    for (std::size_t k = 0; k < 4; ++k) {  // the corners exactly
+      const cv::Vec3d b = H * cv::Vec3d(canon[k].x, canon[k].y, 1);
+      EXPECT_NEAR(b[0] / b[2], q[k].x, 1e-9);
+      EXPECT_NEAR(b[1] / b[2], q[k].y, 1e-9);
+    }
+    // Inside, as OpenCV's (whose corners went through floats).
+    const cv::Vec3d a = ref * cv::Vec3d(1.3, 3.7, 1), b = H * cv::Vec3d(1.3, 3.7, 1);
+    EXPECT_NEAR(a[0] / a[2], b[0] / b[2], 1e-3);
+    EXPECT_NEAR(a[1] / a[2], b[1] / b[2], 1e-3);
+  }
+}
+
+}  // namespace
+}  // namespace guidepath::decode
