@@ -34,9 +34,11 @@ int main(int argc, char** argv) {
     for (double x : v) m += x / static_cast<double>(v.size());
     return m;
   };
+  std::vector<CameraPoseResult> flat;
   for (bool calibrated : {false, true})
     for (double yaw : {0.0, 10.0, -10.0}) {
       const CameraPoseResult r = run_camera_pose_suite(GUIDEPATH_SOURCE_DIR, cam, cond, yaw, frames, 2026u + static_cast<unsigned>(yaw + 20), calibrated);
+      if (calibrated) flat.push_back(r);
       std::printf("| %s | %+.0f | %d | %d | %d | %s | %.2f %% / %.2f %% | %.2f / %.2f / %.2f | %.3f / %.3f | %.3f | %s | %s | %.2f |\n", calibrated ? "calibrated" : "self-calibrated",
                   yaw, r.frames, r.fixes, r.with_camera,
                   calibrated ? "(given)" : (std::to_string(100 * q(r.focal_err, .5)).substr(0, 4) + " % / " + std::to_string(100 * q(r.focal_err, .9)).substr(0, 4) + " %").c_str(),
@@ -45,5 +47,12 @@ int main(int argc, char** argv) {
                   calibrated ? "-" : (std::to_string(100 * q(r.focal_sigma, .5)).substr(0, 4) + " %").c_str(),
                   calibrated ? "-" : (std::to_string(100 * mean(r.focal_signed)).substr(0, 5) + " %").c_str(), r.median_ms);
     }
+  // The calibrated camera's flat-earth model (its mount known): nadir and yaw
+  // from the corners' floor rays (decode's "flat_earth"), the same frames.
+  std::printf("\nThe same calibrated frames by the flat-earth model (the camera file's mount known; decode's \"flat_earth\"):\n\n");
+  std::printf("| yaw | fixes | nadir median / RMS (mm) | yaw err median / RMS (deg) |\n|---|---|---|---|\n");
+  for (const auto& r : flat)
+    std::printf("| %s | %zu | %.2f / %.2f | %.3f / %.3f |\n", r.name.substr(r.name.find("yaw") + 4, r.name.find(" calibrated") - r.name.find("yaw") - 4).c_str(),
+                r.flat_nadir_mm.size(), q(r.flat_nadir_mm, .5), rms(r.flat_nadir_mm), q(r.flat_yaw_err_deg, .5), rms(r.flat_yaw_err_deg));
   return 0;
 }

@@ -179,6 +179,11 @@ CameraPoseResult run_camera_pose_suite(const std::string& root, const std::strin
     times.push_back(f.time_ms);
     if (f.status != "fix") continue;
     ++r.fixes;
+    if (f.flat_earth) {
+      const auto& tc = truth["camera"];
+      r.flat_nadir_mm.push_back(std::hypot(f.flat_earth->x_mm - tc["x_mm"].get<double>(), f.flat_earth->y_mm - tc["y_mm"].get<double>()));
+      r.flat_yaw_err_deg.push_back(std::abs(gen::wrap_deg(f.flat_earth->yaw_deg - tc["yaw_deg"].get<double>())));
+    }
     if (!f.camera) continue;
     ++r.with_camera;
     const auto& tc = truth["camera"];

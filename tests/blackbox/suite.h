@@ -47,6 +47,7 @@ struct CameraPoseResult {
   std::vector<double> focal_err, height_err, nadir_mm, yaw_err_deg, pitch_err_deg;  // relative; mm; degrees
   std::vector<double> focal_sigma;             // predicted sigma_f / f (self-calibrated)
   std::vector<double> focal_signed;            // (f - truth) / truth
+  std::vector<double> flat_nadir_mm, flat_yaw_err_deg;  // calibrated with a mount: the flat-earth model's nadir and yaw
   double median_ms = 0;
 };
 CameraPoseResult run_camera_pose_suite(const std::string& root, const std::string& camera_file, const std::string& condition_name, double yaw_deg,
