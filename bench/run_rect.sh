@@ -37,7 +37,7 @@ section() {
   echo
   "$B/selfcal_suite" "${SELFCAL_FRAMES:-200}" moderate
   echo
-  echo "The same on clean views (\`$B/selfcal_suite ${SELFCAL_FRAMES:-200} clean\`): the glyph corners' bias depends on blur (docs/DECISIONS.md). The calibrated rows are issue 5's calibrated forward camera (targets: nadir <= 2 mm, yaw <= 0.1 degrees RMS); the second table is the same frames by the flat-earth model with the camera file's mount (decode's \\`flat_earth\\`), exact here because the rendered camera sits exactly on its mount."
+  echo "The same on clean views (\`$B/selfcal_suite ${SELFCAL_FRAMES:-200} clean\`): the glyph corners' bias depends on blur (docs/DECISIONS.md). The calibrated rows are issue 5's calibrated forward camera (targets: nadir <= 2 mm, yaw <= 0.1 degrees RMS); the second table is the same frames by the flat-earth model with the camera file's mount (decode's \`flat_earth\`), exact here because the rendered camera sits exactly on its mount."
   echo
   "$B/selfcal_suite" "${SELFCAL_FRAMES:-200}" clean
   echo
