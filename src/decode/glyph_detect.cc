@@ -5,6 +5,8 @@
 // square's homography against both templates in all four rotations.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <opencv2/imgproc.hpp>
 
 #include "decode/stages.h"
@@ -116,7 +118,19 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     int* St = stats.ptr<int>(0);
     for (int y = 0; y < Hgt; ++y) {
       const int* row = labels.ptr<int>(y);
+      const unsigned char* brow = bin.ptr<unsigned char>(y);
       for (int x = 0; x < Ws; ++x) {
+        // Labels only where the binary image is set: eight background
+        // pixels skipped per 8-byte read (the labels are four bytes each).
+        if (x + 8 <= Ws) {
+          std::uint64_t w;
+          std::memcpy(&w, brow + x, 8);
+          if (w == 0) {
+            x += 7;
+            continue;
+          }
+        }
+        if (brow[x] == 0) continue;
         const int l = row[x];
         if (l == 0) continue;
         int* st = St + 5 * l;
