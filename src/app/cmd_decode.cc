@@ -51,8 +51,8 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_flag("--same-camera", f->same_camera,
                 "Without --camera: all images come from one camera, so keep one running estimate of its focal length over them (videos always keep one each)");
   sub->add_flag("--profile", f->profile,
-                "With --camera: the 3D profile of the visible track, each glyph's position in the vehicle frame (x forward, y left, "
-                "z up; with the camera file's mount) or the camera frame, beside the flat-earth model's");
+                "With --camera: the 3D profile of the visible track, each glyph's position in the frame of the floor under the camera "
+                "(x forward, y left, z up), beside the flat-earth model's where the camera file gives a mount");
   sub->add_option("--profile-patch", f->profile_patch,
                   "Each profile point from the pose of its glyph and this many neighbours each side (default 2; 0: the glyph alone, as the thesis)")
       ->check(CLI::Range(0, 20));

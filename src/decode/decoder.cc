@@ -641,8 +641,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       lap("flat_earth");
     }
     if (o.profile) {
-      bool vehicle = false;
-      for (const ProfilePoint& p : track_profile(cc, cam, o.profile_patch_glyphs, vehicle)) {
+      for (const ProfilePoint& p : track_profile(cc, cam, o.profile_patch_glyphs)) {
         Fix::ProfileOut q;
         q.index = p.index;
         q.s_mm = route.s_of(p.index, pitch);
@@ -652,7 +651,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
         q.flat_earth_mm = p.flat_earth_mm;
         fix.profile.push_back(q);
       }
-      fix.profile_frame = vehicle ? "vehicle" : "camera";
+      fix.profile_frame = "floor";
       lap("profile");
     }
   }

@@ -96,8 +96,8 @@ struct Fix {
   // flat-earth model (track_profile.h; height, pitch and roll are the mount's).
   std::optional<CameraPoseOut> flat_earth;
   double flat_earth_rms_mm = 0;
-  // --profile: each glyph's 3D position, in the vehicle frame (x forward, y
-  // left, z up from the floor under the camera; with a mount) or the camera's.
+  // --profile: each glyph's 3D position in the floor frame (x forward, y
+  // left, z up; origin on the floor under the camera: track_profile.h).
   struct ProfileOut {
     std::uint64_t index = 0;
     double s_mm = 0, x_mm = 0, y_mm = 0, z_mm = 0;

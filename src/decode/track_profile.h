@@ -12,7 +12,8 @@
 //    position from the pose of the glyph and its neighbours (a patch of
 //    2 * patch_glyphs + 1 glyphs along the chain, planar PnP: no flat-floor
 //    assumption beyond the patch), joined into a polyline from which slopes
-//    and turns ahead are read. patch_glyphs = 0 is the thesis' way, each
+//    and turns ahead are read, in the frame of the floor nearest the
+//    camera. patch_glyphs = 0 is the thesis' way, each
 //    glyph from its own pose; corners biased differently for E and H make
 //    that saw-toothed (bench/corner_bias, docs/DECISIONS.md).
 #include <cstdint>
@@ -42,10 +43,13 @@ std::optional<FlatEarthPose> flat_earth_pose(const ChainCorners& c, const Camera
 
 struct ProfilePoint {
   std::uint64_t index = 0;
-  cv::Point3d position_mm;                   // vehicle frame (x forward, y left, z up, floor under the camera) or camera frame
-  std::optional<cv::Point2d> flat_earth_mm;  // the same glyph by the flat-earth model (vehicle frame; with a mount)
+  cv::Point3d position_mm;                   // floor frame: x forward, y left, z up, origin on the floor under the camera
+  std::optional<cv::Point2d> flat_earth_mm;  // the same glyph by the flat-earth model (the mount's frame; with a mount)
 };
-// Glyphs in chain order. `vehicle_frame` when the camera has a mount.
-std::vector<ProfilePoint> track_profile(const ChainCorners& c, const Camera& camera, int patch_glyphs, bool& vehicle_frame);
+// Glyphs in chain order. The floor frame is the plane PnP fits to the
+// corners of the nearest third of the glyphs (at least six: the floor the
+// vehicle stands on), x the optical axis projected on it: a vehicle that rocks on its undercarriage still reads the slopes
+// ahead relative to that floor, with or without a mount.
+std::vector<ProfilePoint> track_profile(const ChainCorners& c, const Camera& camera, int patch_glyphs);
 
 }  // namespace guidepath::decode

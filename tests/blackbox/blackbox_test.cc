@@ -95,6 +95,7 @@ TEST(ProfileBlackbox, FlatEarthModelExactOnAFlatFloorAndHurtByRocking) {
   EXPECT_GE(rocked.fixes, 7);
   EXPECT_GT(rocked.flat_nadir_rms_mm, 20);  // 2 degrees of pitch the mount does not know
   EXPECT_LT(rocked.pnp_nadir_rms_mm, 5);    // PnP estimates the pitch
+  EXPECT_LT(rocked.profile_rms_z, 12);      // and the profile's floor frame is the floor's, not the mount's
 }
 
 TEST(MarkerBlackbox, DockMarkerPoseWithAndWithoutACameraFile) {

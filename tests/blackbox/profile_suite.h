@@ -12,7 +12,8 @@ namespace guidepath::blackbox {
 struct ProfileResult {
   std::string name;
   int frames = 0, fixes = 0, points = 0, points_on_ramp = 0;
-  // Vehicle-frame errors (mm) of the profile points and of the flat-earth
+  // Errors (mm) in the frame of the floor under the camera (x along its
+  // heading, z up) of the profile points and of the flat-earth
   // points, RMS over all glyphs read and over those on the ramp.
   double profile_rms_z = 0, profile_rms_xy = 0, profile_rms_z_ramp = 0, profile_rms_xy_ramp = 0;
   double flat_rms_xy = 0, flat_rms_z = 0, flat_rms_xy_ramp = 0, flat_rms_z_ramp = 0;

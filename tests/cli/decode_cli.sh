@@ -54,7 +54,7 @@ expect 2 'thesis-pose: flat-earth needs --camera' -- decode "$WORK/v.png" --layo
 # --profile and the flat-earth model (a camera file with a mount).
 "$GP" gen "$SRC/examples/warehouse.json" -o "$WORK/wh" -q > /dev/null
 "$GP" render --layout "$WORK/wh/layout.json" --camera "$SRC/examples/cameras/forward.json" --pose route=main,s=3000 -o "$WORK/fw.png" > /dev/null
-expect 0 '"flat_earth":{"lateral_mm".*"profile":{"frame":"vehicle","points":\[{"flat_earth_mm":\[' -- decode "$WORK/fw.png" --layout "$WORK/wh/layout.json" --camera "$SRC/examples/cameras/forward.json" --profile -q
+expect 0 '"flat_earth":{"lateral_mm".*"profile":{"frame":"floor","points":\[{"flat_earth_mm":\[' -- decode "$WORK/fw.png" --layout "$WORK/wh/layout.json" --camera "$SRC/examples/cameras/forward.json" --profile -q
 expect 2 'profile: needs --camera' -- decode "$WORK/fw.png" --layout "$WORK/wh/layout.json" --profile
 expect 2 'profile-patch' -- decode "$WORK/fw.png" --layout "$WORK/wh/layout.json" --camera "$SRC/examples/cameras/forward.json" --profile --profile-patch 99
 finish
