@@ -1,8 +1,9 @@
 // libFuzzer: the decoder on arbitrary images. Byte 0 picks the input kind:
 // even, raw grey pixels (width and height from bytes 1-2, 16..271 px, the
 // rest of the data repeated as pixels); odd, the data as an image file for
-// OpenCV's readers. The decoder must return (fix or no_fix), never crash,
-// and a fix must carry finite numbers.
+// OpenCV's readers; its bit 1 picks the pipeline (default or the thesis').
+// The decoder must return (fix or no_fix), never crash, and a fix must
+// carry finite numbers.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -14,11 +15,19 @@
 #include "gen/path_file.h"
 
 namespace {
-const guidepath::decode::Decoder& decoder() {
-  static const guidepath::gen::Layout layout =
+const guidepath::gen::Layout& layout() {
+  static const guidepath::gen::Layout l =
       guidepath::gen::build_layout(guidepath::gen::read_path_file(GUIDEPATH_SOURCE_DIR "/examples/dock.json"), guidepath::gen::GenOptions{});
-  static const guidepath::decode::Decoder d(layout, std::nullopt);
-  return d;
+  return l;
+}
+const guidepath::decode::Decoder& decoder(bool thesis) {
+  static const guidepath::decode::Decoder d(layout(), std::nullopt);
+  static const guidepath::decode::Decoder t(layout(), std::nullopt, [] {
+    guidepath::decode::DecodeOptions o;
+    o.pipeline = "thesis";
+    return o;
+  }());
+  return thesis ? t : d;
 }
 }  // namespace
 
@@ -37,7 +46,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     if (img.empty() || img.depth() != CV_8U || (img.channels() != 1 && img.channels() != 3 && img.channels() != 4)) return 0;
   }
-  const guidepath::decode::Fix f = decoder().decode(img);
+  const guidepath::decode::Fix f = decoder((data[0] & 2) != 0).decode(img);
   if (f.status == "fix" && (!std::isfinite(f.s_mm) || !std::isfinite(f.lateral_mm) || !std::isfinite(f.x_mm))) std::abort();
   if (f.status != "fix" && f.reason.empty()) std::abort();
   (void)f.to_json("fuzz").dump();
