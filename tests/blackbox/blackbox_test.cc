@@ -85,6 +85,16 @@ TEST(ProfileBlackbox, RampAheadReadFromTheProfileNotTheFlatEarthModel) {
   EXPECT_LT(r.profile_rms_dz, 6);
 }
 
+// The turn ahead: the main route's 1 m radius bend, near the camera within a
+// few millimetres (far along a bend the glyphs are seen edge-on and the
+// points scatter: bench/profile_suite).
+TEST(ProfileBlackbox, TurnAheadFollowsTheBend) {
+  const auto r = run_profile_suite(GUIDEPATH_SOURCE_DIR, "clean", 0, 700, 2, 10, 8, 0, 9700, 10900);
+  EXPECT_GE(r.fixes, 8) << r.name;
+  EXPECT_LT(r.profile_rms_xy_near, 8) << r.name;
+  EXPECT_LT(r.flat_rms_xy, 3) << r.name;  // the floor is flat there: the flat-earth model is right
+}
+
 TEST(ProfileBlackbox, FlatEarthModelExactOnAFlatFloorAndHurtByRocking) {
   const auto flat = run_profile_suite(GUIDEPATH_SOURCE_DIR, "clean", 0, 700, 2, 10, 6);
   EXPECT_GE(flat.fixes, 9);

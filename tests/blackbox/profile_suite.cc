@@ -15,7 +15,7 @@
 namespace guidepath::blackbox {
 
 ProfileResult run_profile_suite(const std::string& root, const std::string& condition_name, double grade_percent, double ramp_ahead_mm,
-                                int patch_glyphs, int frames, unsigned seed, double rock_deg) {
+                                int patch_glyphs, int frames, unsigned seed, double rock_deg, double s_from_mm, double s_to_mm) {
   const nlohmann::json j = read_json_file(root + "/tests/blackbox/conditions.json");
   const Camera cam = read_camera(root + "/examples/cameras/forward.json");
   const gen::Layout layout = gen::build_layout(gen::read_path_file(root + "/examples/warehouse.json"), gen::GenOptions{});
@@ -26,13 +26,13 @@ ProfileResult run_profile_suite(const std::string& root, const std::string& cond
   const decode::Decoder decoder(layout, cam, dopt);
   ProfileResult r;
   r.name = condition_name + ", grade " + std::to_string(static_cast<int>(grade_percent)) + " %, patch " + std::to_string(patch_glyphs) +
-           ", rocked " + std::to_string(rock_deg) + " deg";
+           ", rocked " + std::to_string(rock_deg) + " deg, s " + std::to_string(static_cast<int>(s_from_mm)) + "-" + std::to_string(static_cast<int>(s_to_mm));
   const auto& route = layout.routes.front();  // main: a 10 m straight first
   const double pitch = layout.tape.pitch_mm();
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> us(1000, 7000), ul(-10, 10), uy(-3, 3);
-  double pz = 0, pxy = 0, pzr = 0, pxyr = 0, fz = 0, fxy = 0, fzr = 0, fxyr = 0, dz2 = 0, fnad = 0, pnad = 0;
-  int ndz = 0;
+  std::uniform_real_distribution<double> us(s_from_mm, s_to_mm), ul(-10, 10), uy(-3, 3);
+  double pz = 0, pxy = 0, pzr = 0, pxyr = 0, fz = 0, fxy = 0, fzr = 0, fxyr = 0, dz2 = 0, fnad = 0, pnad = 0, pxyn = 0;
+  int ndz = 0, nnear = 0;
   std::vector<double> grades;
   for (int k = 0; k < frames; ++k) {
     render::RenderOptions ro = condition(j["conditions"].at(condition_name));
@@ -73,6 +73,10 @@ ProfileResult run_profile_suite(const std::string& root, const std::string& cond
       ++r.points;
       pz += ez * ez;
       pxy += exy * exy;
+      if (v.x < 600) {
+        pxyn += exy * exy;
+        ++nnear;
+      }
       if (have_last && p.index == last_index + 1) {
         dz2 += (ez - last_err_z) * (ez - last_err_z);
         ++ndz;
@@ -114,6 +118,7 @@ ProfileResult run_profile_suite(const std::string& root, const std::string& cond
   auto rms = [](double s, int n) { return n > 0 ? std::sqrt(s / n) : 0.0; };
   r.profile_rms_z = rms(pz, r.points);
   r.profile_rms_xy = rms(pxy, r.points);
+  r.profile_rms_xy_near = rms(pxyn, nnear);
   r.profile_rms_z_ramp = rms(pzr, r.points_on_ramp);
   r.profile_rms_xy_ramp = rms(pxyr, r.points_on_ramp);
   r.flat_rms_z = rms(fz, r.points);
