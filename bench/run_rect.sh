@@ -7,9 +7,8 @@
 # SELFCAL_FRAMES (default 200), RECT_VIEWS (default 200), MARKER_VIEWS (default 100).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [ "${1:-}" != "--section" ]; then
-  bash scripts/build.sh -DGUIDEPATH_BUILD_BENCH=ON -DGUIDEPATH_BUILD_TESTS=ON >/dev/null
-fi
+. bench/section.sh
+build_unless_section "$@"
 B=./build/bench
 section() {
   echo "<!-- issue6:begin (bash bench/run_rect.sh) -->"
@@ -48,13 +47,5 @@ section() {
   "$B/marker_suite" "${MARKER_VIEWS:-100}"
   echo "<!-- issue6:end -->"
 }
-if [ "${1:-}" = "--section" ]; then
-  section
-  exit 0
-fi
-TMP=$(mktemp)
-section > "$TMP"
-OUT=bench/RESULTS.md
-python3 bench/splice_section.py issue6 "$TMP" "$OUT"
-rm -f "$TMP"
-echo "wrote the issue 6 section of $OUT"
+print_or_splice issue6 "$@"
+echo "wrote the issue 6 section of bench/RESULTS.md"

@@ -7,9 +7,8 @@
 # TAG_FRAMES frames per suite (default 200).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [ "${1:-}" != "--section" ]; then
-  bash scripts/build.sh -DGUIDEPATH_BUILD_BENCH=ON -DGUIDEPATH_BUILD_TESTS=ON >/dev/null
-fi
+. bench/section.sh
+build_unless_section "$@"
 section() {
   echo "<!-- tags:begin (bash bench/run_tags.sh) -->"
   echo "## Against AprilTag 3 and ArUco (issue 5; \`./build/bench/tag_compare ${TAG_FRAMES:-200}\`)"
@@ -20,14 +19,7 @@ section() {
   ./build/bench/tag_compare "${TAG_FRAMES:-200}"
   echo "<!-- tags:end -->"
 }
-if [ "${1:-}" = "--section" ]; then
-  section
-  exit 0
-fi
-TMP=$(mktemp)
-section > "$TMP"
-python3 bench/splice_section.py tags "$TMP" bench/RESULTS.md
-rm -f "$TMP"
+print_or_splice tags "$@"
 mkdir -p docs/views
 TAG_COMPARE_VIEWS=docs/views ./build/bench/tag_compare 1 forward/warehouse/moderate > /dev/null
 for f in eh apriltag aruco; do mv "docs/views/forward_warehouse_moderate_$f.png" "docs/views/tags_forward_moderate_$f.png"; done

@@ -6,9 +6,8 @@
 # THESIS_FRAMES (default 300) frames per black-box suite, PROFILE_FRAMES (default 100).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [ "${1:-}" != "--section" ]; then
-  bash scripts/build.sh -DGUIDEPATH_BUILD_BENCH=ON -DGUIDEPATH_BUILD_TESTS=ON >/dev/null
-fi
+. bench/section.sh
+build_unless_section "$@"
 B=./build/bench
 N=${THESIS_FRAMES:-300}
 section() {
@@ -63,13 +62,5 @@ PY
   echo "<!-- thesis:end -->"
   rm -rf "$tmp"
 }
-if [ "${1:-}" = "--section" ]; then
-  section
-  exit 0
-fi
-TMP=$(mktemp)
-section > "$TMP"
-OUT=bench/RESULTS.md
-python3 bench/splice_section.py thesis "$TMP" "$OUT"
-rm -f "$TMP"
-echo "wrote the thesis section of $OUT"
+print_or_splice thesis "$@"
+echo "wrote the thesis section of bench/RESULTS.md"

@@ -24,10 +24,7 @@ namespace guidepath::decode {
 
 namespace {
 
-cv::Point2d apply(const cv::Matx33d& H, double x, double y) {
-  const cv::Vec3d v = H * cv::Vec3d(x, y, 1);
-  return {v[0] / v[2], v[1] / v[2]};
-}
+const auto& apply = apply_homography;
 
 constexpr double kCorner[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
 

@@ -131,11 +131,11 @@ AxisSpread across_spread_mm(const std::vector<cv::Point2f>& pts, double x, doubl
 // corners' residual RMS (at least 0.05 px), and Sigma_p = A Sigma_g A^T with
 // A = (dG/dp)^-1 dG/dg at the point. Small inside the glyphs, growing the
 // further the point is from them: the honest limit of extrapolation.
-// `fitted`: that homography already fitted to the same points, floor relative
-// to their mean (chain_geometry's; the fit minimises image residuals, so a
-// change of floor coordinates only reparametrises it).
+// `fitted` is that homography, already fitted to the same points with the
+// floor relative to their mean (chain_geometry's; the fit minimises image
+// residuals, so rescaling the floor coordinates only reparametrises it).
 double floor_sigma_mm(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, double x_mm, double y_mm,
-                      const cv::Matx33d* fitted = nullptr) {
+                      const cv::Matx33d& fitted) {
   const std::size_t n = floor.size();
   if (n < 5) return 1e9;
   double mx = 0, my = 0;
@@ -148,14 +148,7 @@ double floor_sigma_mm(const std::vector<cv::Point2f>& floor, const std::vector<c
   const double scale = 100;  // mm per unit: conditioning
   std::vector<cv::Point2d> f;
   for (const auto& p : floor) f.emplace_back((p.x - mx) / scale, (p.y - my) / scale);
-  cv::Matx33d G;
-  if (fitted) {
-    G = *fitted * cv::Matx33d(scale, 0, 0, 0, scale, 0, 0, 0, 1);
-  } else {
-    const cv::Mat Hm = cv::findHomography(f, image, 0);
-    if (Hm.empty()) return 1e9;
-    G = cv::Matx33d(Hm);
-  }
+  cv::Matx33d G = fitted * cv::Matx33d(scale, 0, 0, 0, scale, 0, 0, 0, 1);
   if (!(std::abs(G(2, 2)) > 1e-300)) return 1e9;
   G *= 1 / G(2, 2);
   auto jac = [&](double x, double y, double& pu, double& pv, double Ju[8], double Jv[8]) {
@@ -547,7 +540,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   //     forward suites' RMS unchanged);
   // (b) the position's predicted standard deviation (floor_sigma_mm) at most
   //     max_position_sigma pitches.
-  fix.position_sigma_mm = floor_sigma_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, &cg.image_from_floor);
+  fix.position_sigma_mm = floor_sigma_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, cg.image_from_floor);
   const auto [across_mm, spread_mm, length_mm] = across_spread_mm(floor_pts, fix.x_mm, fix.y_mm);
   const double max_across =
       std::max({o.max_lateral_bands * layout.tape.band_mm(), 4 * spread_mm, o.max_lateral_fraction * length_mm});

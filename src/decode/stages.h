@@ -21,6 +21,12 @@ namespace guidepath::decode {
 // Grey level at (x, y) by bilinear interpolation; -1 outside the image.
 double sample_bilinear(const cv::Mat& g, double x, double y);
 
+// H (x, y, 1), dehomogenised.
+inline cv::Point2d apply_homography(const cv::Matx33d& H, double x, double y) {
+  const cv::Vec3d v = H * cv::Vec3d(x, y, 1);
+  return {v[0] / v[2], v[1] / v[2]};
+}
+
 // The homography taking the square (0,0), (side,0), (side,side), (0,side) to
 // the quad q, in closed form (Heckbert's square-to-quad): no linear solve,
 // which made up a tenth of a frame's time through getPerspectiveTransform.

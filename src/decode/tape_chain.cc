@@ -24,10 +24,7 @@ Frame frame_of(const GlyphRead& g, int M) {
   return f;
 }
 
-cv::Point2d apply(const cv::Matx33d& H, const cv::Point2d& p) {
-  const cv::Vec3d v = H * cv::Vec3d(p.x, p.y, 1);
-  return {v[0] / v[2], v[1] / v[2]};
-}
+cv::Point2d apply(const cv::Matx33d& H, const cv::Point2d& p) { return apply_homography(H, p.x, p.y); }
 
 struct Link {
   int to = -1;

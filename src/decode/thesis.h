@@ -84,6 +84,7 @@ std::vector<cv::Point2d> parse_corners(const std::vector<cv::Point2d>& polygon, 
 struct Models {
   std::array<std::vector<cv::Point2d>, 2> polygon;           // per bit
   std::array<std::array<std::vector<double>, 2>, 2> ratios;  // per bit, per direction family: sorted lengths / longest
+  std::array<bool, 2> directed{};                            // per bit: differs from itself turned by 180 degrees (E: gives the direction)
   // Geometric hashing's model table: [bit][basis j][vertex i], the affine
   // coordinates of vertex i in the basis (v_j, v_j-1 - v_j, v_j+1 - v_j).
   std::array<std::vector<std::vector<cv::Point2d>>, 2> basis_coords;
@@ -139,11 +140,7 @@ struct ThesisRead {
   std::vector<GlyphRead> glyphs;  // every recognised code
   std::vector<Chain> windows;
   std::vector<bool> reversed;
-  std::vector<Code> codes;        // per glyph: centroid, 3D position, neighbourhood
-  std::vector<std::vector<int>> lists;
-  std::string pose;               // the per-glyph 3D method used
   std::string reason;             // why there is no window
-  int threshold = -1;
 };
 struct ThesisContext {
   const GlyphTemplate* tmpl = nullptr;

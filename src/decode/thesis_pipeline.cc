@@ -8,10 +8,7 @@ namespace guidepath::decode::thesis {
 
 namespace {
 
-cv::Point2d apply(const cv::Matx33d& H, double x, double y) {
-  const cv::Vec3d v = H * cv::Vec3d(x, y, 1);
-  return {v[0] / v[2], v[1] / v[2]};
-}
+const auto& apply = apply_homography;
 
 // Area centroid of a closed polygon (the thesis represents each code by its centroid).
 cv::Point2d area_centroid(const std::vector<cv::Point2d>& p) {
@@ -34,14 +31,14 @@ ThesisRead read_thesis(const cv::Mat& grey, bool dark_objects, const ThesisConte
   ThesisRead out;
   const GlyphTemplate& t = *ctx.tmpl;
   // 1. Threshold at the histogram valley.
-  out.threshold = valley_threshold(grey);
-  if (out.threshold < 0) {
+  const int level = valley_threshold(grey);
+  if (level < 0) {
     out.reason = "the grey-level histogram has no valley between two modes (thesis threshold)";
     lap("threshold");
     return out;
   }
   cv::Mat bin;
-  threshold_objects(grey, out.threshold, dark_objects, bin);
+  threshold_objects(grey, level, dark_objects, bin);
   lap("threshold");
   // 2. Contours.
   const std::vector<Contour> contours = trace_contours(bin, o.min_contour_px, o.max_contour_px);
@@ -86,11 +83,7 @@ ThesisRead read_thesis(const cv::Mat& grey, bool dark_objects, const ThesisConte
     g.centre = apply(H, half, half);
     g.module_px = 0.25 * (cv::norm(g.corners[1] - g.corners[0]) + cv::norm(g.corners[2] - g.corners[1]) + cv::norm(g.corners[3] - g.corners[2]) +
                           cv::norm(g.corners[0] - g.corners[3])) / M;
-    // A glyph that differs from itself turned by 180 degrees gives the direction (E).
-    bool symmetric = true;
-    for (int r = 0; r < t.modules; ++r)
-      for (int c = 0; c < t.modules; ++c) symmetric &= t.inked(g.bit, r, c) == t.inked(g.bit, t.modules - 1 - r, t.modules - 1 - c);
-    g.directed = !symmetric;
+    g.directed = ctx.models.directed[static_cast<std::size_t>(g.bit)];
     out.glyphs.push_back(g);
     Hs.push_back(H);
     from.push_back(k);
@@ -112,7 +105,6 @@ ThesisRead read_thesis(const cv::Mat& grey, bool dark_objects, const ThesisConte
     out.reason = "the flat-earth model needs the camera file's mount (height and tilt)";
     return out;
   }
-  out.pose = pose;
   std::vector<Code> codes;
   std::vector<int> code_glyph;
   for (std::size_t g = 0; g < out.glyphs.size(); ++g) {
@@ -156,11 +148,11 @@ ThesisRead read_thesis(const cv::Mat& grey, bool dark_objects, const ThesisConte
   }
   lap("pose3d");
   // 8. Ordering.
-  out.lists = sort_codes(codes, grey.size(), o);
+  const std::vector<std::vector<int>> lists = sort_codes(codes, grey.size(), o);
   lap("order");
   // 9. Window positioning, direction from the window's E glyphs.
   int longest = 0;
-  for (const auto& list : out.lists) {
+  for (const auto& list : lists) {
     int run = 0;
     for (std::size_t p = 0; p < list.size(); ++p) {
       run = (p == 0 || codes[static_cast<std::size_t>(list[p])].order != 1) ? 1 : run + 1;
@@ -196,7 +188,6 @@ ThesisRead read_thesis(const cv::Mat& grey, bool dark_objects, const ThesisConte
     out.reversed.push_back(against > along);
   }
   lap("window");
-  out.codes = std::move(codes);
   if (out.windows.empty() && out.reason.empty())
     out.reason = "no " + std::to_string(ctx.order) + " consecutive first-order neighbours (Algorithm V.2): at most " + std::to_string(longest) + " in a run";
   return out;

@@ -63,6 +63,8 @@ Models build_models(const GlyphTemplate& t) {
     // Outline edges of the inked modules with the ink on their left in
     // (col, row) = (x, y-down) coordinates, as the traced contours run.
     auto ink = [&](int r, int c) { return r >= 0 && c >= 0 && r < t.modules && c < t.modules && t.inked(bit, r, c); };
+    for (int r = 0; r < t.modules; ++r)
+      for (int c = 0; c < t.modules; ++c) m.directed[static_cast<std::size_t>(bit)] |= ink(r, c) != ink(t.modules - 1 - r, t.modules - 1 - c);
     std::map<std::pair<int, int>, std::pair<int, int>> next;
     for (int r = 0; r < t.modules; ++r)
       for (int c = 0; c < t.modules; ++c) {
