@@ -35,8 +35,13 @@ void DecodeOptions::check() const {
   if (!(max_wrong_fix > 0 && max_wrong_fix < 1)) throw_input_error("max_wrong_fix", "must be in (0, 1)");
   if (detect_scale < 0 || detect_scale > 4) throw_input_error("detect_scale", "must be 0 (auto) or 1..4");
   if (fill_max_misses < 0 || fill_max_misses > 50) throw_input_error("fill_max_misses", "must be in [0, 50]");
+  if (join_fit_pitches < 1 || join_fit_pitches > 100) throw_input_error("join_fit_pitches", "must be in [1, 100]");
+  if (!(join_max_lateral > 0 && join_max_lateral <= 10)) throw_input_error("join_max_lateral", "must be in (0, 10] modules");
+  if (join_max_gap < 1 || join_max_gap > 200) throw_input_error("join_max_gap", "must be in [1, 200] cells");
+  if (join_max_radius < 0 || join_max_radius > 5) throw_input_error("join_max_radius", "must be in [0, 5] cells");
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
   if (!(max_lateral_bands > 0)) throw_input_error("max_lateral_bands", "must be positive");
+  if (!(max_lateral_spreads >= 0)) throw_input_error("max_lateral_spreads", "must be at least 0");
   if (!(max_lateral_fraction >= 0 && max_lateral_fraction < 1)) throw_input_error("max_lateral_fraction", "must be in [0, 1)");
   if (!(max_position_sigma > 0)) throw_input_error("max_position_sigma", "must be positive");
 }
@@ -461,11 +466,21 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   int best_chain = -1;
   double best_dist = 1e300;
   std::string first_reason;
+  // Pieces of one tape across a junction's left-out cells or an occluder
+  // (chain_join.cc; with a prior, match_near needs no n-run in each piece).
+  std::vector<std::optional<WindowMatch>> joined;
+  if (!thesis && !prior) {
+    joined = join_chains(glyphs, chains, *impl_->tmpl, *impl_->matcher, o);
+    fix.glyphs = glyphs;
+    lap("join");
+  }
   std::vector<WindowMatch> matches(chains.size());
   std::vector<ChainGeometry> geometry(chains.size());
   for (std::size_t c = 0; c < chains.size(); ++c) {
     if (thesis) {
       matches[c] = thesis_matches[c];
+    } else if (c < joined.size() && joined[c]) {
+      matches[c] = *joined[c];
     } else if (prior) {
       // The chain's offset 0 lies within its span (plus the prior's radius)
       // before the principal point's cell.
@@ -532,18 +547,20 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // fit's own covariance predicts 0.1 mm: corner errors are not
   // independent). Two guards:
   // (a) the principal point at most max_lateral_bands code bands across the
-  //     corners' major axis, or four standard deviations of the corners
-  //     across it where a curved tape spans the floor in two directions, or
-  //     max_lateral_fraction of the strip's length (a forward camera's
-  //     metre-long strip holds a point 150 mm to its side as well as a
-  //     downward camera's half metre holds 60 mm: bench/decode_suite, the
-  //     forward suites' RMS unchanged);
+  //     corners' major axis, or max_lateral_spreads standard deviations of
+  //     the corners across it where a curved tape spans the floor in two
+  //     directions (a forward camera on a 1 m radius bend looks 100-130 mm
+  //     past the tape it reads: at 6 rather than 4, the frames this admits
+  //     on forward/warehouse/moderate were 0.6 mm RMS in s and 0.3 mm
+  //     across, bench/decode_suite), or max_lateral_fraction of the strip's
+  //     length (a forward camera's metre-long strip holds a point 150 mm to
+  //     its side as well as a downward camera's half metre holds 60 mm);
   // (b) the position's predicted standard deviation (floor_sigma_mm) at most
   //     max_position_sigma pitches.
   fix.position_sigma_mm = floor_sigma_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, cg.image_from_floor);
   const auto [across_mm, spread_mm, length_mm] = across_spread_mm(floor_pts, fix.x_mm, fix.y_mm);
   const double max_across =
-      std::max({o.max_lateral_bands * layout.tape.band_mm(), 4 * spread_mm, o.max_lateral_fraction * length_mm});
+      std::max({o.max_lateral_bands * layout.tape.band_mm(), o.max_lateral_spreads * spread_mm, o.max_lateral_fraction * length_mm});
   const double max_sigma = o.max_position_sigma * layout.tape.pitch_mm();
   if (std::abs(across_mm) > max_across || !(fix.position_sigma_mm <= max_sigma)) {
     fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(across_mm)))) +

@@ -34,12 +34,18 @@ struct DecodeOptions {
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
   int max_image_side = 8192;          // larger images are refused
   double max_lateral_bands = 2;       // principal point at most this many code bands across a straight tape read
+  double max_lateral_spreads = 6;     // ... or this many standard deviations of a curved strip's corners across its axis
   double max_lateral_fraction = 0.12; // ... or this fraction of the strip's length
   double max_position_sigma = 0.1;    // predicted sigma of the position at most this many pitches (else no_fix)
   bool both_polarities = true;
   int detect_scale = 0;               // components found at 1/scale resolution (0: 2 for frames of 1280x720 and more)
   bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
+  bool join_chains = true;            // pieces of one tape joined across longer gaps: junctions, occluders (chain_join.cc)
+  int join_fit_pitches = 12;          // the gap predicted from the glyphs this near the chain's end
+  double join_max_lateral = 1.5;      // the far piece's first glyph at most this many modules off the near piece's centre line
+  int join_max_gap = 40;              // ... and at most this many cells beyond its end
+  int join_max_radius = 2;            // the far piece's cell tried at most this many cells either side of the predicted one
   bool self_calibrate = true;         // without a camera file: f and the camera pose from the glyphs (self_calibrate.h)
   SelfCalibrationOptions self_calibration;
   bool read_markers = true;           // the layout's dock markers in view: the camera's pose relative to them (marker_pose.h)

@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "common/msequence.h"
@@ -64,13 +65,17 @@ struct WindowMatch {
   std::uint64_t first_index = 0;  // index at offset 0
   bool reversed = false;          // chain read against its stored order
   int symbols = 0, errors = 0;
+  int max_errors = -1;            // E of the acceptance rule (-1: the read pattern's shape allows no fix at all)
   double bound = 1;
 };
 
 class WindowMatcher {
  public:
   WindowMatcher(const gen::Layout& layout, const DecodeOptions& o);
-  WindowMatch match(const std::vector<GlyphRead>& glyphs, const Chain& chain) const;
+  // share: the part of max_wrong_fix and max_foreign_match this match may
+  // spend (a chain tried under several hypotheses, chain_join.cc, splits
+  // them so that the union over the hypotheses stays within the limits).
+  WindowMatch match(const std::vector<GlyphRead>& glyphs, const Chain& chain, double share = 1) const;
   // With a prior (Decoder::decode_near): the chain's offset 0 lies at an
   // index in [lo, hi] of route `route`. Every position there is scored over
   // all read glyphs (no error-free n-run needed) in both directions unless
@@ -124,5 +129,12 @@ class WindowMatcher {
   std::vector<int> d_;       // d(k) for consecutive k
   std::vector<int> prefix_;  // prefix sums of the sequence over one period + 160 (orders <= 22)
 };
+
+// Stage 2c (chain_join.cc): a chain's continuation beyond a gap too long for
+// the fill joined to it when exactly one placement of it is accepted, each
+// placement and the chain alone matched with an equal share of the limits.
+// Returns, per chain left (joined pieces removed), the match already made.
+std::vector<std::optional<WindowMatch>> join_chains(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& tmpl,
+                                                    const WindowMatcher& matcher, const DecodeOptions& o, int* joins = nullptr);
 
 }  // namespace guidepath::decode

@@ -160,8 +160,9 @@ void WindowMatcher::read_pattern(const std::vector<GlyphRead>& glyphs, const Cha
   }
 }
 
-WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Chain& chain) const {
+WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Chain& chain, double share) const {
   WindowMatch best;
+  const double max_wrong_fix = share * o_.max_wrong_fix, max_foreign_match = share * o_.max_foreign_match;
   const int n = layout_.order;
   const int span = chain.offset.back() + 1;
   std::vector<int> sym, cls;
@@ -192,7 +193,7 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   double bE = 1;
   for (int e = 0; e < runs_n; ++e) {
     const double b = B(e);
-    if (b > o_.max_wrong_fix) break;
+    if (b > max_wrong_fix) break;
     E = e;
     bE = b;
   }
@@ -208,7 +209,7 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
     for (int e = 0; e <= k_read; ++e) {
       if (e > 0) c = c * (k_read - e + 1) / e;
       tail += c;
-      if (N * tail * std::pow(0.5, k_read) > o_.max_foreign_match) break;
+      if (N * tail * std::pow(0.5, k_read) > max_foreign_match) break;
       Er = e;
     }
     if (Er < E) E = Er;
@@ -219,12 +220,13 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
     }
     bE = B(E);
   }
+  best.max_errors = E;
   if (E < 0) {
     best.bound = B(0);
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.2g", best.bound);
     best.reason = "too few glyphs for a trustworthy fix: " + std::to_string(k_read) + " read (distance " + std::to_string(d) +
-                  "), wrong-fix bound " + buf + " > " + [&] { char m[32]; std::snprintf(m, sizeof m, "%.0e", o_.max_wrong_fix); return std::string(m); }();
+                  "), wrong-fix bound " + buf + " > " + [&] { char m[32]; std::snprintf(m, sizeof m, "%.0e", max_wrong_fix); return std::string(m); }();
     return best;
   }
   // Candidates from every erasure-free n-run, in both directions when the

@@ -241,6 +241,37 @@ TEST(Decode, ForwardCameraOnABendLooksOffTheTape) {
   }
 }
 
+// A forward camera looking across the junction where the branch leaves the
+// main route: gen left out the glyphs where the tapes overlap, so the main
+// tape is two chains, ten or so blank cells apart, each too short alone.
+// chain_join.cc joins them at the predicted cell; without it, no fix.
+TEST(Decode, JoinsTheTapeAcrossAJunctionsLeftOutCells) {
+  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  DecodeOptions no_join;
+  no_join.join_chains = false;
+  const Decoder with(layout, std::nullopt), without(layout, std::nullopt, no_join);
+  int joined = 0;
+  for (const double s : {3406.0, 3438.6, 3498.8}) {
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", s, -7.3, 400, -0.2, 40, 0}, "t"), {});
+    const auto truth = render::view_truth(scene, view, "v");
+    const cv::Mat img = render::render_view(scene, view, ro);
+    const Fix a = without.decode(img);
+    const Fix b = with.decode(img);
+    EXPECT_NE(a.status, "fix") << s << ": the pieces alone should be too short";
+    if (b.status != "fix") continue;
+    ++joined;
+    EXPECT_NEAR(b.s_mm, truth["s_mm"].get<double>(), 1.0) << s;
+    EXPECT_NEAR(b.lateral_mm, truth["lateral_mm"].get<double>(), 1.0) << s;
+    EXPECT_GT(b.symbols, a.symbols) << s;
+    EXPECT_LE(b.wrong_fix_bound, 1e-9) << s;
+  }
+  EXPECT_GE(joined, 2);
+}
+
 // Glyphs broken into pieces (a paper-coloured scratch through each of eight
 // consecutive glyphs) are no components the detector accepts; the chain fill
 // reads them where the chain predicts them, so the window is whole and the

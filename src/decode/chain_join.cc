@@ -1,0 +1,195 @@
+// Stage 2c: pieces of one tape joined across a gap too long for the chain
+// fill (chain_fill.cc stops after fill_max_misses empty cells).
+//
+// Where routes meet, gen leaves out the glyphs of the cells where the tapes
+// overlap (SPEC §2): a forward camera looking across a junction sees the tape
+// near it, ten or so blank cells, then the same tape going on. An occluder
+// (a wheel, a shadowless box edge, a foot) does the same for a few cells. The
+// pieces are separate chains, each too short for the acceptance rule alone,
+// while together they hold enough glyphs.
+//
+// A second chain B continues chain A when the homography of A's glyphs near
+// its end (tape modules -> image) puts B's glyphs beyond that end, on A's
+// centre line (within join_max_lateral modules) and aligned with A's column
+// axis, at about A's predicted glyph size. Extrapolated over a gap the
+// prediction of which cell B starts in is uncertain by a cell or two, so the
+// join is a set of hypotheses: B's offset 0 at delta0 + r, |r| <= radius, plus
+// A alone. Each is matched with its share of the acceptance rule's limits
+// (WindowMatcher::match(..., share), share = 1 / hypotheses), so the union
+// bound over all of them stays within max_wrong_fix and max_foreign_match.
+// A join is taken only when exactly one hypothesis with B is accepted; else A
+// stands alone under its (smaller) share.
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <set>
+
+#include "decode/stages.h"
+
+namespace guidepath::decode {
+
+namespace {
+
+constexpr double kCorner[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+
+struct Candidate {
+  int b = -1;
+  bool b_reversed = false;  // B's offsets run against A's
+  int delta0 = 0;           // A-offset of B's offset 0 (estimated)
+  int radius = 0;
+};
+
+// Where chain b lies in chain a's tape frame, if it continues a beyond one end.
+std::optional<Candidate> continuation(const std::vector<GlyphRead>& glyphs, const Chain& a, const Chain& b, int bi, const GlyphTemplate& t,
+                                      const DecodeOptions& o) {
+  const int M = t.modules, P = t.pitch_modules;
+  auto fit = [&](int lo_off, int hi_off) -> cv::Matx33d {
+    std::vector<cv::Point2f> src, dst;
+    for (std::size_t k = 0; k < a.glyph.size(); ++k) {
+      if (a.offset[k] < lo_off || a.offset[k] > hi_off) continue;
+      const GlyphRead& g = glyphs[static_cast<std::size_t>(a.glyph[k])];
+      for (int c = 0; c < 4; ++c) {
+        src.emplace_back(static_cast<float>(a.offset[k] * P + kCorner[c][0] * M), static_cast<float>(kCorner[c][1] * M));
+        dst.emplace_back(g.corners[static_cast<std::size_t>(c)]);
+      }
+    }
+    if (src.size() < 8) return cv::Matx33d::zeros();
+    const cv::Mat H = cv::findHomography(src, dst, 0);
+    return H.empty() ? cv::Matx33d::zeros() : cv::Matx33d(H);
+  };
+  const int a_lo = a.offset.front(), a_hi = a.offset.back();
+  // Which end: B's glyph centres in the frame of all of A's glyphs.
+  const cv::Matx33d H_all = fit(a_lo, a_hi);
+  if (H_all == cv::Matx33d::zeros()) return std::nullopt;
+  const cv::Matx33d inv_all = H_all.inv();
+  auto cell_of = [&](const cv::Matx33d& inv, const cv::Point2d& c) {
+    const cv::Point2d q = apply_homography(inv, c.x, c.y);
+    return cv::Point2d((q.x - M / 2.0) / P, q.y - M / 2.0);  // (offset in pitches, lateral in modules)
+  };
+  const double first = cell_of(inv_all, glyphs[static_cast<std::size_t>(b.glyph.front())].centre).x;
+  const double last = cell_of(inv_all, glyphs[static_cast<std::size_t>(b.glyph.back())].centre).x;
+  const bool beyond_hi = std::min(first, last) > a_hi + 0.5, beyond_lo = std::max(first, last) < a_lo - 0.5;
+  if (beyond_hi == beyond_lo) return std::nullopt;  // overlapping A's span (another tape) or degenerate
+  // A's glyphs near that end predict the gap (a curved tape is a homography
+  // only locally).
+  const cv::Matx33d H = beyond_hi ? fit(a_hi - o.join_fit_pitches, a_hi) : fit(a_lo, a_lo + o.join_fit_pitches);
+  if (H == cv::Matx33d::zeros()) return std::nullopt;
+  const cv::Matx33d inv = H.inv();
+  // B's glyph nearest A.
+  const bool b_reversed = beyond_hi ? first > last : first < last;
+  const std::size_t near_k = beyond_hi != b_reversed ? 0 : b.glyph.size() - 1;
+  const GlyphRead& gn = glyphs[static_cast<std::size_t>(b.glyph[near_k])];
+  const cv::Point2d cell = cell_of(inv, gn.centre);
+  if (std::abs(cell.y) > o.join_max_lateral) return std::nullopt;
+  const double gap = beyond_hi ? cell.x - a_hi : a_lo - cell.x;
+  if (gap > o.join_max_gap) return std::nullopt;
+  // Aligned with A's column axis there, about the predicted size.
+  const int p = static_cast<int>(std::lround(cell.x));
+  const cv::Point2d q0 = apply_homography(H, p * P, 0), q1 = apply_homography(H, p * P + M, 0), q3 = apply_homography(H, p * P, M);
+  const cv::Point2d axis = q1 - q0, b_axis = gn.corners[1] - gn.corners[0];
+  const double cosang = axis.dot(b_axis) / (cv::norm(axis) * cv::norm(b_axis) + 1e-12);
+  if (std::abs(cosang) < 0.9 || (cosang < 0) != b_reversed) return std::nullopt;
+  const double module_px = 0.5 * (cv::norm(axis) + cv::norm(q3 - q0)) / M;
+  if (std::abs(gn.module_px - module_px) > 0.35 * module_px) return std::nullopt;
+  Candidate c;
+  c.b = bi;
+  c.b_reversed = b_reversed;
+  const int qn = b.offset[near_k];
+  c.delta0 = b_reversed ? p + qn : p - qn;
+  // Measured on the forward suites: over gaps up to 25 cells the predicted
+  // cell was the right one in every join accepted; a neighbour is tried too
+  // where the estimate falls between cells or the gap is longer.
+  c.radius = std::min(o.join_max_radius, std::abs(cell.x - p) > 0.3 || gap > 25 ? 1 : 0);
+  return c;
+}
+
+// A and B merged with B's offset 0 at A-offset delta; offsets from 0.
+Chain merged(const Chain& a, const Chain& b, bool b_reversed, int delta) {
+  std::vector<std::pair<int, int>> all;  // (A-offset, glyph)
+  for (std::size_t k = 0; k < a.glyph.size(); ++k) all.emplace_back(a.offset[k], a.glyph[k]);
+  for (std::size_t k = 0; k < b.glyph.size(); ++k) all.emplace_back(b_reversed ? delta - b.offset[k] : delta + b.offset[k], b.glyph[k]);
+  std::sort(all.begin(), all.end());
+  Chain m;
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    if (k > 0 && all[k].first == all[k - 1].first) return Chain{};  // overlapping cells: not this delta
+    m.offset.push_back(all[k].first - all.front().first);
+    m.glyph.push_back(all[k].second);
+  }
+  m.oriented = a.oriented || (b.oriented && !b_reversed);
+  return m;
+}
+
+}  // namespace
+
+std::vector<std::optional<WindowMatch>> join_chains(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& t,
+                                                    const WindowMatcher& matcher, const DecodeOptions& o, int* joins) {
+  std::vector<std::optional<WindowMatch>> pre(chains.size());
+  if (joins) *joins = 0;
+  if (!o.join_chains) return pre;
+  std::vector<char> gone(chains.size(), 0);
+  std::set<std::pair<std::size_t, std::size_t>> tried;
+  for (std::size_t ai = 0; ai < chains.size(); ++ai) {
+    if (gone[ai] || chains[ai].glyph.size() < 2) continue;
+    // The longest continuation of A.
+    std::optional<Candidate> best;
+    for (std::size_t bi = 0; bi < chains.size(); ++bi) {
+      if (bi == ai || gone[bi] || chains[bi].glyph.size() < 3) continue;
+      if (tried.count({std::min(ai, bi), std::max(ai, bi)})) continue;  // tried from B's side
+      const Chain& b = chains[bi];
+      const auto c = continuation(glyphs, chains[ai], b, static_cast<int>(bi), t, o);
+      if (!c) continue;
+      if (chains[ai].oriented && b.oriented && c->b_reversed) continue;  // their E glyphs disagree
+      if (!best || b.glyph.size() > chains[static_cast<std::size_t>(best->b)].glyph.size()) best = c;
+    }
+    if (!best) continue;
+    tried.insert({std::min<std::size_t>(ai, static_cast<std::size_t>(best->b)), std::max<std::size_t>(ai, static_cast<std::size_t>(best->b))});
+    const Chain& a = chains[ai];
+    const Chain& b = chains[static_cast<std::size_t>(best->b)];
+    // A alone is a hypothesis only where its pattern's shape (glyphs read,
+    // erasures, classes: not their bits) lets the rule accept it at all;
+    // the shares are fixed before any bit is compared.
+    const bool a_testable = matcher.match(glyphs, a, 1.0).max_errors >= 0;
+    const int hypotheses = 2 * best->radius + 1 + (a_testable ? 1 : 0);
+    const double share = 1.0 / hypotheses;
+    int accepted = 0;
+    Chain chosen;
+    WindowMatch chosen_match;
+    for (int r = -best->radius; r <= best->radius; ++r) {
+      const Chain m = merged(a, b, best->b_reversed, best->delta0 + r);
+      if (m.glyph.empty()) continue;
+      const WindowMatch wm = matcher.match(glyphs, m, share);
+      if (!wm.accepted) continue;
+      ++accepted;
+      chosen = m;
+      chosen_match = wm;
+    }
+    if (accepted == 1) {
+      // B's glyphs turned into the joined chain's frame (column axis along
+      // increasing offsets), as chain_glyphs leaves every chain.
+      if (best->b_reversed)
+        for (int g : b.glyph) {
+          auto& c = glyphs[static_cast<std::size_t>(g)].corners;
+          std::rotate(c.begin(), c.begin() + 2, c.end());
+        }
+      gone[static_cast<std::size_t>(best->b)] = 1;
+      chains[ai] = std::move(chosen);
+      pre[ai] = chosen_match;
+      if (joins) ++*joins;
+    } else if (a_testable) {
+      pre[ai] = matcher.match(glyphs, a, share);
+    } else {
+      pre[ai] = matcher.match(glyphs, a, 1.0);  // refused by its shape at any share: the reason
+    }
+  }
+  std::vector<Chain> kept;
+  std::vector<std::optional<WindowMatch>> kept_pre;
+  for (std::size_t i = 0; i < chains.size(); ++i)
+    if (!gone[i]) {
+      kept.push_back(std::move(chains[i]));
+      kept_pre.push_back(pre[i]);
+    }
+  chains = std::move(kept);
+  return kept_pre;
+}
+
+}  // namespace guidepath::decode
