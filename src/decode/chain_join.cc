@@ -19,6 +19,13 @@
 // bound over all of them stays within max_wrong_fix and max_foreign_match.
 // A join is taken only when exactly one hypothesis with B is accepted; else A
 // stands alone under its (smaller) share.
+//
+// The budget is per frame: every chain in view is a unit (a chain with a
+// continuation is one unit of several hypotheses), and the limits are split
+// equally between the units whose shape allows a fix at all
+// (WindowMatcher::can_accept: enough glyphs read to pass the foreign-tape
+// limit, an error-free run of n), so the bound on a wrong fix holds for the
+// frame, not for each tape in it.
 #include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
@@ -121,75 +128,98 @@ Chain merged(const Chain& a, const Chain& b, bool b_reversed, int delta) {
 
 }  // namespace
 
-std::vector<std::optional<WindowMatch>> join_chains(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& t,
-                                                    const WindowMatcher& matcher, const DecodeOptions& o, int* joins) {
-  std::vector<std::optional<WindowMatch>> pre(chains.size());
+std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& t, const WindowMatcher& matcher,
+                                      const DecodeOptions& o, int* joins) {
   if (joins) *joins = 0;
-  if (!o.join_chains) return pre;
-  std::vector<char> gone(chains.size(), 0);
-  std::set<std::pair<std::size_t, std::size_t>> tried;
+  // Units: each chain, or a chain with its continuation (the pair's
+  // hypotheses: B at each placement, and A alone). B stays a unit of its own.
+  struct Unit {
+    std::size_t a = 0;
+    std::optional<Candidate> join;
+    std::vector<Chain> hypotheses;  // those whose shape allows a fix at all
+    int placements = 0;             // the first `placements` hypotheses hold B
+  };
+  std::vector<Unit> units;
+  std::vector<char> is_b(chains.size(), 0);
+  std::set<std::pair<std::size_t, std::size_t>> paired;
   for (std::size_t ai = 0; ai < chains.size(); ++ai) {
-    if (gone[ai] || chains[ai].glyph.size() < 2) continue;
-    // The longest continuation of A.
-    std::optional<Candidate> best;
-    for (std::size_t bi = 0; bi < chains.size(); ++bi) {
-      if (bi == ai || gone[bi] || chains[bi].glyph.size() < 3) continue;
-      if (tried.count({std::min(ai, bi), std::max(ai, bi)})) continue;  // tried from B's side
-      const Chain& b = chains[bi];
-      const auto c = continuation(glyphs, chains[ai], b, static_cast<int>(bi), t, o);
-      if (!c) continue;
-      if (chains[ai].oriented && b.oriented && c->b_reversed) continue;  // their E glyphs disagree
-      if (!best || b.glyph.size() > chains[static_cast<std::size_t>(best->b)].glyph.size()) best = c;
+    Unit u;
+    u.a = ai;
+    if (o.join_chains && chains[ai].glyph.size() >= 2)
+      for (std::size_t bi = 0; bi < chains.size(); ++bi) {
+        if (bi == ai || chains[bi].glyph.size() < 3) continue;
+        if (paired.count({std::min(ai, bi), std::max(ai, bi)})) continue;  // joined from B's side
+        const Chain& b = chains[bi];
+        const auto c = continuation(glyphs, chains[ai], b, static_cast<int>(bi), t, o);
+        if (!c) continue;
+        if (chains[ai].oriented && b.oriented && c->b_reversed) continue;  // their E glyphs disagree
+        if (!u.join || b.glyph.size() > chains[static_cast<std::size_t>(u.join->b)].glyph.size()) u.join = c;
+      }
+    if (u.join) {
+      paired.insert({std::min<std::size_t>(ai, static_cast<std::size_t>(u.join->b)), std::max<std::size_t>(ai, static_cast<std::size_t>(u.join->b))});
+      const Chain& b = chains[static_cast<std::size_t>(u.join->b)];
+      for (int r = -u.join->radius; r <= u.join->radius; ++r) {
+        Chain m = merged(chains[ai], b, u.join->b_reversed, u.join->delta0 + r);
+        if (!m.glyph.empty() && matcher.can_accept(glyphs, m)) u.hypotheses.push_back(std::move(m));
+      }
+      u.placements = static_cast<int>(u.hypotheses.size());
     }
-    if (!best) continue;
-    tried.insert({std::min<std::size_t>(ai, static_cast<std::size_t>(best->b)), std::max<std::size_t>(ai, static_cast<std::size_t>(best->b))});
-    const Chain& a = chains[ai];
-    const Chain& b = chains[static_cast<std::size_t>(best->b)];
-    // A alone is a hypothesis only where its pattern's shape (glyphs read,
-    // erasures, classes: not their bits) lets the rule accept it at all;
-    // the shares are fixed before any bit is compared.
-    const bool a_testable = matcher.match(glyphs, a, 1.0).max_errors >= 0;
-    const int hypotheses = 2 * best->radius + 1 + (a_testable ? 1 : 0);
-    const double share = 1.0 / hypotheses;
-    int accepted = 0;
-    Chain chosen;
-    WindowMatch chosen_match;
-    for (int r = -best->radius; r <= best->radius; ++r) {
-      const Chain m = merged(a, b, best->b_reversed, best->delta0 + r);
-      if (m.glyph.empty()) continue;
-      const WindowMatch wm = matcher.match(glyphs, m, share);
-      if (!wm.accepted) continue;
-      ++accepted;
-      chosen = m;
-      chosen_match = wm;
+    if (matcher.can_accept(glyphs, chains[ai])) u.hypotheses.push_back(chains[ai]);
+    units.push_back(std::move(u));
+  }
+  // One budget per frame: the limits split equally between the units that
+  // could give a fix, and within a unit between its hypotheses. Whether a
+  // hypothesis could is decided by its shape alone (glyphs read, runs), so
+  // the shares are fixed before any bit is compared and the union bound
+  // over everything tried stays within max_wrong_fix and max_foreign_match.
+  const int live = static_cast<int>(std::count_if(units.begin(), units.end(), [](const Unit& u) { return !u.hypotheses.empty(); }));
+  std::vector<WindowMatch> out(chains.size());
+  std::vector<char> gone(chains.size(), 0), changed(chains.size(), 0);
+  for (Unit& u : units) {
+    if (gone[u.a]) continue;  // joined to an earlier chain
+    if (u.hypotheses.empty()) {
+      out[u.a] = matcher.match(glyphs, chains[u.a], 1.0);  // refused by its shape at any share: the reason
+      continue;
     }
-    if (accepted == 1) {
+    const double share = 1.0 / (live * static_cast<double>(u.hypotheses.size()));
+    int accepted = 0, chosen = -1;
+    std::vector<WindowMatch> wm(u.hypotheses.size());
+    for (std::size_t h = 0; h < u.hypotheses.size(); ++h) {
+      wm[h] = matcher.match(glyphs, u.hypotheses[h], share);
+      if (wm[h].accepted && static_cast<int>(h) < u.placements) {
+        ++accepted;
+        chosen = static_cast<int>(h);
+      }
+    }
+    const auto b = u.join ? static_cast<std::size_t>(u.join->b) : 0;
+    if (accepted == 1 && !gone[b] && !changed[b]) {
       // B's glyphs turned into the joined chain's frame (column axis along
       // increasing offsets), as chain_glyphs leaves every chain.
-      if (best->b_reversed)
-        for (int g : b.glyph) {
+      if (u.join->b_reversed)
+        for (int g : chains[b].glyph) {
           auto& c = glyphs[static_cast<std::size_t>(g)].corners;
           std::rotate(c.begin(), c.begin() + 2, c.end());
         }
-      gone[static_cast<std::size_t>(best->b)] = 1;
-      chains[ai] = std::move(chosen);
-      pre[ai] = chosen_match;
+      gone[b] = 1;
+      changed[u.a] = 1;
+      chains[u.a] = std::move(u.hypotheses[static_cast<std::size_t>(chosen)]);
+      out[u.a] = wm[static_cast<std::size_t>(chosen)];
       if (joins) ++*joins;
-    } else if (a_testable) {
-      pre[ai] = matcher.match(glyphs, a, share);
+    } else if (u.placements < static_cast<int>(u.hypotheses.size())) {
+      out[u.a] = wm.back();  // A alone
     } else {
-      pre[ai] = matcher.match(glyphs, a, 1.0);  // refused by its shape at any share: the reason
+      out[u.a] = matcher.match(glyphs, chains[u.a], 1.0);  // A alone refused by its shape: the reason
     }
   }
   std::vector<Chain> kept;
-  std::vector<std::optional<WindowMatch>> kept_pre;
+  std::vector<WindowMatch> kept_match;
   for (std::size_t i = 0; i < chains.size(); ++i)
     if (!gone[i]) {
       kept.push_back(std::move(chains[i]));
-      kept_pre.push_back(pre[i]);
+      kept_match.push_back(std::move(out[i]));
     }
   chains = std::move(kept);
-  return kept_pre;
+  return kept_match;
 }
 
 }  // namespace guidepath::decode

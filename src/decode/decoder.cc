@@ -468,20 +468,20 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   std::string first_reason;
   // Pieces of one tape across a junction's left-out cells or an occluder
   // (chain_join.cc; with a prior, match_near needs no n-run in each piece).
-  std::vector<std::optional<WindowMatch>> joined;
+  std::vector<WindowMatch> matched;
   if (!thesis && !prior) {
-    joined = join_chains(glyphs, chains, *impl_->tmpl, *impl_->matcher, o);
+    matched = match_chains(glyphs, chains, *impl_->tmpl, *impl_->matcher, o);
     fix.glyphs = glyphs;
-    lap("join");
+    lap("match");
   }
   std::vector<WindowMatch> matches(chains.size());
   std::vector<ChainGeometry> geometry(chains.size());
   for (std::size_t c = 0; c < chains.size(); ++c) {
     if (thesis) {
       matches[c] = thesis_matches[c];
-    } else if (c < joined.size() && joined[c]) {
-      matches[c] = *joined[c];
-    } else if (prior) {
+    } else if (!prior) {
+      matches[c] = matched[c];
+    } else {
       // The chain's offset 0 lies within its span (plus the prior's radius)
       // before the principal point's cell.
       const int r = route_index_of(layout, prior->route);
@@ -491,8 +491,6 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       const double span = chains[c].offset.back() + 1;
       const double lo = std::max(0.0, k - span - rad), hi = std::max(0.0, k + rad);
       matches[c] = impl_->matcher->match_near(glyphs, chains[c], r, rl.first_index + static_cast<std::uint64_t>(lo), rl.first_index + static_cast<std::uint64_t>(hi));
-    } else {
-      matches[c] = impl_->matcher->match(glyphs, chains[c]);
     }
     lap("match");
     if (!matches[c].accepted) {

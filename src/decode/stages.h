@@ -76,6 +76,10 @@ class WindowMatcher {
   // spend (a chain tried under several hypotheses, chain_join.cc, splits
   // them so that the union over the hypotheses stays within the limits).
   WindowMatch match(const std::vector<GlyphRead>& glyphs, const Chain& chain, double share = 1) const;
+  // Whether match() could accept this chain at all, by its shape only: an
+  // error-free run of n and enough glyphs read that random glyphs (a foreign
+  // tape) pass with at most max_foreign_match even with no error allowed.
+  bool can_accept(const std::vector<GlyphRead>& glyphs, const Chain& chain) const;
   // With a prior (Decoder::decode_near): the chain's offset 0 lies at an
   // index in [lo, hi] of route `route`. Every position there is scored over
   // all read glyphs (no error-free n-run needed) in both directions unless
@@ -128,13 +132,16 @@ class WindowMatcher {
   std::unique_ptr<WindowIndexer> indexer_;
   std::vector<int> d_;       // d(k) for consecutive k
   std::vector<int> prefix_;  // prefix sums of the sequence over one period + 160 (orders <= 22)
+  double glyphs_ = 0;        // the layout's glyphs (positions a fix can take)
 };
 
-// Stage 2c (chain_join.cc): a chain's continuation beyond a gap too long for
-// the fill joined to it when exactly one placement of it is accepted, each
-// placement and the chain alone matched with an equal share of the limits.
-// Returns, per chain left (joined pieces removed), the match already made.
-std::vector<std::optional<WindowMatch>> join_chains(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& tmpl,
-                                                    const WindowMatcher& matcher, const DecodeOptions& o, int* joins = nullptr);
+// Stage 3 without a prior (chain_join.cc): every chain matched, a chain's
+// continuation beyond a gap too long for the fill joined to it when exactly
+// one placement of it is accepted; the limits of the acceptance rule split
+// between the chains (and a chain's join hypotheses) whose shape allows a
+// fix, so that they bound the whole frame. Returns one match per chain left
+// (joined pieces removed).
+std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& tmpl,
+                                      const WindowMatcher& matcher, const DecodeOptions& o, int* joins = nullptr);
 
 }  // namespace guidepath::decode

@@ -46,6 +46,7 @@ WindowMatcher::WindowMatcher(const gen::Layout& layout, const DecodeOptions& o)
   indexer_ = make_indexer(seq_, layout.order <= 22 ? IndexMethod::table : IndexMethod::dlog, io);
   // Prefix sums of one period (for weight_histogram) and the distance profile
   // d(k), k = n .. kmax (for the looser bound), orders up to 22.
+  for (const auto& r : layout.routes) glyphs_ += static_cast<double>(r.count);
   const int n = layout.order;
   const int kmax = 160;
   d_.assign(kmax + 1, 0);
@@ -160,6 +161,22 @@ void WindowMatcher::read_pattern(const std::vector<GlyphRead>& glyphs, const Cha
   }
 }
 
+bool WindowMatcher::can_accept(const std::vector<GlyphRead>& glyphs, const Chain& chain) const {
+  if (chain.glyph.empty()) return false;
+  int k_read = 0, run = 0, longest = 0, last = -2;
+  for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
+    if (glyphs[static_cast<std::size_t>(chain.glyph[k])].confidence < o_.min_confidence) {
+      run = 0;
+      continue;
+    }
+    ++k_read;
+    run = chain.offset[k] == last + 1 ? run + 1 : 1;
+    last = chain.offset[k];
+    longest = std::max(longest, run);
+  }
+  return longest >= layout_.order && glyphs_ * std::pow(0.5, k_read) <= o_.max_foreign_match;
+}
+
 WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Chain& chain, double share) const {
   WindowMatch best;
   const double max_wrong_fix = share * o_.max_wrong_fix, max_foreign_match = share * o_.max_foreign_match;
@@ -202,8 +219,7 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   // Cap E so that this stays below max_foreign_match too.
   if (E >= 0) {
     // Only positions on a route can be accepted: N = the layout's glyphs.
-    double N = 0;
-    for (const auto& r : layout_.routes) N += static_cast<double>(r.count);
+    const double N = glyphs_;
     double tail = 0, c = 1;
     int Er = -1;
     for (int e = 0; e <= k_read; ++e) {

@@ -303,6 +303,46 @@ TEST(Decode, ChainFillReadsGlyphsTheDetectorMissed) {
   EXPECT_GE(sampled, 4);
 }
 
+// can_accept is a necessary condition of match() decided by the chain's
+// shape alone (the per-frame budget of chain_join.cc relies on it), and a
+// smaller share of the limits needs more glyphs: k glyphs read cleanly at the
+// loop's index 100, k from n to past the foreign-tape limit.
+TEST(WindowMatcher, CanAcceptAndSharesOfTheLimits) {
+  const gen::Layout& layout = loop_layout();
+  const WindowMatcher m(layout, DecodeOptions{});
+  const auto& route = layout.routes.front();
+  double G = 0;
+  for (const auto& r : layout.routes) G += static_cast<double>(r.count);
+  const int n = layout.order;
+  int first_accepted = -1;
+  for (int k = n; k <= n + 30; ++k) {
+    const auto bits = layout.sequence().generate_packed(route.first_index + 100, static_cast<std::uint64_t>(k));
+    std::vector<GlyphRead> glyphs(static_cast<std::size_t>(k));
+    Chain chain;
+    chain.oriented = true;
+    for (int i = 0; i < k; ++i) {
+      glyphs[static_cast<std::size_t>(i)].bit = MSequence::packed_bit(bits, static_cast<std::uint64_t>(i));
+      glyphs[static_cast<std::size_t>(i)].confidence = 1;
+      chain.glyph.push_back(i);
+      chain.offset.push_back(i);
+    }
+    const bool can = m.can_accept(glyphs, chain);
+    EXPECT_EQ(can, G * std::pow(0.5, k) <= DecodeOptions{}.max_foreign_match) << k;
+    const WindowMatch full = m.match(glyphs, chain, 1.0);
+    if (!can) EXPECT_FALSE(full.accepted) << k;
+    if (!full.accepted) continue;
+    EXPECT_EQ(full.first_index, route.first_index + 100) << k;
+    if (first_accepted < 0) {
+      first_accepted = k;
+      // Half the foreign-tape ratio this k leaves: no longer enough.
+      const double ratio = G * std::pow(0.5, k) / DecodeOptions{}.max_foreign_match;
+      EXPECT_FALSE(m.match(glyphs, chain, 0.5 * ratio).accepted) << k;
+    }
+    EXPECT_LE(m.match(glyphs, chain, 1e-3).max_errors, full.max_errors) << k;
+  }
+  EXPECT_GT(first_accepted, n);
+}
+
 // The acceptance rule's misread bound: with one error probability it is
 // C(w, w - E) eps^(w - E); with sure glyphs apart, the elementary symmetric
 // sum over both classes (checked against a hand count).
