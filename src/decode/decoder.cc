@@ -35,6 +35,7 @@ void DecodeOptions::check() const {
   if (!(max_wrong_fix > 0 && max_wrong_fix < 1)) throw_input_error("max_wrong_fix", "must be in (0, 1)");
   if (detect_scale < 0 || detect_scale > 4) throw_input_error("detect_scale", "must be 0 (auto) or 1..4");
   if (fill_max_misses < 0 || fill_max_misses > 50) throw_input_error("fill_max_misses", "must be in [0, 50]");
+  if (fill_extrapolate_glyphs < 1 || fill_extrapolate_glyphs > 64) throw_input_error("fill_extrapolate_glyphs", "must be in [1, 64]");
   if (join_fit_pitches < 1 || join_fit_pitches > 100) throw_input_error("join_fit_pitches", "must be in [1, 100]");
   if (!(join_max_lateral > 0 && join_max_lateral <= 10)) throw_input_error("join_max_lateral", "must be in (0, 10] modules");
   if (join_max_gap < 1 || join_max_gap > 200) throw_input_error("join_max_gap", "must be in [1, 200] cells");
@@ -563,7 +564,8 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   if (std::abs(across_mm) > max_across || !(fix.position_sigma_mm <= max_sigma)) {
     fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(across_mm)))) +
                  " mm off the tape read (at most " + std::to_string(static_cast<int>(std::lround(max_across))) +
-                 " mm here), its position uncertain by " + fmt(fix.position_sigma_mm, 2) + " mm (at most " + fmt(max_sigma, 2) +
+                 " mm here: a strip " + std::to_string(static_cast<int>(std::lround(length_mm))) + " mm long, its corners spread " +
+                 fmt(spread_mm, 2) + " mm across), its position uncertain by " + fmt(fix.position_sigma_mm, 2) + " mm (at most " + fmt(max_sigma, 2) +
                  " mm): the position would be extrapolated";
     fix.symbols = wm.symbols;
     return done();

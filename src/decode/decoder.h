@@ -41,6 +41,7 @@ struct DecodeOptions {
   int detect_scale = 0;               // components found at 1/scale resolution (0: 2 for frames of 1280x720 and more)
   bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
+  int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)
   bool join_chains = true;            // pieces of one tape joined across longer gaps: junctions, occluders (chain_join.cc)
   int join_fit_pitches = 12;          // the gap predicted from the glyphs this near the chain's end
   double join_max_lateral = 1.5;      // the far piece's first glyph at most this many modules off the near piece's centre line

@@ -329,7 +329,9 @@ TEST(WindowMatcher, CanAcceptAndSharesOfTheLimits) {
     const bool can = m.can_accept(glyphs, chain);
     EXPECT_EQ(can, G * std::pow(0.5, k) <= DecodeOptions{}.max_foreign_match) << k;
     const WindowMatch full = m.match(glyphs, chain, 1.0);
-    if (!can) EXPECT_FALSE(full.accepted) << k;
+    if (!can) {
+      EXPECT_FALSE(full.accepted) << k;
+    }
     if (!full.accepted) continue;
     EXPECT_EQ(full.first_index, route.first_index + 100) << k;
     if (first_accepted < 0) {
