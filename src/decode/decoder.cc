@@ -35,6 +35,7 @@ void DecodeOptions::check() const {
   if (!(max_wrong_fix > 0 && max_wrong_fix < 1)) throw_input_error("max_wrong_fix", "must be in (0, 1)");
   if (detect_scale < 0 || detect_scale > 4) throw_input_error("detect_scale", "must be 0 (auto) or 1..4");
   if (fill_max_misses < 0 || fill_max_misses > 50) throw_input_error("fill_max_misses", "must be in [0, 50]");
+  if (max_window_erasures < 0 || max_window_erasures > 4) throw_input_error("max_window_erasures", "must be in [0, 4]");
   if (fill_extrapolate_glyphs < 1 || fill_extrapolate_glyphs > 64) throw_input_error("fill_extrapolate_glyphs", "must be in [1, 64]");
   if (join_fit_pitches < 1 || join_fit_pitches > 100) throw_input_error("join_fit_pitches", "must be in [1, 100]");
   if (!(join_max_lateral > 0 && join_max_lateral <= 10)) throw_input_error("join_max_lateral", "must be in (0, 10] modules");

@@ -32,6 +32,7 @@ struct DecodeOptions {
   double assumed_weak_glyph_error = 3e-3;  // are misread with this probability (all three measured by bench/decode_suite; docs/DECISIONS.md)
   double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
+  int max_window_erasures = 2;        // candidate windows may hold this many erasures, each filled both ways
   int max_image_side = 8192;          // larger images are refused
   double max_lateral_bands = 2;       // principal point at most this many code bands across a straight tape read
   double max_lateral_spreads = 6;     // ... or this many standard deviations of a curved strip's corners across its axis

@@ -77,9 +77,13 @@ class WindowMatcher {
   // them so that the union over the hypotheses stays within the limits).
   WindowMatch match(const std::vector<GlyphRead>& glyphs, const Chain& chain, double share = 1) const;
   // Whether match() could accept this chain at all, by its shape only: an
-  // error-free run of n and enough glyphs read that random glyphs (a foreign
-  // tape) pass with at most max_foreign_match even with no error allowed.
+  // n-window with at most max_window_erasures erasures and enough glyphs
+  // read that random glyphs (a foreign tape) pass with at most
+  // max_foreign_match even with no error allowed.
   bool can_accept(const std::vector<GlyphRead>& glyphs, const Chain& chain) const;
+  // R of the acceptance rule: disjoint n-windows of the pattern (-1:
+  // erasure) holding at most max_window_erasures erasures.
+  int disjoint_windows(const std::vector<int>& sym) const;
   // With a prior (Decoder::decode_near): the chain's offset 0 lies at an
   // index in [lo, hi] of route `route`. Every position there is scored over
   // all read glyphs (no error-free n-run needed) in both directions unless

@@ -1,17 +1,20 @@
 // Stage 3: the window decoder. The chain's k read glyphs (erasures where a
 // glyph was missed or doubtful) are matched against the sequence:
 //
-// Candidates: every run of n consecutive read glyphs gives a window and so a
-// position (table or discrete log). Each candidate i is scored over all k
+// Candidates: every n consecutive cells holding at most max_window_erasures
+// erasures give a window for each filling of them, and so a position (table
+// or discrete log). Each candidate i is scored over all k
 // glyphs: e(i) = glyphs that disagree with a(i + offset) (a glyph read where
 // the layout left one out counts as a disagreement); candidates must lie in
 // one route's index range.
 //
 // Acceptance rule: accept the best candidate i* iff e(i*) <= E and no other
 // candidate has e <= E, where E is the largest e with
-//   (a) e < R, R = the number of disjoint error-free n-runs the read glyphs
-//       hold (then every position with e <= E has an error-free run, so it is
-//       among the candidates: the search is complete), and
+//   (a) e < R, R = the number of disjoint n-windows with at most
+//       max_window_erasures erasures the chain holds (then every position
+//       with e <= E has one free of errors, and one of its fillings is the
+//       true window, so it is among the candidates: the search is
+//       complete), and
 //   (b) B(d, e) = N * C(d, d - e) * eps^(d - e) <= max_wrong_fix, and
 //   (c) G * sum_{j <= e} C(k, j) 2^-k <= max_foreign_match, G the layout's
 //       glyph count (random glyphs,
@@ -161,20 +164,29 @@ void WindowMatcher::read_pattern(const std::vector<GlyphRead>& glyphs, const Cha
   }
 }
 
+int WindowMatcher::disjoint_windows(const std::vector<int>& sym) const {
+  // Greedy from the left: for windows of one length, the most there are.
+  const int n = layout_.order, span = static_cast<int>(sym.size());
+  int count = 0;
+  for (int p = 0; p + n <= span;) {
+    int m = 0;
+    for (int j = 0; j < n; ++j) m += sym[static_cast<std::size_t>(p + j)] < 0;
+    if (m <= o_.max_window_erasures) {
+      ++count;
+      p += n;
+    } else {
+      ++p;
+    }
+  }
+  return count;
+}
+
 bool WindowMatcher::can_accept(const std::vector<GlyphRead>& glyphs, const Chain& chain) const {
   if (chain.glyph.empty()) return false;
-  int k_read = 0, run = 0, longest = 0, last = -2;
-  for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
-    if (glyphs[static_cast<std::size_t>(chain.glyph[k])].confidence < o_.min_confidence) {
-      run = 0;
-      continue;
-    }
-    ++k_read;
-    run = chain.offset[k] == last + 1 ? run + 1 : 1;
-    last = chain.offset[k];
-    longest = std::max(longest, run);
-  }
-  return longest >= layout_.order && glyphs_ * std::pow(0.5, k_read) <= o_.max_foreign_match;
+  std::vector<int> sym, cls;
+  read_pattern(glyphs, chain, sym, cls);
+  const auto k_read = std::count_if(sym.begin(), sym.end(), [](int b) { return b >= 0; });
+  return disjoint_windows(sym) >= 1 && glyphs_ * std::pow(0.5, static_cast<double>(k_read)) <= o_.max_foreign_match;
 }
 
 WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Chain& chain, double share) const {
@@ -184,20 +196,21 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   const int span = chain.offset.back() + 1;
   std::vector<int> sym, cls;
   read_pattern(glyphs, chain, sym, cls);
-  int k_read = 0, longest = 0, run = 0, runs_n = 0;
+  int k_read = 0, longest = 0, run = 0;
   for (int p = 0; p <= span; ++p) {
     if (p < span && sym[static_cast<std::size_t>(p)] >= 0) {
       ++k_read;
       ++run;
     } else {
       longest = std::max(longest, run);
-      runs_n += run / n;
       run = 0;
     }
   }
   best.symbols = k_read;
-  if (longest < n) {
-    best.reason = "no " + std::to_string(n) + " consecutive glyphs read (longest run " + std::to_string(longest) + ")";
+  const int runs_n = disjoint_windows(sym);
+  if (runs_n == 0) {
+    best.reason = "no " + std::to_string(n) + " consecutive glyphs read (longest run " + std::to_string(longest) + "; none with at most " +
+                  std::to_string(o_.max_window_erasures) + " erasures)";
     return best;
   }
   const int d = distance(span, span - k_read, longest);
@@ -259,36 +272,44 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
     const bool rev = dir == 1;
     auto at = [&](int p) { return sym[static_cast<std::size_t>(rev ? span - 1 - p : p)]; };
     for (int p = 0; p + n <= span; ++p) {
-      Window w = 0;
-      bool ok = true;
-      for (int j = 0; j < n && ok; ++j) {
+      // The window's read bits, and its erasures (each filled both ways).
+      Window w0 = 0;
+      std::array<int, 8> erased{};
+      int m = 0;
+      for (int j = 0; j < n && m <= o_.max_window_erasures; ++j) {
         const int b = at(p + j);
-        if (b < 0) ok = false;
-        w = (w << 1) | static_cast<Window>(b);
+        if (b < 0) erased[static_cast<std::size_t>(m++)] = n - 1 - j;
+        w0 = (w0 << 1) | static_cast<Window>(b < 0 ? 0 : b);
       }
-      if (!ok || w == 0) continue;
-      any_window = true;
-      const std::uint64_t idx = indexer_->index_of(w);
-      if (idx < static_cast<std::uint64_t>(p)) continue;
-      const std::uint64_t first = idx - static_cast<std::uint64_t>(p);
-      if (cands.count({first, rev})) continue;
-      // The whole span must lie on one route.
-      int route = -1;
-      for (std::size_t r = 0; r < layout_.routes.size(); ++r)
-        if (layout_.routes[r].holds(first) && layout_.routes[r].holds(first + static_cast<std::uint64_t>(span) - 1)) route = static_cast<int>(r);
-      if (route < 0) {
-        cands[{first, rev}] = {-1, first, rev, 1 << 20};
-        continue;
+      if (m > o_.max_window_erasures) continue;
+      for (int fill = 0; fill < (1 << m); ++fill) {
+        Window w = w0;
+        for (int e = 0; e < m; ++e)
+          if (fill >> e & 1) w |= Window{1} << erased[static_cast<std::size_t>(e)];
+        if (w == 0) continue;
+        any_window = true;
+        const std::uint64_t idx = indexer_->index_of(w);
+        if (idx < static_cast<std::uint64_t>(p)) continue;
+        const std::uint64_t first = idx - static_cast<std::uint64_t>(p);
+        if (cands.count({first, rev})) continue;
+        // The whole span must lie on one route.
+        int route = -1;
+        for (std::size_t r = 0; r < layout_.routes.size(); ++r)
+          if (layout_.routes[r].holds(first) && layout_.routes[r].holds(first + static_cast<std::uint64_t>(span) - 1)) route = static_cast<int>(r);
+        if (route < 0) {
+          cands[{first, rev}] = {-1, first, rev, 1 << 20};
+          continue;
+        }
+        const auto bits = seq_.generate_packed(first, static_cast<std::uint64_t>(span));
+        const auto& rl = layout_.routes[static_cast<std::size_t>(route)];
+        int errors = 0;
+        for (int q = 0; q < span; ++q) {
+          const int b = at(q);
+          if (b < 0) continue;
+          if (rl.is_omitted(first + static_cast<std::uint64_t>(q)) || b != MSequence::packed_bit(bits, static_cast<std::uint64_t>(q))) ++errors;
+        }
+        cands[{first, rev}] = {route, first, rev, errors};
       }
-      const auto bits = seq_.generate_packed(first, static_cast<std::uint64_t>(span));
-      const auto& rl = layout_.routes[static_cast<std::size_t>(route)];
-      int errors = 0;
-      for (int q = 0; q < span; ++q) {
-        const int b = at(q);
-        if (b < 0) continue;
-        if (rl.is_omitted(first + static_cast<std::uint64_t>(q)) || b != MSequence::packed_bit(bits, static_cast<std::uint64_t>(q))) ++errors;
-      }
-      cands[{first, rev}] = {route, first, rev, errors};
     }
   }
   const Cand* c1 = nullptr;

@@ -345,6 +345,38 @@ TEST(WindowMatcher, CanAcceptAndSharesOfTheLimits) {
   EXPECT_GT(first_accepted, n);
 }
 
+// Erasures scattered so that no n consecutive glyphs are read (every sixth
+// glyph doubtful on the order-9 loop): with candidate windows allowed two
+// erasures, each filled both ways, the position is found and accepted; with
+// none, there is no window at all.
+TEST(WindowMatcher, CandidateWindowsWithErasures) {
+  const gen::Layout& layout = loop_layout();
+  ASSERT_LT(layout.order, 12);
+  const auto& route = layout.routes.front();
+  const int k = 40;
+  const auto bits = layout.sequence().generate_packed(route.first_index + 200, k);
+  std::vector<GlyphRead> glyphs(k);
+  Chain chain;
+  chain.oriented = true;
+  for (int i = 0; i < k; ++i) {
+    glyphs[static_cast<std::size_t>(i)].bit = MSequence::packed_bit(bits, static_cast<std::uint64_t>(i));
+    glyphs[static_cast<std::size_t>(i)].confidence = i % 6 == 5 ? 0.0 : 1.0;
+    chain.glyph.push_back(i);
+    chain.offset.push_back(i);
+  }
+  DecodeOptions none;
+  none.max_window_erasures = 0;
+  const WindowMatch without = WindowMatcher(layout, none).match(glyphs, chain);
+  EXPECT_FALSE(without.accepted);
+  EXPECT_NE(without.reason.find("consecutive glyphs read"), std::string::npos) << without.reason;
+  const WindowMatcher m(layout, DecodeOptions{});
+  EXPECT_GE(m.disjoint_windows(std::vector<int>(12, 1)), 1);
+  const WindowMatch with = m.match(glyphs, chain);
+  ASSERT_TRUE(with.accepted) << with.reason;
+  EXPECT_EQ(with.first_index, route.first_index + 200);
+  EXPECT_EQ(with.errors, 0);
+}
+
 // The acceptance rule's misread bound: with one error probability it is
 // C(w, w - E) eps^(w - E); with sure glyphs apart, the elementary symmetric
 // sum over both classes (checked against a hand count).
