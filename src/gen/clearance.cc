@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -100,11 +101,13 @@ void apply_clearances(Layout& layout, const std::vector<CrossingSpec>& crossings
     }
   }
   std::set<std::pair<int, int>> declared;
+  std::map<std::pair<int, int>, int> top;  // the route laid on top at each declared crossing: its first route
   std::map<std::string, int> by_id;
   for (std::size_t r = 0; r < layout.routes.size(); ++r) by_id[layout.routes[r].id] = static_cast<int>(r);
   for (const auto& c : crossings) {
     const int a = by_id.at(c.a), b = by_id.at(c.b);
     declared.insert({std::min(a, b), std::max(a, b)});
+    top.emplace(std::make_pair(std::min(a, b), std::max(a, b)), a);
   }
 
   std::string error;
@@ -151,12 +154,18 @@ void apply_clearances(Layout& layout, const std::vector<CrossingSpec>& crossings
                                 [&](const Box& a, const Box& b) { report(a.info(), b.info()); });
   if (!error.empty()) throw InputError(error);
 
-  // Glyphs that would lie on another tape at a declared crossing are left out.
+  // At a declared crossing the first route's tape is laid on top of the
+  // second's: the top tape keeps every glyph (a main line stays readable
+  // through its junctions and crossings), and the second route's glyphs that
+  // would lie under it are left out. (Leaving out both, as before, blinded a
+  // reading head over a branch's whole overlap: bench/decode_suite.)
   const double pitch = layout.tape.pitch_mm();
   for (std::size_t r = 0; r < layout.routes.size(); ++r) {
     RouteLayout& route = layout.routes[r];
     std::set<std::uint64_t> omit(route.omitted.begin(), route.omitted.end());
     for (const auto& [own, other] : near[r]) {
+      const int o = pieces[other].route;
+      if (top.at({std::min(static_cast<int>(r), o), std::max(static_cast<int>(r), o)}) == static_cast<int>(r)) continue;
       const Piece2& P = pieces[own];
       const double s_lo = P.s0 - g, s_hi = P.s1 + g;
       const double k_lo = std::ceil((s_lo - route.offset_mm) / pitch), k_hi = std::floor((s_hi - route.offset_mm) / pitch);

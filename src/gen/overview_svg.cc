@@ -22,7 +22,7 @@ void write_overview_svg(const Layout& layout, const std::vector<Glyph>& glyphs, 
   cairo_set_source_rgb(cr, 0, 0, 0);
   cairo_move_to(cr, 8, 12);
   const std::string title = "guidepath plant: " + std::to_string(layout.routes.size()) + " routes, order " + std::to_string(layout.order) +
-                            ", " + std::to_string(plan.strips.size()) + " strips (red: glyphs left out at crossings)";
+                            ", " + std::to_string(plan.strips.size()) + " strips (red: glyphs left out at crossings, where the other tape is laid on top)";
   cairo_show_text(cr, title.c_str());
   draw_plant(cr, layout, glyphs, &plan, {8, 18, W - 16, H - 26});
   cairo_destroy(cr);

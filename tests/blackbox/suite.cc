@@ -4,6 +4,9 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <cstdio>
+#include <cstdlib>
+#include <opencv2/imgcodecs.hpp>
 
 #include "common/atomic_file.h"
 #include "common/json_file.h"
@@ -111,6 +114,12 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
       times.push_back(f.time_ms);
       count_glyph_errors(scene, view, f, decode::DecodeOptions{}.min_confidence, r);
       if (f.status != "fix") {
+        if (std::getenv("GP_DUMP")) {
+          int conf = 0;
+          for (const auto& g : f.glyphs) conf += g.confidence >= 0.25;
+          std::fprintf(stderr, "s=%.3f lat=%.3f yaw=%.3f #%d vis=%zu read=%d/%zu | %s | %s\n", t.s_mm, t.lateral_mm, t.yaw_deg, k, render::visible_glyphs(scene, view).glyphs.size(), conf, f.glyphs.size(), f.reason.c_str(), f.window.c_str());
+          if (std::string(std::getenv("GP_DUMP")) == "img" ) cv::imwrite("/tmp/dump/" + std::to_string(k) + ".png", img);
+        }
         ++r.reasons[f.reason.substr(0, 48)];
         continue;
       }

@@ -6,7 +6,7 @@ expect 0 'wrote .*layout.json, symbols.csv, strips.csv, milestones.csv, mileston
 for f in layout.json symbols.csv milestones.csv milestones.json milestones.h overview.svg tape.pdf; do
   if [ ! -s "$WORK/loop/$f" ]; then echo "FAIL: $f missing"; FAILS=$((FAILS + 1)); fi
 done
-expect 0 '1623 glyphs \(30 left out at crossings\)' -- gen "$SRC/examples/warehouse.json" -o "$WORK/wh" -q --page letter
+expect 0 '1623 glyphs \(15 left out at crossings\)' -- gen "$SRC/examples/warehouse.json" -o "$WORK/wh" -q --page letter
 expect 0 'milestones every 16' -- milestones --layout "$WORK/wh/layout.json" --every 16 -o "$WORK/wh16"
 grep -q '#define GP_MILESTONE_PERIOD 16UL' "$WORK/wh16/milestones.h" || { echo "FAIL: header period"; FAILS=$((FAILS + 1)); }
 

@@ -241,11 +241,12 @@ TEST(Decode, ForwardCameraOnABendLooksOffTheTape) {
   }
 }
 
-// A forward camera looking across the junction where the branch leaves the
-// main route: gen left out the glyphs where the tapes overlap, so the main
-// tape is two chains, ten or so blank cells apart, each too short alone.
-// chain_join.cc joins them at the predicted cell; without it, no fix.
-TEST(Decode, JoinsTheTapeAcrossAJunctionsLeftOutCells) {
+// A forward camera whose view of the tape is cut by a bar across it (a
+// cable, a shadow; at a crossing, the glyphs left out under the other tape
+// do the same): ten cells hidden, too many for the chain fill, the pieces
+// each too short for the acceptance rule. chain_join.cc joins them at the
+// predicted cell; without it, no fix.
+TEST(Decode, JoinsTheTapeAcrossAGap) {
   const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
   const render::Scene scene(layout);
   const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
@@ -255,10 +256,22 @@ TEST(Decode, JoinsTheTapeAcrossAJunctionsLeftOutCells) {
   no_join.join_chains = false;
   const Decoder with(layout, std::nullopt), without(layout, std::nullopt, no_join);
   int joined = 0;
-  for (const double s : {3406.0, 3438.6, 3498.8}) {
-    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", s, -7.3, 400, -0.2, 40, 0}, "t"), {});
+  for (const double s : {6400.0, 7300.5, 8100.2}) {
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", s, -4, 400, 0.5, 40, 0}, "t"), {});
     const auto truth = render::view_truth(scene, view, "v");
-    const cv::Mat img = render::render_view(scene, view, ro);
+    cv::Mat img = render::render_view(scene, view, ro);
+    // The visible glyphs from the nearest (lowest in the image) on.
+    std::vector<double> rows;
+    for (int gi : render::visible_glyphs(scene, view).glyphs) {
+      const auto& g = scene.glyphs()[static_cast<std::size_t>(gi)];
+      double u, v;
+      if (view.pixel_of_floor(g.pose.x_mm, g.pose.y_mm, u, v)) rows.push_back(v);
+    }
+    std::sort(rows.rbegin(), rows.rend());
+    ASSERT_GT(rows.size(), 40u) << s;
+    // Glyphs 14 to 23 from the nearest hidden by a dark bar across the image.
+    const int y0 = static_cast<int>(std::lround(0.5 * (rows[13] + rows[14]))), y1 = static_cast<int>(std::lround(0.5 * (rows[23] + rows[24])));
+    cv::rectangle(img, cv::Point(0, y1), cv::Point(img.cols - 1, y0), cv::Scalar::all(40), cv::FILLED);
     const Fix a = without.decode(img);
     const Fix b = with.decode(img);
     EXPECT_NE(a.status, "fix") << s << ": the pieces alone should be too short";

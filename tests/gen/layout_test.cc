@@ -84,24 +84,42 @@ TEST_P(ExampleTest, SymbolsMatchSequenceAndWindowsAreUnique) {
 
 INSTANTIATE_TEST_SUITE_P(Examples, ExampleTest, ::testing::Values("loop.json", "warehouse.json"));
 
-TEST(Layout, WarehouseCrossingsOmitGlyphsOnBothTapes) {
+// At a declared crossing the first route's tape lies on top: it keeps every
+// glyph, and the second route's glyphs under it are left out. The warehouse
+// declares main first at its three crossings.
+TEST(Layout, WarehouseCrossingsLeaveOutTheLowerTapesGlyphs) {
   const Layout layout = build_layout(read_path_file(source_dir() + "/examples/warehouse.json"), GenOptions{});
   std::map<std::string, const RouteLayout*> r;
   for (const auto& x : layout.routes) r[x.id] = &x;
-  // main crosses aisle1 at x = 2000: main's glyphs 82, 83 (s = 1980, 2004) lie on it.
-  EXPECT_TRUE(r["main"]->is_omitted(82));
-  EXPECT_TRUE(r["main"]->is_omitted(83));
-  EXPECT_FALSE(r["main"]->is_omitted(81));
+  EXPECT_TRUE(r["main"]->omitted.empty());
   EXPECT_FALSE(r["aisle1"]->omitted.empty());
   EXPECT_FALSE(r["aisle2"]->omitted.empty());
   EXPECT_FALSE(r["branch"]->omitted.empty());
   EXPECT_TRUE(r["dock"]->omitted.empty());
-  // Omitted glyphs are exactly those within half a band of the other tape.
+  // aisle1 crosses main at right angles: its glyphs are left out exactly
+  // where their square comes within half a band of main's centreline.
+  int near = 0;
   for (const auto& g : layout_glyphs(layout)) {
-    if (layout.routes[static_cast<std::size_t>(g.route)].id != "main") continue;
-    const TrackPoint a = r["aisle1"]->geometry.project(g.pose.x_mm, g.pose.y_mm);
-    if (a.distance_mm > 40) continue;
-    EXPECT_EQ(g.printed, a.distance_mm >= 27 / 2.0 + 7.5) << "main glyph " << g.index << " at distance " << a.distance_mm;
+    if (layout.routes[static_cast<std::size_t>(g.route)].id != "aisle1") continue;
+    const TrackPoint m = r["main"]->geometry.project(g.pose.x_mm, g.pose.y_mm);
+    if (m.distance_mm > 40) continue;
+    ++near;
+    EXPECT_EQ(g.printed, m.distance_mm >= 27 / 2.0 + 7.5) << "aisle1 glyph " << g.index << " at distance " << m.distance_mm;
+  }
+  EXPECT_GE(near, 3);
+}
+
+// The order of a crossing's routes says which tape is on top.
+TEST(Layout, CrossingOrderSaysWhichTapeKeepsItsGlyphs) {
+  for (const bool a_on_top : {true, false}) {
+    const std::string crossing = a_on_top ? R"(["a", "b"])" : R"(["b", "a"])";
+    const auto spec = spec_from(R"({"format": "guidepath-paths/1", "routes": [
+        {"id": "a", "start": {"x": 0, "y": 0}, "segments": [{"line": 1200}]},
+        {"id": "b", "start": {"x": 600, "y": -600, "heading": 90}, "segments": [{"line": 1200}]}],
+        "crossings": [{"routes": )" + crossing + "}]}");
+    const Layout l = build_layout(spec, GenOptions{});
+    EXPECT_EQ(l.routes[0].omitted.empty(), a_on_top);
+    EXPECT_EQ(l.routes[1].omitted.empty(), !a_on_top);
   }
 }
 
