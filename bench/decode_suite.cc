@@ -1,6 +1,8 @@
 // The black-box decode suites of tests/blackbox/conditions.json with many
 // frames each: read rate, wrong fixes, accuracy and time per frame.
 //   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis]
+// With GUIDEPATH_SUITE_DUMP=DIR every no_fix frame is written to DIR as a PNG
+// and listed on stderr with its pose and reason (tests/blackbox/suite.cc).
 #include <cstdio>
 #include <cstdlib>
 

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
-#include <random>
 #include <cstdio>
 #include <cstdlib>
+#include <numbers>
 #include <opencv2/imgcodecs.hpp>
+#include <random>
 
 #include "common/atomic_file.h"
 #include "common/json_file.h"
@@ -114,11 +114,17 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
       times.push_back(f.time_ms);
       count_glyph_errors(scene, view, f, decode::DecodeOptions{}.min_confidence, r);
       if (f.status != "fix") {
-        if (std::getenv("GP_DUMP")) {
-          int conf = 0;
-          for (const auto& g : f.glyphs) conf += g.confidence >= 0.25;
-          std::fprintf(stderr, "s=%.3f lat=%.3f yaw=%.3f #%d vis=%zu read=%d/%zu | %s | %s\n", t.s_mm, t.lateral_mm, t.yaw_deg, k, render::visible_glyphs(scene, view).glyphs.size(), conf, f.glyphs.size(), f.reason.c_str(), f.window.c_str());
-          if (std::string(std::getenv("GP_DUMP")) == "img" ) cv::imwrite("/tmp/dump/" + std::to_string(k) + ".png", img);
+        // GUIDEPATH_SUITE_DUMP=DIR: each no_fix frame written there, with a
+        // line on stderr (its pose, glyphs in view and read, the reason).
+        if (const char* dir = std::getenv("GUIDEPATH_SUITE_DUMP")) {
+          int read = 0;
+          for (const auto& g : f.glyphs) read += g.confidence >= decode::DecodeOptions{}.min_confidence;
+          std::string stem = r.name + "_" + std::to_string(k);
+          std::replace(stem.begin(), stem.end(), '/', '_');
+          const std::string file = std::string(dir) + "/" + stem + ".png";
+          cv::imwrite(file, img);
+          std::fprintf(stderr, "%s: route %s s=%.1f lateral=%.1f yaw=%.2f, %zu glyphs in view, %d read: %s\n", file.c_str(), t.route.c_str(), t.s_mm,
+                       t.lateral_mm, t.yaw_deg, render::visible_glyphs(scene, view).glyphs.size(), read, f.reason.c_str());
         }
         ++r.reasons[f.reason.substr(0, 48)];
         continue;
