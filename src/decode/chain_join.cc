@@ -1,31 +1,33 @@
-// Stage 2c: pieces of one tape joined across a gap too long for the chain
-// fill (chain_fill.cc stops after fill_max_misses empty cells).
+// Stage 3 without a prior: every chain matched under one per-frame budget,
+// and pieces of one tape joined across a gap too long for the chain fill
+// (chain_fill.cc stops after fill_max_misses empty cells).
 //
-// Where routes meet, gen leaves out the glyphs of the cells where the tapes
-// overlap (SPEC §2): a forward camera looking across a junction sees the tape
-// near it, ten or so blank cells, then the same tape going on. An occluder
-// (a wheel, a shadowless box edge, a foot) does the same for a few cells. The
-// pieces are separate chains, each too short for the acceptance rule alone,
-// while together they hold enough glyphs.
+// At a declared crossing gen leaves out the lower tape's glyphs under the
+// upper one (SPEC §2, docs/DECISIONS.md): a camera on the lower route sees
+// its tape, a band's width or more of blank cells, then the same tape going
+// on. A cable, a shadow or a foot across the tape does the same. The pieces
+// are separate chains, each perhaps too short for the acceptance rule, while
+// together they hold enough glyphs.
 //
 // A second chain B continues chain A when the homography of A's glyphs near
 // its end (tape modules -> image) puts B's glyphs beyond that end, on A's
 // centre line (within join_max_lateral modules) and aligned with A's column
 // axis, at about A's predicted glyph size. Extrapolated over a gap the
-// prediction of which cell B starts in is uncertain by a cell or two, so the
-// join is a set of hypotheses: B's offset 0 at delta0 + r, |r| <= radius, plus
-// A alone. Each is matched with its share of the acceptance rule's limits
-// (WindowMatcher::match(..., share), share = 1 / hypotheses), so the union
-// bound over all of them stays within max_wrong_fix and max_foreign_match.
-// A join is taken only when exactly one hypothesis with B is accepted; else A
-// stands alone under its (smaller) share.
+// prediction of which cell B starts in may be off by a cell, so the join is
+// a set of hypotheses: B's offset 0 at delta0 + r, |r| <= radius, plus A
+// alone. A join is taken only when exactly one hypothesis with B is
+// accepted; else A stands alone.
 //
-// The budget is per frame: every chain in view is a unit (a chain with a
-// continuation is one unit of several hypotheses), and the limits are split
-// equally between the units whose shape allows a fix at all
-// (WindowMatcher::can_accept: enough glyphs read to pass the foreign-tape
-// limit, an error-free run of n), so the bound on a wrong fix holds for the
-// frame, not for each tape in it.
+// The budget: every chain in view is a unit (a chain with a continuation is
+// one unit of several hypotheses), and the acceptance rule's limits are
+// split equally between the units whose hypotheses' shape allows a fix at
+// all (WindowMatcher::can_accept: an n-window with at most
+// max_window_erasures erasures, and enough glyphs read to pass the
+// foreign-tape limit), and within a unit between those hypotheses
+// (WindowMatcher::match(..., share)). The shares are fixed before any bit is
+// compared, so the union bound over everything the frame tried stays within
+// max_wrong_fix and max_foreign_match: the bound holds for the frame, not
+// for each tape in it.
 #include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
@@ -140,7 +142,6 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
     int placements = 0;             // the first `placements` hypotheses hold B
   };
   std::vector<Unit> units;
-  std::vector<char> is_b(chains.size(), 0);
   std::set<std::pair<std::size_t, std::size_t>> paired;
   for (std::size_t ai = 0; ai < chains.size(); ++ai) {
     Unit u;

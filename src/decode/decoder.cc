@@ -468,8 +468,9 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   int best_chain = -1;
   double best_dist = 1e300;
   std::string first_reason;
-  // Pieces of one tape across a junction's left-out cells or an occluder
-  // (chain_join.cc; with a prior, match_near needs no n-run in each piece).
+  // Every chain matched under one per-frame budget, pieces of one tape
+  // joined across gaps (chain_join.cc). With a prior each chain is matched
+  // on its own by match_near, which needs no n-window in each piece.
   std::vector<WindowMatch> matched;
   if (!thesis && !prior) {
     matched = match_chains(glyphs, chains, *impl_->tmpl, *impl_->matcher, o);

@@ -43,7 +43,7 @@ struct DecodeOptions {
   bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)
-  bool join_chains = true;            // pieces of one tape joined across longer gaps: junctions, occluders (chain_join.cc)
+  bool join_chains = true;            // pieces of one tape joined across longer gaps: crossings, occluders (chain_join.cc)
   int join_fit_pitches = 12;          // the gap predicted from the glyphs this near the chain's end
   double join_max_lateral = 1.5;      // the far piece's first glyph at most this many modules off the near piece's centre line
   int join_max_gap = 40;              // ... and at most this many cells beyond its end

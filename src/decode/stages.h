@@ -73,8 +73,8 @@ class WindowMatcher {
  public:
   WindowMatcher(const gen::Layout& layout, const DecodeOptions& o);
   // share: the part of max_wrong_fix and max_foreign_match this match may
-  // spend (a chain tried under several hypotheses, chain_join.cc, splits
-  // them so that the union over the hypotheses stays within the limits).
+  // spend (match_chains splits them between the chains of a frame and a
+  // chain's join hypotheses so that the union over all stays within them).
   WindowMatch match(const std::vector<GlyphRead>& glyphs, const Chain& chain, double share = 1) const;
   // Whether match() could accept this chain at all, by its shape only: an
   // n-window with at most max_window_erasures erasures and enough glyphs
