@@ -48,29 +48,72 @@ struct Candidate {
   int radius = 0;
 };
 
-// Where chain b lies in chain a's tape frame, if it continues a beyond one end.
-std::optional<Candidate> continuation(const std::vector<GlyphRead>& glyphs, const Chain& a, const Chain& b, int bi, const GlyphTemplate& t,
-                                      const DecodeOptions& o) {
-  const int M = t.modules, P = t.pitch_modules;
-  auto fit = [&](int lo_off, int hi_off) -> cv::Matx33d {
+// Chain a's tape frame (modules along and across -> image): fitted to all
+// its glyphs, which says where another chain lies, and to those within
+// join_fit_pitches of an end, which predict across a gap there (a curved
+// tape is a homography only locally). Each fitted once per chain and only
+// when another chain is looked for there (most frames hold one chain); a
+// fit over fewer than two glyphs fails (nullptr).
+class TapeFrame {
+ public:
+  TapeFrame(const std::vector<GlyphRead>& glyphs, const Chain& a, const GlyphTemplate& t, const DecodeOptions& o)
+      : lo(a.offset.front()), hi(a.offset.back()), glyphs_(glyphs), a_(a), M_(t.modules), P_(t.pitch_modules), fit_pitches_(o.join_fit_pitches) {}
+  // Image -> tape, all glyphs.
+  const cv::Matx33d* inv_all() const {
+    Fit& f = fits_[0];
+    if (!f.tried) {
+      f.tried = true;
+      f.ok = fit(lo, hi, f.H);
+      if (f.ok) f.H = f.H.inv();
+    }
+    return f.ok ? &f.H : nullptr;
+  }
+  // Tape -> image near the high (or low) end.
+  const cv::Matx33d* end(bool high) const {
+    Fit& f = fits_[high ? 2 : 1];
+    if (!f.tried) {
+      f.tried = true;
+      f.ok = high ? fit(hi - fit_pitches_, hi, f.H) : fit(lo, lo + fit_pitches_, f.H);
+    }
+    return f.ok ? &f.H : nullptr;
+  }
+  int lo, hi;  // a's first and last offsets
+
+ private:
+  bool fit(int lo_off, int hi_off, cv::Matx33d& H) const {
     std::vector<cv::Point2f> src, dst;
-    for (std::size_t k = 0; k < a.glyph.size(); ++k) {
-      if (a.offset[k] < lo_off || a.offset[k] > hi_off) continue;
-      const GlyphRead& g = glyphs[static_cast<std::size_t>(a.glyph[k])];
+    for (std::size_t k = 0; k < a_.glyph.size(); ++k) {
+      if (a_.offset[k] < lo_off || a_.offset[k] > hi_off) continue;
+      const GlyphRead& g = glyphs_[static_cast<std::size_t>(a_.glyph[k])];
       for (int c = 0; c < 4; ++c) {
-        src.emplace_back(static_cast<float>(a.offset[k] * P + kCorner[c][0] * M), static_cast<float>(kCorner[c][1] * M));
+        src.emplace_back(static_cast<float>(a_.offset[k] * P_ + kCorner[c][0] * M_), static_cast<float>(kCorner[c][1] * M_));
         dst.emplace_back(g.corners[static_cast<std::size_t>(c)]);
       }
     }
-    if (src.size() < 8) return cv::Matx33d::zeros();
-    const cv::Mat H = cv::findHomography(src, dst, 0);
-    return H.empty() ? cv::Matx33d::zeros() : cv::Matx33d(H);
+    if (src.size() < 8) return false;
+    const cv::Mat Hm = cv::findHomography(src, dst, 0);
+    if (Hm.empty()) return false;
+    H = cv::Matx33d(Hm);
+    return true;
+  }
+  struct Fit {
+    bool tried = false, ok = false;
+    cv::Matx33d H;
   };
-  const int a_lo = a.offset.front(), a_hi = a.offset.back();
-  // Which end: B's glyph centres in the frame of all of A's glyphs.
-  const cv::Matx33d H_all = fit(a_lo, a_hi);
-  if (H_all == cv::Matx33d::zeros()) return std::nullopt;
-  const cv::Matx33d inv_all = H_all.inv();
+  const std::vector<GlyphRead>& glyphs_;
+  const Chain& a_;
+  int M_, P_, fit_pitches_;
+  mutable std::array<Fit, 3> fits_;  // all glyphs (inverted), low end, high end
+};
+
+// Where chain b lies in chain a's tape frame, if it continues a beyond one end.
+std::optional<Candidate> continuation(const std::vector<GlyphRead>& glyphs, const TapeFrame& fa, const Chain& b, int bi, const GlyphTemplate& t,
+                                      const DecodeOptions& o) {
+  const int M = t.modules, P = t.pitch_modules;
+  const int a_lo = fa.lo, a_hi = fa.hi;
+  const cv::Matx33d* inv_all_p = fa.inv_all();
+  if (!inv_all_p) return std::nullopt;
+  const cv::Matx33d& inv_all = *inv_all_p;
   auto cell_of = [&](const cv::Matx33d& inv, const cv::Point2d& c) {
     const cv::Point2d q = apply_homography(inv, c.x, c.y);
     return cv::Point2d((q.x - M / 2.0) / P, q.y - M / 2.0);  // (offset in pitches, lateral in modules)
@@ -79,10 +122,10 @@ std::optional<Candidate> continuation(const std::vector<GlyphRead>& glyphs, cons
   const double last = cell_of(inv_all, glyphs[static_cast<std::size_t>(b.glyph.back())].centre).x;
   const bool beyond_hi = std::min(first, last) > a_hi + 0.5, beyond_lo = std::max(first, last) < a_lo - 0.5;
   if (beyond_hi == beyond_lo) return std::nullopt;  // overlapping A's span (another tape) or degenerate
-  // A's glyphs near that end predict the gap (a curved tape is a homography
-  // only locally).
-  const cv::Matx33d H = beyond_hi ? fit(a_hi - o.join_fit_pitches, a_hi) : fit(a_lo, a_lo + o.join_fit_pitches);
-  if (H == cv::Matx33d::zeros()) return std::nullopt;
+  // A's glyphs near that end predict the gap.
+  const cv::Matx33d* H_end = fa.end(beyond_hi);
+  if (!H_end) return std::nullopt;
+  const cv::Matx33d& H = *H_end;
   const cv::Matx33d inv = H.inv();
   // B's glyph nearest A.
   const bool b_reversed = beyond_hi ? first > last : first < last;
@@ -106,9 +149,9 @@ std::optional<Candidate> continuation(const std::vector<GlyphRead>& glyphs, cons
   const int qn = b.offset[near_k];
   c.delta0 = b_reversed ? p + qn : p - qn;
   // Measured on the forward suites: over gaps up to 25 cells the predicted
-  // cell was the right one in every join accepted; a neighbour is tried too
-  // where the estimate falls between cells or the gap is longer.
-  c.radius = std::min(o.join_max_radius, std::abs(cell.x - p) > 0.3 || gap > 25 ? 1 : 0);
+  // cell was the right one in every join accepted; its neighbours are tried
+  // too where the estimate falls between cells or the gap is longer.
+  c.radius = std::abs(cell.x - p) > 0.3 || gap > 25 ? o.join_uncertain_radius : 0;
   return c;
 }
 
@@ -131,8 +174,7 @@ Chain merged(const Chain& a, const Chain& b, bool b_reversed, int delta) {
 }  // namespace
 
 std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& t, const WindowMatcher& matcher,
-                                      const DecodeOptions& o, int* joins) {
-  if (joins) *joins = 0;
+                                      const DecodeOptions& o) {
   // Units: each chain, or a chain with its continuation (the pair's
   // hypotheses: B at each placement, and A alone). B stays a unit of its own.
   struct Unit {
@@ -146,16 +188,18 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
   for (std::size_t ai = 0; ai < chains.size(); ++ai) {
     Unit u;
     u.a = ai;
-    if (o.join_chains && chains[ai].glyph.size() >= 2)
+    if (o.join_chains && chains[ai].glyph.size() >= 2) {
+      const TapeFrame fa(glyphs, chains[ai], t, o);
       for (std::size_t bi = 0; bi < chains.size(); ++bi) {
         if (bi == ai || chains[bi].glyph.size() < 3) continue;
         if (paired.count({std::min(ai, bi), std::max(ai, bi)})) continue;  // joined from B's side
         const Chain& b = chains[bi];
-        const auto c = continuation(glyphs, chains[ai], b, static_cast<int>(bi), t, o);
+        const auto c = continuation(glyphs, fa, b, static_cast<int>(bi), t, o);
         if (!c) continue;
         if (chains[ai].oriented && b.oriented && c->b_reversed) continue;  // their E glyphs disagree
         if (!u.join || b.glyph.size() > chains[static_cast<std::size_t>(u.join->b)].glyph.size()) u.join = c;
       }
+    }
     if (u.join) {
       paired.insert({std::min<std::size_t>(ai, static_cast<std::size_t>(u.join->b)), std::max<std::size_t>(ai, static_cast<std::size_t>(u.join->b))});
       const Chain& b = chains[static_cast<std::size_t>(u.join->b)];
@@ -205,7 +249,6 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
       changed[u.a] = 1;
       chains[u.a] = std::move(u.hypotheses[static_cast<std::size_t>(chosen)]);
       out[u.a] = wm[static_cast<std::size_t>(chosen)];
-      if (joins) ++*joins;
     } else if (u.placements < static_cast<int>(u.hypotheses.size())) {
       out[u.a] = wm.back();  // A alone
     } else {

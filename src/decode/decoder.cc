@@ -40,7 +40,7 @@ void DecodeOptions::check() const {
   if (join_fit_pitches < 1 || join_fit_pitches > 100) throw_input_error("join_fit_pitches", "must be in [1, 100]");
   if (!(join_max_lateral > 0 && join_max_lateral <= 10)) throw_input_error("join_max_lateral", "must be in (0, 10] modules");
   if (join_max_gap < 1 || join_max_gap > 200) throw_input_error("join_max_gap", "must be in [1, 200] cells");
-  if (join_max_radius < 0 || join_max_radius > 5) throw_input_error("join_max_radius", "must be in [0, 5] cells");
+  if (join_uncertain_radius < 0 || join_uncertain_radius > 5) throw_input_error("join_uncertain_radius", "must be in [0, 5] cells");
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
   if (!(max_lateral_bands > 0)) throw_input_error("max_lateral_bands", "must be positive");
   if (!(max_lateral_spreads >= 0)) throw_input_error("max_lateral_spreads", "must be at least 0");
@@ -451,12 +451,12 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     // the other polarity (a tape printed inverted) is not tried.
     if (!chains.empty() && static_cast<int>(chains.front().glyph.size()) >= layout.order) break;
   }
-  fix.glyphs = glyphs;
   if (glyphs.empty()) {
     fix.reason = thesis && !thesis_reason.empty() ? thesis_reason : "no glyphs found";
     return done();
   }
   if (thesis && chains.empty()) {
+    fix.glyphs = glyphs;
     fix.reason = thesis_reason;
     return done();
   }
@@ -471,20 +471,14 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // Every chain matched under one per-frame budget, pieces of one tape
   // joined across gaps (chain_join.cc). With a prior each chain is matched
   // on its own by match_near, which needs no n-window in each piece.
-  std::vector<WindowMatch> matched;
-  if (!thesis && !prior) {
-    matched = match_chains(glyphs, chains, *impl_->tmpl, *impl_->matcher, o);
-    fix.glyphs = glyphs;
-    lap("match");
-  }
-  std::vector<WindowMatch> matches(chains.size());
+  std::vector<WindowMatch> matches;
+  if (thesis) matches = std::move(thesis_matches);
+  else if (!prior) matches = match_chains(glyphs, chains, *impl_->tmpl, *impl_->matcher, o);
+  else matches.resize(chains.size());
+  fix.glyphs = glyphs;  // after match_chains, which turns a joined piece's glyphs into its chain's frame
   std::vector<ChainGeometry> geometry(chains.size());
   for (std::size_t c = 0; c < chains.size(); ++c) {
-    if (thesis) {
-      matches[c] = thesis_matches[c];
-    } else if (!prior) {
-      matches[c] = matched[c];
-    } else {
+    if (prior && !thesis) {
       // The chain's offset 0 lies within its span (plus the prior's radius)
       // before the principal point's cell.
       const int r = route_index_of(layout, prior->route);

@@ -47,7 +47,7 @@ struct DecodeOptions {
   int join_fit_pitches = 12;          // the gap predicted from the glyphs this near the chain's end
   double join_max_lateral = 1.5;      // the far piece's first glyph at most this many modules off the near piece's centre line
   int join_max_gap = 40;              // ... and at most this many cells beyond its end
-  int join_max_radius = 2;            // the far piece's cell tried at most this many cells either side of the predicted one
+  int join_uncertain_radius = 1;      // where the far piece's cell is uncertain, this many cells either side tried too
   bool self_calibrate = true;         // without a camera file: f and the camera pose from the glyphs (self_calibrate.h)
   SelfCalibrationOptions self_calibration;
   bool read_markers = true;           // the layout's dock markers in view: the camera's pose relative to them (marker_pose.h)

@@ -146,6 +146,6 @@ class WindowMatcher {
 // fix, so that they bound the whole frame. Returns one match per chain left
 // (joined pieces removed).
 std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& tmpl,
-                                      const WindowMatcher& matcher, const DecodeOptions& o, int* joins = nullptr);
+                                      const WindowMatcher& matcher, const DecodeOptions& o);
 
 }  // namespace guidepath::decode
