@@ -242,6 +242,24 @@ std::optional<Fix::CameraPoseOut> track_camera_pose(const cv::Matx33d& R, const 
 }
 }  // namespace
 
+// The weight of a detected glyph's corner in the camera pose, as the
+// standard deviation expected of it: 0.15 px (3.5 px / module)^2 below
+// 3.5 px modules, twice that for the outline's corners where a side was not
+// found again (their bias is 0.1-0.3 px), thirty times for a glyph cut by
+// the image border (2-3 px off there; it stays in the position's
+// homography, whose strip would be shorter without it). Chosen by the pose
+// it gives (bench/selfcal_suite, calibrated, clean, yaw +-10 degrees: yaw
+// RMS 0.034-0.035 degrees; 0.046-0.048 with equal weights, 0.037-0.038 with
+// (3.5 / module)^1 and without the border factor). The refined corners' own
+// error is nearly flat over module size (bench/corner_bias: 0.11-0.15 px
+// from 1.5 to 4 px modules): a small glyph's four corners err together.
+namespace {
+double corner_sigma_px(const GlyphRead& g) {
+  const double r = 3.5 / std::max(g.module_px, 0.5);
+  return 0.15 * std::max(1.0, r * r) * (g.fine ? 1 : 2) * (g.clipped ? 30 : 1);
+}
+}  // namespace
+
 // Image corners of a chain's glyphs (undistorted with a camera; as read, for
 // PnP), the floor (plant) coordinates of the same corners, and the
 // image -> floor homography through all of them. Glyphs at omitted indices
@@ -264,8 +282,9 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
       const int ci = match.reversed ? (c + 2) % 4 : c;
       const double u = (cc[c][0] * 2 * half - half) * m, v = (half - cc[c][1] * 2 * half) * m;
       if (c == 0) cg.index.push_back(index);
+      cg.sigma_px.push_back(corner_sigma_px(g));
       cg.floor.emplace_back(static_cast<float>(pose.x_mm + u * ct - v * sn), static_cast<float>(pose.y_mm + u * sn + v * ct));
-      cv::Point2d ip = g.corners[static_cast<std::size_t>(ci)];
+      cv::Point2d ip = (g.fine ? g.fine_corners : g.corners)[static_cast<std::size_t>(ci)];
       cg.raw.emplace_back(ip);
       if (impl_->camera) {
         double xn, yn;
@@ -412,6 +431,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   const bool light_first = layout.tape.polarity == "light-on-dark";
   std::vector<GlyphRead> glyphs;
   std::vector<Chain> chains;
+  cv::Mat read_grey;  // the image the glyphs were detected in (inverted for light-on-dark)
   std::vector<WindowMatch> thesis_matches;  // --pipeline thesis: its windows, located
   const bool thesis = o.pipeline == "thesis";
   if (thesis) fix.pipeline = "thesis";
@@ -446,6 +466,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     if (pass == 0 || (!ch.empty() && ch.front().glyph.size() > have)) {
       glyphs = std::move(gl);
       chains = std::move(ch);
+      read_grey = g;
     }
     // A chain of n glyphs in the layout's polarity: the tape is there as printed;
     // the other polarity (a tape printed inverted) is not tried.
@@ -514,9 +535,35 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   for (std::size_t c = 0; c < chains.size(); ++c)
     if (static_cast<int>(c) != best_chain && matches[c].accepted) fix.other_routes.push_back(layout.routes[static_cast<std::size_t>(matches[c].route)].id);
 
-  // Position: the chosen chain's image -> floor homography.
+  // Where a camera pose is wanted (a camera file, or self-calibration on a
+  // view with perspective: glyphs of different sizes; a downward head's are
+  // all one size and its f is unobservable), the fix's glyph corners are
+  // refined (corner_refine.cc: 4-10 us a glyph, so not for every frame) and
+  // its geometry fitted again.
   const Chain& ch = chains[static_cast<std::size_t>(best_chain)];
   const WindowMatch& wm = matches[static_cast<std::size_t>(best_chain)];
+  if (o.refine_corners && !thesis && (impl_->camera || o.self_calibrate)) {
+    double smallest = 1e300, largest = 0;
+    for (const int gi : ch.glyph) {
+      const GlyphRead& g = glyphs[static_cast<std::size_t>(gi)];
+      if (g.sampled) continue;
+      smallest = std::min(smallest, g.module_px);
+      largest = std::max(largest, g.module_px);
+    }
+    if (impl_->camera || largest > 1.25 * smallest) {
+      for (const int gi : ch.glyph) {
+        GlyphRead& g = glyphs[static_cast<std::size_t>(gi)];
+        if (g.sampled || g.confidence < o.min_confidence) continue;
+        g.fine_corners = g.corners;
+        g.fine = refine_corners(read_grey, square_to_quad(g.corners, impl_->tmpl->modules), *impl_->tmpl, g.bit, g.ink, g.paper, g.fine_corners);
+        fix.glyphs[static_cast<std::size_t>(gi)] = g;
+      }
+      ChainGeometry refined = chain_geometry(glyphs, ch, wm);
+      if (!refined.H.empty()) geometry[static_cast<std::size_t>(best_chain)] = std::move(refined);
+      lap("refine_corners");
+    }
+  }
+  // Position: the chosen chain's image -> floor homography.
   const ChainGeometry& cg = geometry[static_cast<std::size_t>(best_chain)];
   const std::vector<cv::Point2f>& floor_pts = cg.floor;
   const std::vector<cv::Point2f>& raw_pts = cg.raw;
@@ -586,8 +633,8 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     fix.corners_image_px.emplace_back(cg.image[k].x, cg.image[k].y);
   }
   // With a calibrated camera: its pose from all glyph corners (planar PnP,
-  // IPPE, then Levenberg-Marquardt over all of them), as SPEC §4's track
-  // frame at the nadir.
+  // IPPE, then Gauss-Newton over all of them, weighted: pose_refine.cc), as
+  // SPEC §4's track frame at the nadir.
   if (impl_->camera) {
     const Camera& cam = *impl_->camera;
     std::vector<cv::Point3f> obj;
@@ -595,8 +642,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
     const cv::Mat D(1, 5, CV_64F, const_cast<double*>(cam.dist.data()));
     cv::Vec3d rvec, tvec;
-    if (cv::solvePnP(obj, raw_pts, K, D, rvec, tvec, false, cv::SOLVEPNP_IPPE)) {
-      cv::solvePnPRefineLM(obj, raw_pts, K, D, rvec, tvec);
+    if (camera_pose_weighted(obj, raw_pts, cg.sigma_px, K, D, rvec, tvec)) {
       cv::Matx33d R;
       cv::Rodrigues(rvec, R);
       const auto cp = track_camera_pose(R, tvec, fix, route);

@@ -39,6 +39,7 @@ struct DecodeOptions {
   double max_lateral_fraction = 0.12; // ... or this fraction of the strip's length
   double max_position_sigma = 0.1;    // predicted sigma of the position at most this many pitches (else no_fix)
   bool both_polarities = true;
+  bool refine_corners = true;         // the fix's glyph corners from the grey level's steepest rise across each side (corner_refine.cc), where a pose is wanted
   int detect_scale = 0;               // components found at 1/scale resolution (0: 2 for frames of 1280x720 and more)
   bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
@@ -67,6 +68,15 @@ struct GlyphRead {
   bool directed = false;               // E: its open side gives the direction
   double module_px = 0;
   bool sampled = false;                // read at a cell predicted by its chain, not detected
+  double ink = 0, paper = 0;           // grey levels of the detected glyph's ink and the paper around it
+  // The corners moved to the grey level's steepest rise across each side
+  // (corner_refine.cc), in the same order as `corners`, where the decoder
+  // refines them: for the position and the camera pose. `corners` (the
+  // outline's) place the modules and predict the neighbours (refined
+  // corners there read 4 % fewer head frames under hard conditions).
+  std::array<cv::Point2d, 4> fine_corners;
+  bool fine = false;
+  bool clipped = false;                // touches the image border: its outline may be cut there
 };
 
 // A glyph cell read at predicted corners (Decoder::read_cell).
@@ -166,6 +176,7 @@ class Decoder {
   struct ChainGeometry {
     std::vector<cv::Point2f> image, floor, raw;
     std::vector<std::uint64_t> index;  // per glyph (four corners each)
+    std::vector<double> sigma_px;      // per corner: its expected error (corner_sigma_px)
     cv::Mat H;  // image -> floor; empty when degenerate
     cv::Matx33d image_from_floor;  // the fit H inverts: floor relative to floor_mean -> image
     cv::Point2d floor_mean;

@@ -274,11 +274,14 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     const double cells = M * M;
     if (best_score[bit] > 0.25 * cells) continue;  // not a glyph (clutter)
     GlyphRead gr;
+    gr.clipped = bx <= S || by <= S || bx + bw >= W - S || by + bh >= H - S;
     gr.bit = bit;
     gr.confidence = std::clamp((best_score[1 - bit] - best_score[bit]) / std::max(1, differ), 0.0, 1.0);
     gr.directed = bit == 1;
     const int rot = best_rot[bit];
     for (int k = 0; k < 4; ++k) gr.corners[k] = corners[(k + rot) % 4];
+    gr.ink = ink;
+    gr.paper = paper;
     const cv::Vec3d cen = Hs[rot] * cv::Vec3d(M / 2.0, M / 2.0, 1);
     gr.centre = cv::Point2d(cen[0] / cen[2], cen[1] / cen[2]);
     gr.module_px = 0.25 * (cv::norm(gr.corners[1] - gr.corners[0]) + cv::norm(gr.corners[2] - gr.corners[1]) +

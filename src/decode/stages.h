@@ -36,6 +36,19 @@ cv::Matx33d square_to_quad(const std::array<cv::Point2d, 4>& q, double side);
 // Stage 1: glyphs in a grey image (dark ink). `invert` reads light-on-dark.
 std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o);
 
+// Stage 1b (corner_refine.cc): a classified glyph's corners (module square
+// order, image_from_module their homography) moved to the steepest grey
+// level rise across each side; false, corners untouched, where a side is not
+// found.
+bool refine_corners(const cv::Mat& grey, const cv::Matx33d& image_from_module, const GlyphTemplate& tmpl, int bit, double ink, double paper,
+                    std::array<cv::Point2d, 4>& corners);
+
+// With a calibrated camera: its pose (camera from floor, Rodrigues rvec and
+// tvec) from floor points and their image points, each with the standard
+// deviation expected of it (pose_refine.cc); false where none fits.
+bool camera_pose_weighted(const std::vector<cv::Point3f>& floor_pts, const std::vector<cv::Point2f>& image_px, const std::vector<double>& sigma_px,
+                          const cv::Matx33d& K, const cv::Mat& dist, cv::Vec3d& rvec, cv::Vec3d& tvec);
+
 // Stage 2: chains of glyphs along one tape. offsets[k] is glyph k's position
 // in pitches from the chain's first glyph (gaps where glyphs were missed).
 struct Chain {

@@ -41,6 +41,27 @@ TEST(Blackbox, SuitesMeetTheirReadRatesWithZeroWrongFixes) {
 namespace guidepath::blackbox {
 namespace {
 
+// Issue 5's calibrated forward camera on clean views: its nadir within 2 mm
+// and its yaw within 0.1 degrees RMS, yawed by 10 degrees either way (where
+// the narrow strip's weakly held rotation about its axis leaks into yaw;
+// bench/selfcal_suite runs 200 frames of each).
+TEST(PoseBlackbox, CalibratedForwardCameraNadirAndYaw) {
+  auto rms = [](const std::vector<double>& v) {
+    double m = 0;
+    for (double x : v) m += x * x / static_cast<double>(v.size());
+    return std::sqrt(m);
+  };
+  for (const double yaw : {10.0, -10.0}) {
+    const CameraPoseResult r = run_camera_pose_suite(GUIDEPATH_SOURCE_DIR, "examples/cameras/forward.json", "clean", yaw, 25, 77u + static_cast<unsigned>(yaw + 20), true);
+    std::printf("calibrated forward yaw %+.0f: %d/%d with pose, nadir RMS %.2f mm, yaw RMS %.3f deg\n", yaw, r.with_camera, r.frames, rms(r.nadir_mm),
+                rms(r.yaw_err_deg));
+    EXPECT_GE(r.with_camera, 21);
+    ASSERT_FALSE(r.yaw_err_deg.empty());
+    EXPECT_LE(rms(r.nadir_mm), 2.0);
+    EXPECT_LE(rms(r.yaw_err_deg), 0.1);
+  }
+}
+
 // `guidepath rect` on rendered, well-conditioned views (issue 6): the quad
 // found in >= 95 % of them and the pose within the 0.5 px accuracy of CLC.md §9
 // (f <= 1.5 %, aspect <= 0.6 %, rotation <= 0.4 deg, medians).

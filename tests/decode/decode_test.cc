@@ -7,8 +7,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <map>
+#include <numbers>
 #include <random>
 
 #include "render/render_view.h"
@@ -158,6 +160,83 @@ TEST(Decode, AcceptanceBoundIsComputedOverThePattern) {
 
 namespace guidepath::decode {
 namespace {
+
+// corner_refine.cc: a glyph drawn through a known perspective map (area
+// antialiased at 8x8 samples a pixel, then blurred), its corners given 0.5 px
+// off as the outline leaves them; refined, they are within 0.2 px of the
+// truth and 0.1 px on average, for E and H, sharp and blurred; where the
+// sides cannot be found again (paper and ink the wrong way round) the corners
+// are left as given.
+TEST(CornerRefine, CornersWithinATenthOfAPixelSharpAndBlurred) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const int M = t.modules;
+  // Module coordinates -> image: about 4 px a module, tilted and foreshortened.
+  const std::array<cv::Point2d, 4> truth = {cv::Point2d(40.3, 30.7), cv::Point2d(61.9, 33.2), cv::Point2d(60.1, 47.6), cv::Point2d(37.6, 45.9)};
+  const cv::Matx33d H = square_to_quad(truth, M);
+  for (int bit = 0; bit < 2; ++bit)
+    for (const double blur : {0.0, 0.8}) {
+      const int S = 8;
+      // Each of the 8x8 samples of a pixel inked where it maps into an inked module.
+      cv::Mat big(100 * S, 100 * S, CV_8U, cv::Scalar(220));
+      const cv::Matx33d Hi = H.inv();
+      for (int y = 0; y < big.rows; ++y)
+        for (int x = 0; x < big.cols; ++x) {
+          const cv::Point2d uv = apply_homography(Hi, (x + 0.5) / S - 0.5, (y + 0.5) / S - 0.5);
+          const int c = static_cast<int>(std::floor(uv.x)), r = static_cast<int>(std::floor(uv.y));
+          if (c >= 0 && r >= 0 && c < M && r < M && t.inked(bit, r, c)) big.at<unsigned char>(y, x) = 30;
+        }
+      cv::Mat img;
+      cv::resize(big, img, cv::Size(100, 100), 0, 0, cv::INTER_AREA);
+      if (blur > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), blur);
+      std::array<cv::Point2d, 4> corners;
+      const cv::Point2d off[4] = {{0.4, -0.3}, {-0.4, 0.3}, {0.3, 0.4}, {-0.3, -0.4}};
+      for (int k = 0; k < 4; ++k) corners[k] = truth[k] + off[k];
+      std::array<cv::Point2d, 4> refined = corners;
+      ASSERT_TRUE(refine_corners(img, square_to_quad(corners, M), t, bit, 30, 220, refined)) << "bit " << bit << " blur " << blur;
+      double sum = 0;
+      for (int k = 0; k < 4; ++k) {
+        EXPECT_LT(cv::norm(refined[k] - truth[k]), 0.2) << "bit " << bit << " blur " << blur << " corner " << k;
+        sum += cv::norm(refined[k] - truth[k]) / 4;
+      }
+      EXPECT_LT(sum, 0.1) << "bit " << bit << " blur " << blur;
+      // Light glyph on dark paper: no edge rises outwards; corners untouched.
+      cv::Mat inverted;
+      cv::bitwise_not(img, inverted);
+      std::array<cv::Point2d, 4> same = corners;
+      EXPECT_FALSE(refine_corners(inverted, square_to_quad(corners, M), t, bit, 30, 220, same));
+      for (int k = 0; k < 4; ++k) EXPECT_EQ(same[k], corners[k]);
+    }
+}
+
+// pose_refine.cc: points of a narrow strip seen obliquely, exact but for two
+// corners 6 px off (a glyph cut by the image border); with their expected
+// errors the pose comes back within 0.01 degrees and 0.05 mm, where the
+// unweighted least squares is pulled off by them.
+TEST(PoseRefine, WeightedPoseIgnoresCornersFarOffTheirExpectedError) {
+  const cv::Matx33d K(900, 0, 640, 0, 900, 360, 0, 0, 1);
+  const cv::Mat dist = cv::Mat::zeros(1, 5, CV_64F);
+  const cv::Vec3d rvec_true(-2.1, 0.05, 0.02), tvec_true(5, 60, 600);
+  std::vector<cv::Point3f> floor_pts;
+  for (int g = 0; g < 30; ++g)
+    for (const auto& [u, v] : {std::pair{-7.5, -7.5}, std::pair{7.5, -7.5}, std::pair{7.5, 7.5}, std::pair{-7.5, 7.5}})
+      floor_pts.emplace_back(static_cast<float>(g * 24 + u), static_cast<float>(v), 0.f);
+  std::vector<cv::Point2f> image_px;
+  cv::projectPoints(floor_pts, rvec_true, tvec_true, K, dist, image_px);
+  image_px[0] += cv::Point2f(6, -6);
+  image_px[3] += cv::Point2f(6, 6);
+  std::vector<double> sigma(floor_pts.size(), 0.15);
+  sigma[0] = sigma[1] = sigma[2] = sigma[3] = 4.5;  // as corner_sigma_px gives a clipped glyph
+  cv::Vec3d rvec, tvec;
+  ASSERT_TRUE(camera_pose_weighted(floor_pts, image_px, sigma, K, dist, rvec, tvec));
+  EXPECT_LT(cv::norm(rvec - rvec_true) * 180 / std::numbers::pi, 0.01);
+  EXPECT_LT(cv::norm(tvec - tvec_true), 0.05);
+  cv::Vec3d r0, t0;
+  ASSERT_TRUE(cv::solvePnP(floor_pts, image_px, K, dist, r0, t0, false, cv::SOLVEPNP_IPPE));
+  cv::solvePnPRefineLM(floor_pts, image_px, K, dist, r0, t0);
+  EXPECT_GT(cv::norm(r0 - rvec_true) * 180 / std::numbers::pi, 0.05);
+  // Mismatched inputs: no pose.
+  EXPECT_FALSE(camera_pose_weighted(floor_pts, image_px, std::vector<double>(3, 0.15), K, dist, rvec, tvec));
+}
 
 // With a calibrated, distorted, tilted camera: the camera's pose relative to
 // the track from all glyph corners (planar PnP).

@@ -1,0 +1,54 @@
+// The calibrated camera's pose from all glyph corners, weighted: planar PnP
+// (IPPE) to start, then Gauss-Newton on the reprojection error with each
+// corner weighted by how well its glyph's size lets it be found, and Huber
+// weights against corners that are off by far more than that.
+//
+// Why weighted: a forward camera's far glyphs, the small ones, and a glyph
+// cut by the image border are the long lever arm of the rotation about the
+// tape's axis that a narrow strip of points hardly fixes; unweighted (OpenCV's
+// solvePnPRefineLM) they set the yaw's scatter (bench/selfcal_suite; the
+// weights: decoder.cc's corner_sigma_px).
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+
+#include "decode/stages.h"
+
+namespace guidepath::decode {
+
+bool camera_pose_weighted(const std::vector<cv::Point3f>& floor_pts, const std::vector<cv::Point2f>& image_px, const std::vector<double>& sigma_px,
+                          const cv::Matx33d& K, const cv::Mat& dist, cv::Vec3d& rvec, cv::Vec3d& tvec) {
+  const std::size_t n = floor_pts.size();
+  if (n < 4 || image_px.size() != n || sigma_px.size() != n) return false;
+  if (!cv::solvePnP(floor_pts, image_px, K, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE)) return false;
+  std::vector<cv::Point2d> proj;
+  cv::Mat J;
+  std::vector<cv::Point3d> obj(floor_pts.begin(), floor_pts.end());
+  for (int it = 0; it < 12; ++it) {
+    cv::projectPoints(obj, rvec, tvec, K, dist, proj, J);
+    cv::Matx66d A = cv::Matx66d::zeros();
+    cv::Vec6d b = cv::Vec6d::all(0);
+    for (std::size_t k = 0; k < n; ++k) {
+      const double ex = proj[k].x - image_px[k].x, ey = proj[k].y - image_px[k].y;
+      const double e = std::hypot(ex, ey) / sigma_px[k];
+      // Huber at 3 sigma.
+      const double w = (e <= 3 ? 1.0 : 3.0 / e) / (sigma_px[k] * sigma_px[k]);
+      for (int r = 0; r < 2; ++r) {
+        const double* jr = J.ptr<double>(static_cast<int>(2 * k + static_cast<std::size_t>(r)));
+        const double er = r == 0 ? ex : ey;
+        for (int a = 0; a < 6; ++a) {
+          b[a] += w * jr[a] * er;
+          for (int c = 0; c < 6; ++c) A(a, c) += w * jr[a] * jr[c];
+        }
+      }
+    }
+    cv::Vec6d d;
+    if (!cv::solve(A, -b, d, cv::DECOMP_CHOLESKY)) return false;
+    rvec += cv::Vec3d(d[0], d[1], d[2]);
+    tvec += cv::Vec3d(d[3], d[4], d[5]);
+    if (cv::norm(d) < 1e-9) break;
+  }
+  return std::isfinite(rvec[0]) && std::isfinite(tvec[2]);
+}
+
+}  // namespace guidepath::decode
