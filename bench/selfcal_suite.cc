@@ -1,7 +1,7 @@
 // Self-calibrated decode (issue 6): focal length, camera height, nadir and
 // angles from the glyphs of each frame, beside the calibrated figures, on
 // rendered views of the forward example camera. Markdown table on stdout.
-// Usage: selfcal_suite [frames=200] [condition=moderate] [camera=examples/cameras/forward.json]
+// Usage: selfcal_suite [frames=200] [condition=moderate] [camera=examples/cameras/forward.json] [which=both|self|calibrated]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +17,11 @@ int main(int argc, char** argv) {
   const int frames = argc > 1 ? std::atoi(argv[1]) : 200;
   const std::string cond = argc > 2 ? argv[2] : "moderate";
   const std::string cam = argc > 3 ? argv[3] : "examples/cameras/forward.json";
+  const std::string which = argc > 4 ? argv[4] : "both";
+  if (which != "both" && which != "self" && which != "calibrated") {
+    std::fprintf(stderr, "selfcal_suite: which must be both, self or calibrated, not '%s'\n", which.c_str());
+    return 2;
+  }
   std::printf("| camera | yaw | frames | fixes | with pose | focal err median / p90 | height err median / p90 | nadir median / p90 / RMS (mm) | yaw err median / RMS (deg) | pitch err median (deg) | predicted sigma_f median | focal bias (mean signed) | decode median ms |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   auto q = [](std::vector<double> v, double p) {
@@ -37,6 +42,7 @@ int main(int argc, char** argv) {
   std::vector<CameraPoseResult> flat;
   for (bool calibrated : {false, true})
     for (double yaw : {0.0, 10.0, -10.0}) {
+      if (which != "both" && (which == "calibrated") != calibrated) continue;
       const CameraPoseResult r = run_camera_pose_suite(GUIDEPATH_SOURCE_DIR, cam, cond, yaw, frames, 2026u + static_cast<unsigned>(yaw + 20), calibrated);
       if (calibrated) flat.push_back(r);
       std::printf("| %s | %+.0f | %d | %d | %d | %s | %.2f %% / %.2f %% | %.2f / %.2f / %.2f | %.3f / %.3f | %.3f | %s | %s | %.2f |\n", calibrated ? "calibrated" : "self-calibrated",
