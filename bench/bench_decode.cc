@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <map>
+#include <optional>
 
 #include "common/camera.h"
 #include "common/json_file.h"
@@ -82,6 +83,32 @@ void BM_DecodeCartModerate(benchmark::State& state) {
   for (const auto& [name, ms] : stages) state.counters[name + "_ms"] = ms / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_DecodeCartModerate)->Unit(benchmark::kMillisecond);
+
+// The forward example camera (examples/cameras/forward.json: 1280x720, f 900,
+// 400 mm up, pitched 40 degrees) over the warehouse example, clean, 40-odd
+// glyphs near and far: without its camera file (argument 0: self-calibrated)
+// and with it (1: the camera's pose); both refine the fix's corners
+// (refine_corners_ms).
+void BM_DecodeForward(benchmark::State& state) {
+  static const gen::Layout layout = gen::build_layout(gen::read_path_file(GUIDEPATH_SOURCE_DIR "/examples/warehouse.json"), gen::GenOptions{});
+  const Camera cam = read_camera(GUIDEPATH_SOURCE_DIR "/examples/cameras/forward.json");
+  const render::Scene scene(layout);
+  render::RenderOptions ro;
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, 3, 400, 2, 40, 0}, "b"), {});
+  const cv::Mat img = render::render_view(scene, view, ro).clone();
+  const decode::Decoder decoder(layout, state.range(0) ? std::optional<Camera>(cam) : std::nullopt);
+  int fixes = 0;
+  std::map<std::string, double> stages;
+  for (auto _ : state) {
+    const decode::Fix f = decoder.decode(img);
+    fixes += f.status == "fix" && f.camera.has_value();
+    for (const auto& [name, ms] : f.stage_ms) stages[name] += ms;
+  }
+  // fix_rate: fixes that carry the camera's pose.
+  state.counters["fix_rate"] = static_cast<double>(fixes) / static_cast<double>(state.iterations());
+  for (const auto& [name, ms] : stages) state.counters[name + "_ms"] = ms / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_DecodeForward)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

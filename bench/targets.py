@@ -40,7 +40,9 @@ target("full period generated, n = 24", "BM_GenerateFullPeriod/24", 50e6, fmt_ms
 target("10 km network → layout, symbols, milestones", "BM_Gen10km_LayoutSymbolsMilestones/iterations:3", 3e9, fmt_s)
 target("tape.pdf for 1 km", "BM_TapePdf1km/iterations:2", 10e9, fmt_s)
 target("decode 1280×720 (downward 400 mm view; head target 1 ms)", "BM_Decode/1280/720/0", 1e6, fmt_ms)
-target("decode 1280×720, verify cart camera, clutter + moderate (forward target 2 ms)", "BM_DecodeCartModerate", 2e6, fmt_ms)
+target("decode 1280×720, verify cart camera (downward), clutter + moderate (2 ms)", "BM_DecodeCartModerate", 2e6, fmt_ms)
+target("decode 1280×720, forward example camera, self-calibrated (forward target 2 ms)", "BM_DecodeForward/0", 2e6, fmt_ms)
+target("decode 1280×720, forward example camera, camera file and pose (forward target 2 ms)", "BM_DecodeForward/1", 2e6, fmt_ms)
 for name in ("BM_RenderForward", "BM_RenderForwardDegraded", "BM_RenderHead", "BM_RenderHeadDegraded"):
     target(f"1280×720 view: {name[9:]}", name, 50e6, fmt_ms)
 
