@@ -35,6 +35,7 @@ struct DecodeFlags {
   std::string pipeline = "default", thesis_pose = "auto";
   bool profile = false;
   int profile_patch = 2;
+  bool outline_corners = false;
 };
 
 }  // namespace
@@ -56,6 +57,9 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_option("--profile-patch", f->profile_patch,
                   "Each profile point from the pose of its glyph and this many neighbours each side (default 2; 0: the glyph alone, as the thesis)")
       ->check(CLI::Range(0, 20));
+  sub->add_flag("--outline-corners", f->outline_corners,
+                "Position and camera pose from the glyph outlines' corners, not refined to sub-pixel edges (saves 0.5 ms on a forward view of "
+                "40-odd glyphs; the calibrated forward camera's yaw is then several times worse)");
   sub->add_option("--pipeline", f->pipeline,
                   "default, or thesis: the thesis' nine steps (histogram-valley threshold, chain codes, split-and-merge, trusion parser, "
                   "tree search, geometric hashing, per-glyph 3D, neighbour ordering, Algorithm V.2) for comparison; its window has no "
@@ -78,6 +82,7 @@ Command add_decode_command(CLI::App& parent) {
             decode::DecodeOptions options;
             options.pipeline = f->pipeline;
             options.thesis.pose = f->thesis_pose;
+            options.refine_corners = !f->outline_corners;
             options.profile = f->profile;
             options.profile_patch_glyphs = f->profile_patch;
             if (f->profile && !camera) throw_input_error("--profile", "needs --camera (the profile is metric 3D)");

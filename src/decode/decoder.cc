@@ -45,6 +45,7 @@ void DecodeOptions::check() const {
   if (!(max_lateral_bands > 0)) throw_input_error("max_lateral_bands", "must be positive");
   if (!(max_lateral_spreads >= 0)) throw_input_error("max_lateral_spreads", "must be at least 0");
   if (!(max_lateral_fraction >= 0 && max_lateral_fraction < 1)) throw_input_error("max_lateral_fraction", "must be in [0, 1)");
+  if (!(max_lateral_fraction_refined >= 0 && max_lateral_fraction_refined < 1)) throw_input_error("max_lateral_fraction_refined", "must be in [0, 1)");
   if (!(max_position_sigma > 0)) throw_input_error("max_position_sigma", "must be positive");
 }
 
@@ -538,10 +539,12 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // Where a camera pose is wanted (a camera file, or self-calibration on a
   // view with perspective: glyphs of different sizes; a downward head's are
   // all one size and its f is unobservable), the fix's glyph corners are
-  // refined (corner_refine.cc: 4-10 us a glyph, so not for every frame) and
+  // refined (corner_refine.cc: 0.5 ms on a forward view of 40-odd glyphs,
+  // bench_decode BM_DecodeForward, so not for every frame) and
   // its geometry fitted again.
   const Chain& ch = chains[static_cast<std::size_t>(best_chain)];
   const WindowMatch& wm = matches[static_cast<std::size_t>(best_chain)];
+  bool refined = false;
   if (o.refine_corners && !thesis && (impl_->camera || o.self_calibrate)) {
     double smallest = 1e300, largest = 0;
     for (const int gi : ch.glyph) {
@@ -558,8 +561,11 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
         g.fine = refine_corners(read_grey, square_to_quad(g.corners, impl_->tmpl->modules), *impl_->tmpl, g.bit, g.ink, g.paper, g.fine_corners);
         fix.glyphs[static_cast<std::size_t>(gi)] = g;
       }
-      ChainGeometry refined = chain_geometry(glyphs, ch, wm);
-      if (!refined.H.empty()) geometry[static_cast<std::size_t>(best_chain)] = std::move(refined);
+      ChainGeometry fine = chain_geometry(glyphs, ch, wm);
+      if (!fine.H.empty()) {
+        geometry[static_cast<std::size_t>(best_chain)] = std::move(fine);
+        refined = true;
+      }
       lap("refine_corners");
     }
   }
@@ -596,13 +602,18 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   //     on forward/warehouse/moderate were 0.6 mm RMS in s and 0.3 mm
   //     across, bench/decode_suite), or max_lateral_fraction of the strip's
   //     length (a forward camera's metre-long strip holds a point 150 mm to
-  //     its side as well as a downward camera's half metre holds 60 mm);
+  //     its side as well as a downward camera's half metre holds 60 mm),
+  //     max_lateral_fraction_refined where the corners were refined (their
+  //     errors a third of the outline's; bench/decode_suite 2300 forward:
+  //     97.7 % clean and 93.4 % moderate read, none wrong, s RMS 0.15 and
+  //     0.21 mm, against 96.8 and 92.1 % before, at 0.12 with the outline's);
   // (b) the position's predicted standard deviation (floor_sigma_mm) at most
   //     max_position_sigma pitches.
   fix.position_sigma_mm = floor_sigma_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, cg.image_from_floor);
   const auto [across_mm, spread_mm, length_mm] = across_spread_mm(floor_pts, fix.x_mm, fix.y_mm);
   const double max_across =
-      std::max({o.max_lateral_bands * layout.tape.band_mm(), o.max_lateral_spreads * spread_mm, o.max_lateral_fraction * length_mm});
+      std::max({o.max_lateral_bands * layout.tape.band_mm(), o.max_lateral_spreads * spread_mm,
+                (refined ? o.max_lateral_fraction_refined : o.max_lateral_fraction) * length_mm});
   const double max_sigma = o.max_position_sigma * layout.tape.pitch_mm();
   if (std::abs(across_mm) > max_across || !(fix.position_sigma_mm <= max_sigma)) {
     fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(across_mm)))) +

@@ -37,6 +37,7 @@ struct DecodeOptions {
   double max_lateral_bands = 2;       // principal point at most this many code bands across a straight tape read
   double max_lateral_spreads = 6;     // ... or this many standard deviations of a curved strip's corners across its axis
   double max_lateral_fraction = 0.12; // ... or this fraction of the strip's length
+  double max_lateral_fraction_refined = 0.16;  // ... where the fix's corners were refined (refine_corners)
   double max_position_sigma = 0.1;    // predicted sigma of the position at most this many pitches (else no_fix)
   bool both_polarities = true;
   bool refine_corners = true;         // the fix's glyph corners from the grey level's steepest rise across each side (corner_refine.cc), where a pose is wanted

@@ -3,6 +3,7 @@
 #include "decode/decoder.h"
 
 #include "common/camera.h"
+#include "common/error.h"
 
 #include <gtest/gtest.h>
 
@@ -586,6 +587,42 @@ TEST(Decode, SquareToQuadMatchesGetPerspectiveTransform) {
     EXPECT_NEAR(a[0] / a[2], b[0] / b[2], 1e-3);
     EXPECT_NEAR(a[1] / a[2], b[1] / b[2], 1e-3);
   }
+}
+
+}  // namespace
+}  // namespace guidepath::decode
+namespace guidepath::decode {
+namespace {
+
+// Refined corners extrapolate a third as far off: farther past the outside
+// of the warehouse's 1 m bend (the vehicle 30 mm off the tape, the principal
+// point 135 mm off it) a fix within 0.5 mm where the fraction is
+// max_lateral_fraction_refined, and no_fix with the outline's corners
+// (refine_corners off), whose fraction is max_lateral_fraction.
+TEST(Decode, RefinedCornersHoldAPointFartherOffTheTape) {
+  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  DecodeOptions outline;
+  outline.refine_corners = false;
+  const Decoder refined_decoder(layout, std::nullopt), outline_decoder(layout, std::nullopt, outline);
+  render::RenderOptions ro;
+  for (const double s : {10900.0, 11100.0}) {
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", s, -30, 400, 0, 40, 0}, "t"), {});
+    const auto truth = render::view_truth(scene, view, "v");
+    ASSERT_LT(truth["lateral_mm"].get<double>(), -130);
+    const cv::Mat img = render::render_view(scene, view, ro);
+    const Fix a = refined_decoder.decode(img);
+    ASSERT_EQ(a.status, "fix") << s << ": " << a.reason;
+    EXPECT_NEAR(a.s_mm, truth["s_mm"].get<double>(), 0.5) << s;
+    EXPECT_NEAR(a.lateral_mm, truth["lateral_mm"].get<double>(), 0.5) << s;
+    const Fix b = outline_decoder.decode(img);
+    EXPECT_EQ(b.status, "no_fix") << s;
+    EXPECT_NE(b.reason.find("off the tape read"), std::string::npos) << b.reason;
+  }
+  DecodeOptions bad;
+  bad.max_lateral_fraction_refined = 1.5;
+  EXPECT_THROW(bad.check(), InputError);
 }
 
 }  // namespace
