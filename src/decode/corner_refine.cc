@@ -1,6 +1,7 @@
-// Stage 1b: a classified glyph's four corners to sub-pixel accuracy from
-// intensity edges. The corners of glyph_detect.cc come from the outline at
-// one grey level (the midpoint of the component's mean ink and paper),
+// After the match: a classified glyph's four corners to sub-pixel accuracy
+// from intensity edges, for the position and the camera pose. The corners
+// of glyph_detect.cc come from the outline at one grey level (the midpoint
+// of the component's mean ink and paper),
 // traced on whole pixels: on the open sides (an E's front, an H's top and
 // bottom) that outline passes through short bar ends whose blurred ink never
 // reaches the mean, so those sides come out short (bench/corner_bias: 0.2 to

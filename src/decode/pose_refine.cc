@@ -48,7 +48,9 @@ bool camera_pose_weighted(const std::vector<cv::Point3f>& floor_pts, const std::
     tvec += cv::Vec3d(d[3], d[4], d[5]);
     if (cv::norm(d) < 1e-9) break;
   }
-  return std::isfinite(rvec[0]) && std::isfinite(tvec[2]);
+  for (int k = 0; k < 3; ++k)
+    if (!std::isfinite(rvec[k]) || !std::isfinite(tvec[k])) return false;
+  return true;
 }
 
 }  // namespace guidepath::decode

@@ -5,6 +5,9 @@
 //   tape_chain.cc    ordering glyphs along the tape (gaps allowed)
 //   chain_fill.cc    reading missed glyphs where the chain predicts them
 //   window_match.cc  all-k window decoding with erasures and the acceptance rule
+//   chain_join.cc    pieces of one tape joined across gaps, one budget per frame
+//   corner_refine.cc the fix's glyph corners to sub-pixel edges (for the pose)
+//   pose_refine.cc   the calibrated camera's pose, weighted
 //   decoder.cc       the entry point and the position from all glyph corners
 #include <array>
 #include <cstdint>
@@ -36,7 +39,8 @@ cv::Matx33d square_to_quad(const std::array<cv::Point2d, 4>& q, double side);
 // Stage 1: glyphs in a grey image (dark ink). `invert` reads light-on-dark.
 std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o);
 
-// Stage 1b (corner_refine.cc): a classified glyph's corners (module square
+// After the match (corner_refine.cc; the decoder runs it on the fix's glyphs
+// where a pose is wanted): a classified glyph's corners (module square
 // order, image_from_module their homography) moved to the steepest grey
 // level rise across each side; false, corners untouched, where a side is not
 // found.
