@@ -19,6 +19,21 @@ namespace {
 
 using namespace guidepath;
 
+// The timed loop: the frame decoded once per iteration; counters fix_rate
+// (fixes, or with_pose: fixes that carry the camera's pose) and each stage's
+// mean time (Fix::stage_ms) as <stage>_ms.
+void decode_repeatedly(benchmark::State& state, const decode::Decoder& decoder, const cv::Mat& img, bool with_pose) {
+  int fixes = 0;
+  std::map<std::string, double> stages;
+  for (auto _ : state) {
+    const decode::Fix f = decoder.decode(img);
+    fixes += f.status == "fix" && (!with_pose || f.camera.has_value());
+    for (const auto& [name, ms] : f.stage_ms) stages[name] += ms;
+  }
+  state.counters["fix_rate"] = static_cast<double>(fixes) / static_cast<double>(state.iterations());
+  for (const auto& [name, ms] : stages) state.counters[name + "_ms"] = ms / static_cast<double>(state.iterations());
+}
+
 void BM_Decode(benchmark::State& state) {
   static const gen::Layout layout = gen::build_layout(gen::read_path_file(GUIDEPATH_SOURCE_DIR "/examples/loop.json"), gen::GenOptions{});
   const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
@@ -36,15 +51,7 @@ void BM_Decode(benchmark::State& state) {
   decode::DecodeOptions opt;
   opt.pipeline = state.range(2) ? "thesis" : "default";
   const decode::Decoder decoder(layout, std::nullopt, opt);
-  int fixes = 0;
-  std::map<std::string, double> stages;
-  for (auto _ : state) {
-    const decode::Fix f = decoder.decode(img);
-    fixes += f.status == "fix";
-    for (const auto& [name, ms] : f.stage_ms) stages[name] += ms;
-  }
-  state.counters["fix_rate"] = static_cast<double>(fixes) / static_cast<double>(state.iterations());
-  for (const auto& [name, ms] : stages) state.counters[name + "_ms"] = ms / static_cast<double>(state.iterations());
+  decode_repeatedly(state, decoder, img, false);
 }
 BENCHMARK(BM_Decode)
     ->Args({640, 480, 0})
@@ -72,15 +79,7 @@ void BM_DecodeCartModerate(benchmark::State& state) {
   const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, 3, 400, 90, 90, 0}, "b"), {});
   const cv::Mat img = render::render_view(scene, view, ro).clone();
   const decode::Decoder decoder(layout, std::nullopt);
-  int fixes = 0;
-  std::map<std::string, double> stages;
-  for (auto _ : state) {
-    const decode::Fix f = decoder.decode(img);
-    fixes += f.status == "fix";
-    for (const auto& [name, ms] : f.stage_ms) stages[name] += ms;
-  }
-  state.counters["fix_rate"] = static_cast<double>(fixes) / static_cast<double>(state.iterations());
-  for (const auto& [name, ms] : stages) state.counters[name + "_ms"] = ms / static_cast<double>(state.iterations());
+  decode_repeatedly(state, decoder, img, false);
 }
 BENCHMARK(BM_DecodeCartModerate)->Unit(benchmark::kMillisecond);
 
@@ -97,16 +96,7 @@ void BM_DecodeForward(benchmark::State& state) {
   const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, 3, 400, 2, 40, 0}, "b"), {});
   const cv::Mat img = render::render_view(scene, view, ro).clone();
   const decode::Decoder decoder(layout, state.range(0) ? std::optional<Camera>(cam) : std::nullopt);
-  int fixes = 0;
-  std::map<std::string, double> stages;
-  for (auto _ : state) {
-    const decode::Fix f = decoder.decode(img);
-    fixes += f.status == "fix" && f.camera.has_value();
-    for (const auto& [name, ms] : f.stage_ms) stages[name] += ms;
-  }
-  // fix_rate: fixes that carry the camera's pose.
-  state.counters["fix_rate"] = static_cast<double>(fixes) / static_cast<double>(state.iterations());
-  for (const auto& [name, ms] : stages) state.counters[name + "_ms"] = ms / static_cast<double>(state.iterations());
+  decode_repeatedly(state, decoder, img, true);  // fix_rate: fixes that carry the camera's pose
 }
 BENCHMARK(BM_DecodeForward)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 

@@ -113,30 +113,30 @@ bool refine_corners(const cv::Mat& grey, const cv::Matx33d& image_from_module, c
           inside = prof[j] >= 0;
         }
         if (!inside) continue;
+        // The derivative (per step), dv[j] at prof[j]'s place, j = 1 .. 2 count + 1.
+        double dv[2 * 7 + 3];
+        for (int j = 1; j <= 2 * count + 1; ++j) dv[j] = prof[j + 1] - prof[j - 1];
         // Paper outside, ink inside: the grey level rises outwards.
         int best = -1;
         double dmax = 0;
-        for (int j = 1; j <= 2 * count + 1; ++j) {
-          const double dv = prof[j + 1] - prof[j - 1];
-          if (dv > dmax) {
-            dmax = dv;
+        for (int j = 1; j <= 2 * count + 1; ++j)
+          if (dv[j] > dmax) {
+            dmax = dv[j];
             best = j;
           }
-        }
         if (best <= 1 || best >= 2 * count + 1) continue;  // at the range's end: not this edge
         if (dmax / (2 * step_px) < 0.08 * contrast) continue;
         // The centroid of the derivative's lobe above half its peak (a first
         // estimate: a sharp edge's lobe is lopsided, two pixels' slopes, and
         // cutting it at a level pulls towards the steeper one) ...
         int lo = best, hi = best;
-        auto dv = [&](int j) { return prof[j + 1] - prof[j - 1]; };
         const double floor_dv = 0.5 * dmax;
-        while (lo > 1 && dv(lo - 1) > floor_dv && dv(lo - 1) <= dv(lo)) --lo;
-        while (hi < 2 * count + 1 && dv(hi + 1) > floor_dv && dv(hi + 1) <= dv(hi)) ++hi;
+        while (lo > 1 && dv[lo - 1] > floor_dv && dv[lo - 1] <= dv[lo]) --lo;
+        while (hi < 2 * count + 1 && dv[hi + 1] > floor_dv && dv[hi + 1] <= dv[hi]) ++hi;
         double sw = 0, st = 0;
         for (int j = lo; j <= hi; ++j) {
-          sw += dv(j) - floor_dv;
-          st += (dv(j) - floor_dv) * j;
+          sw += dv[j] - floor_dv;
+          st += (dv[j] - floor_dv) * j;
         }
         double t = (st / sw - count - 1) * step_px;
         // ... then the centroid over 1.25 px either side of the estimate,
@@ -151,7 +151,7 @@ bool refine_corners(const cv::Mat& grey, const cv::Matx33d& image_from_module, c
             const double tj = (j - count - 1) * step_px;
             const double w = std::clamp((half_window_px + 0.5 * step_px - std::abs(tj - t)) / step_px, 0.0, 1.0);
             if (w <= 0) continue;
-            const double d = std::max(0.0, dv(j));
+            const double d = std::max(0.0, dv[j]);
             a += w * d;
             b += w * d * tj;
           }

@@ -279,11 +279,12 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
     const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, layout.tape.pitch_mm()));
     const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
     static const double cc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    const double sigma_px = corner_sigma_px(g);
     for (int c = 0; c < 4; ++c) {
       const int ci = match.reversed ? (c + 2) % 4 : c;
       const double u = (cc[c][0] * 2 * half - half) * m, v = (half - cc[c][1] * 2 * half) * m;
       if (c == 0) cg.index.push_back(index);
-      cg.sigma_px.push_back(corner_sigma_px(g));
+      cg.sigma_px.push_back(sigma_px);
       cg.floor.emplace_back(static_cast<float>(pose.x_mm + u * ct - v * sn), static_cast<float>(pose.y_mm + u * sn + v * ct));
       cv::Point2d ip = (g.fine ? g.fine_corners : g.corners)[static_cast<std::size_t>(ci)];
       cg.raw.emplace_back(ip);
