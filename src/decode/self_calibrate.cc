@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/calib3d.hpp>
 
 #include "common/error.h"
@@ -14,6 +15,7 @@ namespace guidepath::decode {
 void SelfCalibrationOptions::check() const {
   if (!(max_focal_sigma > 0 && max_focal_sigma < 1)) throw InputError("self-calibration: max_focal_sigma must be in (0, 1)");
   if (!(min_corner_sigma_px >= 0)) throw InputError("self-calibration: min_corner_sigma_px must be >= 0");
+  if (!(max_fit_rms_px > 0)) throw InputError("self-calibration: max_fit_rms_px must be > 0");
 }
 
 namespace {
@@ -44,38 +46,65 @@ double cost(const std::vector<double>& r) {
   return c;
 }
 
+// The normal equations of the residuals at p: J^T J and -J^T r, J by
+// forward differences, 7 x 7 whether or not f is fixed (np = 6: the f row
+// and column are the identity's, so f's step is 0). Summed by hand: a
+// 240 x 7 product through cv::Mat's gemm cost more than the residuals.
+void normal_equations(const Problem& pr, const double* p, int np, double fixed_f, const std::vector<double>& r0, std::vector<double>& r1,
+                      std::vector<double>& J, cv::Matx<double, 7, 7>& JtJ, cv::Vec<double, 7>& g) {
+  const std::size_t m = r0.size();
+  J.resize(m * 7);
+  for (int k = 0; k < np; ++k) {
+    double pk[7];
+    std::copy(p, p + np, pk);
+    const double h = 1e-6 * std::max(1.0, std::abs(p[k]));
+    pk[k] += h;
+    residuals(pr, pk, np, fixed_f, r1);
+    for (std::size_t i = 0; i < m; ++i) J[i * 7 + static_cast<std::size_t>(k)] = (r1[i] - r0[i]) / h;
+  }
+  JtJ = cv::Matx<double, 7, 7>::zeros();
+  g = cv::Vec<double, 7>::all(0);
+  for (std::size_t i = 0; i < m; ++i) {
+    const double* row = &J[i * 7];
+    for (int a = 0; a < np; ++a) {
+      g[a] -= row[a] * r0[i];
+      for (int b = a; b < np; ++b) JtJ(a, b) += row[a] * row[b];
+    }
+  }
+  for (int a = 0; a < np; ++a)
+    for (int b = 0; b < a; ++b) JtJ(a, b) = JtJ(b, a);
+  for (int a = np; a < 7; ++a) JtJ(a, a) = 1;
+}
+
+// The variance of log f (p[6]) per unit corner variance: (J^T J)^-1 at
+// (6, 6); infinite where J^T J is singular (f unobservable).
+double log_f_variance(const cv::Matx<double, 7, 7>& JtJ) {
+  cv::Matx<double, 7, 7> cov;
+  if (cv::invert(JtJ, cov, cv::DECOMP_SVD) == 0 || !std::isfinite(cov(6, 6))) return std::numeric_limits<double>::infinity();
+  return cov(6, 6);
+}
+
 // Levenberg-Marquardt with a forward-difference Jacobian; returns J^T J at the optimum.
-cv::Mat refine(const Problem& pr, double* p, int np, double fixed_f, double& final_cost) {
-  std::vector<double> r0, r1;
+cv::Matx<double, 7, 7> refine(const Problem& pr, double* p, int np, double fixed_f, double& final_cost) {
+  std::vector<double> r0, r1, J;
   residuals(pr, p, np, fixed_f, r0);
   double c0 = cost(r0), lambda = 1e-3;
-  cv::Mat JtJ;
-  const int m = static_cast<int>(r0.size());
+  cv::Matx<double, 7, 7> JtJ;
+  cv::Vec<double, 7> g;
   for (int it = 0; it < 20; ++it) {
-    cv::Mat J(m, np, CV_64F);
-    for (int k = 0; k < np; ++k) {
-      double pk[7];
-      std::copy(p, p + np, pk);
-      const double h = 1e-6 * std::max(1.0, std::abs(p[k]));
-      pk[k] += h;
-      residuals(pr, pk, np, fixed_f, r1);
-      for (int i = 0; i < m; ++i) J.at<double>(i, k) = (r1[static_cast<std::size_t>(i)] - r0[static_cast<std::size_t>(i)]) / h;
-    }
-    const cv::Mat rv(m, 1, CV_64F, r0.data());
-    JtJ = J.t() * J;
-    const cv::Mat g = -(J.t() * rv);
+    normal_equations(pr, p, np, fixed_f, r0, r1, J, JtJ, g);
     bool improved = false;
     double gain = 0;
     for (int tries = 0; tries < 12; ++tries) {
-      cv::Mat A = JtJ.clone();
-      for (int k = 0; k < np; ++k) A.at<double>(k, k) *= 1 + lambda;
-      cv::Mat d;
+      cv::Matx<double, 7, 7> A = JtJ;
+      for (int k = 0; k < np; ++k) A(k, k) *= 1 + lambda;
+      cv::Vec<double, 7> d;
       if (!cv::solve(A, g, d, cv::DECOMP_CHOLESKY)) {
         lambda *= 10;
         continue;
       }
       double pn[7];
-      for (int k = 0; k < np; ++k) pn[k] = p[k] + d.at<double>(k);
+      for (int k = 0; k < np; ++k) pn[k] = p[k] + d[k];
       residuals(pr, pn, np, fixed_f, r1);
       const double c1 = cost(r1);
       if (c1 < c0) {
@@ -91,6 +120,8 @@ cv::Mat refine(const Problem& pr, double* p, int np, double fixed_f, double& fin
     }
     if (!improved || gain < 1e-7 * (c0 + 1e-12)) break;  // converged: the last step changed the cost by less than 1e-7
   }
+  // J^T J at the optimum (the loop's last is one step before it).
+  normal_equations(pr, p, np, fixed_f, r0, r1, J, JtJ, g);
   final_cost = c0;
   return JtJ;
 }
@@ -123,21 +154,12 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
     return sc;
   }
   const double s = 1000;  // pixel normalisation
-  // 1. The minimal solver per square.
-  std::vector<double> fs;
-  rect::SolveOptions so;
-  so.principal_point = pp;
-  for (std::size_t g = 0; g + 3 < n; g += 4) {
-    rect::Quad q;
-    for (int c = 0; c < 4; ++c) q[static_cast<std::size_t>(c)] = cv::Vec2d(image_px[g + static_cast<std::size_t>(c)].x, image_px[g + static_cast<std::size_t>(c)].y);
-    const rect::Solution r = rect::solve_clc(q, so);
-    if (r.ok()) fs.push_back(r.f_px);
-  }
-  sc.glyph_n = static_cast<int>(fs.size());
-  if (!fs.empty()) {
-    std::nth_element(fs.begin(), fs.begin() + static_cast<std::ptrdiff_t>(fs.size() / 2), fs.end());
-    sc.glyph_f_px = fs[fs.size() / 2];
-  }
+  auto misfit = [&](double rms_px) {
+    sc.status = "uncertain";
+    sc.reason = "the glyphs do not fit one pinhole view of a flat floor (reprojection RMS " + fmt(rms_px, 2) + " px, at most " +
+                fmt(o.max_fit_rms_px, 2) + "): lens distortion or a floor that is not flat; give --camera with the lens' calibration";
+    return sc;
+  };
   // 2. The joint estimate.
   std::vector<cv::Point2d> u;
   for (std::size_t k = 0; k < n; ++k) u.emplace_back((image_px[k].x - pp[0]) / s, (image_px[k].y - pp[1]) / s);
@@ -153,6 +175,38 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
       return sc;
     }
     H = cv::Matx33d(Hm);
+  }
+  if (!known_f) {
+    // The homography is a looser model than the pinhole (8 parameters to
+    // 7): where it already leaves more than max_fit_rms_px, so will the
+    // pinhole fit below, and the 20 iterations it would take are saved.
+    double e2 = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const cv::Vec3d q = H * cv::Vec3d(fl[k].x, fl[k].y, 1);
+      if (!(std::abs(q[2]) > 1e-12)) {
+        e2 = std::numeric_limits<double>::infinity();
+        break;
+      }
+      e2 += std::pow(s * (q[0] / q[2] - u[k].x), 2) + std::pow(s * (q[1] / q[2] - u[k].y), 2);
+    }
+    const double h_rms = std::sqrt(e2 / static_cast<double>(2 * n));
+    if (!(h_rms <= o.max_fit_rms_px)) return misfit(h_rms);
+  }
+  // 1. The minimal solver per square (after the fit gate: a view that
+  // fails it needs no start for f).
+  std::vector<double> fs;
+  rect::SolveOptions so;
+  so.principal_point = pp;
+  for (std::size_t g = 0; g + 3 < n; g += 4) {
+    rect::Quad q;
+    for (int c = 0; c < 4; ++c) q[static_cast<std::size_t>(c)] = cv::Vec2d(image_px[g + static_cast<std::size_t>(c)].x, image_px[g + static_cast<std::size_t>(c)].y);
+    const rect::Solution r = rect::solve_clc(q, so);
+    if (r.ok()) fs.push_back(r.f_px);
+  }
+  sc.glyph_n = static_cast<int>(fs.size());
+  if (!fs.empty()) {
+    std::nth_element(fs.begin(), fs.begin() + static_cast<std::ptrdiff_t>(fs.size() / 2), fs.end());
+    sc.glyph_f_px = fs[fs.size() / 2];
   }
   double f0;
   if (known_f) {
@@ -180,9 +234,32 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
   cv::Vec3d rvec;
   cv::Rodrigues(R, rvec);
   double p[7] = {rvec[0], rvec[1], rvec[2], t[0], t[1], t[2], std::log(f0 * s)};
-  double final_cost = 0;
   const int np = known_f ? 6 : 7;
-  const cv::Mat JtJ = refine(pr, p, np, known_f.value_or(0), final_cost);
+  auto uncertain = [&](double sigma_f_fraction) {
+    sc.status = "uncertain";
+    sc.reason = "the focal length is too uncertain in this view (predicted sigma " + fmt(100 * sigma_f_fraction, 1) + " % of f, at most " +
+                fmt(100 * o.max_focal_sigma, 1) + " %; a camera looking straight down sees the floor face on)";
+    return sc;
+  };
+  if (!known_f) {
+    // Where even the least corner noise leaves f several times too
+    // uncertain at the start, the fit will not bring it within the gate:
+    // a downward camera's every frame would otherwise pay for 20 LM
+    // iterations along a flat valley in f.
+    std::vector<double> r0, r1, J;
+    residuals(pr, p, np, 0, r0);
+    cv::Matx<double, 7, 7> JtJ0;
+    cv::Vec<double, 7> g0;
+    normal_equations(pr, p, np, 0, r0, r1, J, JtJ0, g0);
+    const double sigma_f0 = o.min_corner_sigma_px * std::sqrt(log_f_variance(JtJ0));
+    if (!(sigma_f0 <= 4 * o.max_focal_sigma)) {
+      sc.f_px = f0 * s;
+      sc.sigma_f_px = std::isfinite(sigma_f0) ? sc.f_px * sigma_f0 : -1;
+      return uncertain(std::isfinite(sigma_f0) ? sigma_f0 : 1);
+    }
+  }
+  double final_cost = 0;
+  const cv::Matx<double, 7, 7> JtJ = refine(pr, p, np, known_f.value_or(0), final_cost);
   cv::Rodrigues(cv::Vec3d(p[0], p[1], p[2]), sc.R);
   sc.t = cv::Vec3d(p[3], p[4], p[5]);
   sc.rms_px = std::sqrt(final_cost / static_cast<double>(2 * n));
@@ -192,24 +269,25 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
     return sc;
   }
   sc.f_px = std::exp(p[6]);
+  // A fit that leaves pixels of error is no pinhole view of a flat floor
+  // (an uncorrected lens, a ramp): its sigma_f, from the noise model, would
+  // be believed. A downward head with -0.12 of barrel distortion fits at
+  // 2.7-3.0 px RMS with f anywhere from 180 to 1700 px and sigma_f under
+  // 0.5 px; the forward example camera's clean and moderate views fit
+  // within 1.2 px (bench/selfcal_suite).
+  if (!(sc.rms_px <= o.max_fit_rms_px)) return misfit(sc.rms_px);
   // sigma of log f from the covariance sigma^2 (J^T J)^-1, sigma the fit's
   // residual (at least min_corner_sigma_px): sigma_f = f sigma_log_f.
   const double dof = std::max(1.0, static_cast<double>(2 * n - np));
   const double sigma = std::max(o.min_corner_sigma_px, std::sqrt(final_cost / dof));
-  cv::Mat cov;
-  if (JtJ.empty() || cv::invert(JtJ, cov, cv::DECOMP_SVD) == 0) {
+  const double var_log_f = log_f_variance(JtJ);
+  if (!std::isfinite(var_log_f)) {
     sc.status = "unobservable";
     sc.reason = "the focal length is unobservable here";
     return sc;
   }
-  const double var_log_f = cov.at<double>(6, 6) * sigma * sigma;
-  sc.sigma_f_px = sc.f_px * std::sqrt(std::max(0.0, var_log_f));
-  if (!(sc.sigma_f_px <= o.max_focal_sigma * sc.f_px) || !(sc.t[2] > 0)) {
-    sc.status = "uncertain";
-    sc.reason = "the focal length is too uncertain in this view (predicted sigma " + fmt(100 * sc.sigma_f_px / sc.f_px, 1) + " % of f, at most " +
-                fmt(100 * o.max_focal_sigma, 1) + " %; a camera looking straight down sees the floor face on)";
-    return sc;
-  }
+  sc.sigma_f_px = sc.f_px * sigma * std::sqrt(std::max(0.0, var_log_f));
+  if (!(sc.sigma_f_px <= o.max_focal_sigma * sc.f_px) || !(sc.t[2] > 0)) return uncertain(sc.sigma_f_px / sc.f_px);
   sc.status = "ok";
   return sc;
 }

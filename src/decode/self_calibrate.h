@@ -24,6 +24,7 @@ namespace guidepath::decode {
 struct SelfCalibrationOptions {
   double max_focal_sigma = 0.02;  // predicted sigma_f / f above this: f not reported
   double min_corner_sigma_px = 0.15;  // floor of the corner noise behind sigma_f (the residuals of one frame underestimate it)
+  double max_fit_rms_px = 1.6;        // the pinhole fit's reprojection RMS above this: the model does not hold (distortion), no f
   void check() const;
 };
 

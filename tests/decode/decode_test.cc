@@ -545,6 +545,37 @@ TEST(SelfCalibration, ObliqueViewsGiveFocalAndPoseStraightDownDoesNot) {
   EXPECT_TRUE(j.contains("s_mm"));
 }
 
+// A downward camera with barrel distortion and no camera file: the
+// glyphs fit no undistorted pinhole view (2.7-3 px RMS). Before the fit
+// gate, self-calibration on the example head camera's views (f 1065 px)
+// reported f anywhere from 180 to 1700 px with a sigma under half a pixel. The fix stays; the focal length is refused
+// with the reason.
+TEST(SelfCalibration, DistortedDownwardViewGivesNoFocal) {
+  const gen::Layout& layout = loop_layout();
+  const render::Scene scene(layout);
+  Camera cam = down_camera();
+  cam.dist = {-0.12, 0.03, 0, 0, 0};
+  const Decoder decoder(layout, std::nullopt);
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  int fixes = 0, misfits = 0;
+  for (double s : {900.4, 1200.5, 1500.3, 1800.9, 2100.1}) {
+    for (double yaw : {88.0, 91.5}) {
+      const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", s, 1, 400, yaw, 90, 0}, "t"), {});
+      const Fix f = decoder.decode(render::render_view(scene, view, ro));
+      if (f.status != "fix") {
+        ADD_FAILURE() << f.reason;
+        continue;
+      }
+      ++fixes;
+      EXPECT_FALSE(f.camera.has_value()) << "s " << s << ": f " << f.camera->focal_px << " px";
+      misfits += f.self_calibration.find("do not fit one pinhole view") != std::string::npos;
+    }
+  }
+  EXPECT_GE(fixes, 8);
+  EXPECT_GE(misfits, fixes / 2);  // the others are refused as face on
+}
+
 TEST(SelfCalibration, RunningEstimateCombinesAndRejects) {
   FocalTracker tr;
   EXPECT_TRUE(tr.add(900, 10));
