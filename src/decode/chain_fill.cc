@@ -15,9 +15,9 @@
 #include <cmath>
 #include <map>
 #include <memory>
-#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/homography.h"
 #include "decode/stages.h"
 
 namespace guidepath::decode {
@@ -188,9 +188,8 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
           dst.emplace_back(g.corners[static_cast<std::size_t>(c)]);
         }
       }
-      const cv::Mat H = src.size() == 4 ? cv::getPerspectiveTransform(src, dst) : cv::findHomography(src, dst, 0);
-      if (H.empty()) return false;
-      const cv::Matx33d Hm(H);
+      cv::Matx33d Hm;
+      if (!fit_homography(src.data(), dst.data(), src.size(), Hm)) return false;
       for (int c = 0; c < 4; ++c) {
         const cv::Vec3d v = Hm * cv::Vec3d(p * P + kCorner[c][0] * M, kCorner[c][1] * M, 1);
         if (v[2] <= 0) return false;

@@ -30,9 +30,9 @@
 // for each tape in it.
 #include <algorithm>
 #include <cmath>
-#include <opencv2/calib3d.hpp>
 #include <set>
 
+#include "common/homography.h"
 #include "decode/stages.h"
 
 namespace guidepath::decode {
@@ -91,10 +91,7 @@ class TapeFrame {
       }
     }
     if (src.size() < 8) return false;
-    const cv::Mat Hm = cv::findHomography(src, dst, 0);
-    if (Hm.empty()) return false;
-    H = cv::Matx33d(Hm);
-    return true;
+    return fit_homography(src.data(), dst.data(), src.size(), H);
   }
   struct Fit {
     bool tried = false, ok = false;

@@ -10,6 +10,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/homography.h"
 #include "common/error.h"
 #include "common/format.h"
 #include "decode/stages.h"
@@ -312,10 +313,10 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
     std::vector<cv::Point2d> f, im;
     for (const auto& p : cg.floor) f.emplace_back(p.x - mx, p.y - my);
     for (const auto& p : cg.image) im.emplace_back(p.x, p.y);
-    const cv::Mat G = cv::findHomography(f, im, 0);
-    if (!G.empty() && std::abs(cv::determinant(G)) > 1e-300) {
-      cg.H = cv::Mat(cv::Matx33d(1, 0, mx, 0, 1, my, 0, 0, 1) * cv::Matx33d(G).inv());
-      cg.image_from_floor = cv::Matx33d(G);
+    cv::Matx33d G;
+    if (fit_homography(f.data(), im.data(), f.size(), G) && std::abs(cv::determinant(G)) > 1e-300) {
+      cg.H = cv::Mat(cv::Matx33d(1, 0, mx, 0, 1, my, 0, 0, 1) * G.inv());
+      cg.image_from_floor = G;
       cg.floor_mean = {mx, my};
     }
   }

@@ -1,0 +1,84 @@
+// fit_homography against cv::findHomography (method 0): the same least-
+// squares fit, exact on four points, refused on degenerate ones.
+#include "common/homography.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/calib3d.hpp>
+#include <random>
+#include <vector>
+
+namespace {
+
+using guidepath::fit_homography;
+
+double rms(const cv::Matx33d& H, const std::vector<cv::Point2d>& src, const std::vector<cv::Point2d>& dst) {
+  double e = 0;
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    const cv::Vec3d q = H * cv::Vec3d(src[i].x, src[i].y, 1);
+    e += std::pow(q[0] / q[2] - dst[i].x, 2) + std::pow(q[1] / q[2] - dst[i].y, 2);
+  }
+  return std::sqrt(e / static_cast<double>(src.size()));
+}
+
+// A strong perspective (a forward camera's view of a strip of glyphs).
+const cv::Matx33d kTruth(2.1, 0.3, 640, -0.2, 0.9, 500, 0.0004, 0.0021, 1);
+
+TEST(Homography, SameFitAsOpenCvOnNoisyPoints) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(-400, 400), uy(-20, 20);
+  std::normal_distribution<double> noise(0, 0.3);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<cv::Point2d> src, dst;
+    for (int i = 0; i < 16 + 8 * trial; ++i) {
+      src.emplace_back(ux(rng), uy(rng));
+      const cv::Vec3d q = kTruth * cv::Vec3d(src.back().x, src.back().y, 1);
+      dst.emplace_back(q[0] / q[2] + noise(rng), q[1] / q[2] + noise(rng));
+    }
+    cv::Matx33d H;
+    ASSERT_TRUE(fit_homography(src.data(), dst.data(), src.size(), H));
+    const cv::Matx33d Hcv(cv::findHomography(src, dst, 0));
+    // Both minimise the reprojection error: ours no worse than OpenCV's.
+    EXPECT_LE(rms(H, src, dst), rms(Hcv, src, dst) * (1 + 1e-6) + 1e-9) << "trial " << trial;
+    EXPECT_LT(rms(H, src, dst), 0.5);  // 0.3 px per axis: 0.42 px per point
+    // The DLT alone is close but not the least-squares fit.
+    cv::Matx33d H0;
+    ASSERT_TRUE(fit_homography(src.data(), dst.data(), src.size(), H0, 0));
+    EXPECT_GE(rms(H0, src, dst), rms(H, src, dst) - 1e-12);
+  }
+}
+
+TEST(Homography, ExactOnFourPointsAndFloatInput) {
+  const std::vector<cv::Point2f> src{{0, 0}, {5, 0}, {5, 5}, {0, 5}};
+  std::vector<cv::Point2f> dst;
+  for (const auto& p : src) {
+    const cv::Vec3d q = kTruth * cv::Vec3d(p.x, p.y, 1);
+    dst.emplace_back(static_cast<float>(q[0] / q[2]), static_cast<float>(q[1] / q[2]));
+  }
+  cv::Matx33d H;
+  ASSERT_TRUE(fit_homography(src.data(), dst.data(), src.size(), H));
+  for (std::size_t i = 0; i < src.size(); ++i) {
+    const cv::Vec3d q = H * cv::Vec3d(src[i].x, src[i].y, 1);
+    EXPECT_NEAR(q[0] / q[2], dst[i].x, 1e-3);
+    EXPECT_NEAR(q[1] / q[2], dst[i].y, 1e-3);
+  }
+}
+
+TEST(Homography, RefusesDegeneratePoints) {
+  cv::Matx33d H;
+  const std::vector<cv::Point2d> three{{0, 0}, {1, 0}, {0, 1}};
+  EXPECT_FALSE(fit_homography(three.data(), three.data(), three.size(), H));
+  const std::vector<cv::Point2d> same(6, cv::Point2d(3, 4));
+  EXPECT_FALSE(fit_homography(same.data(), same.data(), same.size(), H));
+  // Collinear sources: no unique plane map; the fit must not return NaNs as success.
+  std::vector<cv::Point2d> line, dst;
+  for (int i = 0; i < 8; ++i) {
+    line.emplace_back(i, 2 * i);
+    dst.emplace_back(i + 0.1 * (i % 3), i);
+  }
+  if (fit_homography(line.data(), dst.data(), line.size(), H)) {
+    for (int k = 0; k < 9; ++k) EXPECT_TRUE(std::isfinite(H(k / 3, k % 3)));
+  }
+}
+
+}  // namespace
