@@ -6,6 +6,8 @@
 #include <benchmark/benchmark.h>
 
 #include <map>
+#include <malloc.h>
+#include <cstdlib>
 #include <optional>
 
 #include "common/camera.h"
@@ -100,11 +102,40 @@ void BM_DecodeForward(benchmark::State& state) {
 }
 BENCHMARK(BM_DecodeForward)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
+// The downward head (examples/cameras/head.json: 1280x720, f 1065, 100 mm
+// up, barrel distortion) over the warehouse example printed at 0.5 mm
+// modules, as the black-box suite head/warehouse_05mm renders it: the
+// issue's 1 ms head target. Argument: the condition (0 clean, 1 moderate).
+void BM_DecodeHead(benchmark::State& state) {
+  static const gen::Layout layout = [] {
+    gen::GenOptions g;
+    g.module_mm = 0.5;
+    return gen::build_layout(gen::read_path_file(GUIDEPATH_SOURCE_DIR "/examples/warehouse.json"), g);
+  }();
+  const Camera cam = read_camera(GUIDEPATH_SOURCE_DIR "/examples/cameras/head.json");
+  const render::Scene scene(layout);
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  if (state.range(0)) {
+    ro.clutter = true;
+    ro.degrade.blur_sigma_px = 0.8;
+    ro.degrade.noise_sigma = 4;
+    ro.degrade.gradient = 0.3;
+    ro.degrade.jpeg_quality = 80;
+  }
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000.2, 1, 100, 91, 90, 0}, "b"), {});
+  const cv::Mat img = render::render_view(scene, view, ro).clone();
+  const decode::Decoder decoder(layout, std::nullopt);
+  decode_repeatedly(state, decoder, img, false);
+}
+BENCHMARK(BM_DecodeHead)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 // One thread: OpenCV's own thread pool off, as in guidepath (which runs
 // frames in parallel instead).
 int main(int argc, char** argv) {
+  if (std::getenv("GP_MALLOPT")) { mallopt(M_MMAP_THRESHOLD, 64 << 20); mallopt(M_TRIM_THRESHOLD, 256 << 20); }
   cv::setNumThreads(1);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;

@@ -24,7 +24,8 @@ bool quad_of(const std::vector<cv::Point>& hull, std::array<cv::Point2d, 4>& q) 
   double best = -1;
   for (std::size_t i = 0; i < hull.size(); ++i)
     for (std::size_t j = i + 1; j < hull.size(); ++j) {
-      const double d = cv::norm(hull[i] - hull[j]);
+      const cv::Point v = hull[i] - hull[j];
+      const double d = static_cast<double>(v.x) * v.x + static_cast<double>(v.y) * v.y;
       if (d > best) {
         best = d;
         a = i;
@@ -94,7 +95,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   const int S = o.detect_scale > 0 ? o.detect_scale : (static_cast<long>(W) * H >= 1280L * 700 ? 2 : 1);
   // Per-thread buffers, reused from frame to frame (fresh megabytes cost a
   // page fault per 4 KiB).
-  thread_local cv::Mat small, bin, labels, stats, lab_up;
+  thread_local cv::Mat small, bin, labels, stats;
   if (S > 1) cv::resize(grey, small, cv::Size(W / S, H / S), 0, 0, cv::INTER_AREA);
   const cv::Mat& det = S > 1 ? small : grey;
   const int Ws = det.cols, Hgt = det.rows;
@@ -165,29 +166,44 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     const int pad = std::max(2, std::max(bw, bh) / 6);
     cv::Rect roi = cv::Rect(bx - pad, by - pad, bw + 2 * pad, bh + 2 * pad) & cv::Rect(0, 0, W, H);
     if (S > 1) {
-      // Whole label cells only, then the labels at full resolution.
+      // Whole label cells only (each pixel reads its cell's label below).
       roi = cv::Rect(roi.x / S * S, roi.y / S * S, (roi.x + roi.width + S - 1) / S * S - roi.x / S * S,
                      (roi.y + roi.height + S - 1) / S * S - roi.y / S * S) &
             cv::Rect(0, 0, Ws * S, Hgt * S);
-      const cv::Rect rs(roi.x / S, roi.y / S, roi.width / S, roi.height / S);
-      if (rs.area() == 0) continue;
-      cv::resize(labels(rs), lab_up, roi.size(), 0, 0, cv::INTER_NEAREST);
+      if (roi.area() == 0) continue;
     }
-    const cv::Mat lab = S > 1 ? lab_up : labels(roi), g = grey(roi);
+    // Each pixel's role, from the label of its cell at 1/S: 1 ours, 2
+    // background, 0 another component's; the ink and paper levels on the way.
+    thread_local cv::Mat role;
+    role.create(roi.size(), CV_8UC1);
+    const cv::Mat g = grey(roi);
     double ink = 0, paper = 0;
     int ni = 0, np = 0;
-    for (int y = 0; y < roi.height; ++y)
+    for (int y = 0; y < roi.height; ++y) {
+      const int* lr = labels.ptr<int>((roi.y + y) / S);
+      const unsigned char* gr = g.ptr<unsigned char>(y);
+      unsigned char* rr = role.ptr<unsigned char>(y);
+      int si = 0, sp = 0, ki = 0, kp = 0;  // integer sums: a row holds at most a few hundred pixels
       for (int x = 0; x < roi.width; ++x) {
-        const int l = lab.at<int>(y, x);
-        const double v = g.at<unsigned char>(y, x);
+        const int l = lr[(roi.x + x) / S];
+        const int v = gr[x];
         if (l == c) {
-          ink += v;
-          ++ni;
+          rr[x] = 1;
+          si += v;
+          ++ki;
         } else if (l == 0) {
-          paper += v;
-          ++np;
+          rr[x] = 2;
+          sp += v;
+          ++kp;
+        } else {
+          rr[x] = 0;
         }
       }
+      ink += si;
+      paper += sp;
+      ni += ki;
+      np += kp;
+    }
     if (ni == 0 || np == 0) continue;
     ink /= ni;
     paper /= np;
@@ -198,10 +214,10 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     thread_local cv::Mat mask;
     mask.create(roi.size(), CV_8UC1);
     for (int y = 0; y < roi.height; ++y) {
-      const int* lr = lab.ptr<int>(y);
+      const unsigned char* rr = role.ptr<unsigned char>(y);
       const unsigned char* gr = g.ptr<unsigned char>(y);
       unsigned char* mr = mask.ptr<unsigned char>(y);
-      for (int x = 0; x < roi.width; ++x) mr[x] = (gr[x] < mid && (lr[x] == c || lr[x] == 0)) ? 255 : 0;
+      for (int x = 0; x < roi.width; ++x) mr[x] = (gr[x] < mid && rr[x] != 0) ? 255 : 0;
     }
     // Keep the part connected to our component.
     std::vector<std::vector<cv::Point>> contours;
@@ -211,7 +227,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     for (std::size_t k = 1; k < contours.size(); ++k)
       if (cv::contourArea(contours[k]) > cv::contourArea(contours[best])) best = k;
     const auto& contour = contours[best];
-    std::vector<cv::Point> hull;
+    thread_local std::vector<cv::Point> hull;
     cv::convexHull(contour, hull);
     std::array<cv::Point2d, 4> q;
     if (!quad_of(hull, q)) continue;
