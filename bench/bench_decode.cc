@@ -6,8 +6,6 @@
 #include <benchmark/benchmark.h>
 
 #include <map>
-#include <malloc.h>
-#include <cstdlib>
 #include <optional>
 
 #include "common/camera.h"
@@ -135,7 +133,6 @@ BENCHMARK(BM_DecodeHead)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 // One thread: OpenCV's own thread pool off, as in guidepath (which runs
 // frames in parallel instead).
 int main(int argc, char** argv) {
-  if (std::getenv("GP_MALLOPT")) { mallopt(M_MMAP_THRESHOLD, 64 << 20); mallopt(M_TRIM_THRESHOLD, 256 << 20); }
   cv::setNumThreads(1);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
