@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "decode/stages.h"
@@ -50,6 +51,38 @@ bool quad_of(const std::vector<cv::Point>& hull, std::array<cv::Point2d, 4>& q) 
   // D lies on the negative side of A->B: for A top-left, B bottom-right, D is top-right.
   q = {A, D, B, C};  // visually clockwise (image y down), like the canonical square
   return true;
+}
+
+// Convex hull of a contour's pixels: cv::convexHull of the points that are
+// their row's leftmost or rightmost, in the contour's order. The same hull,
+// in the same order (quad_of's ties follow it; checked equal over the
+// decode tests and the black-box suites), from a third of the points:
+// over the whole contour the hull cost a seventh of a downward head's frame
+// (perf, BM_DecodeHead).
+void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull) {
+  hull.clear();
+  if (contour.empty()) return;
+  int y0 = contour[0].y, y1 = contour[0].y;
+  for (const auto& p : contour) {
+    y0 = std::min(y0, p.y);
+    y1 = std::max(y1, p.y);
+  }
+  thread_local std::vector<int> lo, hi;
+  thread_local std::vector<cv::Point> pts;
+  const std::size_t rows = static_cast<std::size_t>(y1 - y0 + 1);
+  lo.assign(rows, std::numeric_limits<int>::max());
+  hi.assign(rows, std::numeric_limits<int>::min());
+  for (const auto& p : contour) {
+    const auto r = static_cast<std::size_t>(p.y - y0);
+    lo[r] = std::min(lo[r], p.x);
+    hi[r] = std::max(hi[r], p.x);
+  }
+  pts.clear();
+  for (const auto& p : contour) {
+    const auto r = static_cast<std::size_t>(p.y - y0);
+    if (p.x == lo[r] || p.x == hi[r]) pts.push_back(p);
+  }
+  cv::convexHull(pts, hull);
 }
 
 cv::Point2d intersect(const cv::Vec4f& l1, const cv::Vec4f& l2) {
@@ -228,7 +261,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       if (cv::contourArea(contours[k]) > cv::contourArea(contours[best])) best = k;
     const auto& contour = contours[best];
     thread_local std::vector<cv::Point> hull;
-    cv::convexHull(contour, hull);
+    hull_of(contour, hull);
     std::array<cv::Point2d, 4> q;
     if (!quad_of(hull, q)) continue;
     // Refine each side by a line fit through the contour points near it
