@@ -66,7 +66,7 @@ bash bench/run_thesis.sh --section > "$TMP/thesis.txt" 2>&1
   echo
   echo "## decode speed (\`./build/bench/bench_decode --benchmark_counters_tabular=true\`)"
   echo
-  echo "BM_Decode: one rendered view (downward camera 400 mm over the loop, the same field of view at each size) decoded repeatedly, one thread, default pipeline. BM_DecodeCartModerate: the verify camera (bench/cart_landscape.json) over the warehouse with clutter and moderate degradations; the *_ms counters are the stages (Fix::stage_ms)."
+  echo "BM_Decode: one rendered view (downward camera 400 mm over the loop, the same field of view at each size) decoded repeatedly, one thread, default pipeline. BM_DecodeCartModerate: the verify camera (bench/cart_landscape.json) over the warehouse with clutter and moderate degradations. BM_DecodeHead/0|1: the example head camera (examples/cameras/head.json, 100 mm up, barrel distortion, no camera file) over the warehouse at 0.5 mm modules, clean and with clutter plus moderate degradations. BM_DecodeForward/0|1: the forward example camera without and with its camera file. The *_ms counters are the stages (Fix::stage_ms). The VM's speed varies by up to 2x within minutes: compare stage counters of one run."
   echo
   echo '```'
   grep -v '^\*\*\*' "$TMP/decode_speed.txt"

@@ -26,6 +26,7 @@ def target(what, name, limit_ns, show):
 fmt_ns = lambda v: f"{v:.1f} ns"
 fmt_us = lambda v: f"{v / 1e3:.2f} µs"
 fmt_ms = lambda v: f"{v / 1e6:.1f} ms"
+fmt_ms2 = lambda v: f"{v / 1e6:.2f} ms"
 fmt_s = lambda v: f"{v / 1e9:.2f} s"
 
 for n in (8, 16, 24):
@@ -39,10 +40,12 @@ target("discrete log, n = 63", "BM_LookupDlog/63", 1e6, fmt_us)
 target("full period generated, n = 24", "BM_GenerateFullPeriod/24", 50e6, fmt_ms)
 target("10 km network → layout, symbols, milestones", "BM_Gen10km_LayoutSymbolsMilestones/iterations:3", 3e9, fmt_s)
 target("tape.pdf for 1 km", "BM_TapePdf1km/iterations:2", 10e9, fmt_s)
-target("decode 1280×720 (downward 400 mm view; head target 1 ms)", "BM_Decode/1280/720/0", 1e6, fmt_ms)
-target("decode 1280×720, verify cart camera (downward), clutter + moderate (2 ms)", "BM_DecodeCartModerate", 2e6, fmt_ms)
-target("decode 1280×720, forward example camera, self-calibrated (forward target 2 ms)", "BM_DecodeForward/0", 2e6, fmt_ms)
-target("decode 1280×720, forward example camera, camera file and pose (forward target 2 ms)", "BM_DecodeForward/1", 2e6, fmt_ms)
+target("decode 1280×720, example head camera (100 mm, distorted) over 0.5 mm modules, clean (head target 1 ms)", "BM_DecodeHead/0", 1e6, fmt_ms2)
+target("decode 1280×720, example head camera, clutter + moderate (head target 1 ms)", "BM_DecodeHead/1", 1e6, fmt_ms2)
+target("decode 1280×720, downward 400 mm view of the loop (1 ms)", "BM_Decode/1280/720/0", 1e6, fmt_ms2)
+target("decode 1280×720, verify cart camera (downward), clutter + moderate (2 ms)", "BM_DecodeCartModerate", 2e6, fmt_ms2)
+target("decode 1280×720, forward example camera, self-calibrated (forward target 2 ms)", "BM_DecodeForward/0", 2e6, fmt_ms2)
+target("decode 1280×720, forward example camera, camera file and pose (forward target 2 ms)", "BM_DecodeForward/1", 2e6, fmt_ms2)
 for name in ("BM_RenderForward", "BM_RenderForwardDegraded", "BM_RenderHead", "BM_RenderHeadDegraded"):
     target(f"1280×720 view: {name[9:]}", name, 50e6, fmt_ms)
 
