@@ -15,6 +15,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <optional>
 #include <opencv2/imgproc.hpp>
 
 #include "common/homography.h"
@@ -175,21 +176,36 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       if (ch.glyph[k] >= 0) at[ch.offset[k]] = ch.glyph[k];
     if (at.size() < 2) continue;  // one glyph's own frame predicts too loosely
     int fit_glyphs = 4;
+    // Fits by the offsets they were made from, in order: neighbouring cells
+    // share their nearest glyphs, and the glyphs of `at` keep their corners
+    // while this chain is filled (adoption only takes other chains' glyphs).
+    std::map<std::vector<int>, std::optional<cv::Matx33d>> fits;
+    std::vector<std::pair<int, int>> near;  // |offset - p|, offset
+    std::vector<int> key;
+    std::vector<cv::Point2f> src, dst;
     auto predict = [&](int p, std::array<cv::Point2d, 4>& q) -> bool {
-      std::vector<std::pair<int, int>> near;  // |offset - p|, offset
+      near.clear();
       for (const auto& [off, g] : at) near.emplace_back(std::abs(off - p), off);
       const std::size_t K = std::min<std::size_t>(static_cast<std::size_t>(fit_glyphs), near.size());
       std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(K), near.end());
-      std::vector<cv::Point2f> src, dst;
-      for (std::size_t k = 0; k < K; ++k) {
-        const GlyphRead& g = glyphs[static_cast<std::size_t>(at[near[k].second])];
-        for (int c = 0; c < 4; ++c) {
-          src.emplace_back(static_cast<float>(near[k].second * P + kCorner[c][0] * M), static_cast<float>(kCorner[c][1] * M));
-          dst.emplace_back(g.corners[static_cast<std::size_t>(c)]);
+      key.clear();
+      for (std::size_t k = 0; k < K; ++k) key.push_back(near[k].second);
+      auto it = fits.find(key);
+      if (it == fits.end()) {
+        src.clear();
+        dst.clear();
+        for (std::size_t k = 0; k < K; ++k) {
+          const GlyphRead& g = glyphs[static_cast<std::size_t>(at[near[k].second])];
+          for (int c = 0; c < 4; ++c) {
+            src.emplace_back(static_cast<float>(near[k].second * P + kCorner[c][0] * M), static_cast<float>(kCorner[c][1] * M));
+            dst.emplace_back(g.corners[static_cast<std::size_t>(c)]);
+          }
         }
+        cv::Matx33d H;
+        it = fits.emplace(key, fit_homography(src.data(), dst.data(), src.size(), H) ? std::optional<cv::Matx33d>(H) : std::nullopt).first;
       }
-      cv::Matx33d Hm;
-      if (!fit_homography(src.data(), dst.data(), src.size(), Hm)) return false;
+      if (!it->second) return false;
+      const cv::Matx33d& Hm = *it->second;
       for (int c = 0; c < 4; ++c) {
         const cv::Vec3d v = Hm * cv::Vec3d(p * P + kCorner[c][0] * M, kCorner[c][1] * M, 1);
         if (v[2] <= 0) return false;

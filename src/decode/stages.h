@@ -139,12 +139,18 @@ class WindowMatcher {
   // period is too long to scan), and B(E) over them.
   std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>> weight_histogram(const std::vector<int>& sym, const std::vector<int>& cls) const;
   double bound_over(const std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>>& hist, int E) const;
+  // B(E) for every E = 0 .. max_e in one pass over the histogram (each
+  // term's symmetric sums serve every E).
+  std::vector<double> bounds_over(const std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>>& hist, int max_e) const;
   // Whether the period is short enough to scan for a pattern of this span.
   bool scans_period(std::size_t span) const;
   // The chain's symbols by offset (-1: erasure) and each glyph's class.
   void read_pattern(const std::vector<GlyphRead>& glyphs, const Chain& chain, std::vector<int>& sym, std::vector<int>& cls) const;
   // P(at least |w| - E of the differing glyphs, w[c] of class c, misread) bound.
   double misread_bound(const std::array<int, kClasses>& w, int E) const;
+  // The elementary symmetric sums behind it: out[m] = P-bound that some m of
+  // the |w| glyphs are all misread, m = 0 .. |w|.
+  void symmetric_sums(const std::array<int, kClasses>& w, std::vector<double>& out) const;
 
  private:
   const gen::Layout& layout_;

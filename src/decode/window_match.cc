@@ -83,27 +83,34 @@ double WindowMatcher::class_error(int cls) const {
   return cls == kSure ? o_.assumed_sure_glyph_error : cls == kWeak ? o_.assumed_weak_glyph_error : o_.assumed_glyph_error;
 }
 
+void WindowMatcher::symmetric_sums(const std::array<int, kClasses>& w, std::vector<double>& out) const {
+  // sum_{a0 + a1 + a2 = m} prod_c C(w_c, a_c) eps_c^a_c: the polynomial
+  // prod_c (1 + eps_c x)^w_c, one class's factor at a time.
+  out.assign(1, 1.0);
+  thread_local std::vector<double> next;
+  for (int c = 0; c < kClasses; ++c) {
+    const int wc = w[static_cast<std::size_t>(c)];
+    if (wc <= 0) continue;
+    const double eps = class_error(c);
+    next.assign(out.size() + static_cast<std::size_t>(wc), 0.0);
+    double t = 1;  // C(wc, a) eps^a
+    for (int a = 0; a <= wc; ++a) {
+      if (a > 0) t = t * (wc - a + 1) / a * eps;
+      for (std::size_t i = 0; i < out.size(); ++i) next[i + static_cast<std::size_t>(a)] += out[i] * t;
+    }
+    out.swap(next);
+  }
+}
+
 double WindowMatcher::misread_bound(const std::array<int, kClasses>& w, int E) const {
   // P(at least m = sum(w) - E of the differing glyphs misread) <= the
   // elementary symmetric sum of degree m over their error probabilities:
   //   sum_{a0 + a1 + a2 = m} prod_c C(w_c, a_c) eps_c^a_c.
   const int m = w[0] + w[1] + w[2] - E;
   if (m <= 0) return 1;
-  // Per class, C(w_c, a) eps_c^a for a = 0..w_c, then their convolution.
-  std::vector<double> acc{1.0};
-  for (int c = 0; c < kClasses; ++c) {
-    std::vector<double> t(static_cast<std::size_t>(w[static_cast<std::size_t>(c)]) + 1);
-    double binom = 1;
-    for (int a = 0; a <= w[static_cast<std::size_t>(c)]; ++a) {
-      if (a > 0) binom = binom * (w[static_cast<std::size_t>(c)] - a + 1) / a;
-      t[static_cast<std::size_t>(a)] = binom * std::pow(class_error(c), a);
-    }
-    std::vector<double> next(acc.size() + t.size() - 1, 0.0);
-    for (std::size_t i = 0; i < acc.size(); ++i)
-      for (std::size_t j = 0; j < t.size(); ++j) next[i + j] += acc[i] * t[j];
-    acc.swap(next);
-  }
-  return static_cast<std::size_t>(m) < acc.size() ? acc[static_cast<std::size_t>(m)] : 0.0;
+  thread_local std::vector<double> sums;
+  symmetric_sums(w, sums);
+  return static_cast<std::size_t>(m) < sums.size() ? sums[static_cast<std::size_t>(m)] : 0.0;
 }
 
 std::vector<std::pair<std::array<int, WindowMatcher::kClasses>, std::uint64_t>> WindowMatcher::weight_histogram(const std::vector<int>& sym,
@@ -139,6 +146,18 @@ std::vector<std::pair<std::array<int, WindowMatcher::kClasses>, std::uint64_t>> 
     if (A[idx] && idx)
       out.push_back({{static_cast<int>(idx / (d1 * d2)), static_cast<int>(idx / d2 % d1), static_cast<int>(idx % d2)}, A[idx]});
   return out;
+}
+
+std::vector<double> WindowMatcher::bounds_over(const std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>>& hist, int max_e) const {
+  std::vector<double> B(static_cast<std::size_t>(std::max(0, max_e + 1)), 0.0);
+  thread_local std::vector<double> sums;
+  for (const auto& [w, n] : hist) {
+    const int W = w[0] + w[1] + w[2];
+    symmetric_sums(w, sums);
+    for (int e = 0; e <= max_e; ++e) B[static_cast<std::size_t>(e)] += W <= e ? 1e300 : static_cast<double>(n) * sums[static_cast<std::size_t>(W - e)];
+  }
+  for (double& b : B) b = std::min(1.0, b);
+  return B;
 }
 
 double WindowMatcher::bound_over(const std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>>& hist, int E) const {
@@ -218,7 +237,8 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   // distance-profile bound (looser).
   const bool exact = scans_period(sym.size());
   const auto hist = exact ? weight_histogram(sym, cls) : decltype(weight_histogram(sym, cls)){};
-  auto B = [&](int e) { return exact ? bound_over(hist, e) : bound(d, e); };
+  const std::vector<double> Bs = exact ? bounds_over(hist, std::max(0, runs_n - 1)) : std::vector<double>{};
+  auto B = [&](int e) { return exact ? (e < static_cast<int>(Bs.size()) ? Bs[static_cast<std::size_t>(e)] : bound_over(hist, e)) : bound(d, e); };
   int E = -1;
   double bE = 1;
   for (int e = 0; e < runs_n; ++e) {
