@@ -95,6 +95,36 @@ cv::Point2d intersect(const cv::Vec4f& l1, const cv::Vec4f& l2) {
 
 }  // namespace
 
+// cv::adaptiveThreshold(src, bin, 255, ADAPTIVE_THRESH_MEAN_C,
+// THRESH_BINARY_INV, win, offset), the same pixels, from an integral image
+// of the replicate-padded frame: 255 where src <= round(mean) - floor(offset),
+// the mean over the win x win window. OpenCV's box filter and comparison
+// pass took 0.25-0.45 ms of a 640 x 360 frame, this 0.10-0.17 ms (the two
+// timed side by side); win is odd, so the window's area is and the mean is never
+// half-way: round(sum / A) >= t exactly where 2 sum >= (2 t - 1) A.
+void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset) {
+  thread_local cv::Mat padded, integ;
+  const int r = win / 2;
+  cv::copyMakeBorder(src, padded, r, r, r, r, cv::BORDER_REPLICATE);
+  cv::integral(padded, integ, CV_32S);
+  bin.create(src.size(), CV_8UC1);
+  const int A = win * win, idelta = static_cast<int>(std::floor(offset));
+  for (int y = 0; y < src.rows; ++y) {
+    // Rows y and y + win of the integral bound the window of output row y
+    // (restrict: the byte stores may not alias the sums, or the loop stays
+    // scalar).
+    const int* __restrict top = integ.ptr<int>(y);
+    const int* __restrict bot = integ.ptr<int>(y + win);
+    const unsigned char* __restrict s = src.ptr<unsigned char>(y);
+    unsigned char* __restrict b = bin.ptr<unsigned char>(y);
+    const int n = src.cols, c0 = (2 * idelta - 1) * A, c1 = 2 * A;  // (2 t - 1) A = c0 + c1 s
+    for (int x = 0; x < n; ++x) {
+      const int sum2 = 2 * (bot[x + win] - bot[x] - top[x + win] + top[x]);
+      b[x] = static_cast<unsigned char>(sum2 >= c0 + c1 * s[x] ? 255 : 0);
+    }
+  }
+}
+
 double sample_bilinear(const cv::Mat& g, double x, double y) {
   const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
   if (x0 < 0 || y0 < 0 || x0 + 1 >= g.cols || y0 + 1 >= g.rows) return -1;
@@ -134,7 +164,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   const int Ws = det.cols, Hgt = det.rows;
   const int win = std::max(15, (std::min(W, H) / 10) | 1) / S | 1;
   // Dark where below the local mean by more than the offset.
-  cv::adaptiveThreshold(det, bin, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, win, o.threshold_offset);
+  mean_threshold_inv(det, bin, win, o.threshold_offset);
   // Labels, then each component's box and area in one pass of our own:
   // OpenCV 4.6's connectedComponentsWithStats takes 7 ms on a noisy 1280x720
   // frame where the labelling alone takes 0.9 ms (measured).

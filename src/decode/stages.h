@@ -22,6 +22,11 @@
 
 namespace guidepath::decode {
 
+// cv::adaptiveThreshold(src, bin, 255, ADAPTIVE_THRESH_MEAN_C,
+// THRESH_BINARY_INV, win, offset), pixel for pixel, at a third of its cost
+// (glyph_detect.cc); win odd.
+void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset);
+
 // Grey level at (x, y) by bilinear interpolation; -1 outside the image.
 double sample_bilinear(const cv::Mat& g, double x, double y);
 

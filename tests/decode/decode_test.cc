@@ -369,6 +369,39 @@ TEST(Decode, JoinsTheTapeAcrossAGap) {
 // consecutive glyphs) are no components the detector accepts; the chain fill
 // reads them where the chain predicts them, so the window is whole and the
 // fix is right. Without the fill, the same frame has no 9-glyph run.
+// The detector's local-mean threshold is OpenCV's adaptive threshold pixel
+// for pixel (it replaced it for speed): random frames, a rendered one with
+// shadows and noise, odd windows small and large, whole and fractional
+// offsets, and frames narrower than the window (the replicated border).
+TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
+  cv::RNG rng(3);
+  std::vector<cv::Mat> frames;
+  for (const cv::Size size : {cv::Size(640, 360), cv::Size(33, 17), cv::Size(5, 200)}) {
+    cv::Mat m(size, CV_8UC1);
+    rng.fill(m, cv::RNG::UNIFORM, 0, 256);
+    frames.push_back(m);
+  }
+  {
+    const gen::Layout& layout = loop_layout();
+    render::RenderOptions ro;
+    ro.supersample = 1;
+    ro.clutter = true;
+    ro.degrade.noise_sigma = 6;
+    ro.degrade.shadow_bands = 2;
+    ro.degrade.gradient = 0.4;
+    const render::ViewGeometry view(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 900.1, 3, 400, 90, 90, 0}, "t"), {});
+    frames.push_back(render::render_view(render::Scene(layout), view, ro));
+  }
+  for (const cv::Mat& f : frames)
+    for (int win : {3, 15, 37, 73})
+      for (double offset : {0.0, 8.0, 7.5, -3.0}) {
+        cv::Mat ours, ref;
+        mean_threshold_inv(f, ours, win, offset);
+        cv::adaptiveThreshold(f, ref, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, win, offset);
+        EXPECT_EQ(cv::countNonZero(ours != ref), 0) << f.cols << "x" << f.rows << " win " << win << " offset " << offset;
+      }
+}
+
 TEST(Decode, ChainFillReadsGlyphsTheDetectorMissed) {
   const gen::Layout& layout = loop_layout();
   const render::Scene scene(layout);
