@@ -575,7 +575,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   const ChainGeometry& cg = geometry[static_cast<std::size_t>(best_chain)];
   const std::vector<cv::Point2f>& floor_pts = cg.floor;
   const std::vector<cv::Point2f>& raw_pts = cg.raw;
-  const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(wm.route)];
+  const gen::RouteLayout& read_route = layout.routes[static_cast<std::size_t>(wm.route)];
   const double pitch = layout.tape.pitch_mm();
   const int span = ch.offset.back() + 1;
   fix.window.assign(static_cast<std::size_t>(span), '-');
@@ -588,7 +588,24 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   const cv::Vec3d pp = H * cv::Vec3d(cx, cy, 1);
   fix.x_mm = pp[0] / pp[2];
   fix.y_mm = pp[1] / pp[2];
-  const gen::TrackPoint tp = route.geometry.project(fix.x_mm, fix.y_mm);
+  // The fix is on the tape nearest the principal point's floor point (SPEC
+  // §4): near a branch or a crossing that may be a route whose glyphs are
+  // left out there, and the floor point read on the other tape is then
+  // given in its coordinates (the tape read is listed in other_routes).
+  int route_i = wm.route;
+  gen::TrackPoint tp = read_route.geometry.project(fix.x_mm, fix.y_mm);
+  for (std::size_t r = 0; o.nearest_route && r < layout.routes.size(); ++r) {
+    if (static_cast<int>(r) == wm.route) continue;
+    const gen::RouteLayout& other = layout.routes[r];
+    const gen::TrackPoint t = other.geometry.project(fix.x_mm, fix.y_mm);
+    const double k = std::floor((t.s_mm - other.offset_mm) / pitch + 0.5);
+    if (t.distance_mm < tp.distance_mm && k >= 0 && k < static_cast<double>(other.count)) {
+      route_i = static_cast<int>(r);
+      tp = t;
+    }
+  }
+  const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(route_i)];
+  if (route_i != wm.route) fix.other_routes.insert(fix.other_routes.begin(), read_route.id);
   fix.s_mm = tp.s_mm;
   fix.lateral_mm = tp.lateral_mm;
   // One straight tape is a narrow strip of points: far off it, the
@@ -709,7 +726,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       for (const ProfilePoint& p : track_profile(cc, cam, o.profile_patch_glyphs)) {
         Fix::ProfileOut q;
         q.index = p.index;
-        q.s_mm = route.s_of(p.index, pitch);
+        q.s_mm = read_route.s_of(p.index, pitch);
         q.x_mm = p.position_mm.x;
         q.y_mm = p.position_mm.y;
         q.z_mm = p.position_mm.z;
@@ -722,7 +739,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   }
   fix.status = "fix";
   fix.route = route.id;
-  fix.route_index = wm.route;
+  fix.route_index = route_i;
   fix.floor_from_image = H;
   fix.principal_point = cv::Vec2d(cx, cy);
   fix.symbols = wm.symbols;

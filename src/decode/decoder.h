@@ -42,6 +42,7 @@ struct DecodeOptions {
   bool both_polarities = true;
   bool refine_corners = true;         // the fix's glyph corners from the grey level's steepest rise across each side (corner_refine.cc), where a pose is wanted
   int detect_scale = 0;               // components found at 1/scale resolution (0: 2 for frames of 1280x720 and more)
+  bool nearest_route = true;           // the fix on the route nearest the principal point's floor point, where that is not the tape read (a branch, a crossing); false: the tape read
   bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)

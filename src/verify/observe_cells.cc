@@ -72,7 +72,11 @@ Verifier::Verifier(const gen::Layout& layout, std::optional<Camera> camera, Veri
   impl_->layout = layout;
   impl_->camera = std::move(camera);
   impl_->options = options;
-  impl_->decoder = std::make_unique<decode::Decoder>(impl_->layout, impl_->camera);
+  // The tape read, not the nearest one: verify observes the cells of the
+  // tape whose glyphs it read, near a crossing too.
+  decode::DecodeOptions dopt;
+  dopt.nearest_route = false;
+  impl_->decoder = std::make_unique<decode::Decoder>(impl_->layout, impl_->camera, dopt);
   const double pitch = layout.tape.pitch_mm();
   const auto glyphs = gen::layout_glyphs(impl_->layout);
   for (std::size_t r = 0; r < impl_->layout.routes.size(); ++r) {

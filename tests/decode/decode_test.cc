@@ -321,6 +321,46 @@ TEST(Decode, ForwardCameraOnABendLooksOffTheTape) {
   }
 }
 
+// Where a branch leaves a route (or at a crossing) one route's glyphs are
+// left out: a view whose principal point is nearest that route reads the
+// other's glyphs. The fix is given on the nearest route (SPEC
+// §4, as the truth), the tape read listed in other_routes; with
+// nearest_route off, on the tape read.
+TEST(Decode, FixOnTheRouteNearestThePrincipalPointAtABranch) {
+  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  DecodeOptions as_read;
+  as_read.nearest_route = false;
+  const Decoder nearest(layout, std::nullopt), read(layout, std::nullopt, as_read);
+  int moved = 0, fixes = 0;
+  // The forward camera along main, its principal point 480 mm ahead near
+  // where `branch` leaves main (main's s = 4000 mm) and main's glyphs are
+  // left out.
+  for (double s = 3480; s <= 3620; s += 20.3) {
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", s, 10, 400, 3, 40, 0}, "t"), {});
+    const auto truth = render::view_truth(scene, view, "v");
+    const cv::Mat img = render::render_view(scene, view, ro);
+    const Fix a = nearest.decode(img), b = read.decode(img);
+    if (a.status != "fix") continue;
+    ++fixes;
+    ASSERT_EQ(b.status, "fix") << s;
+    EXPECT_EQ(a.route, truth["route"].get<std::string>()) << s;
+    EXPECT_NEAR(a.s_mm, truth["s_mm"].get<double>(), 1.0) << s;
+    EXPECT_NEAR(a.lateral_mm, truth["lateral_mm"].get<double>(), 1.0) << s;
+    EXPECT_NEAR(a.x_mm, b.x_mm, 1e-6) << s;  // the same floor point
+    if (a.route != b.route) {
+      ++moved;
+      ASSERT_FALSE(a.other_routes.empty()) << s;
+      EXPECT_EQ(a.other_routes.front(), b.route) << s;
+    }
+  }
+  EXPECT_GE(fixes, 5);
+  EXPECT_GE(moved, 3);
+}
+
 // A forward camera whose view of the tape is cut by a bar across it (a
 // cable, a shadow; at a crossing, the glyphs left out under the other tape
 // do the same): ten cells hidden, too many for the chain fill, the pieces
