@@ -135,13 +135,24 @@ std::vector<std::pair<std::array<int, WindowMatcher::kClasses>, std::uint64_t>> 
   // Shifts by how many glyphs of each class their pattern differs in.
   const std::size_t d1 = static_cast<std::size_t>(k[1]) + 1, d2 = static_cast<std::size_t>(k[2]) + 1;
   std::vector<std::uint64_t> A((static_cast<std::size_t>(k[0]) + 1) * d1 * d2, 0);
-  const std::uint64_t N = seq_.period();
-  for (std::uint64_t i = 0; i < N; ++i) {
-    std::size_t w[kClasses] = {0, 0, 0};
-    for (int c = 0; c < kClasses; ++c)
-      for (const auto& [a, b] : runs[c]) w[c] += static_cast<std::size_t>(prefix_[i + static_cast<std::uint64_t>(b)] - prefix_[i + static_cast<std::uint64_t>(a)]);
-    ++A[(w[0] * d1 + w[1]) * d2 + w[2]];
+  const std::size_t N = static_cast<std::size_t>(seq_.period());
+  // Per class, the weight at every shift, run by run: each run adds one
+  // difference of prefix sums over all shifts (contiguous: the compiler
+  // vectorises it; shift by shift with the runs inside took 5 % of a head
+  // frame, perf BM_DecodeHead).
+  thread_local std::vector<int> wc[kClasses];
+  for (int c = 0; c < kClasses; ++c) {
+    std::vector<int>& w = wc[c];
+    w.assign(N, 0);
+    int* __restrict acc = w.data();
+    for (const auto& [a, b] : runs[c]) {
+      const int* __restrict hi = prefix_.data() + b;
+      const int* __restrict lo = prefix_.data() + a;
+      for (std::size_t i = 0; i < N; ++i) acc[i] += hi[i] - lo[i];
+    }
   }
+  for (std::size_t i = 0; i < N; ++i)
+    ++A[(static_cast<std::size_t>(wc[0][i]) * d1 + static_cast<std::size_t>(wc[1][i])) * d2 + static_cast<std::size_t>(wc[2][i])];
   for (std::size_t idx = 0; idx < A.size(); ++idx)
     if (A[idx] && idx)
       out.push_back({{static_cast<int>(idx / (d1 * d2)), static_cast<int>(idx / d2 % d1), static_cast<int>(idx % d2)}, A[idx]});
