@@ -8,7 +8,10 @@
 //      rectangle the glyphs span is in it: over-determined), f in closed
 //      form from its two rotation constraints, then
 //      Levenberg-Marquardt over f and the pose on every corner's
-//      reprojection error, with sigma_f from the fit's covariance as the gate.
+//      reprojection error, with sigma_f from the fit's covariance as the gate;
+//      a fit that leaves more than max_fit_rms_px (an uncorrected lens, a
+//      ramp) gives no f, nor does a view where even the least corner noise
+//      leaves f several times too uncertain at the start (no LM run).
 //      (A fitted growth of the glyph outlines, isotropic or per edge
 //      direction, was tried against the corners' blur-dependent bias and
 //      made f worse on blurred views: docs/DECISIONS.md.)

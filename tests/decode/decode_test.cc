@@ -511,6 +511,40 @@ TEST(WindowMatcher, CanAcceptAndSharesOfTheLimits) {
   EXPECT_GT(first_accepted, n);
 }
 
+// The exact bound for every E in one pass (bounds_over) is bound_over's
+// for each E: a pattern with erasures and glyphs of all three classes.
+TEST(WindowMatcher, BoundsForEveryErrorCountInOnePass) {
+  const gen::Layout& layout = loop_layout();
+  const WindowMatcher m(layout, DecodeOptions{});
+  const auto& route = layout.routes.front();
+  const int k = 36;
+  const auto bits = layout.sequence().generate_packed(route.first_index + 50, k);
+  std::vector<GlyphRead> glyphs(k);
+  Chain chain;
+  for (int i = 0; i < k; ++i) {
+    GlyphRead& g = glyphs[static_cast<std::size_t>(i)];
+    g.bit = MSequence::packed_bit(bits, static_cast<std::uint64_t>(i));
+    g.confidence = i % 7 == 3 ? 0.0 : i % 3 == 0 ? 0.9 : 0.6;  // erasures, sure and ordinary
+    g.sampled = i % 5 == 1;                                       // sampled at 0.6 or 0.9: ordinary
+    if (i % 11 == 4) g.confidence = 0.3;                           // a weak sampled cell
+    if (i % 11 == 4) g.sampled = true;
+    chain.glyph.push_back(i);
+    chain.offset.push_back(i);
+  }
+  std::vector<int> sym, cls;
+  m.read_pattern(glyphs, chain, sym, cls);
+  ASSERT_TRUE(m.scans_period(sym.size()));
+  const auto hist = m.weight_histogram(sym, cls);
+  ASSERT_FALSE(hist.empty());
+  const std::vector<double> all = m.bounds_over(hist, 8);
+  ASSERT_EQ(all.size(), 9u);
+  for (int e = 0; e <= 8; ++e) {
+    const double one = m.bound_over(hist, e);
+    EXPECT_NEAR(all[static_cast<std::size_t>(e)], one, 1e-12 * one) << e;
+  }
+  EXPECT_LT(all[0], all[8]);
+}
+
 // Erasures scattered so that no n consecutive glyphs are read (every sixth
 // glyph doubtful on the order-9 loop): with candidate windows allowed two
 // erasures, each filled both ways, the position is found and accepted; with
