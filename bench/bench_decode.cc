@@ -34,6 +34,16 @@ void decode_repeatedly(benchmark::State& state, const decode::Decoder& decoder, 
   for (const auto& [name, ms] : stages) state.counters[name + "_ms"] = ms / static_cast<double>(state.iterations());
 }
 
+// Floor clutter and the black-box suites' moderate degradations
+// (tests/blackbox/conditions.json), without its shadow band.
+void clutter_and_moderate(render::RenderOptions& ro) {
+  ro.clutter = true;
+  ro.degrade.blur_sigma_px = 0.8;
+  ro.degrade.noise_sigma = 4;
+  ro.degrade.gradient = 0.3;
+  ro.degrade.jpeg_quality = 80;
+}
+
 void BM_Decode(benchmark::State& state) {
   static const gen::Layout layout = gen::build_layout(gen::read_path_file(GUIDEPATH_SOURCE_DIR "/examples/loop.json"), gen::GenOptions{});
   const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
@@ -71,11 +81,7 @@ void BM_DecodeCartModerate(benchmark::State& state) {
   const render::Scene scene(layout);
   render::RenderOptions ro;
   ro.supersample = 2;
-  ro.clutter = true;
-  ro.degrade.blur_sigma_px = 0.8;
-  ro.degrade.noise_sigma = 4;
-  ro.degrade.gradient = 0.3;
-  ro.degrade.jpeg_quality = 80;
+  clutter_and_moderate(ro);
   const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, 3, 400, 90, 90, 0}, "b"), {});
   const cv::Mat img = render::render_view(scene, view, ro).clone();
   const decode::Decoder decoder(layout, std::nullopt);
@@ -114,13 +120,7 @@ void BM_DecodeHead(benchmark::State& state) {
   const render::Scene scene(layout);
   render::RenderOptions ro;
   ro.supersample = 2;
-  if (state.range(0)) {
-    ro.clutter = true;
-    ro.degrade.blur_sigma_px = 0.8;
-    ro.degrade.noise_sigma = 4;
-    ro.degrade.gradient = 0.3;
-    ro.degrade.jpeg_quality = 80;
-  }
+  if (state.range(0)) clutter_and_moderate(ro);
   const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000.2, 1, 100, 91, 90, 0}, "b"), {});
   const cv::Mat img = render::render_view(scene, view, ro).clone();
   const decode::Decoder decoder(layout, std::nullopt);

@@ -87,11 +87,8 @@ bool fit(const P* src, const P* dst, std::size_t n, cv::Matx33d& H, int iteratio
     cv::Matx<double, 8, 8> JtJ = cv::Matx<double, 8, 8>::zeros();
     cv::Vec<double, 8> g = cv::Vec<double, 8>::all(0);
     for (std::size_t i = 0; i < n; ++i) {
-      const double x = a[i].x, y = a[i].y;
-      const double w = Hn(2, 0) * x + Hn(2, 1) * y + 1;
-      const double pu = (Hn(0, 0) * x + Hn(0, 1) * y + Hn(0, 2)) / w, pv = (Hn(1, 0) * x + Hn(1, 1) * y + Hn(1, 2)) / w;
-      const double ju[8] = {x / w, y / w, 1 / w, 0, 0, 0, -pu * x / w, -pu * y / w};
-      const double jv[8] = {0, 0, 0, x / w, y / w, 1 / w, -pv * x / w, -pv * y / w};
+      double pu, pv, ju[8], jv[8];
+      homography_point_jacobian(Hn, a[i].x, a[i].y, pu, pv, ju, jv);
       const double ru = pu - b[i].x, rv = pv - b[i].y;
       for (int r = 0; r < 8; ++r) {
         g[r] -= ju[r] * ru + jv[r] * rv;

@@ -15,6 +15,20 @@ namespace guidepath {
 // (fewer than 4, collinear, or a fit that maps a point to infinity).
 // `iterations`: LM steps after the DLT (0: the DLT alone, which
 // is exact for 4 points).
+// The point (pu, pv) = G (x, y) and its derivatives by G's eight free
+// entries (row-major, G(2, 2) = 1): the rows of the Jacobian of a fit.
+inline void homography_point_jacobian(const cv::Matx33d& G, double x, double y, double& pu, double& pv, double ju[8], double jv[8]) {
+  const double w = G(2, 0) * x + G(2, 1) * y + 1;
+  pu = (G(0, 0) * x + G(0, 1) * y + G(0, 2)) / w;
+  pv = (G(1, 0) * x + G(1, 1) * y + G(1, 2)) / w;
+  const double a[8] = {x / w, y / w, 1 / w, 0, 0, 0, -pu * x / w, -pu * y / w};
+  const double b[8] = {0, 0, 0, x / w, y / w, 1 / w, -pv * x / w, -pv * y / w};
+  for (int k = 0; k < 8; ++k) {
+    ju[k] = a[k];
+    jv[k] = b[k];
+  }
+}
+
 bool fit_homography(const cv::Point2d* src, const cv::Point2d* dst, std::size_t n, cv::Matx33d& H, int iterations = 10);
 bool fit_homography(const cv::Point2f* src, const cv::Point2f* dst, std::size_t n, cv::Matx33d& H, int iterations = 10);
 

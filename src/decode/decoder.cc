@@ -160,17 +160,7 @@ double floor_sigma_mm(const std::vector<cv::Point2f>& floor, const std::vector<c
   cv::Matx33d G = fitted * cv::Matx33d(scale, 0, 0, 0, scale, 0, 0, 0, 1);
   if (!(std::abs(G(2, 2)) > 1e-300)) return 1e9;
   G *= 1 / G(2, 2);
-  auto jac = [&](double x, double y, double& pu, double& pv, double Ju[8], double Jv[8]) {
-    const double w = G(2, 0) * x + G(2, 1) * y + 1;
-    pu = (G(0, 0) * x + G(0, 1) * y + G(0, 2)) / w;
-    pv = (G(1, 0) * x + G(1, 1) * y + G(1, 2)) / w;
-    const double a[8] = {x / w, y / w, 1 / w, 0, 0, 0, -pu * x / w, -pu * y / w};
-    const double b[8] = {0, 0, 0, x / w, y / w, 1 / w, -pv * x / w, -pv * y / w};
-    for (int k = 0; k < 8; ++k) {
-      Ju[k] = a[k];
-      Jv[k] = b[k];
-    }
-  };
+  auto jac = [&](double x, double y, double& pu, double& pv, double Ju[8], double Jv[8]) { homography_point_jacobian(G, x, y, pu, pv, Ju, Jv); };
   cv::Matx<double, 8, 8> JtJ = cv::Matx<double, 8, 8>::zeros();
   double ssr = 0;
   for (std::size_t i = 0; i < n; ++i) {
