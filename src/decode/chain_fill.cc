@@ -58,6 +58,72 @@ struct Roles {
 
 }  // namespace
 
+// tape_chain.cc links two glyphs across a gap by the first one's own frame,
+// which at 2 px modules, far ahead of a forward camera, misjudges the
+// perspective: a gap of two missed glyphs taken for one, and everything past
+// it read a cell off ("best position disagrees with 6 of 30 glyphs", the far
+// six). Each gap is counted again by the homography of up to four glyphs on
+// its near side (the larger glyphs, corners surer), gaps taken from the
+// near end on, so that each fit stands on glyphs already placed. A count is
+// changed only where the fit puts the far glyph within a third of a pitch
+// of one cell and more than half a pitch from the linked one; the
+// acceptance rule still checks every bit, so a miscount costs a fix, never
+// gives a wrong one.
+void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& ch, const GlyphTemplate& t) {
+  const int M = t.modules, P = t.pitch_modules;
+  const std::size_t n = ch.glyph.size();
+  if (n < 3) return;
+  auto glyph = [&](std::size_t k) -> const GlyphRead& { return glyphs[static_cast<std::size_t>(ch.glyph[k])]; };
+  const bool near_low = glyph(0).module_px >= glyph(n - 1).module_px;
+  std::vector<cv::Point2f> src, dst;
+  for (std::size_t step = 1; step < n; ++step) {
+    // The gap between chain positions a (near side) and b (far side).
+    const std::size_t a = near_low ? step - 1 : n - step, b = near_low ? step : n - 1 - step;
+    const int jump = std::abs(ch.offset[b] - ch.offset[a]);
+    if (jump < 2 || ch.glyph[a] < 0 || ch.glyph[b] < 0) continue;  // -1: adopted by a longer chain
+    src.clear();
+    dst.clear();
+    for (int m = 0; m < 4; ++m) {
+      const std::ptrdiff_t k = near_low ? static_cast<std::ptrdiff_t>(a) - m : static_cast<std::ptrdiff_t>(a) + m;
+      if (k < 0 || k >= static_cast<std::ptrdiff_t>(n)) break;
+      if (ch.glyph[static_cast<std::size_t>(k)] < 0) continue;
+      const GlyphRead& g = glyph(static_cast<std::size_t>(k));
+      for (int c = 0; c < 4; ++c) {
+        src.emplace_back(static_cast<float>(ch.offset[static_cast<std::size_t>(k)] * P + kCorner[c][0] * M), static_cast<float>(kCorner[c][1] * M));
+        dst.emplace_back(g.corners[static_cast<std::size_t>(c)]);
+      }
+    }
+    cv::Matx33d H;
+    if (src.size() < 8 || !fit_homography(src.data(), dst.data(), src.size(), H)) continue;
+    const int dir = near_low ? 1 : -1;
+    auto centre_at = [&](int cells) { return apply(H, (ch.offset[a] + dir * cells) * P + M / 2.0, M / 2.0); };
+    // Distance of the far glyph from each predicted cell, in local pitches.
+    const cv::Point2d target = glyph(b).centre;
+    int best = -1;
+    double best_d = 1e9, linked_d = 1e9;
+    for (int j = 1; j <= jump + 2; ++j) {
+      const cv::Point2d c = centre_at(j), prev = centre_at(j - 1);
+      const double pitch_px = cv::norm(c - prev);
+      if (!(pitch_px > 1)) break;
+      const double d = cv::norm(target - c) / pitch_px;
+      if (d < best_d) {
+        best_d = d;
+        best = j;
+      }
+      if (j == jump) linked_d = d;
+    }
+    if (best < 1 || best == jump || best_d > 1.0 / 3 || linked_d < 0.5) continue;
+    // Every glyph past the gap moves by the difference.
+    const int shift = best - jump;
+    if (near_low)
+      for (std::size_t k = b; k < n; ++k) ch.offset[k] += shift;
+    else
+      for (std::size_t k = 0; k <= b; ++k) ch.offset[k] -= shift;
+  }
+  const int first = ch.offset.front();
+  for (int& off : ch.offset) off -= first;
+}
+
 // Reads the cell whose corners are predicted at q (chain frame: column axis
 // towards higher offsets). The grid is shifted by up to max_shift_quarters / 4
 // module to where the shared modules show the most contrast.
@@ -171,6 +237,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
   const std::size_t detected = glyphs.size();
   for (std::size_t ci = 0; ci < chains.size(); ++ci) {
     Chain& ch = chains[ci];
+    if (o.recount_gaps) recount_gaps(glyphs, ch, t);
     std::map<int, int> at;  // offset -> glyph; glyphs adopted by a longer chain (-1) are gone
     for (std::size_t k = 0; k < ch.glyph.size(); ++k)
       if (ch.glyph[k] >= 0) at[ch.offset[k]] = ch.glyph[k];

@@ -43,10 +43,9 @@ void DecodeOptions::check() const {
   if (join_max_gap < 1 || join_max_gap > 200) throw_input_error("join_max_gap", "must be in [1, 200] cells");
   if (join_uncertain_radius < 0 || join_uncertain_radius > 5) throw_input_error("join_uncertain_radius", "must be in [0, 5] cells");
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
-  if (!(max_lateral_bands > 0)) throw_input_error("max_lateral_bands", "must be positive");
-  if (!(max_lateral_spreads >= 0)) throw_input_error("max_lateral_spreads", "must be at least 0");
-  if (!(max_lateral_fraction >= 0 && max_lateral_fraction < 1)) throw_input_error("max_lateral_fraction", "must be in [0, 1)");
-  if (!(max_lateral_fraction_refined >= 0 && max_lateral_fraction_refined < 1)) throw_input_error("max_lateral_fraction_refined", "must be in [0, 1)");
+  if (!(corner_bias_px > 0 && corner_bias_px <= 5)) throw_input_error("corner_bias_px", "must be in (0, 5] px");
+  if (!(corner_bias_refined_px > 0 && corner_bias_refined_px <= 5)) throw_input_error("corner_bias_refined_px", "must be in (0, 5] px");
+  if (!(max_position_bias > 0)) throw_input_error("max_position_bias", "must be positive");
   if (!(max_position_sigma > 0)) throw_input_error("max_position_sigma", "must be positive");
 }
 
@@ -62,6 +61,7 @@ nlohmann::json Fix::to_json(const std::string& image) const {
     j["track_angle_deg"] = track_angle_deg;
     j["wrong_fix_bound"] = wrong_fix_bound;
     j["position_sigma_mm"] = position_sigma_mm;
+    j["position_bias_mm"] = position_bias_mm;
     if (!other_routes.empty()) j["other_routes"] = other_routes;
     if (camera)
       j["camera"] = {{"s_mm", camera->s_mm},         {"lateral_mm", camera->lateral_mm}, {"x_mm", camera->x_mm},
@@ -100,13 +100,9 @@ nlohmann::json Fix::to_json(const std::string& image) const {
 
 namespace {
 
-// The floor points' principal axes: the offset of (x, y) from their mean
-// across the major axis, the points' standard deviation across it and their
-// extent along it.
-struct AxisSpread {
-  double across_mm, spread_mm, length_mm;
-};
-AxisSpread across_spread_mm(const std::vector<cv::Point2f>& pts, double x, double y) {
+// The offset of (x, y) from the floor points' mean across their major axis
+// (for the reason of a no_fix).
+double across_mm_of(const std::vector<cv::Point2f>& pts, double x, double y) {
   double mx = 0, my = 0;
   for (const auto& p : pts) {
     mx += p.x;
@@ -122,15 +118,44 @@ AxisSpread across_spread_mm(const std::vector<cv::Point2f>& pts, double x, doubl
     sxy += (p.x - mx) * (p.y - my);
   }
   const double theta = 0.5 * std::atan2(2 * sxy, sxx - syy);  // major axis
-  const double nx = -std::sin(theta), ny = std::cos(theta);  // across it
-  double var = 0, lo = 1e300, hi = -1e300;
-  for (const auto& p : pts) {
-    var += std::pow((p.x - mx) * nx + (p.y - my) * ny, 2);
-    const double along = (p.x - mx) * ny - (p.y - my) * nx;
-    lo = std::min(lo, along);
-    hi = std::max(hi, along);
+  return (x - mx) * -std::sin(theta) + (y - my) * std::cos(theta);
+}
+
+// chain_geometry's floor -> image fit (floor relative to the points' mean)
+// with the floor in units of kFitScale mm (conditioning), H(2, 2) = 1.
+constexpr double kFitScale = 100;
+struct ScaledFit {
+  double mx = 0, my = 0;  // the floor points' mean
+  cv::Matx33d G;
+  bool ok = false;
+};
+ScaledFit scaled_fit(const std::vector<cv::Point2f>& floor, const cv::Matx33d& fitted) {
+  ScaledFit f;
+  for (const auto& p : floor) {
+    f.mx += p.x;
+    f.my += p.y;
   }
-  return {(x - mx) * nx + (y - my) * ny, std::sqrt(var / n), hi - lo};
+  f.mx /= static_cast<double>(floor.size());
+  f.my /= static_cast<double>(floor.size());
+  f.G = fitted * cv::Matx33d(kFitScale, 0, 0, 0, kFitScale, 0, 0, 0, 1);
+  f.ok = std::abs(f.G(2, 2)) > 1e-300;
+  if (f.ok) f.G *= 1 / f.G(2, 2);
+  return f;
+}
+
+// A = (dG/dp)^-1 dG/dg at the scaled floor point (x, y): how the floor point
+// that one image point maps to moves with G's eight entries.
+cv::Matx<double, 2, 8> floor_point_sensitivity(const cv::Matx33d& G, double x, double y) {
+  double pu, pv, Ju[8], Jv[8];
+  homography_point_jacobian(G, x, y, pu, pv, Ju, Jv);
+  const double w = G(2, 0) * x + G(2, 1) * y + 1;
+  const cv::Matx22d Dp((G(0, 0) - pu * G(2, 0)) / w, (G(0, 1) - pu * G(2, 1)) / w, (G(1, 0) - pv * G(2, 0)) / w, (G(1, 1) - pv * G(2, 1)) / w);
+  cv::Matx<double, 2, 8> Dg;
+  for (int k = 0; k < 8; ++k) {
+    Dg(0, k) = Ju[k];
+    Dg(1, k) = Jv[k];
+  }
+  return Dp.inv() * Dg;
 }
 
 // Predicted standard deviation (largest axis, mm) of the floor point
@@ -147,25 +172,13 @@ double floor_sigma_mm(const std::vector<cv::Point2f>& floor, const std::vector<c
                       const cv::Matx33d& fitted) {
   const std::size_t n = floor.size();
   if (n < 5) return 1e9;
-  double mx = 0, my = 0;
-  for (const auto& p : floor) {
-    mx += p.x;
-    my += p.y;
-  }
-  mx /= static_cast<double>(n);
-  my /= static_cast<double>(n);
-  const double scale = 100;  // mm per unit: conditioning
-  std::vector<cv::Point2d> f;
-  for (const auto& p : floor) f.emplace_back((p.x - mx) / scale, (p.y - my) / scale);
-  cv::Matx33d G = fitted * cv::Matx33d(scale, 0, 0, 0, scale, 0, 0, 0, 1);
-  if (!(std::abs(G(2, 2)) > 1e-300)) return 1e9;
-  G *= 1 / G(2, 2);
-  auto jac = [&](double x, double y, double& pu, double& pv, double Ju[8], double Jv[8]) { homography_point_jacobian(G, x, y, pu, pv, Ju, Jv); };
+  const ScaledFit fit = scaled_fit(floor, fitted);
+  if (!fit.ok) return 1e9;
   cv::Matx<double, 8, 8> JtJ = cv::Matx<double, 8, 8>::zeros();
   double ssr = 0;
   for (std::size_t i = 0; i < n; ++i) {
     double pu, pv, Ju[8], Jv[8];
-    jac(f[i].x, f[i].y, pu, pv, Ju, Jv);
+    homography_point_jacobian(fit.G, (floor[i].x - fit.mx) / kFitScale, (floor[i].y - fit.my) / kFitScale, pu, pv, Ju, Jv);
     ssr += std::pow(pu - image[i].x, 2) + std::pow(pv - image[i].y, 2);
     for (int r = 0; r < 8; ++r)
       for (int c = 0; c < 8; ++c) JtJ(r, c) += Ju[r] * Ju[c] + Jv[r] * Jv[c];
@@ -174,21 +187,55 @@ double floor_sigma_mm(const std::vector<cv::Point2f>& floor, const std::vector<c
   cv::Matx<double, 8, 8> Sg;
   if (cv::invert(JtJ, Sg, cv::DECOMP_SVD) <= 0) return 1e9;
   Sg *= s2;
-  const double x = (x_mm - mx) / scale, y = (y_mm - my) / scale;
-  double pu, pv, Ju[8], Jv[8];
-  jac(x, y, pu, pv, Ju, Jv);
-  const double w = G(2, 0) * x + G(2, 1) * y + 1;
-  const cv::Matx22d Dp((G(0, 0) - pu * G(2, 0)) / w, (G(0, 1) - pu * G(2, 1)) / w, (G(1, 0) - pv * G(2, 0)) / w, (G(1, 1) - pv * G(2, 1)) / w);
-  cv::Matx<double, 2, 8> Dg;
-  for (int k = 0; k < 8; ++k) {
-    Dg(0, k) = Ju[k];
-    Dg(1, k) = Jv[k];
-  }
-  const cv::Matx<double, 2, 8> A = Dp.inv() * Dg;
+  const cv::Matx<double, 2, 8> A = floor_point_sensitivity(fit.G, (x_mm - fit.mx) / kFitScale, (y_mm - fit.my) / kFitScale);
   const cv::Matx22d Sp = A * Sg * A.t();
   const double tr = Sp(0, 0) + Sp(1, 1), det = Sp(0, 0) * Sp(1, 1) - Sp(0, 1) * Sp(1, 0);
   const double lmax = 0.5 * tr + std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
-  return std::sqrt(std::max(0.0, lmax)) * scale;
+  return std::sqrt(std::max(0.0, lmax)) * kFitScale;
+}
+
+// The largest shift of the floor point (x_mm, y_mm) that a systematic
+// error of bias_px in every glyph's corners would cause: blur and the
+// threshold grow or shrink each glyph's outline, along its column axis,
+// across it, or both (dilation). Linearised as in floor_sigma_mm: the fit's
+// change dg = (J^T J)^-1 J^T d for the corners' displacement d, the point's
+// A dg. A straight strip's corners fix the homography across it only by
+// the glyphs' own width, which such a bias changes: far off it the point
+// moves by tens of millimetres where the random errors alone
+// (floor_sigma_mm) predict a tenth.
+double floor_bias_mm(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, double x_mm, double y_mm,
+                     const cv::Matx33d& fitted, double bias_px) {
+  const std::size_t n = floor.size();
+  if (n < 8 || n % 4 != 0) return 1e9;
+  const ScaledFit fit = scaled_fit(floor, fitted);
+  if (!fit.ok) return 1e9;
+  cv::Matx<double, 8, 8> JtJ = cv::Matx<double, 8, 8>::zeros();
+  cv::Matx<double, 8, 3> Jtd = cv::Matx<double, 8, 3>::zeros();  // one column per bias mode
+  static const double sgn[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};  // corners in module-square order
+  for (std::size_t g = 0; g < n; g += 4) {
+    // The glyph's column and row axes in the image.
+    const cv::Point2d col = 0.5 * (cv::Point2d(image[g + 1] - image[g]) + cv::Point2d(image[g + 2] - image[g + 3]));
+    const cv::Point2d row = 0.5 * (cv::Point2d(image[g + 3] - image[g]) + cv::Point2d(image[g + 2] - image[g + 1]));
+    const double lc = cv::norm(col), lr = cv::norm(row);
+    if (!(lc > 0 && lr > 0)) return 1e9;
+    for (int k = 0; k < 4; ++k) {
+      const std::size_t i = g + static_cast<std::size_t>(k);
+      double pu, pv, Ju[8], Jv[8];
+      homography_point_jacobian(fit.G, (floor[i].x - fit.mx) / kFitScale, (floor[i].y - fit.my) / kFitScale, pu, pv, Ju, Jv);
+      const cv::Point2d along = sgn[k][0] * bias_px / lc * col, across = sgn[k][1] * bias_px / lr * row;
+      const cv::Point2d d[3] = {along, across, along + across};
+      for (int r = 0; r < 8; ++r) {
+        for (int q = 0; q < 8; ++q) JtJ(r, q) += Ju[r] * Ju[q] + Jv[r] * Jv[q];
+        for (int m = 0; m < 3; ++m) Jtd(r, m) += Ju[r] * d[m].x + Jv[r] * d[m].y;
+      }
+    }
+  }
+  cv::Matx<double, 8, 8> inv;
+  if (cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return 1e9;
+  const cv::Matx<double, 2, 3> shift = floor_point_sensitivity(fit.G, (x_mm - fit.mx) / kFitScale, (y_mm - fit.my) / kFitScale) * (inv * Jtd);
+  double worst = 0;
+  for (int m = 0; m < 3; ++m) worst = std::max(worst, std::hypot(shift(0, m), shift(1, m)));
+  return worst * kFitScale;
 }
 
 }  // namespace
@@ -598,38 +645,34 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   if (route_i != wm.route) fix.other_routes.insert(fix.other_routes.begin(), read_route.id);
   fix.s_mm = tp.s_mm;
   fix.lateral_mm = tp.lateral_mm;
-  // One straight tape is a narrow strip of points: far off it, the
-  // homography extrapolates its corner errors many times over (measured: 79
-  // mm at 409 mm and 3 mm at 110 mm lateral off a 570 mm strip, where the
-  // fit's own covariance predicts 0.1 mm: corner errors are not
-  // independent). Two guards:
-  // (a) the principal point at most max_lateral_bands code bands across the
-  //     corners' major axis, or max_lateral_spreads standard deviations of
-  //     the corners across it where a curved tape spans the floor in two
-  //     directions (a forward camera on a 1 m radius bend looks 100-130 mm
-  //     past the tape it reads: at 6 rather than 4, the frames this admits
-  //     on forward/warehouse/moderate were 0.6 mm RMS in s and 0.3 mm
-  //     across, bench/decode_suite), or max_lateral_fraction of the strip's
-  //     length (a forward camera's metre-long strip holds a point 150 mm to
-  //     its side as well as a downward camera's half metre holds 60 mm),
-  //     max_lateral_fraction_refined where the corners were refined (their
-  //     errors a third of the outline's; bench/decode_suite 2300 forward:
-  //     97.7 % clean and 93.4 % moderate read, none wrong, s RMS 0.15 and
-  //     0.21 mm, against 96.8 and 92.1 % before, at 0.12 with the outline's);
-  // (b) the position's predicted standard deviation (floor_sigma_mm) at most
-  //     max_position_sigma pitches.
+  // Extrapolation guard. One straight tape is a narrow strip of points: far
+  // off it the homography extrapolates its corner errors many times over
+  // (measured: 79 mm at 409 mm and 3 mm at 110 mm lateral off a 570 mm
+  // strip, where the fit's own covariance predicts 0.1 mm), because the
+  // errors that matter are not independent: blur and the threshold grow or
+  // shrink every glyph's outline alike, and across a straight strip only the
+  // glyphs' own width fixes the fit. A curved strip's glyph centres span
+  // the floor in two directions and hold a point far off it (a forward
+  // camera on a 1 m bend looks 100-140 mm past the tape it reads). So the
+  // position must be insensitive to such an error: floor_bias_mm at
+  // corner_bias_px (the outline's corners: the downward view 110 mm off a
+  // straight strip predicts 3.4 mm at 0.5 px and errs 3.2 mm) or
+  // corner_bias_refined_px (refined corners: the bend views err at most a
+  // third of their sensitivity at 0.5 px), at most max_position_bias
+  // pitches; and its predicted standard deviation (floor_sigma_mm) at most
+  // max_position_sigma pitches. This replaced three limits on the distance
+  // across the strip (code bands, the corners' spread, the strip's length):
+  // bench/decode_suite 500 forward moderate 96.6 -> 98.0 % read, none
+  // wrong, lateral RMS 0.20 -> 0.16 mm (docs/DECISIONS.md).
   fix.position_sigma_mm = floor_sigma_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, cg.image_from_floor);
-  const auto [across_mm, spread_mm, length_mm] = across_spread_mm(floor_pts, fix.x_mm, fix.y_mm);
-  const double max_across =
-      std::max({o.max_lateral_bands * layout.tape.band_mm(), o.max_lateral_spreads * spread_mm,
-                (refined ? o.max_lateral_fraction_refined : o.max_lateral_fraction) * length_mm});
-  const double max_sigma = o.max_position_sigma * layout.tape.pitch_mm();
-  if (std::abs(across_mm) > max_across || !(fix.position_sigma_mm <= max_sigma)) {
+  fix.position_bias_mm = floor_bias_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, cg.image_from_floor, refined ? o.corner_bias_refined_px : o.corner_bias_px);
+  const double max_sigma = o.max_position_sigma * pitch, max_bias = o.max_position_bias * pitch;
+  if (!(fix.position_bias_mm <= max_bias) || !(fix.position_sigma_mm <= max_sigma)) {
+    const double across_mm = across_mm_of(floor_pts, fix.x_mm, fix.y_mm);
     fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(across_mm)))) +
-                 " mm off the tape read (at most " + std::to_string(static_cast<int>(std::lround(max_across))) +
-                 " mm here: a strip " + std::to_string(static_cast<int>(std::lround(length_mm))) + " mm long, its corners spread " +
-                 fmt(spread_mm, 2) + " mm across), its position uncertain by " + fmt(fix.position_sigma_mm, 2) + " mm (at most " + fmt(max_sigma, 2) +
-                 " mm): the position would be extrapolated";
+                 " mm off the tape read: a corner error of " + fmt(refined ? o.corner_bias_refined_px : o.corner_bias_px, 2) + " px would move its position by " +
+                 fmt(fix.position_bias_mm, 2) + " mm (at most " + fmt(max_bias, 2) + "), its position uncertain by " + fmt(fix.position_sigma_mm, 2) + " mm (at most " +
+                 fmt(max_sigma, 2) + " mm): the position would be extrapolated";
     fix.symbols = wm.symbols;
     return done();
   }

@@ -34,16 +34,16 @@ struct DecodeOptions {
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
   int max_window_erasures = 2;        // candidate windows may hold this many erasures, each filled both ways
   int max_image_side = 8192;          // larger images are refused
-  double max_lateral_bands = 2;       // principal point at most this many code bands across a straight tape read
-  double max_lateral_spreads = 6;     // ... or this many standard deviations of a curved strip's corners across its axis
-  double max_lateral_fraction = 0.12; // ... or this fraction of the strip's length
-  double max_lateral_fraction_refined = 0.16;  // ... where the fix's corners were refined (refine_corners)
+  double corner_bias_px = 0.5;        // systematic error assumed of the outline's glyph corners (blur, threshold) ...
+  double corner_bias_refined_px = 0.25;  // ... and of refined ones (refine_corners); the position's sensitivity to it:
+  double max_position_bias = 0.1;     // at most this many pitches, else no_fix (the position would be extrapolated)
   double max_position_sigma = 0.1;    // predicted sigma of the position at most this many pitches (else no_fix)
   bool both_polarities = true;
   bool refine_corners = true;         // the fix's glyph corners from the grey level's steepest rise across each side (corner_refine.cc), where a pose is wanted
   int detect_scale = 0;               // components found at 1/scale resolution (0: 2 for frames of 1280x720 and more)
   bool nearest_route = true;           // the fix on the route nearest the principal point's floor point, where that is not the tape read (a branch, a crossing); false: the tape read
   bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)
+  bool recount_gaps = true;            // each gap's cell count from the homography of the larger glyphs before it (chain_fill.cc), not one glyph's frame
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)
   bool join_chains = true;            // pieces of one tape joined across longer gaps: crossings, occluders (chain_join.cc)
@@ -101,6 +101,7 @@ struct Fix {
   int symbols = 0, corrected = 0;
   double wrong_fix_bound = 1;      // bound on P(wrong) under the acceptance rule
   double position_sigma_mm = 0;    // predicted standard deviation of (x_mm, y_mm), largest axis
+  double position_bias_mm = 0;     // how far a systematic corner error of corner_bias(_refined)_px would move (x_mm, y_mm)
   double time_ms = 0;
   std::vector<std::pair<std::string, double>> stage_ms;  // wall time per stage, in order
   struct CameraPoseOut {

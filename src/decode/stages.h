@@ -73,6 +73,11 @@ std::vector<Chain> chain_glyphs(std::vector<GlyphRead>& glyphs, const GlyphTempl
 // grid is aligned within max_shift_quarters quarter modules.
 CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, double min_contrast, int max_shift_quarters);
 
+// Before it is filled, each gap in a chain counted again by the homography
+// of the glyphs on its near side (chain_fill.cc); offsets past a recounted
+// gap move with it.
+void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& chain, const GlyphTemplate& tmpl);
+
 // Stage 2b: every chain of two or more glyphs read on through its gaps and
 // past its ends where its glyphs' homographies predict cells (new glyphs are
 // appended, marked `sampled`); detected glyphs found there are adopted, so

@@ -300,10 +300,31 @@ TEST(Decode, PrincipalPointFarOffTheTapeIsNoFix) {
   EXPECT_NE(f.reason.find("off the tape read"), std::string::npos) << f.reason;
 }
 
+// Off a straight strip the position's sensitivity to a systematic corner
+// error grows with the distance across it (the fit holds the direction
+// across the tape only by the glyphs' width), and is what the guard limits.
+TEST(Decode, PositionBiasGrowsOffAStraightStrip) {
+  const gen::Layout& layout = loop_layout();
+  const render::Scene scene(layout);
+  const Decoder decoder(layout, std::nullopt);
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  double last = -1;
+  for (const double lateral : {0.0, 30.0, 60.0}) {
+    const render::ViewGeometry view(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500.3, lateral, 400, 90, 90, 0}, "t"), {});
+    const Fix f = decoder.decode(render::render_view(scene, view, ro));
+    ASSERT_EQ(f.status, "fix") << lateral << ": " << f.reason;
+    EXPECT_GT(f.position_bias_mm, last) << lateral;
+    EXPECT_GT(f.position_bias_mm, 0.01 * lateral);  // 0.5 px on glyphs 15 mm wide: about 3 % of the distance
+    last = f.position_bias_mm;
+  }
+  EXPECT_LT(last, DecodeOptions{}.max_position_bias * layout.tape.pitch_mm());
+}
+
 // A forward camera on a bend looks past the tape's outside: on the
-// warehouse's 1 m radius the principal point lies 108 mm off the tape, which
-// the metre of tape in view holds (max_lateral_fraction), so it is a fix,
-// and an accurate one.
+// warehouse's 1 m radius the principal point lies 108 mm off the tape, where
+// the curved strip of glyphs in view holds it (position_bias_mm within
+// max_position_bias), so it is a fix, and an accurate one.
 TEST(Decode, ForwardCameraOnABendLooksOffTheTape) {
   const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
   const render::Scene scene(layout);
@@ -732,11 +753,12 @@ TEST(Decode, SquareToQuadMatchesGetPerspectiveTransform) {
 namespace guidepath::decode {
 namespace {
 
-// Refined corners extrapolate a third as far off: farther past the outside
-// of the warehouse's 1 m bend (the vehicle 30 mm off the tape, the principal
-// point 135 mm off it) a fix within 0.5 mm where the fraction is
-// max_lateral_fraction_refined, and no_fix with the outline's corners
-// (refine_corners off), whose fraction is max_lateral_fraction.
+// Refined corners err less systematically than the outline's: farther past
+// the outside of the warehouse's 1 m bend (the vehicle 30 mm off the tape,
+// the principal point 135 mm off it) a fix within 0.5 mm from refined
+// corners, whose corner_bias_refined_px moves the position less than
+// max_position_bias, where the outline's corner_bias_px would move it
+// farther: no_fix with refine_corners off.
 TEST(Decode, RefinedCornersHoldAPointFartherOffTheTape) {
   const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
   const render::Scene scene(layout);
@@ -754,13 +776,90 @@ TEST(Decode, RefinedCornersHoldAPointFartherOffTheTape) {
     ASSERT_EQ(a.status, "fix") << s << ": " << a.reason;
     EXPECT_NEAR(a.s_mm, truth["s_mm"].get<double>(), 0.5) << s;
     EXPECT_NEAR(a.lateral_mm, truth["lateral_mm"].get<double>(), 0.5) << s;
-    const Fix b = outline_decoder.decode(img);
-    EXPECT_EQ(b.status, "no_fix") << s;
-    EXPECT_NE(b.reason.find("off the tape read"), std::string::npos) << b.reason;
+    EXPECT_LE(a.position_bias_mm, DecodeOptions{}.max_position_bias * layout.tape.pitch_mm());
+    if (s == 11100.0) {
+      const Fix b = outline_decoder.decode(img);
+      EXPECT_EQ(b.status, "no_fix") << s;
+      EXPECT_NE(b.reason.find("off the tape read: a corner error of 0.50 px"), std::string::npos) << b.reason;
+    }
   }
-  DecodeOptions bad;
-  bad.max_lateral_fraction_refined = 1.5;
-  EXPECT_THROW(bad.check(), InputError);
+  for (double DecodeOptions::*field : {&DecodeOptions::corner_bias_px, &DecodeOptions::corner_bias_refined_px, &DecodeOptions::max_position_bias}) {
+    DecodeOptions bad;
+    bad.*field = 0;
+    EXPECT_THROW(bad.check(), InputError);
+  }
+}
+
+}  // namespace
+}  // namespace guidepath::decode
+namespace guidepath::decode {
+namespace {
+
+// recount_gaps (chain_fill.cc): a forward camera's tape in strong
+// perspective (modules 5.8 px near, 1.3 px far), two glyphs missed far
+// ahead, the gap linked as one missed glyph: everything past it a cell off.
+// The near glyphs' homography counts it again, with the near end at either
+// end of the chain; a gap counted right is left alone, and so is a chain
+// whose far glyph lies 0.4 pitch from the nearest cell.
+TEST(ChainFill, RecountGapsFromTheNearSide) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const int M = t.modules, P = t.pitch_modules;
+  const cv::Matx33d image_from_tape(0, 5.8, 600, -3, 0, 700, 0.004, 0, 1);  // (along, across) modules -> px
+  const int last = 32;
+  for (const bool near_low : {true, false}) {
+    // Glyph at chain offset q: tape cell q (near_low) or last - q, its
+    // corners in the chain's frame (column axis towards higher offsets).
+    std::vector<GlyphRead> glyphs;
+    Chain truth;
+    for (int q = 0; q <= last; ++q) {
+      const int cell = near_low ? q : last - q;
+      if (cell == 25 || cell == 26) continue;  // missed
+      GlyphRead g;
+      static const double cc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+      for (int c = 0; c < 4; ++c) {
+        const double u = near_low ? cell * P + cc[c][0] * M : cell * P + M - cc[c][0] * M;
+        const double v = near_low ? cc[c][1] * M : M - cc[c][1] * M;
+        g.corners[static_cast<std::size_t>(c)] = apply_homography(image_from_tape, u, v);
+      }
+      g.centre = apply_homography(image_from_tape, cell * P + M / 2.0, M / 2.0);
+      g.module_px = 0.25 * (cv::norm(g.corners[1] - g.corners[0]) + cv::norm(g.corners[2] - g.corners[1]) + cv::norm(g.corners[3] - g.corners[2]) +
+                            cv::norm(g.corners[0] - g.corners[3])) / M;
+      truth.glyph.push_back(static_cast<int>(glyphs.size()));
+      truth.offset.push_back(q);
+      glyphs.push_back(g);
+    }
+    Chain right = truth;
+    recount_gaps(glyphs, right, t);
+    EXPECT_EQ(right.offset, truth.offset) << near_low;
+    // The gap linked one cell short: the far side's offsets one less.
+    Chain slipped = truth;
+    const int gap_at = near_low ? 24 : last - 27;  // the offset before the gap
+    for (std::size_t k = 0; k < slipped.offset.size(); ++k)
+      if (near_low ? slipped.offset[k] > gap_at : slipped.offset[k] <= gap_at) slipped.offset[k] += near_low ? -1 : 1;
+    const int first = slipped.offset.front();
+    for (int& o : slipped.offset) o -= first;
+    ASSERT_NE(slipped.offset, truth.offset);
+    recount_gaps(glyphs, slipped, t);
+    EXPECT_EQ(slipped.offset, truth.offset) << near_low;
+    // The glyph past the gap half a pitch off any cell: no count is sure.
+    std::vector<GlyphRead> moved = glyphs;
+    const std::size_t far_k = near_low ? 25 : truth.glyph.size() - 26;  // the first glyph past the gap (chain position)
+    ASSERT_EQ(truth.offset[far_k], near_low ? 27 : last - 27) << near_low;
+    GlyphRead& g = moved[static_cast<std::size_t>(truth.glyph[far_k])];
+    // 0.4 pitch short of tape cell 27, where the gap's far glyph is: nearer
+    // cell 27 than 26, but not a third of a pitch from it.
+    const cv::Point2d shift = apply_homography(image_from_tape, 26.6 * P + M / 2.0, M / 2.0) - g.centre;
+    g.centre += shift;
+    for (auto& c : g.corners) c += shift;
+    Chain unsure = truth;
+    for (std::size_t k = 0; k < unsure.offset.size(); ++k)
+      if (near_low ? unsure.offset[k] > gap_at : unsure.offset[k] <= gap_at) unsure.offset[k] += near_low ? -1 : 1;
+    const int f2 = unsure.offset.front();
+    for (int& o : unsure.offset) o -= f2;
+    const Chain before = unsure;
+    recount_gaps(moved, unsure, t);
+    EXPECT_EQ(unsure.offset, before.offset) << near_low;
+  }
 }
 
 }  // namespace
