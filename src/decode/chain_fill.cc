@@ -232,8 +232,12 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
   const int M = t.modules, P = t.pitch_modules;
   const Roles roles(t);  // shared modules, for the chain's own contrast
   std::vector<int> owner(glyphs.size(), -1);
+  std::vector<int> owned(chains.size(), 0);  // glyphs each chain holds now
   for (std::size_t c = 0; c < chains.size(); ++c)
-    for (int g : chains[c].glyph) owner[static_cast<std::size_t>(g)] = static_cast<int>(c);
+    for (int g : chains[c].glyph) {
+      owner[static_cast<std::size_t>(g)] = static_cast<int>(c);
+      ++owned[c];
+    }
   const std::size_t detected = glyphs.size();
   for (std::size_t ci = 0; ci < chains.size(); ++ci) {
     Chain& ch = chains[ci];
@@ -303,18 +307,36 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     }
     const double min_contrast = std::max(12.0, 0.35 * contrast);
     // Visit one cell: adopt a detected glyph there, or read the cell.
-    // Returns false when nothing was found.
-    auto visit = [&](int p) -> bool {
+    // Returns 1 when a glyph was found, 0 when none, and -1 where the cell
+    // holds a glyph of a longer chain whose frame runs against this one's:
+    // this chain runs into it (the far piece of a tape whose near piece the
+    // longer chain is). Such a glyph is not taken: re-read in this chain's
+    // frame its E glyphs would be erasures (a forward view's 30-glyph chain
+    // lost its five E glyphs so to its 6-glyph far piece, and the frame its
+    // fix). The pieces are joined by match_chains (chain_join.cc), which
+    // turns the far piece round, under the frame's budget. A longer chain
+    // running the same way is adopted from as before (an occluder's pieces
+    // merge here).
+    const int self = static_cast<int>(ci);
+    auto visit = [&](int p) -> int {
       std::array<cv::Point2d, 4> q;
-      if (!predict(p, q)) return false;
+      if (!predict(p, q)) return 0;
       cv::Point2d centre(0, 0);
       for (const auto& c : q) centre += 0.25 * c;
       const double module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
       const cv::Point2d axis = q[1] - q[0];
-      for (std::size_t gi = 0; gi < detected; ++gi) {
+      for (std::size_t gi = 0; gi < glyphs.size(); ++gi) {
         GlyphRead& g = glyphs[gi];
-        if (owner[gi] == static_cast<int>(ci) || g.sampled) continue;
-        if (cv::norm(g.centre - centre) > 1.5 * module_px || std::abs(g.module_px - module_px) > 0.35 * module_px) continue;
+        if (owner[gi] == self || std::abs(g.module_px - module_px) > 0.35 * module_px) continue;
+        const double d = cv::norm(g.centre - centre);
+        // A longer chain's glyph within half a pitch holds the cell (a
+        // prediction far out may be off by a few modules, and the glyph may
+        // be a cell that chain read itself); where that chain's frame runs
+        // against this one's, this chain stops there.
+        if (owner[gi] >= 0 && owned[static_cast<std::size_t>(owner[gi])] > owned[ci] && d <= 0.5 * P * module_px &&
+            (g.corners[1] - g.corners[0]).dot(axis) < 0)
+          return -1;
+        if (d > 1.5 * module_px || gi >= detected || g.sampled) continue;  // another chain's reading of a cell is not adopted
         // Its corners turned to the chain's frame.
         int rot = 0;
         double best = 1e300;
@@ -344,18 +366,21 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
           Chain& other = chains[static_cast<std::size_t>(owner[gi])];
           for (std::size_t k = 0; k < other.glyph.size(); ++k)
             if (other.glyph[k] == static_cast<int>(gi)) other.glyph[k] = -1;
+          --owned[static_cast<std::size_t>(owner[gi])];
         }
-        owner[gi] = static_cast<int>(ci);
+        owner[gi] = self;
+        ++owned[ci];
         at[p] = static_cast<int>(gi);
-        return true;
+        return 1;
       }
-      if (module_px < 1.5) return false;
+      if (module_px < 1.5) return 0;
       const CellRead s = read_cell_at(grey, q, t, min_contrast, 3);
-      if (!s.present) return false;
+      if (!s.present) return 0;
       glyphs.push_back(s.glyph);
-      owner.push_back(static_cast<int>(ci));
+      owner.push_back(self);
+      ++owned[ci];
       at[p] = static_cast<int>(glyphs.size()) - 1;
-      return true;
+      return 1;
     };
     // Interior gaps first, then outwards from both ends while the
     // prediction stays in the image.
@@ -371,7 +396,9 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         bool inside = true;
         for (const auto& c : q) inside = inside && c.x >= 0 && c.y >= 0 && c.x <= grey.cols - 1 && c.y <= grey.rows - 1;
         if (!inside) break;
-        if (visit(p)) misses = 0;
+        const int found = visit(p);
+        if (found < 0) break;
+        if (found > 0) misses = 0;
         else ++misses;
         // Across empty cells (an occluder, blank tape) a longer baseline
         // extrapolates better: on the head's hard suite the fill reached
@@ -389,7 +416,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       ch.offset.push_back(off - first);
     }
   }
-  // Chains whose glyphs were adopted by a longer one keep the rest.
+  // Chains whose glyphs were adopted by another keep the rest.
   for (auto& ch : chains) {
     Chain kept;
     kept.oriented = ch.oriented;

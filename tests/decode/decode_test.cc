@@ -864,3 +864,67 @@ TEST(ChainFill, RecountGapsFromTheNearSide) {
 
 }  // namespace
 }  // namespace guidepath::decode
+namespace guidepath::decode {
+namespace {
+
+// fill_chains: a short chain whose frame runs against a longer chain of the
+// same tape (a forward view's far piece, its direction unknown) stops where
+// it meets the longer chain's glyphs instead of taking them: re-read in its
+// frame, the longer chain's E glyphs would be erasures. Here the far piece
+// is filled first, the case the longest-first order leaves when the longer
+// chain's extension misses it.
+TEST(ChainFill, ShortChainRunningAgainstALongerOneStopsAtIt) {
+  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, 0, 400, 0, 40, 0}, "t"), {});
+  cv::Mat grey = render::render_view(scene, view, render::RenderOptions{});
+  if (grey.channels() == 3) cv::cvtColor(grey, grey, cv::COLOR_BGR2GRAY);
+  const DecodeOptions o;
+  const GlyphTemplate& t = glyph_template(layout.tape.template_name);
+  std::vector<GlyphRead> glyphs = detect_glyphs(grey, t, o);
+  std::vector<Chain> chains = chain_glyphs(glyphs, t);
+  ASSERT_FALSE(chains.empty());
+  const Chain whole = chains.front();
+  ASSERT_GE(whole.glyph.size(), 15u);
+  // Near piece: the larger glyphs, two thirds of the chain; far piece: the
+  // rest, turned round (its corners and offsets reversed, as chain_glyphs
+  // leaves a chain whose direction it could not tell).
+  const bool near_low = glyphs[static_cast<std::size_t>(whole.glyph.front())].module_px > glyphs[static_cast<std::size_t>(whole.glyph.back())].module_px;
+  const std::size_t n = whole.glyph.size(), cut = near_low ? 2 * n / 3 : n / 3;
+  Chain near_piece, far_piece;
+  for (std::size_t k = 0; k < n; ++k) {
+    const bool near = near_low ? k < cut : k >= cut;
+    Chain& c = near ? near_piece : far_piece;
+    c.glyph.push_back(whole.glyph[k]);
+    c.offset.push_back(whole.offset[k]);
+  }
+  near_piece.oriented = true;
+  for (int g : far_piece.glyph) {
+    auto& c = glyphs[static_cast<std::size_t>(g)].corners;
+    std::rotate(c.begin(), c.begin() + 2, c.end());
+    glyphs[static_cast<std::size_t>(g)].directed = false;
+  }
+  std::reverse(far_piece.glyph.begin(), far_piece.glyph.end());
+  const int far_last = far_piece.offset.back();
+  std::reverse(far_piece.offset.begin(), far_piece.offset.end());
+  for (int& off : far_piece.offset) off = far_last - off;
+  const int near_first = near_piece.offset.front();
+  for (int& off : near_piece.offset) off -= near_first;
+  int near_e = 0;
+  for (int g : near_piece.glyph) near_e += glyphs[static_cast<std::size_t>(g)].bit == 1 && glyphs[static_cast<std::size_t>(g)].confidence >= o.min_confidence;
+  ASSERT_GE(near_e, 3);
+  const std::vector<int> near_glyphs = near_piece.glyph;
+  std::vector<Chain> pieces = {far_piece, near_piece};  // the far piece filled first
+  fill_chains(grey, glyphs, pieces, t, o);
+  ASSERT_GE(pieces.size(), 2u);
+  // The near piece, now first (longest), holds all its glyphs, E glyphs read.
+  const Chain& kept = pieces.front();
+  for (int g : near_glyphs) EXPECT_NE(std::find(kept.glyph.begin(), kept.glyph.end(), g), kept.glyph.end()) << "glyph " << g;
+  int kept_e = 0;
+  for (int g : kept.glyph) kept_e += glyphs[static_cast<std::size_t>(g)].bit == 1 && glyphs[static_cast<std::size_t>(g)].confidence >= o.min_confidence;
+  EXPECT_GE(kept_e, near_e);
+}
+
+}  // namespace
+}  // namespace guidepath::decode
