@@ -328,15 +328,15 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       for (std::size_t gi = 0; gi < glyphs.size(); ++gi) {
         GlyphRead& g = glyphs[gi];
         if (owner[gi] == self || std::abs(g.module_px - module_px) > 0.35 * module_px) continue;
-        const double d = cv::norm(g.centre - centre);
+        const double dist = cv::norm(g.centre - centre);
         // A longer chain's glyph within half a pitch holds the cell (a
         // prediction far out may be off by a few modules, and the glyph may
         // be a cell that chain read itself); where that chain's frame runs
         // against this one's, this chain stops there.
-        if (owner[gi] >= 0 && owned[static_cast<std::size_t>(owner[gi])] > owned[ci] && d <= 0.5 * P * module_px &&
+        if (owner[gi] >= 0 && owned[static_cast<std::size_t>(owner[gi])] > owned[ci] && dist <= 0.5 * P * module_px &&
             (g.corners[1] - g.corners[0]).dot(axis) < 0)
           return -1;
-        if (d > 1.5 * module_px || gi >= detected || g.sampled) continue;  // another chain's reading of a cell is not adopted
+        if (dist > 1.5 * module_px || gi >= detected || g.sampled) continue;  // another chain's reading of a cell is not adopted
         // Its corners turned to the chain's frame.
         int rot = 0;
         double best = 1e300;
@@ -392,7 +392,14 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       fit_glyphs = 4;
       for (int p = dir > 0 ? hi + 1 : lo - 1, steps = 0; misses < o.fill_max_misses && steps < 400; p += dir, ++steps) {
         std::array<cv::Point2d, 4> q;
-        if (!predict(p, q)) break;
+        // Four small glyphs far ahead, one of them outlined a little small,
+        // can put the fit's horizon just past the end (the cell maps
+        // behind the camera); the longer baseline then predicts it.
+        if (!predict(p, q)) {
+          if (fit_glyphs == o.fill_extrapolate_glyphs) break;
+          fit_glyphs = o.fill_extrapolate_glyphs;
+          if (!predict(p, q)) break;
+        }
         bool inside = true;
         for (const auto& c : q) inside = inside && c.x >= 0 && c.y >= 0 && c.x <= grey.cols - 1 && c.y <= grey.rows - 1;
         if (!inside) break;

@@ -123,8 +123,9 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
           std::replace(stem.begin(), stem.end(), '/', '_');
           const std::string file = std::string(dir) + "/" + stem + ".png";
           cv::imwrite(file, img);
-          std::fprintf(stderr, "%s: route %s s=%.1f lateral=%.1f yaw=%.2f, %zu glyphs in view, %d read: %s\n", file.c_str(), t.route.c_str(), t.s_mm,
-                       t.lateral_mm, t.yaw_deg, render::visible_glyphs(scene, view).glyphs.size(), read, f.reason.c_str());
+          std::fprintf(stderr, "%s: route %s s=%.1f lateral=%.1f yaw=%.2f, %zu glyphs in view, %d read: %s (to render it again: s %.17g lateral %.17g yaw %.17g seed %llu)\n",
+                       file.c_str(), t.route.c_str(), t.s_mm, t.lateral_mm, t.yaw_deg, render::visible_glyphs(scene, view).glyphs.size(), read, f.reason.c_str(), t.s_mm,
+                       t.lateral_mm, t.yaw_deg, static_cast<unsigned long long>(o.degrade.seed));
         }
         ++r.reasons[f.reason.substr(0, 48)];
         continue;

@@ -928,3 +928,38 @@ TEST(ChainFill, ShortChainRunningAgainstALongerOneStopsAtIt) {
 
 }  // namespace
 }  // namespace guidepath::decode
+namespace guidepath::decode {
+namespace {
+
+// fill_chains past a chain's far end: a forward view under the black-box
+// suite's moderate conditions (forward/warehouse/moderate, frame 33), where
+// the chain's four far glyphs, one outlined a fifth too small (1.9 px
+// modules among 2.4), fit a horizon just past the end: the next cell maps
+// behind the camera. The longer baseline (fill_extrapolate_glyphs) predicts
+// it instead and the chain reads on, 23 glyphs to 31: enough to tell the
+// tape from a foreign one, and a fix.
+TEST(ChainFill, ReadsOnWhereTheFarGlyphsFitAHorizonPastTheEnd) {
+  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  render::RenderOptions ro;  // tests/blackbox/conditions.json "moderate", as the suite renders it
+  ro.supersample = 2;
+  ro.clutter = true;
+  ro.degrade.blur_sigma_px = 0.8;
+  ro.degrade.noise_sigma = 4;
+  ro.degrade.gradient = 0.3;
+  ro.degrade.shadow_bands = 1;
+  ro.degrade.jpeg_quality = 80;
+  ro.degrade.seed = 3046796746u;
+  const render::TrackPose pose{"main", 2494.9231015054993, 0.83046496884302456, 400, 2.7565076248813076, 40, 0};
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, pose, "t"), ro.floor);
+  const cv::Mat img = render::render_view(scene, view, ro);
+  const auto truth = render::view_truth(scene, view, "v");
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 1.0);
+  EXPECT_GE(f.symbols, 30);
+}
+
+}  // namespace
+}  // namespace guidepath::decode
