@@ -11,10 +11,6 @@
 
 namespace guidepath {
 
-// H with dst ~ H src, H(2, 2) = 1; false where the points are degenerate
-// (fewer than 4, collinear, or a fit that maps a point to infinity).
-// `iterations`: LM steps after the DLT (0: the DLT alone, which
-// is exact for 4 points).
 // The point (pu, pv) = G (x, y) and its derivatives by G's eight free
 // entries (row-major, G(2, 2) = 1): the rows of the Jacobian of a fit.
 inline void homography_point_jacobian(const cv::Matx33d& G, double x, double y, double& pu, double& pv, double ju[8], double jv[8]) {
@@ -29,6 +25,10 @@ inline void homography_point_jacobian(const cv::Matx33d& G, double x, double y, 
   }
 }
 
+// H with dst ~ H src, H(2, 2) = 1; false where the points are degenerate
+// (fewer than 4, collinear, or a fit that maps a point to infinity).
+// `iterations`: LM steps after the DLT (0: the DLT alone, which
+// is exact for 4 points).
 bool fit_homography(const cv::Point2d* src, const cv::Point2d* dst, std::size_t n, cv::Matx33d& H, int iterations = 10);
 bool fit_homography(const cv::Point2f* src, const cv::Point2f* dst, std::size_t n, cv::Matx33d& H, int iterations = 10);
 

@@ -74,13 +74,18 @@ void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& ch, const GlyphTe
   const std::size_t n = ch.glyph.size();
   if (n < 3) return;
   auto glyph = [&](std::size_t k) -> const GlyphRead& { return glyphs[static_cast<std::size_t>(ch.glyph[k])]; };
-  const bool near_low = glyph(0).module_px >= glyph(n - 1).module_px;
+  // The near end: the larger glyphs (-1: a glyph adopted by another chain).
+  std::size_t lo = 0, hi = n - 1;
+  while (lo < n && ch.glyph[lo] < 0) ++lo;
+  while (hi > lo && ch.glyph[hi] < 0) --hi;
+  if (hi <= lo) return;
+  const bool near_low = glyph(lo).module_px >= glyph(hi).module_px;
   std::vector<cv::Point2f> src, dst;
   for (std::size_t step = 1; step < n; ++step) {
     // The gap between chain positions a (near side) and b (far side).
     const std::size_t a = near_low ? step - 1 : n - step, b = near_low ? step : n - 1 - step;
     const int jump = std::abs(ch.offset[b] - ch.offset[a]);
-    if (jump < 2 || ch.glyph[a] < 0 || ch.glyph[b] < 0) continue;  // -1: adopted by a longer chain
+    if (jump < 2 || ch.glyph[a] < 0 || ch.glyph[b] < 0) continue;
     src.clear();
     dst.clear();
     for (int m = 0; m < 4; ++m) {

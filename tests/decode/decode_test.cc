@@ -839,8 +839,12 @@ TEST(ChainFill, RecountGapsFromTheNearSide) {
     const int first = slipped.offset.front();
     for (int& o : slipped.offset) o -= first;
     ASSERT_NE(slipped.offset, truth.offset);
+    Chain gone_end = slipped;  // its end glyphs adopted by another chain (-1): the rest recounted alike
+    gone_end.glyph.front() = gone_end.glyph.back() = -1;
     recount_gaps(glyphs, slipped, t);
     EXPECT_EQ(slipped.offset, truth.offset) << near_low;
+    recount_gaps(glyphs, gone_end, t);
+    EXPECT_EQ(gone_end.offset, truth.offset) << near_low;
     // The glyph past the gap half a pitch off any cell: no count is sure.
     std::vector<GlyphRead> moved = glyphs;
     const std::size_t far_k = near_low ? 25 : truth.glyph.size() - 26;  // the first glyph past the gap (chain position)
