@@ -92,11 +92,7 @@ void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& ch, const GlyphTe
       const std::ptrdiff_t k = near_low ? static_cast<std::ptrdiff_t>(a) - m : static_cast<std::ptrdiff_t>(a) + m;
       if (k < 0 || k >= static_cast<std::ptrdiff_t>(n)) break;
       if (ch.glyph[static_cast<std::size_t>(k)] < 0) continue;
-      const GlyphRead& g = glyph(static_cast<std::size_t>(k));
-      for (int c = 0; c < 4; ++c) {
-        src.emplace_back(static_cast<float>(ch.offset[static_cast<std::size_t>(k)] * P + kCorner[c][0] * M), static_cast<float>(kCorner[c][1] * M));
-        dst.emplace_back(g.corners[static_cast<std::size_t>(c)]);
-      }
+      add_glyph_corners(glyph(static_cast<std::size_t>(k)), ch.offset[static_cast<std::size_t>(k)], t, src, dst);
     }
     cv::Matx33d H;
     if (src.size() < 8 || !fit_homography(src.data(), dst.data(), src.size(), H)) continue;
@@ -270,13 +266,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       if (it == fits.end()) {
         src.clear();
         dst.clear();
-        for (std::size_t k = 0; k < K; ++k) {
-          const GlyphRead& g = glyphs[static_cast<std::size_t>(at[near[k].second])];
-          for (int c = 0; c < 4; ++c) {
-            src.emplace_back(static_cast<float>(near[k].second * P + kCorner[c][0] * M), static_cast<float>(kCorner[c][1] * M));
-            dst.emplace_back(g.corners[static_cast<std::size_t>(c)]);
-          }
-        }
+        for (std::size_t k = 0; k < K; ++k) add_glyph_corners(glyphs[static_cast<std::size_t>(at[near[k].second])], near[k].second, t, src, dst);
         cv::Matx33d H;
         it = fits.emplace(key, fit_homography(src.data(), dst.data(), src.size(), H) ? std::optional<cv::Matx33d>(H) : std::nullopt).first;
       }

@@ -39,8 +39,6 @@ namespace guidepath::decode {
 
 namespace {
 
-constexpr double kCorner[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-
 struct Candidate {
   int b = -1;
   bool b_reversed = false;  // B's offsets run against A's
@@ -57,7 +55,7 @@ struct Candidate {
 class TapeFrame {
  public:
   TapeFrame(const std::vector<GlyphRead>& glyphs, const Chain& a, const GlyphTemplate& t, const DecodeOptions& o)
-      : lo(a.offset.front()), hi(a.offset.back()), glyphs_(glyphs), a_(a), M_(t.modules), P_(t.pitch_modules), fit_pitches_(o.join_fit_pitches) {}
+      : lo(a.offset.front()), hi(a.offset.back()), glyphs_(glyphs), a_(a), t_(t), fit_pitches_(o.join_fit_pitches) {}
   // Image -> tape, all glyphs.
   const cv::Matx33d* inv_all() const {
     Fit& f = fits_[0];
@@ -84,11 +82,7 @@ class TapeFrame {
     std::vector<cv::Point2f> src, dst;
     for (std::size_t k = 0; k < a_.glyph.size(); ++k) {
       if (a_.offset[k] < lo_off || a_.offset[k] > hi_off) continue;
-      const GlyphRead& g = glyphs_[static_cast<std::size_t>(a_.glyph[k])];
-      for (int c = 0; c < 4; ++c) {
-        src.emplace_back(static_cast<float>(a_.offset[k] * P_ + kCorner[c][0] * M_), static_cast<float>(kCorner[c][1] * M_));
-        dst.emplace_back(g.corners[static_cast<std::size_t>(c)]);
-      }
+      add_glyph_corners(glyphs_[static_cast<std::size_t>(a_.glyph[k])], a_.offset[k], t_, src, dst);
     }
     if (src.size() < 8) return false;
     return fit_homography(src.data(), dst.data(), src.size(), H);
@@ -99,7 +93,8 @@ class TapeFrame {
   };
   const std::vector<GlyphRead>& glyphs_;
   const Chain& a_;
-  int M_, P_, fit_pitches_;
+  const GlyphTemplate& t_;
+  int fit_pitches_;
   mutable std::array<Fit, 3> fits_;  // all glyphs (inverted), low end, high end
 };
 

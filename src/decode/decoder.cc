@@ -158,84 +158,77 @@ cv::Matx<double, 2, 8> floor_point_sensitivity(const cv::Matx33d& G, double x, d
   return Dp.inv() * Dg;
 }
 
-// Predicted standard deviation (largest axis, mm) of the floor point
-// (x_mm, y_mm) that an image point maps to, from the fit of the floor -> image
-// homography G to the chain's corners (Gauss-Newton covariance, DESIGN
-// "Position"): Sigma_g = s^2 (J^T J)^-1 over G's 8 parameters with s the
-// corners' residual RMS (at least 0.05 px), and Sigma_p = A Sigma_g A^T with
-// A = (dG/dp)^-1 dG/dg at the point. Small inside the glyphs, growing the
-// further the point is from them: the honest limit of extrapolation.
-// `fitted` is that homography, already fitted to the same points with the
-// floor relative to their mean (chain_geometry's; the fit minimises image
-// residuals, so rescaling the floor coordinates only reparametrises it).
-double floor_sigma_mm(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, double x_mm, double y_mm,
-                      const cv::Matx33d& fitted) {
+// How well the floor point (x_mm, y_mm) that an image point maps to is
+// known, from the fit of the floor -> image homography G to the chain's
+// corners (`fitted`: chain_geometry's, floor relative to the points' mean;
+// the fit minimises image residuals, so rescaling the floor only
+// reparametrises it). Both figures linearise the fit through one J^T J over
+// G's 8 parameters and A = (dG/dp)^-1 dG/dg at the point:
+//  - sigma_mm, the predicted standard deviation (largest axis; Gauss-Newton
+//    covariance, DESIGN "Position"): Sigma_g = s^2 (J^T J)^-1 with s the
+//    corners' residual RMS (at least 0.05 px), Sigma_p = A Sigma_g A^T.
+//    Small inside the glyphs, growing the further the point is from them.
+//  - bias_mm, the largest shift a systematic error of bias_px in every
+//    glyph's corners would cause: blur and the threshold grow or shrink each
+//    glyph's outline, along its column axis, across it, or both (dilation);
+//    the fit's change dg = (J^T J)^-1 J^T d for the corners' displacement d,
+//    the point's A dg. A straight strip's corners fix the homography across
+//    it only by the glyphs' own width, which such a bias changes: far off it
+//    the point moves by tens of millimetres where sigma_mm predicts a tenth.
+// 1e9 where a figure cannot be had (too few points, a degenerate fit).
+struct FloorErrors {
+  double sigma_mm = 1e9, bias_mm = 1e9;
+};
+FloorErrors floor_errors_mm(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, double x_mm, double y_mm,
+                            const cv::Matx33d& fitted, double bias_px) {
+  FloorErrors out;
   const std::size_t n = floor.size();
-  if (n < 5) return 1e9;
+  if (n < 5) return out;
   const ScaledFit fit = scaled_fit(floor, fitted);
-  if (!fit.ok) return 1e9;
+  if (!fit.ok) return out;
+  // The bias needs whole glyphs (four corners each, module-square order).
+  bool with_bias = n >= 8 && n % 4 == 0;
   cv::Matx<double, 8, 8> JtJ = cv::Matx<double, 8, 8>::zeros();
-  double ssr = 0;
+  cv::Matx<double, 8, 3> Jtd = cv::Matx<double, 8, 3>::zeros();  // one column per bias mode
+  static const double sgn[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+  cv::Point2d col, row;
+  double lc = 0, lr = 0, ssr = 0;
   for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t g = i - i % 4, k = i % 4;
+    if (with_bias && k == 0) {
+      // The glyph's column and row axes in the image.
+      col = 0.5 * (cv::Point2d(image[g + 1] - image[g]) + cv::Point2d(image[g + 2] - image[g + 3]));
+      row = 0.5 * (cv::Point2d(image[g + 3] - image[g]) + cv::Point2d(image[g + 2] - image[g + 1]));
+      lc = cv::norm(col);
+      lr = cv::norm(row);
+      with_bias = lc > 0 && lr > 0;
+    }
     double pu, pv, Ju[8], Jv[8];
     homography_point_jacobian(fit.G, (floor[i].x - fit.mx) / kFitScale, (floor[i].y - fit.my) / kFitScale, pu, pv, Ju, Jv);
     ssr += std::pow(pu - image[i].x, 2) + std::pow(pv - image[i].y, 2);
     for (int r = 0; r < 8; ++r)
       for (int c = 0; c < 8; ++c) JtJ(r, c) += Ju[r] * Ju[c] + Jv[r] * Jv[c];
-  }
-  const double s2 = std::max(0.05 * 0.05, ssr / std::max<double>(1, 2.0 * static_cast<double>(n) - 8));
-  cv::Matx<double, 8, 8> Sg;
-  if (cv::invert(JtJ, Sg, cv::DECOMP_SVD) <= 0) return 1e9;
-  Sg *= s2;
-  const cv::Matx<double, 2, 8> A = floor_point_sensitivity(fit.G, (x_mm - fit.mx) / kFitScale, (y_mm - fit.my) / kFitScale);
-  const cv::Matx22d Sp = A * Sg * A.t();
-  const double tr = Sp(0, 0) + Sp(1, 1), det = Sp(0, 0) * Sp(1, 1) - Sp(0, 1) * Sp(1, 0);
-  const double lmax = 0.5 * tr + std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
-  return std::sqrt(std::max(0.0, lmax)) * kFitScale;
-}
-
-// The largest shift of the floor point (x_mm, y_mm) that a systematic
-// error of bias_px in every glyph's corners would cause: blur and the
-// threshold grow or shrink each glyph's outline, along its column axis,
-// across it, or both (dilation). Linearised as in floor_sigma_mm: the fit's
-// change dg = (J^T J)^-1 J^T d for the corners' displacement d, the point's
-// A dg. A straight strip's corners fix the homography across it only by
-// the glyphs' own width, which such a bias changes: far off it the point
-// moves by tens of millimetres where the random errors alone
-// (floor_sigma_mm) predict a tenth.
-double floor_bias_mm(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, double x_mm, double y_mm,
-                     const cv::Matx33d& fitted, double bias_px) {
-  const std::size_t n = floor.size();
-  if (n < 8 || n % 4 != 0) return 1e9;
-  const ScaledFit fit = scaled_fit(floor, fitted);
-  if (!fit.ok) return 1e9;
-  cv::Matx<double, 8, 8> JtJ = cv::Matx<double, 8, 8>::zeros();
-  cv::Matx<double, 8, 3> Jtd = cv::Matx<double, 8, 3>::zeros();  // one column per bias mode
-  static const double sgn[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};  // corners in module-square order
-  for (std::size_t g = 0; g < n; g += 4) {
-    // The glyph's column and row axes in the image.
-    const cv::Point2d col = 0.5 * (cv::Point2d(image[g + 1] - image[g]) + cv::Point2d(image[g + 2] - image[g + 3]));
-    const cv::Point2d row = 0.5 * (cv::Point2d(image[g + 3] - image[g]) + cv::Point2d(image[g + 2] - image[g + 1]));
-    const double lc = cv::norm(col), lr = cv::norm(row);
-    if (!(lc > 0 && lr > 0)) return 1e9;
-    for (int k = 0; k < 4; ++k) {
-      const std::size_t i = g + static_cast<std::size_t>(k);
-      double pu, pv, Ju[8], Jv[8];
-      homography_point_jacobian(fit.G, (floor[i].x - fit.mx) / kFitScale, (floor[i].y - fit.my) / kFitScale, pu, pv, Ju, Jv);
-      const cv::Point2d along = sgn[k][0] * bias_px / lc * col, across = sgn[k][1] * bias_px / lr * row;
-      const cv::Point2d d[3] = {along, across, along + across};
-      for (int r = 0; r < 8; ++r) {
-        for (int q = 0; q < 8; ++q) JtJ(r, q) += Ju[r] * Ju[q] + Jv[r] * Jv[q];
-        for (int m = 0; m < 3; ++m) Jtd(r, m) += Ju[r] * d[m].x + Jv[r] * d[m].y;
-      }
-    }
+    if (!with_bias) continue;
+    const cv::Point2d along = sgn[k][0] * bias_px / lc * col, across = sgn[k][1] * bias_px / lr * row;
+    const cv::Point2d d[3] = {along, across, along + across};
+    for (int r = 0; r < 8; ++r)
+      for (int m = 0; m < 3; ++m) Jtd(r, m) += Ju[r] * d[m].x + Jv[r] * d[m].y;
   }
   cv::Matx<double, 8, 8> inv;
-  if (cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return 1e9;
-  const cv::Matx<double, 2, 3> shift = floor_point_sensitivity(fit.G, (x_mm - fit.mx) / kFitScale, (y_mm - fit.my) / kFitScale) * (inv * Jtd);
-  double worst = 0;
-  for (int m = 0; m < 3; ++m) worst = std::max(worst, std::hypot(shift(0, m), shift(1, m)));
-  return worst * kFitScale;
+  if (cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return out;
+  const cv::Matx<double, 2, 8> A = floor_point_sensitivity(fit.G, (x_mm - fit.mx) / kFitScale, (y_mm - fit.my) / kFitScale);
+  const double s2 = std::max(0.05 * 0.05, ssr / std::max<double>(1, 2.0 * static_cast<double>(n) - 8));
+  const cv::Matx22d Sp = A * (inv * s2) * A.t();
+  const double tr = Sp(0, 0) + Sp(1, 1), det = Sp(0, 0) * Sp(1, 1) - Sp(0, 1) * Sp(1, 0);
+  const double lmax = 0.5 * tr + std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+  out.sigma_mm = std::sqrt(std::max(0.0, lmax)) * kFitScale;
+  if (with_bias) {
+    const cv::Matx<double, 2, 3> shift = A * (inv * Jtd);
+    double worst = 0;
+    for (int m = 0; m < 3; ++m) worst = std::max(worst, std::hypot(shift(0, m), shift(1, m)));
+    out.bias_mm = worst * kFitScale;
+  }
+  return out;
 }
 
 }  // namespace
@@ -654,18 +647,19 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // glyphs' own width fixes the fit. A curved strip's glyph centres span
   // the floor in two directions and hold a point far off it (a forward
   // camera on a 1 m bend looks 100-140 mm past the tape it reads). So the
-  // position must be insensitive to such an error: floor_bias_mm at
+  // position must be insensitive to such an error: floor_errors_mm's bias at
   // corner_bias_px (the outline's corners: the downward view 110 mm off a
   // straight strip predicts 3.4 mm at 0.5 px and errs 3.2 mm) or
   // corner_bias_refined_px (refined corners: the bend views err at most a
   // third of their sensitivity at 0.5 px), at most max_position_bias
-  // pitches; and its predicted standard deviation (floor_sigma_mm) at most
+  // pitches; and its predicted standard deviation (its sigma) at most
   // max_position_sigma pitches. This replaced three limits on the distance
   // across the strip (code bands, the corners' spread, the strip's length):
   // bench/decode_suite 500 forward moderate 96.6 -> 98.0 % read, none
   // wrong, lateral RMS 0.20 -> 0.16 mm (docs/DECISIONS.md).
-  fix.position_sigma_mm = floor_sigma_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, cg.image_from_floor);
-  fix.position_bias_mm = floor_bias_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, cg.image_from_floor, refined ? o.corner_bias_refined_px : o.corner_bias_px);
+  const FloorErrors errors = floor_errors_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, cg.image_from_floor, refined ? o.corner_bias_refined_px : o.corner_bias_px);
+  fix.position_sigma_mm = errors.sigma_mm;
+  fix.position_bias_mm = errors.bias_mm;
   const double max_sigma = o.max_position_sigma * pitch, max_bias = o.max_position_bias * pitch;
   if (!(fix.position_bias_mm <= max_bias) || !(fix.position_sigma_mm <= max_sigma)) {
     const double across_mm = across_mm_of(floor_pts, fix.x_mm, fix.y_mm);

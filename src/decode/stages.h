@@ -73,6 +73,16 @@ std::vector<Chain> chain_glyphs(std::vector<GlyphRead>& glyphs, const GlyphTempl
 // grid is aligned within max_shift_quarters quarter modules.
 CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, double min_contrast, int max_shift_quarters);
 
+// A chain glyph's four corners as fit correspondences: tape modules
+// (offset P + {0, M}, {0, M}, module-square order) -> its image corners.
+inline void add_glyph_corners(const GlyphRead& g, int offset, const GlyphTemplate& t, std::vector<cv::Point2f>& tape, std::vector<cv::Point2f>& image) {
+  static constexpr int kSquare[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  for (int c = 0; c < 4; ++c) {
+    tape.emplace_back(static_cast<float>(offset * t.pitch_modules + kSquare[c][0] * t.modules), static_cast<float>(kSquare[c][1] * t.modules));
+    image.emplace_back(g.corners[static_cast<std::size_t>(c)]);
+  }
+}
+
 // Before it is filled, each gap in a chain counted again by the homography
 // of the glyphs on its near side (chain_fill.cc); offsets past a recounted
 // gap move with it.

@@ -28,6 +28,13 @@ const gen::Layout& loop_layout() {
   return l;
 }
 
+const gen::Layout& warehouse_layout() {
+  static const gen::Layout l = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  return l;
+}
+
+Camera forward_camera() { return read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json"); }
+
 // A downward camera 400 mm above the loop, its long image side along the tape.
 Camera down_camera() {
   Camera c;
@@ -326,9 +333,9 @@ TEST(Decode, PositionBiasGrowsOffAStraightStrip) {
 // the curved strip of glyphs in view holds it (position_bias_mm within
 // max_position_bias), so it is a fix, and an accurate one.
 TEST(Decode, ForwardCameraOnABendLooksOffTheTape) {
-  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const gen::Layout& layout = warehouse_layout();
   const render::Scene scene(layout);
-  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  const Camera cam = forward_camera();
   const Decoder decoder(layout, std::nullopt);
   render::RenderOptions ro;
   for (const double s : {10200.0, 10800.0}) {
@@ -348,9 +355,9 @@ TEST(Decode, ForwardCameraOnABendLooksOffTheTape) {
 // §4, as the truth), the tape read listed in other_routes; with
 // nearest_route off, on the tape read.
 TEST(Decode, FixOnTheRouteNearestThePrincipalPointAtABranch) {
-  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const gen::Layout& layout = warehouse_layout();
   const render::Scene scene(layout);
-  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  const Camera cam = forward_camera();
   render::RenderOptions ro;
   ro.supersample = 2;
   DecodeOptions as_read;
@@ -388,9 +395,9 @@ TEST(Decode, FixOnTheRouteNearestThePrincipalPointAtABranch) {
 // each too short for the acceptance rule. chain_join.cc joins them at the
 // predicted cell; without it, no fix.
 TEST(Decode, JoinsTheTapeAcrossAGap) {
-  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const gen::Layout& layout = warehouse_layout();
   const render::Scene scene(layout);
-  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  const Camera cam = forward_camera();
   render::RenderOptions ro;
   ro.supersample = 2;
   DecodeOptions no_join;
@@ -760,9 +767,9 @@ namespace {
 // max_position_bias, where the outline's corner_bias_px would move it
 // farther: no_fix with refine_corners off.
 TEST(Decode, RefinedCornersHoldAPointFartherOffTheTape) {
-  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const gen::Layout& layout = warehouse_layout();
   const render::Scene scene(layout);
-  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  const Camera cam = forward_camera();
   DecodeOptions outline;
   outline.refine_corners = false;
   const Decoder refined_decoder(layout, std::nullopt), outline_decoder(layout, std::nullopt, outline);
@@ -878,9 +885,9 @@ namespace {
 // is filled first, the case the longest-first order leaves when the longer
 // chain's extension misses it.
 TEST(ChainFill, ShortChainRunningAgainstALongerOneStopsAtIt) {
-  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const gen::Layout& layout = warehouse_layout();
   const render::Scene scene(layout);
-  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  const Camera cam = forward_camera();
   const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, 0, 400, 0, 40, 0}, "t"), {});
   cv::Mat grey = render::render_view(scene, view, render::RenderOptions{});
   if (grey.channels() == 3) cv::cvtColor(grey, grey, cv::COLOR_BGR2GRAY);
@@ -943,9 +950,9 @@ namespace {
 // it instead and the chain reads on, 23 glyphs to 31: enough to tell the
 // tape from a foreign one, and a fix.
 TEST(ChainFill, ReadsOnWhereTheFarGlyphsFitAHorizonPastTheEnd) {
-  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), gen::GenOptions{});
+  const gen::Layout& layout = warehouse_layout();
   const render::Scene scene(layout);
-  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  const Camera cam = forward_camera();
   render::RenderOptions ro;  // tests/blackbox/conditions.json "moderate", as the suite renders it
   ro.supersample = 2;
   ro.clutter = true;
