@@ -38,12 +38,12 @@ int main(int argc, char** argv) {
   // The acceptance rule assumes a confident glyph is misread with
   // probability eps (DecodeOptions::assumed_glyph_error); this is what the
   // suites show.
-  std::printf("\nConfident glyph reads against the printed glyph (errors / reads), detected | sampled at predicted cells:\n\n");
-  std::printf("| suite | conf < 0.5 | 0.5 - 0.75 | >= 0.75 | sampled < 0.5 | sampled 0.5 - 0.75 | sampled >= 0.75 |\n|---|---|---|---|---|---|---|\n");
+  std::printf("\nConfident glyph reads against the printed glyph (errors / reads), detected | sampled at predicted cells | read past a scratch (chain_fill.cc):\n\n");
+  std::printf("| suite | conf < 0.5 | 0.5 - 0.75 | >= 0.75 | sampled < 0.5 | sampled 0.5 - 0.75 | sampled >= 0.75 | scratch < 0.5 | scratch 0.5 - 0.75 | scratch >= 0.75 |\n|---|---|---|---|---|---|---|---|---|---|\n");
   long all_r = 0, all_e = 0;
   for (const auto& r : results) {
     std::printf("| %s |", r.name.c_str());
-    for (int s = 0; s < 2; ++s)
+    for (int s = 0; s < 3; ++s)
       for (int b = 0; b < 3; ++b) {
         std::printf(" %ld / %ld |", r.glyph_errors[s][b], r.glyph_reads[s][b]);
         all_r += r.glyph_reads[s][b];

@@ -13,6 +13,7 @@
 // predicts one is adopted, so chains broken by an occluder are joined.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <optional>
@@ -34,6 +35,8 @@ constexpr double kCorner[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
 struct Roles {
   std::vector<std::pair<int, int>> common_ink, common_paper;
   std::vector<std::vector<std::vector<bool>>> patterns;  // [0], [1]: the bits; then turned ones
+  std::vector<int> pattern_bit;              // the bit each pattern reads as
+  std::vector<std::uint32_t> scratch_masks;  // module r * M + c along one scratch line
   int differ = 1;
   explicit Roles(const GlyphTemplate& t) {
     const int M = t.modules;
@@ -46,15 +49,162 @@ struct Roles {
         else ++differ;
       }
     differ = std::max(1, differ);
+    // Scratch lines (wear lifts the ink along a line across the tape, up
+    // to about 30 degrees off square; render_view.cc draws them so): the
+    // modules within 0.75 module of the line c = c0 + slope (r - centre),
+    // c0 in half modules. Lines that leave fewer than 5 modules where the
+    // bits differ would decide on too little.
+    const double centre = 0.5 * (M - 1);
+    for (int h = 0; M * M <= 32 && h <= 2 * (M - 1); ++h)
+      for (const double slope : {-0.5, -0.25, 0.0, 0.25, 0.5}) {
+        std::uint32_t m = 0;
+        int left = 0;
+        for (int r = 0; r < M; ++r)
+          for (int c = 0; c < M; ++c) {
+            if (std::abs(c - (0.5 * h + slope * (r - centre))) <= 0.75) m |= 1u << (r * M + c);
+            else left += t.inked(0, r, c) != t.inked(1, r, c);
+          }
+        if (left >= 5 && std::find(scratch_masks.begin(), scratch_masks.end(), m) == scratch_masks.end()) scratch_masks.push_back(m);
+      }
     patterns = {t.ink[0], t.ink[1]};
+    pattern_bit = {0, 1};
     for (int bit = 0; bit < 2; ++bit) {
       std::vector<std::vector<bool>> turned(static_cast<std::size_t>(M), std::vector<bool>(static_cast<std::size_t>(M)));
       for (int r = 0; r < M; ++r)
         for (int c = 0; c < M; ++c) turned[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] = t.inked(bit, M - 1 - r, M - 1 - c);
-      if (turned != t.ink[0] && turned != t.ink[1]) patterns.push_back(turned);
+      if (turned != t.ink[0] && turned != t.ink[1]) {
+        patterns.push_back(turned);
+        pattern_bit.push_back(bit);
+      }
     }
   }
 };
+
+// A cell's 5 x 5 samples classified with the modules of `mask` (bit
+// r * M + c) left out: present when the shared modules left show at least
+// min_contrast grey levels and all but a few (3 of all, 1 where a scratch
+// is masked) lie on their side of the middle; confidence as detect_glyphs',
+// the score gap over the modules left where the bits differ.
+struct Classified {
+  bool present = false, turned = false;
+  int bit = 0;
+  double confidence = 0, contrast = 0;
+};
+
+Classified classify(const double (&v)[8][8], const Roles& roles, int M, std::uint32_t mask, double min_contrast, bool bit_gap) {
+  auto on = [&](int r, int c) { return ((mask >> (r * M + c)) & 1u) == 0; };
+  Classified out;
+  double ink = 0, paper = 0;
+  int ni = 0, np = 0;
+  for (const auto& [r, c] : roles.common_ink)
+    if (on(r, c)) {
+      ink += v[r][c];
+      ++ni;
+    }
+  for (const auto& [r, c] : roles.common_paper)
+    if (on(r, c)) {
+      paper += v[r][c];
+      ++np;
+    }
+  if (ni < 4 || np < 2) return out;
+  ink /= ni;
+  paper /= np;
+  out.contrast = paper - ink;
+  if (paper - ink < min_contrast) return out;  // blank tape, an occluder, floor
+  // The shared modules on their side of the middle, but for a few (damaged
+  // modules, a scratch): the bits are told apart on the other modules.
+  const double mid = 0.5 * (ink + paper);
+  int wrong = 0;
+  for (const auto& [r, c] : roles.common_ink) wrong += on(r, c) && v[r][c] >= mid;
+  for (const auto& [r, c] : roles.common_paper) wrong += on(r, c) && v[r][c] <= mid;
+  if (wrong > (mask ? 1 : 3)) return out;
+  double score[8] = {};
+  const std::size_t np_ = roles.patterns.size();
+  int n_on = 0, differ_on = 0;
+  for (int r = 0; r < M; ++r)
+    for (int c = 0; c < M; ++c)
+      if (on(r, c)) {
+        ++n_on;
+        differ_on += roles.patterns[0][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] != roles.patterns[1][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
+      }
+  for (std::size_t k = 0; k < np_; ++k) {
+    score[k] = 0;
+    for (int r = 0; r < M; ++r)
+      for (int c = 0; c < M; ++c) {
+        if (!on(r, c)) continue;
+        const double x = std::clamp((paper - v[r][c]) / (paper - ink), 0.0, 1.0);
+        score[k] += std::abs(x - (roles.patterns[k][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] ? 1.0 : 0.0));
+      }
+  }
+  std::size_t k1 = 0;
+  for (std::size_t k = 1; k < np_; ++k)
+    if (score[k] < score[k1]) k1 = k;
+  double second = 1e9;
+  for (std::size_t k = 0; k < np_; ++k)
+    if (bit_gap ? roles.pattern_bit[k] != roles.pattern_bit[k1] : k != k1) second = std::min(second, score[k]);
+  if (score[k1] > 0.25 * n_on) return out;
+  out.present = true;
+  if (k1 >= 2) {
+    // Turned against the chain: the cell holds a glyph but not one we can
+    // read forwards. An erasure.
+    out.turned = true;
+  } else {
+    out.bit = static_cast<int>(k1);
+    out.confidence = std::clamp((second - score[k1]) / (mask ? std::max(1, differ_on) : roles.differ), 0.0, 1.0);
+  }
+  return out;
+}
+
+// The scratch line (Roles::scratch_masks) the shared modules support best:
+// the line's shared ink lifted at least half-way to paper, at most one
+// shared module left off its side of the middle; the fewest such, then the
+// most lifted, then the narrowest. Chosen on the shared modules only, so
+// the choice favours neither bit. 0 when no line fits.
+std::uint32_t scratch_mask(const double (&v)[8][8], const Roles& roles, int M) {
+  std::uint32_t best = 0;
+  int best_wrong = 2, best_n = 0;
+  double best_lift = 0.5;
+  for (const std::uint32_t m : roles.scratch_masks) {
+    auto on = [&](int r, int c) { return ((m >> (r * M + c)) & 1u) == 0; };
+    double ink = 0, paper = 0, lifted = 0;
+    int ni = 0, np = 0, nl = 0;
+    for (const auto& [r, c] : roles.common_ink)
+      if (on(r, c)) {
+        ink += v[r][c];
+        ++ni;
+      }
+    for (const auto& [r, c] : roles.common_paper)
+      if (on(r, c)) {
+        paper += v[r][c];
+        ++np;
+      }
+    if (ni < 4 || np < 2) continue;
+    ink /= ni;
+    paper /= np;
+    if (paper - ink <= 0) continue;
+    const double mid = 0.5 * (ink + paper);
+    int wrong = 0;
+    for (const auto& [r, c] : roles.common_ink) {
+      if (on(r, c)) wrong += v[r][c] >= mid;
+      else {
+        lifted += std::clamp((paper - v[r][c]) / (paper - ink), 0.0, 1.0);
+        ++nl;
+      }
+    }
+    for (const auto& [r, c] : roles.common_paper) wrong += on(r, c) && v[r][c] <= mid;
+    if (nl == 0) continue;
+    const double lift = lifted / nl;  // ink-ness of the line's shared ink: 0 lifted to paper
+    const int n = __builtin_popcount(m);
+    if (lift > 0.5) continue;
+    if (wrong < best_wrong || (wrong == best_wrong && (lift < best_lift || (lift == best_lift && n < best_n)))) {
+      best = m;
+      best_wrong = wrong;
+      best_lift = lift;
+      best_n = n;
+    }
+  }
+  return best;
+}
 
 }  // namespace
 
@@ -128,7 +278,9 @@ void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& ch, const GlyphTe
 // Reads the cell whose corners are predicted at q (chain frame: column axis
 // towards higher offsets). The grid is shifted by up to max_shift_quarters / 4
 // module to where the shared modules show the most contrast.
-CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, double min_contrast, int max_shift_quarters) {
+CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellReadOptions& co) {
+  const double min_contrast = co.min_contrast, rescue_below = co.rescue_below;
+  const int max_shift_quarters = co.max_shift_quarters;
   thread_local const GlyphTemplate* cached = nullptr;
   thread_local std::unique_ptr<Roles> roles_cache;
   if (cached != &t) {
@@ -176,50 +328,33 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
       const cv::Point2d p = apply(H, c + 0.5 + bu, r + 0.5 + bv);
       v[r][c] = sample_bilinear(grey, p.x, p.y);
     }
-  double ink = 0, paper = 0;
-  for (const auto& [r, c] : roles.common_ink) ink += v[r][c];
-  for (const auto& [r, c] : roles.common_paper) paper += v[r][c];
-  ink /= static_cast<double>(roles.common_ink.size());
-  paper /= static_cast<double>(roles.common_paper.size());
-  out.contrast = paper - ink;
-  if (paper - ink < min_contrast) return out;  // blank tape, an occluder, floor
-  // The shared modules on their side of the middle, but for a few (damaged
-  // modules, a scratch): the bits are told apart on the other modules.
-  const double mid = 0.5 * (ink + paper);
-  int wrong = 0;
-  for (const auto& [r, c] : roles.common_ink) wrong += v[r][c] >= mid;
-  for (const auto& [r, c] : roles.common_paper) wrong += v[r][c] <= mid;
-  if (wrong > 3) return out;
-  double score[8] = {};
-  const std::size_t np = roles.patterns.size();
-  for (std::size_t k = 0; k < np; ++k) {
-    score[k] = 0;
-    for (int r = 0; r < M; ++r)
-      for (int c = 0; c < M; ++c) {
-        const double x = std::clamp((paper - v[r][c]) / (paper - ink), 0.0, 1.0);
-        score[k] += std::abs(x - (roles.patterns[k][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] ? 1.0 : 0.0));
+  // The read over every module; where it fails or is unsure, again with
+  // the modules along the scratch line the shared modules show left out.
+  const bool bit_gap = co.bit_gap;
+  Classified cl = classify(v, roles, M, 0, min_contrast, bit_gap);
+  out.contrast = cl.contrast;
+  bool masked = false;
+  // Below 3 px a module a scratch half a module wide is blurred into its
+  // neighbours: forward moderate views read 21 of 185 such cells wrong,
+  // at 1.5-2.5 px a module (bench/decode_suite).
+  const double cell_module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
+  if (rescue_below >= 0 && cell_module_px >= 3 && (!cl.present || cl.confidence < rescue_below)) {
+    if (const std::uint32_t m = scratch_mask(v, roles, M)) {
+      const Classified cm = classify(v, roles, M, m, min_contrast, bit_gap);
+      if (cm.present && !cm.turned && cm.confidence >= rescue_below) {
+        cl = cm;
+        masked = true;
       }
+    }
   }
-  std::size_t k1 = 0;
-  for (std::size_t k = 1; k < np; ++k)
-    if (score[k] < score[k1]) k1 = k;
-  double second = 1e9;
-  for (std::size_t k = 0; k < np; ++k)
-    if (k != k1) second = std::min(second, score[k]);
-  if (score[k1] > 0.25 * M * M) return out;
+  if (!cl.present) return out;
   out.present = true;
   GlyphRead& g = out.glyph;
   g.sampled = true;
-  if (k1 >= 2) {
-    // Turned against the chain: the cell holds a glyph but not one we can
-    // read forwards. An erasure.
-    g.bit = 0;
-    g.confidence = 0;
-    out.turned = true;
-  } else {
-    g.bit = static_cast<int>(k1);
-    g.confidence = std::clamp((second - score[k1]) / roles.differ, 0.0, 1.0);
-  }
+  g.masked = masked;
+  g.bit = cl.bit;
+  g.confidence = cl.confidence;
+  out.turned = cl.turned;
   g.directed = false;
   for (int k = 0; k < 4; ++k) g.corners[static_cast<std::size_t>(k)] = apply(H, kCorner[k][0] * M + bu, kCorner[k][1] * M + bv);
   g.centre = apply(H, M / 2.0 + bu, M / 2.0 + bv);
@@ -301,6 +436,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       contrast = cs[cs.size() / 2];
     }
     const double min_contrast = std::max(12.0, 0.35 * contrast);
+    const double rescue_below = o.fill_scratch_masks ? o.min_confidence : -1;
     // Visit one cell: adopt a detected glyph there, or read the cell.
     // Returns 1 when a glyph was found, 0 when none, and -1 where the cell
     // holds a glyph of a longer chain whose frame runs against this one's:
@@ -348,7 +484,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         std::array<cv::Point2d, 4> turned;
         for (int k = 0; k < 4; ++k) turned[static_cast<std::size_t>(k)] = g.corners[static_cast<std::size_t>((k + rot) % 4)];
         // Read it again in the chain's frame (an E turned against it is an erasure).
-        const CellRead s = read_cell_at(grey, turned, t, 0, 3);
+        const CellRead s = read_cell_at(grey, turned, t, {0, 3, o.fill_bit_gap, rescue_below});
         g.corners = turned;
         if (s.present) {
           g.bit = s.glyph.bit;
@@ -369,7 +505,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         return 1;
       }
       if (module_px < 1.5) return 0;
-      const CellRead s = read_cell_at(grey, q, t, min_contrast, 3);
+      const CellRead s = read_cell_at(grey, q, t, {min_contrast, 3, o.fill_bit_gap, rescue_below});
       if (!s.present) return 0;
       glyphs.push_back(s.glyph);
       owner.push_back(self);

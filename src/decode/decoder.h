@@ -29,7 +29,8 @@ struct DecodeOptions {
   double sure_confidence = 0.75;      // detected glyphs read at least this surely are misread with the probability below
   double assumed_sure_glyph_error = 1e-4;
   double weak_sampled_confidence = 0.5;   // cells read where the chain predicts them (chain_fill.cc) below this
-  double assumed_weak_glyph_error = 3e-3;  // are misread with this probability (all three measured by bench/decode_suite; docs/DECISIONS.md)
+  double assumed_weak_glyph_error = 3e-3;
+  double assumed_masked_glyph_error = 1e-2;  // glyphs read past a scratch (fill_scratch_masks) are misread with this probability  // are misread with this probability (all three measured by bench/decode_suite; docs/DECISIONS.md)
   double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
   int max_window_erasures = 2;        // candidate windows may hold this many erasures, each filled both ways
@@ -44,6 +45,8 @@ struct DecodeOptions {
   bool nearest_route = true;           // the fix on the route nearest the principal point's floor point, where that is not the tape read (a branch, a crossing); false: the tape read
   bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)
   bool recount_gaps = true;            // each gap's cell count from the homography of the larger glyphs before it (chain_fill.cc), not one glyph's frame
+  bool fill_bit_gap = true;            // a cell's confidence is its gap to the other bit (CellReadOptions::bit_gap)
+  bool fill_scratch_masks = true;      // a cell that fails or reads unsurely is read again past the scratch line its shared modules show
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)
   bool join_chains = true;            // pieces of one tape joined across longer gaps: crossings, occluders (chain_join.cc)
@@ -70,6 +73,7 @@ struct GlyphRead {
   bool directed = false;               // E: its open side gives the direction
   double module_px = 0;
   bool sampled = false;                // read at a cell predicted by its chain, not detected
+  bool masked = false;                 // read with the modules along a scratch left out (chain_fill.cc)
   double ink = 0, paper = 0;           // grey levels of the detected glyph's ink and the paper around it
   // The corners moved to the grey level's steepest rise across each side
   // (corner_refine.cc), in the same order as `corners`, where the decoder

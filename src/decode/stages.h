@@ -69,9 +69,21 @@ std::vector<Chain> chain_glyphs(std::vector<GlyphRead>& glyphs, const GlyphTempl
 
 // One glyph cell read where its corners are predicted (q: corners in the
 // chain's frame, column axis towards higher indices): present when the
-// modules shared by all glyphs show at least min_contrast grey levels; the
-// grid is aligned within max_shift_quarters quarter modules.
-CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, double min_contrast, int max_shift_quarters);
+// modules shared by all glyphs show at least min_contrast grey levels.
+struct CellReadOptions {
+  double min_contrast = 0;     // grey levels
+  int max_shift_quarters = 3;  // the grid is aligned within this many quarter modules
+  // Confidence: the score gap to the best pattern of the other bit (an E
+  // whose open side is unsure still reads E; the chain fill), or to the
+  // second-best pattern of all, turned E included (verify, for which an E
+  // that reads nearly as well turned is a finding).
+  bool bit_gap = false;
+  // >= 0: a cell that fails or reads less surely than this, at 3 px a
+  // module or more, is read again with the modules along one scratch line
+  // across the tape left out (wear lifts ink so); such a read is `masked`.
+  double rescue_below = -1;
+};
+CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellReadOptions& co);
 
 // A chain glyph's four corners as fit correspondences: tape modules
 // (offset P + {0, M}, {0, M}, module-square order) -> its image corners.
@@ -144,13 +156,14 @@ class WindowMatcher {
   // (erasures excluded) differs from shift j in w_j glyphs, and a wrong shift
   // passes with e <= E only if w_j - E of them were misread. Glyphs count
   // with the error probability of their class (glyph_class: detected and
-  // sure, ordinary, sampled and weak; DecodeOptions, measured by
+  // sure, ordinary, sampled and weak, read past a scratch; DecodeOptions, measured by
   // bench/decode_suite); w_j split by class:
   //   B(E) = sum_j misread_bound(w_j, E)  (a term with |w_j| <= E makes B = 1).
   // The w_j come from the pattern's windows over the whole period
   // (shift-and-add: the difference of two shifts is a third shift).
-  static constexpr int kOrdinary = 0, kSure = 1, kWeak = 2, kClasses = 3;
+  static constexpr int kOrdinary = 0, kSure = 1, kWeak = 2, kMasked = 3, kClasses = 4;
   int glyph_class(const GlyphRead& g) const {
+    if (g.masked) return kMasked;
     if (g.sampled) return g.confidence < o_.weak_sampled_confidence ? kWeak : kOrdinary;
     return g.confidence >= o_.sure_confidence ? kSure : kOrdinary;
   }

@@ -80,7 +80,10 @@ double WindowMatcher::bound(int d, int e) const {
 }
 
 double WindowMatcher::class_error(int cls) const {
-  return cls == kSure ? o_.assumed_sure_glyph_error : cls == kWeak ? o_.assumed_weak_glyph_error : o_.assumed_glyph_error;
+  return cls == kSure ? o_.assumed_sure_glyph_error
+         : cls == kWeak ? o_.assumed_weak_glyph_error
+         : cls == kMasked ? o_.assumed_masked_glyph_error
+                          : o_.assumed_glyph_error;
 }
 
 void WindowMatcher::symmetric_sums(const std::array<int, kClasses>& w, std::vector<double>& out) const {

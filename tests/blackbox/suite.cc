@@ -57,8 +57,9 @@ void count_glyph_errors(const render::Scene& scene, const render::ViewGeometry& 
       }
     if (bit < 0) continue;  // clutter, or a glyph cut by the image border
     const int bin = g.confidence < 0.5 ? 0 : g.confidence < 0.75 ? 1 : 2;
-    ++r.glyph_reads[g.sampled][bin];
-    r.glyph_errors[g.sampled][bin] += g.bit != bit;
+    const int source = g.masked ? 2 : g.sampled ? 1 : 0;
+    ++r.glyph_reads[source][bin];
+    r.glyph_errors[source][bin] += g.bit != bit;
   }
 }
 

@@ -974,3 +974,99 @@ TEST(ChainFill, ReadsOnWhereTheFarGlyphsFitAHorizonPastTheEnd) {
 
 }  // namespace
 }  // namespace guidepath::decode
+namespace guidepath::decode {
+namespace {
+
+// One glyph cell drawn at px modules (4x supersampled, then blurred 0.8 px
+// like the suites' moderate condition): paper 200, ink 50, the cell's
+// top-left corner at pixel edge (16, 16). Scratches lift the ink: each a
+// segment (c0, r0) -> (c1, r1) in module coordinates, w modules wide,
+// painted paper. turned: the glyph drawn turned by 180 degrees.
+cv::Mat draw_cell(const GlyphTemplate& t, int bit, bool turned, double px, const std::vector<std::array<double, 5>>& scratches,
+                  std::array<cv::Point2d, 4>& q) {
+  const int S = 4, M = t.modules;
+  const int side = static_cast<int>(std::ceil(M * px)) + 32;
+  cv::Mat big(side * S, side * S, CV_8UC1, cv::Scalar(200));
+  for (int r = 0; r < M; ++r)
+    for (int c = 0; c < M; ++c)
+      if (turned ? t.inked(bit, M - 1 - r, M - 1 - c) : t.inked(bit, r, c))
+        cv::rectangle(big, cv::Rect2d((16 + c * px) * S, (16 + r * px) * S, px * S, px * S), cv::Scalar(50), cv::FILLED);
+  for (const auto& s : scratches)
+    cv::line(big, cv::Point2d((16 + s[0] * px) * S, (16 + s[1] * px) * S), cv::Point2d((16 + s[2] * px) * S, (16 + s[3] * px) * S), cv::Scalar(200),
+             static_cast<int>(std::lround(s[4] * px * S)));
+  cv::Mat img;
+  cv::resize(big, img, cv::Size(side, side), 0, 0, cv::INTER_AREA);
+  cv::GaussianBlur(img, img, cv::Size(), 0.8);
+  // Pixel centres are integer coordinates: the edge at 16 is 15.5.
+  const double a = 15.5, b = 15.5 + M * px;
+  q = {cv::Point2d(a, a), cv::Point2d(b, a), cv::Point2d(b, b), cv::Point2d(a, b)};
+  return img;
+}
+
+// read_cell_at past a scratch (chain_fill.cc): wear lifts the ink along a
+// line across the tape; a module wide through column 0, which both glyphs
+// share, it leaves 5 shared ink modules light and the plain read refuses
+// the cell (the suites' scratches are half a module wide, but blurred at
+// 1.3 px and under noise they defeat it as often).
+// With the scratch line masked the cell reads right, marked `masked`; a
+// clean cell never is; below 3 px a module no line is masked.
+TEST(ChainFill, ReadsACellPastAScratchAcrossTheTape) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const CellReadOptions plain{20, 3, true, -1}, rescue{20, 3, true, 0.25};
+  std::array<cv::Point2d, 4> q;
+  for (int bit = 0; bit < 2; ++bit) {
+    for (const auto& scratch : std::vector<std::array<double, 5>>{{0.5, -0.5, 0.5, 5.5, 1}, {0.25, -0.5, 0.85, 5.5, 1}}) {
+      const cv::Mat img = draw_cell(t, bit, false, 6, {scratch}, q);
+      const CellRead before = read_cell_at(img, q, t, plain);
+      EXPECT_TRUE(!before.present || before.glyph.confidence < 0.25) << "bit " << bit << ": the scratch should defeat the plain read";
+      const CellRead after = read_cell_at(img, q, t, rescue);
+      ASSERT_TRUE(after.present) << "bit " << bit << " scratch from column " << scratch[0];
+      EXPECT_TRUE(after.glyph.masked);
+      EXPECT_EQ(after.glyph.bit, bit);
+      EXPECT_GE(after.glyph.confidence, 0.5);
+      // The same scratch at 2.5 px a module: not read past.
+      const cv::Mat small = draw_cell(t, bit, false, 2.5, {scratch}, q);
+      const CellRead s = read_cell_at(small, q, t, rescue);
+      EXPECT_FALSE(s.present && s.glyph.masked);
+    }
+    const cv::Mat clean = draw_cell(t, bit, false, 6, {}, q);
+    const CellRead c = read_cell_at(clean, q, t, rescue);
+    ASSERT_TRUE(c.present);
+    EXPECT_FALSE(c.glyph.masked);
+    EXPECT_EQ(c.glyph.bit, bit);
+    EXPECT_GT(c.glyph.confidence, 0.9);
+  }
+}
+
+// CellReadOptions::bit_gap: an E whose module (3, 0) is lifted reads
+// nearly as well turned; as the gap to the other bit it is a sure E, as
+// the gap to every other pattern (verify) an unsure one. A turned E still
+// reads turned.
+TEST(ChainFill, ConfidenceIsTheGapToTheOtherBit) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  int e = -1;  // the bit whose glyph turned by 180 degrees is another pattern
+  for (int bit = 0; bit < 2 && e < 0; ++bit)
+    for (int r = 0; r < t.modules && e < 0; ++r)
+      for (int c = 0; c < t.modules; ++c)
+        if (t.inked(bit, r, c) != t.inked(bit, t.modules - 1 - r, t.modules - 1 - c)) {
+          e = bit;
+          break;
+        }
+  ASSERT_GE(e, 0);
+  ASSERT_TRUE(t.inked(e, 3, 0) && !t.inked(e, 3, 4)) << "E's open side is on the right";
+  std::array<cv::Point2d, 4> q;
+  const cv::Mat img = draw_cell(t, e, false, 6, {{0, 3.5, 1, 3.5, 1}}, q);
+  const CellRead all = read_cell_at(img, q, t, {20, 3, false, -1});
+  const CellRead gap = read_cell_at(img, q, t, {20, 3, true, -1});
+  ASSERT_TRUE(all.present && gap.present);
+  EXPECT_EQ(gap.glyph.bit, e);
+  EXPECT_FALSE(gap.turned);
+  EXPECT_LT(all.glyph.confidence, 0.35);
+  EXPECT_GT(gap.glyph.confidence, 0.75);
+  const cv::Mat back = draw_cell(t, e, true, 6, {}, q);
+  EXPECT_TRUE(read_cell_at(back, q, t, {20, 3, true, -1}).turned);
+  EXPECT_TRUE(read_cell_at(back, q, t, {20, 3, true, 0.25}).turned);
+}
+
+}  // namespace
+}  // namespace guidepath::decode
