@@ -12,6 +12,25 @@
 
 #include "decode/stages.h"
 
+// The threshold's pixel loop compiled twice, for AVX2 and for baseline
+// x86-64, and chosen when the program loads (function multiversioning; the
+// package stays portable): 5 % of a downward head's frame (bench_decode,
+// the two builds alternated). Not under the sanitizers, whose runtime is
+// not up yet when the choice is made.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(undefined_behavior_sanitizer)
+#define GUIDEPATH_NO_CLONES
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define GUIDEPATH_NO_CLONES
+#endif
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(GUIDEPATH_NO_CLONES)
+#define GUIDEPATH_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define GUIDEPATH_AVX2_CLONES
+#endif
+
 namespace guidepath::decode {
 
 namespace {
@@ -102,7 +121,7 @@ cv::Point2d intersect(const cv::Vec4f& l1, const cv::Vec4f& l2) {
 // pass took 0.25-0.45 ms of a 640 x 360 frame, this 0.10-0.17 ms (the two
 // timed side by side); win is odd, so the window's area is and the mean is never
 // half-way: round(sum / A) >= t exactly where 2 sum >= (2 t - 1) A.
-void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset) {
+GUIDEPATH_AVX2_CLONES void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset) {
   thread_local cv::Mat padded, integ;
   const int r = win / 2;
   cv::copyMakeBorder(src, padded, r, r, r, r, cv::BORDER_REPLICATE);
@@ -242,13 +261,18 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     const cv::Mat g = grey(roi);
     double ink = 0, paper = 0;
     int ni = 0, np = 0;
+    // Each column's label column, once per component (a division per
+    // pixel was a tenth of the component loop).
+    thread_local std::vector<int> label_x;
+    label_x.resize(static_cast<std::size_t>(roi.width));
+    for (int x = 0; x < roi.width; ++x) label_x[static_cast<std::size_t>(x)] = (roi.x + x) / S;
     for (int y = 0; y < roi.height; ++y) {
       const int* lr = labels.ptr<int>((roi.y + y) / S);
       const unsigned char* gr = g.ptr<unsigned char>(y);
       unsigned char* rr = role.ptr<unsigned char>(y);
       int si = 0, sp = 0, ki = 0, kp = 0;  // integer sums: a row holds at most a few hundred pixels
       for (int x = 0; x < roi.width; ++x) {
-        const int l = lr[(roi.x + x) / S];
+        const int l = lr[label_x[static_cast<std::size_t>(x)]];
         const int v = gr[x];
         if (l == c) {
           rr[x] = 1;
@@ -283,7 +307,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       for (int x = 0; x < roi.width; ++x) mr[x] = (gr[x] < mid && rr[x] != 0) ? 255 : 0;
     }
     // Keep the part connected to our component.
-    std::vector<std::vector<cv::Point>> contours;
+    thread_local std::vector<std::vector<cv::Point>> contours;
     cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, roi.tl());
     if (contours.empty()) continue;
     std::size_t best = 0;
@@ -299,12 +323,14 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     std::array<cv::Vec4f, 4> lines;
     for (int s = 0; s < 4; ++s) {
       const cv::Point2d a = q[s], b = q[(s + 1) % 4];
-      const cv::Point2d d = (b - a) / cv::norm(b - a);
-      std::vector<cv::Point2f> pts;
+      const double len = cv::norm(b - a);
+      const cv::Point2d d = (b - a) / len;
+      thread_local std::vector<cv::Point2f> pts;
+      pts.clear();
       for (const auto& p : contour) {
         const cv::Point2d v = cv::Point2d(p) - a;
         const double along = v.dot(d), across = d.cross(v);
-        if (along > 1.5 && along < cv::norm(b - a) - 1.5 && std::abs(across) < 1.2) pts.emplace_back(p);
+        if (along > 1.5 && along < len - 1.5 && std::abs(across) < 1.2) pts.emplace_back(p);
       }
       if (pts.size() >= 4) {
         cv::fitLine(pts, lines[s], cv::DIST_L2, 0, 0.01, 0.01);
