@@ -981,9 +981,11 @@ namespace {
 // like the suites' moderate condition): paper 200, ink 50, the cell's
 // top-left corner at pixel edge (16, 16). Scratches lift the ink: each a
 // segment (c0, r0) -> (c1, r1) in module coordinates, w modules wide,
-// painted paper. turned: the glyph drawn turned by 180 degrees.
+// painted paper. turned: the glyph drawn turned by 180 degrees. An
+// occluder of grey occluder[2] covers module columns occluder[0] to
+// occluder[1] and beyond the cell there.
 cv::Mat draw_cell(const GlyphTemplate& t, int bit, bool turned, double px, const std::vector<std::array<double, 5>>& scratches,
-                  std::array<cv::Point2d, 4>& q) {
+                  std::array<cv::Point2d, 4>& q, const std::array<double, 3>& occluder = {0, 0, 0}) {
   const int S = 4, M = t.modules;
   const int side = static_cast<int>(std::ceil(M * px)) + 32;
   cv::Mat big(side * S, side * S, CV_8UC1, cv::Scalar(200));
@@ -994,6 +996,8 @@ cv::Mat draw_cell(const GlyphTemplate& t, int bit, bool turned, double px, const
   for (const auto& s : scratches)
     cv::line(big, cv::Point2d((16 + s[0] * px) * S, (16 + s[1] * px) * S), cv::Point2d((16 + s[2] * px) * S, (16 + s[3] * px) * S), cv::Scalar(200),
              static_cast<int>(std::lround(s[4] * px * S)));
+  if (occluder[1] > occluder[0])
+    cv::rectangle(big, cv::Rect2d((16 + occluder[0] * px) * S, 0, (occluder[1] - occluder[0]) * px * S, side * S), cv::Scalar(occluder[2]), cv::FILLED);
   cv::Mat img;
   cv::resize(big, img, cv::Size(side, side), 0, 0, cv::INTER_AREA);
   cv::GaussianBlur(img, img, cv::Size(), 0.8);
@@ -1066,6 +1070,29 @@ TEST(ChainFill, ConfidenceIsTheGapToTheOtherBit) {
   const cv::Mat back = draw_cell(t, e, true, 6, {}, q);
   EXPECT_TRUE(read_cell_at(back, q, t, {20, 3, true, -1}).turned);
   EXPECT_TRUE(read_cell_at(back, q, t, {20, 3, true, 0.25}).turned);
+}
+
+// A light object (glare, a sheet of paper) lying across the tape over
+// columns 0 and 1 lifts the shared ink there as a wide scratch would: the
+// plain read refuses the cell, the masked one reads it. Hidden to column
+// 3, what is read, if anything, is still the glyph.
+TEST(ChainFill, ReadsACellPartlyUnderALightObject) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  std::array<cv::Point2d, 4> q;
+  for (int bit = 0; bit < 2; ++bit) {
+    const cv::Mat img = draw_cell(t, bit, false, 6, {}, q, {-3, 1.9, 210});
+    const CellRead before = read_cell_at(img, q, t, {20, 3, true, -1});
+    EXPECT_TRUE(!before.present || before.glyph.confidence < 0.25) << "bit " << bit;
+    const CellRead after = read_cell_at(img, q, t, {20, 3, true, 0.25});
+    ASSERT_TRUE(after.present) << "bit " << bit;
+    EXPECT_TRUE(after.glyph.masked);
+    EXPECT_EQ(after.glyph.bit, bit);
+    const cv::Mat more = draw_cell(t, bit, false, 6, {}, q, {-3, 2.9, 210});
+    const CellRead m = read_cell_at(more, q, t, {20, 3, true, 0.25});
+    if (m.present && m.glyph.confidence >= 0.25) {
+      EXPECT_EQ(m.glyph.bit, bit);
+    }
+  }
 }
 
 }  // namespace
