@@ -291,34 +291,66 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   const int M = t.modules;
   const cv::Matx33d H = square_to_quad(q, M);
   double v[8][8];
-  double best = -1e9, bu = 0, bv = 0;
-  for (int i = -max_shift_quarters; i <= max_shift_quarters; ++i)
-    for (int j = -max_shift_quarters; j <= max_shift_quarters; ++j) {
-      const double du = 0.25 * i, dv = 0.25 * j;
-      double ink = 0, paper = 0;
-      bool inside = true;
-      for (const auto& [r, c] : roles.common_ink) {
-        const cv::Point2d p = apply(H, c + 0.5 + du, r + 0.5 + dv);
-        const double s = sample_bilinear(grey, p.x, p.y);
-        if (s < 0) inside = false;
-        ink += s;
-      }
-      for (const auto& [r, c] : roles.common_paper) {
-        const cv::Point2d p = apply(H, c + 0.5 + du, r + 0.5 + dv);
-        const double s = sample_bilinear(grey, p.x, p.y);
-        if (s < 0) inside = false;
-        paper += s;
-      }
-      if (!inside) continue;
-      const double contrast = paper / static_cast<double>(roles.common_paper.size()) - ink / static_cast<double>(roles.common_ink.size());
-      // Prefer the predicted place on ties (no drift on blank tape).
-      const double score = contrast - 0.5 * (std::abs(du) + std::abs(dv));
-      if (score > best) {
-        best = score;
-        bu = du;
-        bv = dv;
-      }
+  // The grid's shift in quarter modules: the shared modules' contrast,
+  // less a little per module moved (the predicted place wins ties: no
+  // drift on blank tape). Searched coarse to fine: every other quarter,
+  // then uphill quarter by quarter from the best (about 17 of the 49
+  // shifts instead of all).
+  const int Q = std::clamp(max_shift_quarters, 0, 3);
+  double memo[7][7];
+  bool done[7][7] = {};
+  auto score_at = [&](int i, int j) -> double {
+    double& m = memo[i + Q][j + Q];
+    if (done[i + Q][j + Q]) return m;
+    done[i + Q][j + Q] = true;
+    const double du = 0.25 * i, dv = 0.25 * j;
+    double ink = 0, paper = 0;
+    bool inside = true;
+    for (const auto& [r, c] : roles.common_ink) {
+      const cv::Point2d p = apply(H, c + 0.5 + du, r + 0.5 + dv);
+      const double s = sample_bilinear(grey, p.x, p.y);
+      if (s < 0) inside = false;
+      ink += s;
     }
+    for (const auto& [r, c] : roles.common_paper) {
+      const cv::Point2d p = apply(H, c + 0.5 + du, r + 0.5 + dv);
+      const double s = sample_bilinear(grey, p.x, p.y);
+      if (s < 0) inside = false;
+      paper += s;
+    }
+    if (!inside) return m = -1e9;
+    const double contrast = paper / static_cast<double>(roles.common_paper.size()) - ink / static_cast<double>(roles.common_ink.size());
+    return m = contrast - 0.5 * (std::abs(du) + std::abs(dv));
+  };
+  double best = -1e9;
+  int bi = 0, bj = 0;
+  for (int i = -Q; i <= Q; ++i)
+    for (int j = -Q; j <= Q; ++j)
+      if (i % 2 == 0 && j % 2 == 0) {
+        const double sc = score_at(i, j);
+        if (sc > best || (sc == best && std::abs(i) + std::abs(j) < std::abs(bi) + std::abs(bj))) {
+          best = sc;
+          bi = i;
+          bj = j;
+        }
+      }
+  for (bool moved = true; moved && best > -1e8;) {
+    moved = false;
+    const int ci = bi, cj = bj;
+    for (int di = -1; di <= 1; ++di)
+      for (int dj = -1; dj <= 1; ++dj) {
+        const int i = ci + di, j = cj + dj;
+        if ((di == 0 && dj == 0) || std::abs(i) > Q || std::abs(j) > Q) continue;
+        const double sc = score_at(i, j);
+        if (sc > best) {
+          best = sc;
+          bi = i;
+          bj = j;
+          moved = true;
+        }
+      }
+  }
+  const double bu = 0.25 * bi, bv = 0.25 * bj;
   CellRead out;
   if (best < -1e8) return out;
   out.shift_u = bu;
