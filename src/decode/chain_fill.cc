@@ -373,7 +373,7 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   if (rescue_below >= 0 && cell_module_px >= 3 && (!cl.present || cl.confidence < rescue_below)) {
     if (const std::uint32_t m = scratch_mask(v, roles, M)) {
       const Classified cm = classify(v, roles, M, m, min_contrast, bit_gap);
-      if (cm.present && !cm.turned && cm.confidence >= rescue_below) {
+      if (cm.present && !cm.turned && cm.confidence >= std::max(rescue_below, co.rescue_min_confidence)) {
         cl = cm;
         masked = true;
       }
@@ -516,7 +516,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         std::array<cv::Point2d, 4> turned;
         for (int k = 0; k < 4; ++k) turned[static_cast<std::size_t>(k)] = g.corners[static_cast<std::size_t>((k + rot) % 4)];
         // Read it again in the chain's frame (an E turned against it is an erasure).
-        const CellRead s = read_cell_at(grey, turned, t, {0, 3, o.fill_bit_gap, rescue_below});
+        const CellRead s = read_cell_at(grey, turned, t, {0, 3, o.fill_bit_gap, rescue_below, o.weak_confidence});
         g.corners = turned;
         if (s.present) {
           g.bit = s.glyph.bit;
@@ -537,7 +537,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         return 1;
       }
       if (module_px < 1.5) return 0;
-      const CellRead s = read_cell_at(grey, q, t, {min_contrast, 3, o.fill_bit_gap, rescue_below});
+      const CellRead s = read_cell_at(grey, q, t, {min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence});
       if (!s.present) return 0;
       glyphs.push_back(s.glyph);
       owner.push_back(self);

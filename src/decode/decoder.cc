@@ -30,7 +30,7 @@ void DecodeOptions::check() const {
     throw_input_error("assumed_weak_glyph_error", "must be in [assumed_glyph_error, 0.5)");
   if (!(assumed_masked_glyph_error >= assumed_glyph_error && assumed_masked_glyph_error < 0.5))
     throw_input_error("assumed_masked_glyph_error", "must be in [assumed_glyph_error, 0.5)");
-  if (!(weak_sampled_confidence >= min_confidence && weak_sampled_confidence <= 1)) throw_input_error("weak_sampled_confidence", "must be in [min_confidence, 1]");
+  if (!(weak_confidence >= min_confidence && weak_confidence <= 1)) throw_input_error("weak_confidence", "must be in [min_confidence, 1]");
   if (!(assumed_glyph_error > 0 && assumed_glyph_error < 0.5)) throw_input_error("assumed_glyph_error", "must be in (0, 0.5)");
   if (!(assumed_sure_glyph_error > 0 && assumed_sure_glyph_error <= assumed_glyph_error))
     throw_input_error("assumed_sure_glyph_error", "must be positive and at most assumed_glyph_error");
@@ -376,7 +376,7 @@ Decoder::~Decoder() = default;
 const gen::Layout& Decoder::layout() const { return impl_->layout; }
 
 CellRead Decoder::read_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& corners, double min_contrast, int max_shift_quarters) const {
-  return read_cell_at(grey, corners, *impl_->tmpl, {min_contrast, max_shift_quarters, false, -1});
+  return read_cell_at(grey, corners, *impl_->tmpl, {min_contrast, max_shift_quarters, false, -1, 1});
 }
 
 Fix Decoder::decode(const cv::Mat& image) const {

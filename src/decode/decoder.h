@@ -28,9 +28,9 @@ struct DecodeOptions {
   double assumed_glyph_error = 1e-3;  // probability that a glyph read with min_confidence is misread (acceptance rule)
   double sure_confidence = 0.75;      // detected glyphs read at least this surely are misread with the probability below
   double assumed_sure_glyph_error = 1e-4;
-  double weak_sampled_confidence = 0.5;   // cells read where the chain predicts them (chain_fill.cc) below this
-  double assumed_weak_glyph_error = 3e-3;
-  double assumed_masked_glyph_error = 1e-2;  // glyphs read past a scratch (fill_scratch_masks) are misread with this probability  // are misread with this probability (all three measured by bench/decode_suite; docs/DECISIONS.md)
+  double weak_confidence = 0.5;       // glyphs read less surely than this (detected, or at a cell the chain predicts: chain_fill.cc)
+  double assumed_weak_glyph_error = 2e-2;  // are misread with this probability (all four classes measured by bench/decode_suite; docs/DECISIONS.md)
+  double assumed_masked_glyph_error = 3e-2;  // glyphs read past a scratch (fill_scratch_masks, kept at weak_confidence or more) are misread with this probability
   double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
   int max_window_erasures = 2;        // candidate windows may hold this many erasures, each filled both ways

@@ -80,8 +80,10 @@ struct CellReadOptions {
   bool bit_gap = false;
   // >= 0: a cell that fails or reads less surely than this, at 3 px a
   // module or more, is read again with the modules along one scratch line
-  // across the tape left out (wear lifts ink so); such a read is `masked`.
+  // across the tape left out (wear lifts ink so); such a read is `masked`,
+  // and kept only at rescue_min_confidence or more.
   double rescue_below = -1;
+  double rescue_min_confidence = 0.5;
 };
 CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellReadOptions& co);
 
@@ -164,7 +166,8 @@ class WindowMatcher {
   static constexpr int kOrdinary = 0, kSure = 1, kWeak = 2, kMasked = 3, kClasses = 4;
   int glyph_class(const GlyphRead& g) const {
     if (g.masked) return kMasked;
-    if (g.sampled) return g.confidence < o_.weak_sampled_confidence ? kWeak : kOrdinary;
+    if (g.confidence < o_.weak_confidence) return kWeak;
+    if (g.sampled) return kOrdinary;
     return g.confidence >= o_.sure_confidence ? kSure : kOrdinary;
   }
   double class_error(int cls) const;
