@@ -23,8 +23,11 @@ const gen::Layout& warehouse() {
   return l;
 }
 
+// ctest runs each test as its own process, several at once: the file is
+// named for the test that writes it (two tests sharing one name raced, and
+// one read the other's half-written file).
 std::string write_temp(const std::string& name, const std::string& text) {
-  const auto p = std::filesystem::temp_directory_path() / name;
+  const auto p = std::filesystem::temp_directory_path() / (std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" + name);
   std::ofstream(p) << text;
   return p.string();
 }
