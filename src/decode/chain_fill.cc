@@ -80,6 +80,40 @@ struct Roles {
   }
 };
 
+bool masked_at(std::uint32_t mask, int M, int r, int c) { return ((mask >> (r * M + c)) & 1u) != 0; }
+
+// The grey levels of the shared modules left by `mask`: ink and paper
+// means, and how many of those modules lie on the wrong side of their
+// middle. ok when at least 4 ink and 2 paper modules are left.
+struct SharedLevels {
+  bool ok = false;
+  double ink = 0, paper = 0;
+  int wrong = 0;
+};
+
+SharedLevels shared_levels(const double (&v)[8][8], const Roles& roles, int M, std::uint32_t mask) {
+  SharedLevels out;
+  int ni = 0, np = 0;
+  for (const auto& [r, c] : roles.common_ink)
+    if (!masked_at(mask, M, r, c)) {
+      out.ink += v[r][c];
+      ++ni;
+    }
+  for (const auto& [r, c] : roles.common_paper)
+    if (!masked_at(mask, M, r, c)) {
+      out.paper += v[r][c];
+      ++np;
+    }
+  if (ni < 4 || np < 2) return out;
+  out.ink /= ni;
+  out.paper /= np;
+  const double mid = 0.5 * (out.ink + out.paper);
+  for (const auto& [r, c] : roles.common_ink) out.wrong += !masked_at(mask, M, r, c) && v[r][c] >= mid;
+  for (const auto& [r, c] : roles.common_paper) out.wrong += !masked_at(mask, M, r, c) && v[r][c] <= mid;
+  out.ok = true;
+  return out;
+}
+
 // A cell's 5 x 5 samples classified with the modules of `mask` (bit
 // r * M + c) left out: present when the shared modules left show at least
 // min_contrast grey levels and all but a few (3 of all, 1 where a scratch
@@ -92,32 +126,16 @@ struct Classified {
 };
 
 Classified classify(const double (&v)[8][8], const Roles& roles, int M, std::uint32_t mask, double min_contrast, bool bit_gap) {
-  auto on = [&](int r, int c) { return ((mask >> (r * M + c)) & 1u) == 0; };
+  auto on = [&](int r, int c) { return !masked_at(mask, M, r, c); };
   Classified out;
-  double ink = 0, paper = 0;
-  int ni = 0, np = 0;
-  for (const auto& [r, c] : roles.common_ink)
-    if (on(r, c)) {
-      ink += v[r][c];
-      ++ni;
-    }
-  for (const auto& [r, c] : roles.common_paper)
-    if (on(r, c)) {
-      paper += v[r][c];
-      ++np;
-    }
-  if (ni < 4 || np < 2) return out;
-  ink /= ni;
-  paper /= np;
+  const SharedLevels sl = shared_levels(v, roles, M, mask);
+  if (!sl.ok) return out;
+  const double ink = sl.ink, paper = sl.paper;
   out.contrast = paper - ink;
   if (paper - ink < min_contrast) return out;  // blank tape, an occluder, floor
   // The shared modules on their side of the middle, but for a few (damaged
   // modules, a scratch): the bits are told apart on the other modules.
-  const double mid = 0.5 * (ink + paper);
-  int wrong = 0;
-  for (const auto& [r, c] : roles.common_ink) wrong += on(r, c) && v[r][c] >= mid;
-  for (const auto& [r, c] : roles.common_paper) wrong += on(r, c) && v[r][c] <= mid;
-  if (wrong > (mask ? 1 : 3)) return out;
+  if (sl.wrong > (mask ? 1 : 3)) return out;
   double score[8] = {};
   const std::size_t np_ = roles.patterns.size();
   int n_on = 0, differ_on = 0;
@@ -165,33 +183,17 @@ std::uint32_t scratch_mask(const double (&v)[8][8], const Roles& roles, int M) {
   int best_wrong = 2, best_n = 0;
   double best_lift = 0.5;
   for (const std::uint32_t m : roles.scratch_masks) {
-    auto on = [&](int r, int c) { return ((m >> (r * M + c)) & 1u) == 0; };
-    double ink = 0, paper = 0, lifted = 0;
-    int ni = 0, np = 0, nl = 0;
+    const SharedLevels sl = shared_levels(v, roles, M, m);
+    if (!sl.ok || sl.paper - sl.ink <= 0) continue;
+    const double ink = sl.ink, paper = sl.paper;
+    const int wrong = sl.wrong;
+    double lifted = 0;
+    int nl = 0;
     for (const auto& [r, c] : roles.common_ink)
-      if (on(r, c)) {
-        ink += v[r][c];
-        ++ni;
-      }
-    for (const auto& [r, c] : roles.common_paper)
-      if (on(r, c)) {
-        paper += v[r][c];
-        ++np;
-      }
-    if (ni < 4 || np < 2) continue;
-    ink /= ni;
-    paper /= np;
-    if (paper - ink <= 0) continue;
-    const double mid = 0.5 * (ink + paper);
-    int wrong = 0;
-    for (const auto& [r, c] : roles.common_ink) {
-      if (on(r, c)) wrong += v[r][c] >= mid;
-      else {
+      if (masked_at(m, M, r, c)) {
         lifted += std::clamp((paper - v[r][c]) / (paper - ink), 0.0, 1.0);
         ++nl;
       }
-    }
-    for (const auto& [r, c] : roles.common_paper) wrong += on(r, c) && v[r][c] <= mid;
     if (nl == 0) continue;
     const double lift = lifted / nl;  // ink-ness of the line's shared ink: 0 lifted to paper
     const int n = __builtin_popcount(m);
