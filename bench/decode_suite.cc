@@ -2,7 +2,8 @@
 // frames each: read rate, wrong fixes, accuracy and time per frame.
 //   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis]
 // With GUIDEPATH_SUITE_DUMP=DIR every no_fix frame is written to DIR as a PNG
-// and listed on stderr with its pose and reason (tests/blackbox/suite.cc).
+// and listed on stderr with its pose and reason (tests/blackbox/suite.cc);
+// with GUIDEPATH_SUITE_STAGES=1 each stage's median time per suite.
 #include <cstdio>
 #include <cstdlib>
 

@@ -319,21 +319,42 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     std::array<cv::Point2d, 4> q;
     if (!quad_of(hull, q)) continue;
     // Refine each side by a line fit through the contour points near it
-    // (pixel centres of the boundary sit half a pixel inside the 50 % edge).
+    // (pixel centres of the boundary sit half a pixel inside the 50 % edge):
+    // the total least squares line (cv::fitLine's DIST_L2, the same formula)
+    // from moments gathered for all four sides in one pass over the contour
+    // (four passes and cv::fitLine were a sixth of a downward head's frame).
+    std::array<cv::Point2d, 4> side_a, side_d;
+    std::array<double, 4> side_len;
+    std::array<std::array<double, 6>, 4> mom{};  // n, sx, sy, sxx, syy, sxy about side_a
+    for (int s = 0; s < 4; ++s) {
+      side_a[s] = q[s];
+      side_len[s] = cv::norm(q[(s + 1) % 4] - q[s]);
+      side_d[s] = (q[(s + 1) % 4] - q[s]) / side_len[s];
+    }
+    for (const auto& p : contour) {
+      for (int s = 0; s < 4; ++s) {
+        const double vx = p.x - side_a[s].x, vy = p.y - side_a[s].y;
+        const double along = vx * side_d[s].x + vy * side_d[s].y, across = side_d[s].x * vy - side_d[s].y * vx;
+        if (along > 1.5 && along < side_len[s] - 1.5 && std::abs(across) < 1.2) {
+          auto& m = mom[s];
+          m[0] += 1;
+          m[1] += vx;
+          m[2] += vy;
+          m[3] += vx * vx;
+          m[4] += vy * vy;
+          m[5] += vx * vy;
+        }
+      }
+    }
     std::array<cv::Vec4f, 4> lines;
     for (int s = 0; s < 4; ++s) {
-      const cv::Point2d a = q[s], b = q[(s + 1) % 4];
-      const double len = cv::norm(b - a);
-      const cv::Point2d d = (b - a) / len;
-      thread_local std::vector<cv::Point2f> pts;
-      pts.clear();
-      for (const auto& p : contour) {
-        const cv::Point2d v = cv::Point2d(p) - a;
-        const double along = v.dot(d), across = d.cross(v);
-        if (along > 1.5 && along < len - 1.5 && std::abs(across) < 1.2) pts.emplace_back(p);
-      }
-      if (pts.size() >= 4) {
-        cv::fitLine(pts, lines[s], cv::DIST_L2, 0, 0.01, 0.01);
+      const cv::Point2d a = side_a[s], d = side_d[s];
+      const auto& m = mom[s];
+      if (m[0] >= 4) {
+        const double mx = m[1] / m[0], my = m[2] / m[0];
+        const double dx2 = m[3] / m[0] - mx * mx, dy2 = m[4] / m[0] - my * my, dxy = m[5] / m[0] - mx * my;
+        const double t = std::atan2(2 * dxy, dx2 - dy2) / 2;
+        lines[s] = cv::Vec4f(static_cast<float>(std::cos(t)), static_cast<float>(std::sin(t)), static_cast<float>(a.x + mx), static_cast<float>(a.y + my));
       } else {
         // Too few boundary points on this side (E's open side, H's top and
         // bottom at small sizes): the hull edge itself.

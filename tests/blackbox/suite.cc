@@ -102,6 +102,10 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
         ul(s["lateral"][0].get<double>(), s["lateral"][1].get<double>());
     const int n = frames > 0 ? frames : s.value("ci_frames", 20);
     std::vector<double> times;
+    // GUIDEPATH_SUITE_STAGES=1: each stage's median time over the suite's
+    // frames on stderr (where a frame's time goes).
+    std::map<std::string, std::vector<double>> stage_times;
+    const bool stages = std::getenv("GUIDEPATH_SUITE_STAGES") != nullptr;
     double s2 = 0, l2 = 0;
     for (int k = 0; k < n; ++k) {
       const render::TrackPose t{route.id, us(rng), ul(rng), cam.mount->height_mm, uy(rng), cam.mount->pitch_deg, 0};
@@ -113,6 +117,8 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
       const decode::Fix f = decoder.decode(img);
       ++r.frames;
       times.push_back(f.time_ms);
+      if (stages)
+        for (const auto& [stage, ms] : f.stage_ms) stage_times[stage].push_back(ms);
       count_glyph_errors(scene, view, f, decode::DecodeOptions{}.min_confidence, r);
       if (f.status != "fix") {
         // GUIDEPATH_SUITE_DUMP=DIR: each no_fix frame written there, with a
@@ -159,6 +165,14 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
     }
     std::sort(times.begin(), times.end());
     if (!times.empty()) r.median_ms = times[times.size() / 2];
+    if (stages) {
+      std::fprintf(stderr, "%s stage medians (ms):", r.name.c_str());
+      for (auto& [stage, v] : stage_times) {
+        std::sort(v.begin(), v.end());
+        std::fprintf(stderr, " %s %.3f", stage.c_str(), v[v.size() / 2]);
+      }
+      std::fprintf(stderr, " | frame %.3f\n", r.median_ms);
+    }
     out.push_back(r);
   }
   return out;
