@@ -104,6 +104,13 @@ void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull
   cv::convexHull(pts, hull);
 }
 
+// Twice the signed area of a closed polygon (the shoelace sum).
+double twice_area(const std::vector<cv::Point>& c) {
+  double a = 0;
+  for (std::size_t i = 0, j = c.size() - 1; i < c.size(); j = i++) a += static_cast<double>(c[j].x) * c[i].y - static_cast<double>(c[i].x) * c[j].y;
+  return a;
+}
+
 cv::Point2d intersect(const cv::Vec4f& l1, const cv::Vec4f& l2) {
   const cv::Point2d p(l1[2], l1[3]), r(l1[0], l1[1]), q(l2[2], l2[3]), s(l2[0], l2[1]);
   const double den = r.cross(s);
@@ -141,6 +148,52 @@ GUIDEPATH_AVX2_CLONES void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, 
       const int sum2 = 2 * (bot[x + win] - bot[x] - top[x + win] + top[x]);
       b[x] = static_cast<unsigned char>(sum2 >= c0 + c1 * s[x] ? 255 : 0);
     }
+  }
+}
+
+// The outer border of the 8-connected blob whose first pixel in raster
+// order is p0 (so its west, north-west, north and north-east neighbours are
+// clear), by Suzuki and Abe's border following (1985, steps 3.1-3.5), the
+// algorithm of cv::findContours: the same pixels in the same order, offset
+// by `at`. findContours on a glyph's small mask cost a tenth of a downward
+// head's frame in its setup (a padded copy, memory storage); this follows
+// one border and allocates nothing.
+void outer_border(const cv::Mat& mask, cv::Point p0, cv::Point at, std::vector<cv::Point>& out) {
+  // Neighbour k, counterclockwise on the screen (y down) as k grows: E, NE, N, NW, W, SW, S, SE.
+  static constexpr int dx[8] = {1, 1, 0, -1, -1, -1, 0, 1}, dy[8] = {0, -1, -1, -1, 0, 1, 1, 1};
+  const int W = mask.cols, H = mask.rows;
+  auto set = [&](int x, int y) { return x >= 0 && y >= 0 && x < W && y < H && mask.ptr<unsigned char>(y)[x] != 0; };
+  out.clear();
+  // 3.1: clockwise around p0 from its west neighbour, the first set pixel: the border's last.
+  int k1 = -1;
+  for (int i = 0; i < 8; ++i) {
+    const int k = (4 - i + 8) % 8;
+    if (set(p0.x + dx[k], p0.y + dy[k])) {
+      k1 = k;
+      break;
+    }
+  }
+  out.push_back(p0 + at);
+  if (k1 < 0) return;  // a single pixel
+  const cv::Point p1(p0.x + dx[k1], p0.y + dy[k1]);
+  // 3.3-3.5: counterclockwise around the current pixel, from the one after
+  // the previous, until back at p0 coming from p1.
+  cv::Point cur = p0;
+  int back = k1;  // direction from cur to the previous pixel
+  for (bool first = true;; first = false) {
+    int k = back;
+    cv::Point next = cur;
+    for (int i = 0; i < 8; ++i) {
+      k = (k + 1) % 8;
+      if (set(cur.x + dx[k], cur.y + dy[k])) {
+        next = cv::Point(cur.x + dx[k], cur.y + dy[k]);
+        break;
+      }
+    }
+    if (!first) out.push_back(cur + at);
+    if (next == p0 && cur == p1) return;
+    back = (k + 4) % 8;
+    cur = next;
   }
 }
 
@@ -300,20 +353,47 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     // expressions here cost a tenth of the frame in allocations).
     thread_local cv::Mat mask;
     mask.create(roi.size(), CV_8UC1);
+    cv::Point mask_first(-1, -1);  // the first set pixel in raster order
+    int mask_pixels = 0;
     for (int y = 0; y < roi.height; ++y) {
       const unsigned char* rr = role.ptr<unsigned char>(y);
       const unsigned char* gr = g.ptr<unsigned char>(y);
       unsigned char* mr = mask.ptr<unsigned char>(y);
-      for (int x = 0; x < roi.width; ++x) mr[x] = (gr[x] < mid && rr[x] != 0) ? 255 : 0;
+      int row_set = 0;
+      for (int x = 0; x < roi.width; ++x) {
+        const bool on = gr[x] < mid && rr[x] != 0;
+        mr[x] = on ? 255 : 0;
+        row_set += on;
+      }
+      if (row_set && mask_first.x < 0)
+        for (int x = 0; x < roi.width; ++x)
+          if (mr[x]) {
+            mask_first = cv::Point(x, y);
+            break;
+          }
+      mask_pixels += row_set;
     }
-    // Keep the part connected to our component.
+    // Keep the part connected to our component: the largest blob's outer
+    // border. The first blob in raster order is that one when it encloses
+    // at least half the mask's pixels (a blob's border encloses no more
+    // area than it has pixels, but for holes, which a glyph has none of);
+    // otherwise all borders (cv::findContours) and the largest.
+    thread_local std::vector<cv::Point> first_border;
     thread_local std::vector<std::vector<cv::Point>> contours;
-    cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, roi.tl());
-    if (contours.empty()) continue;
-    std::size_t best = 0;
-    for (std::size_t k = 1; k < contours.size(); ++k)
-      if (cv::contourArea(contours[k]) > cv::contourArea(contours[best])) best = k;
-    const auto& contour = contours[best];
+    const std::vector<cv::Point>* contour_p = nullptr;
+    if (mask_first.x >= 0) {
+      outer_border(mask, mask_first, roi.tl(), first_border);
+      if (std::abs(twice_area(first_border)) >= mask_pixels) contour_p = &first_border;
+    }
+    if (!contour_p) {
+      cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, roi.tl());
+      if (contours.empty()) continue;
+      std::size_t best = 0;
+      for (std::size_t k = 1; k < contours.size(); ++k)
+        if (cv::contourArea(contours[k]) > cv::contourArea(contours[best])) best = k;
+      contour_p = &contours[best];
+    }
+    const auto& contour = *contour_p;
     thread_local std::vector<cv::Point> hull;
     hull_of(contour, hull);
     std::array<cv::Point2d, 4> q;

@@ -27,6 +27,12 @@ namespace guidepath::decode {
 // (glyph_detect.cc); win odd.
 void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset);
 
+// The outer border of the 8-connected blob of `mask`'s set pixels whose
+// first pixel in raster order is p0, as cv::findContours (RETR_EXTERNAL,
+// CHAIN_APPROX_NONE) gives it: the same pixels in the same order, each
+// offset by `at` (glyph_detect.cc).
+void outer_border(const cv::Mat& mask, cv::Point p0, cv::Point at, std::vector<cv::Point>& out);
+
 // Grey level at (x, y) by bilinear interpolation; -1 outside the image.
 double sample_bilinear(const cv::Mat& g, double x, double y);
 

@@ -470,6 +470,29 @@ TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
       }
 }
 
+TEST(Decode, OuterBorderIsFindContoursBorder) {
+  // Random masks, sparse to dense: each blob's border, followed from its
+  // first pixel, equals the contour cv::findContours starts there.
+  std::mt19937 rng(5);
+  int compared = 0;
+  for (int density : {20, 40, 55, 70, 90})
+    for (int it = 0; it < 400; ++it) {
+      const int W = 3 + static_cast<int>(rng() % 24), H = 3 + static_cast<int>(rng() % 24);
+      cv::Mat mask(H, W, CV_8UC1);
+      for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) mask.at<unsigned char>(y, x) = static_cast<int>(rng() % 100) < density ? 255 : 0;
+      std::vector<std::vector<cv::Point>> contours;
+      cv::findContours(mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, cv::Point(7, -3));
+      for (const auto& c : contours) {
+        std::vector<cv::Point> ours;
+        outer_border(mask, c.front() - cv::Point(7, -3), cv::Point(7, -3), ours);
+        ASSERT_EQ(ours, c) << W << "x" << H << " density " << density << " blob at " << c.front();
+        ++compared;
+      }
+    }
+  EXPECT_GT(compared, 2000);
+}
+
 TEST(Decode, ChainFillReadsGlyphsTheDetectorMissed) {
   const gen::Layout& layout = loop_layout();
   const render::Scene scene(layout);
