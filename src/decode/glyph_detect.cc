@@ -197,6 +197,104 @@ void outer_border(const cv::Mat& mask, cv::Point p0, cv::Point at, std::vector<c
   }
 }
 
+// 8-connected components of a binary image from its runs: each row's runs of
+// set pixels (eight clear pixels skipped per 8-byte read), runs joined to
+// the touching runs of the row above by union-find, each component's box
+// and area summed over its runs. Labels are numbered as
+// cv::connectedComponents numbers them (its 2 x 2 block scan, Spaghetti or
+// BBDT: by each component's first block in that scan; tested against it),
+// and written only where `bin` is set. On a downward head's frame, a few
+// thousand runs: a fifth of the time of cv::connectedComponents and the
+// statistics pass that followed it.
+int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentBox>& boxes) {
+  CV_Assert(bin.type() == CV_8UC1);
+  const int W = bin.cols, H = bin.rows;
+  labels.create(H, W, CV_32S);
+  struct Run {
+    int y, x0, x1;  // [x0, x1)
+  };
+  thread_local std::vector<Run> runs;
+  thread_local std::vector<int> parent, row_start, key_of, label_of;
+  runs.clear();
+  row_start.assign(static_cast<std::size_t>(H) + 1, 0);
+  for (int y = 0; y < H; ++y) {
+    row_start[static_cast<std::size_t>(y)] = static_cast<int>(runs.size());
+    const unsigned char* r = bin.ptr<unsigned char>(y);
+    int x = 0;
+    while (x < W) {
+      if (x + 8 <= W) {
+        std::uint64_t w;
+        std::memcpy(&w, r + x, 8);
+        if (w == 0) {
+          x += 8;
+          continue;
+        }
+      }
+      if (r[x] == 0) {
+        ++x;
+        continue;
+      }
+      const int x0 = x;
+      while (x < W && r[x] != 0) ++x;
+      runs.push_back({y, x0, x});
+    }
+  }
+  row_start[static_cast<std::size_t>(H)] = static_cast<int>(runs.size());
+  const std::size_t R = runs.size();
+  parent.resize(R);
+  for (std::size_t i = 0; i < R; ++i) parent[i] = static_cast<int>(i);
+  auto find = [&](int i) {
+    while (parent[static_cast<std::size_t>(i)] != i) {
+      parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+      i = parent[static_cast<std::size_t>(i)];
+    }
+    return i;
+  };
+  for (int y = 1; y < H; ++y) {
+    int j = row_start[static_cast<std::size_t>(y - 1)];
+    const int j_end = row_start[static_cast<std::size_t>(y)];
+    for (int i = row_start[static_cast<std::size_t>(y)]; i < row_start[static_cast<std::size_t>(y) + 1]; ++i) {
+      const Run& c = runs[static_cast<std::size_t>(i)];
+      // Runs above touch (8-connected) when they reach column x0 - 1 .. x1.
+      while (j < j_end && runs[static_cast<std::size_t>(j)].x1 < c.x0) ++j;
+      for (int k = j; k < j_end && runs[static_cast<std::size_t>(k)].x0 <= c.x1; ++k) {
+        const int a = find(i), b = find(k);
+        if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+      }
+    }
+  }
+  // Each component's first 2 x 2 block, (y / 2, x / 2) in scan order.
+  key_of.assign(R, std::numeric_limits<int>::max());
+  const int bw = (W + 1) / 2;
+  for (std::size_t i = 0; i < R; ++i) {
+    const int root = find(static_cast<int>(i));
+    const int key = runs[i].y / 2 * bw + runs[i].x0 / 2;
+    key_of[static_cast<std::size_t>(root)] = std::min(key_of[static_cast<std::size_t>(root)], key);
+  }
+  thread_local std::vector<std::pair<int, int>> roots;  // (key, root)
+  roots.clear();
+  for (std::size_t i = 0; i < R; ++i)
+    if (parent[i] == static_cast<int>(i)) roots.emplace_back(key_of[i], static_cast<int>(i));
+  std::sort(roots.begin(), roots.end());
+  label_of.assign(R, 0);
+  for (std::size_t k = 0; k < roots.size(); ++k) label_of[static_cast<std::size_t>(roots[k].second)] = static_cast<int>(k) + 1;
+  boxes.assign(roots.size() + 1, ComponentBox{W, H, -1, -1, 0});
+  boxes[0] = ComponentBox{0, 0, -1, -1, 0};  // the background: not summed
+  for (std::size_t i = 0; i < R; ++i) {
+    const Run& run = runs[i];
+    const int l = label_of[static_cast<std::size_t>(find(static_cast<int>(i)))];
+    ComponentBox& b = boxes[static_cast<std::size_t>(l)];
+    b.left = std::min(b.left, run.x0);
+    b.right = std::max(b.right, run.x1 - 1);
+    b.top = std::min(b.top, run.y);
+    b.bottom = std::max(b.bottom, run.y);
+    b.area += run.x1 - run.x0;
+    int* lr = labels.ptr<int>(run.y);
+    for (int x = run.x0; x < run.x1; ++x) lr[x] = l;
+  }
+  return static_cast<int>(roots.size()) + 1;
+}
+
 double sample_bilinear(const cv::Mat& g, double x, double y) {
   const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
   if (x0 < 0 || y0 < 0 || x0 + 1 >= g.cols || y0 + 1 >= g.rows) return -1;
@@ -230,59 +328,18 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   const int S = o.detect_scale > 0 ? o.detect_scale : (static_cast<long>(W) * H >= 1280L * 700 ? 2 : 1);
   // Per-thread buffers, reused from frame to frame (fresh megabytes cost a
   // page fault per 4 KiB).
-  thread_local cv::Mat small, bin, labels, stats;
+  thread_local cv::Mat small, bin, labels;
   if (S > 1) cv::resize(grey, small, cv::Size(W / S, H / S), 0, 0, cv::INTER_AREA);
   const cv::Mat& det = S > 1 ? small : grey;
   const int Ws = det.cols, Hgt = det.rows;
   const int win = std::max(15, (std::min(W, H) / 10) | 1) / S | 1;
   // Dark where below the local mean by more than the offset.
   mean_threshold_inv(det, bin, win, o.threshold_offset);
-  // Labels, then each component's box and area in one pass of our own:
-  // OpenCV 4.6's connectedComponentsWithStats takes 7 ms on a noisy 1280x720
-  // frame where the labelling alone takes 0.9 ms (measured).
-  const int n = cv::connectedComponents(bin, labels, 8, CV_32S);
-  stats.create(n, 5, CV_32S);
-  {
-    for (int c = 0; c < n; ++c) {
-      int* st = stats.ptr<int>(c);
-      st[cv::CC_STAT_LEFT] = Ws;
-      st[cv::CC_STAT_TOP] = Hgt;
-      st[cv::CC_STAT_WIDTH] = -1;   // right edge until the end
-      st[cv::CC_STAT_HEIGHT] = -1;  // bottom edge until the end
-      st[cv::CC_STAT_AREA] = 0;
-    }
-    int* St = stats.ptr<int>(0);
-    for (int y = 0; y < Hgt; ++y) {
-      const int* row = labels.ptr<int>(y);
-      const unsigned char* brow = bin.ptr<unsigned char>(y);
-      for (int x = 0; x < Ws; ++x) {
-        // Labels only where the binary image is set: eight background
-        // pixels skipped per 8-byte read (the labels are four bytes each).
-        if (x + 8 <= Ws) {
-          std::uint64_t w;
-          std::memcpy(&w, brow + x, 8);
-          if (w == 0) {
-            x += 7;
-            continue;
-          }
-        }
-        if (brow[x] == 0) continue;
-        const int l = row[x];
-        if (l == 0) continue;
-        int* st = St + 5 * l;
-        if (x < st[cv::CC_STAT_LEFT]) st[cv::CC_STAT_LEFT] = x;
-        if (x > st[cv::CC_STAT_WIDTH]) st[cv::CC_STAT_WIDTH] = x;
-        if (y < st[cv::CC_STAT_TOP]) st[cv::CC_STAT_TOP] = y;
-        st[cv::CC_STAT_HEIGHT] = y;
-        ++st[cv::CC_STAT_AREA];
-      }
-    }
-    for (int c = 1; c < n; ++c) {
-      int* st = St + 5 * c;
-      st[cv::CC_STAT_WIDTH] = st[cv::CC_STAT_WIDTH] - st[cv::CC_STAT_LEFT] + 1;
-      st[cv::CC_STAT_HEIGHT] = st[cv::CC_STAT_HEIGHT] - st[cv::CC_STAT_TOP] + 1;
-    }
-  }
+  // Components, each with its box and area (label_components: OpenCV
+  // 4.6's connectedComponentsWithStats took 7 ms on a noisy 1280x720 frame
+  // where the labelling alone took 0.9 ms).
+  thread_local std::vector<ComponentBox> boxes;
+  const int n = label_components(bin, labels, boxes);
   const int M = tmpl.modules;
   // Confidence is the score gap as a fraction of the modules where E and H
   // differ (8 of 25 for eh5): 1 when every one of them is read cleanly.
@@ -291,9 +348,10 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     for (int cc = 0; cc < M; ++cc) differ += tmpl.inked(0, r, cc) != tmpl.inked(1, r, cc);
   for (int c = 1; c < n; ++c) {
     // Box and area in full-resolution pixels.
-    const int area = stats.at<int>(c, cv::CC_STAT_AREA) * S * S;
-    const int bw = stats.at<int>(c, cv::CC_STAT_WIDTH) * S, bh = stats.at<int>(c, cv::CC_STAT_HEIGHT) * S;
-    const int bx = stats.at<int>(c, cv::CC_STAT_LEFT) * S, by = stats.at<int>(c, cv::CC_STAT_TOP) * S;
+    const ComponentBox& box = boxes[static_cast<std::size_t>(c)];
+    const int area = box.area * S * S;
+    const int bw = (box.right - box.left + 1) * S, bh = (box.bottom - box.top + 1) * S;
+    const int bx = box.left * S, by = box.top * S;
     if (area < 20 || bw < 6 || bh < 6 || bw > W / 2 || bh > H / 2) continue;
     const double fill = static_cast<double>(area) / (bw * bh);
     if (fill < 0.2 || fill > 0.95) continue;
@@ -320,12 +378,15 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     label_x.resize(static_cast<std::size_t>(roi.width));
     for (int x = 0; x < roi.width; ++x) label_x[static_cast<std::size_t>(x)] = (roi.x + x) / S;
     for (int y = 0; y < roi.height; ++y) {
+      // Labels are valid where the binary image is set.
       const int* lr = labels.ptr<int>((roi.y + y) / S);
+      const unsigned char* br = bin.ptr<unsigned char>((roi.y + y) / S);
       const unsigned char* gr = g.ptr<unsigned char>(y);
       unsigned char* rr = role.ptr<unsigned char>(y);
       int si = 0, sp = 0, ki = 0, kp = 0;  // integer sums: a row holds at most a few hundred pixels
       for (int x = 0; x < roi.width; ++x) {
-        const int l = lr[label_x[static_cast<std::size_t>(x)]];
+        const int xs = label_x[static_cast<std::size_t>(x)];
+        const int l = br[xs] ? lr[xs] : 0;
         const int v = gr[x];
         if (l == c) {
           rr[x] = 1;

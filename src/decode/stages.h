@@ -33,6 +33,17 @@ void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset
 // offset by `at` (glyph_detect.cc).
 void outer_border(const cv::Mat& mask, cv::Point p0, cv::Point at, std::vector<cv::Point>& out);
 
+// A component's box (inclusive) and pixel count.
+struct ComponentBox {
+  int left, top, right, bottom, area;
+};
+
+// 8-connected components of a binary CV_8UC1 image: the count with the
+// background (label 0), boxes[label]; `labels` (CV_32S) numbered as
+// cv::connectedComponents(bin, labels, 8) numbers them, but written only
+// where bin is set (glyph_detect.cc).
+int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentBox>& boxes);
+
 // Grey level at (x, y) by bilinear interpolation; -1 outside the image.
 double sample_bilinear(const cv::Mat& g, double x, double y);
 

@@ -470,6 +470,51 @@ TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
       }
 }
 
+TEST(Decode, ComponentsAreConnectedComponentsLabels) {
+  // Random binary images, sparse to dense and odd-sized, and a rendered
+  // frame's threshold: the same label on every set pixel as
+  // cv::connectedComponents, and each component's box and area.
+  std::mt19937 rng(11);
+  std::vector<cv::Mat> bins;
+  for (int density : {3, 20, 45, 60, 85})
+    for (int it = 0; it < 40; ++it) {
+      const int W = 1 + static_cast<int>(rng() % 90), H = 1 + static_cast<int>(rng() % 60);
+      cv::Mat b(H, W, CV_8UC1);
+      for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) b.at<unsigned char>(y, x) = static_cast<int>(rng() % 100) < density ? 255 : 0;
+      bins.push_back(b);
+    }
+  {
+    const gen::Layout& layout = loop_layout();
+    render::RenderOptions ro;
+    ro.clutter = true;
+    ro.degrade.noise_sigma = 6;
+    const render::ViewGeometry view(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 700.3, 2, 400, 90, 90, 0}, "t"), {});
+    cv::Mat b;
+    mean_threshold_inv(render::render_view(render::Scene(layout), view, ro), b, 37, 8);
+    bins.push_back(b);
+  }
+  for (const cv::Mat& b : bins) {
+    cv::Mat ours, ref, stats, centroids;
+    std::vector<ComponentBox> boxes;
+    const int n = label_components(b, ours, boxes);
+    const int n_ref = cv::connectedComponentsWithStats(b, ref, stats, centroids, 8, CV_32S);
+    ASSERT_EQ(n, n_ref) << b.cols << "x" << b.rows;
+    int differ = 0;
+    for (int y = 0; y < b.rows; ++y)
+      for (int x = 0; x < b.cols; ++x) differ += b.at<unsigned char>(y, x) && ours.at<int>(y, x) != ref.at<int>(y, x);
+    ASSERT_EQ(differ, 0) << b.cols << "x" << b.rows;
+    for (int c = 1; c < n; ++c) {
+      const ComponentBox& bx = boxes[static_cast<std::size_t>(c)];
+      EXPECT_EQ(bx.left, stats.at<int>(c, cv::CC_STAT_LEFT));
+      EXPECT_EQ(bx.top, stats.at<int>(c, cv::CC_STAT_TOP));
+      EXPECT_EQ(bx.right - bx.left + 1, stats.at<int>(c, cv::CC_STAT_WIDTH));
+      EXPECT_EQ(bx.bottom - bx.top + 1, stats.at<int>(c, cv::CC_STAT_HEIGHT));
+      EXPECT_EQ(bx.area, stats.at<int>(c, cv::CC_STAT_AREA));
+    }
+  }
+}
+
 TEST(Decode, OuterBorderIsFindContoursBorder) {
   // Random masks, sparse to dense: each blob's border, followed from its
   // first pixel, equals the contour cv::findContours starts there.
