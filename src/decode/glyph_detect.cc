@@ -257,17 +257,22 @@ int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentB
       const Run& c = runs[static_cast<std::size_t>(i)];
       // Runs above touch (8-connected) when they reach column x0 - 1 .. x1.
       while (j < j_end && runs[static_cast<std::size_t>(j)].x1 < c.x0) ++j;
+      int ri = i;  // the root of run i's set
       for (int k = j; k < j_end && runs[static_cast<std::size_t>(k)].x0 <= c.x1; ++k) {
-        const int a = find(i), b = find(k);
-        if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+        const int rk = find(k);
+        if (rk == ri) continue;
+        parent[static_cast<std::size_t>(std::max(ri, rk))] = std::min(ri, rk);
+        ri = std::min(ri, rk);
       }
     }
   }
+  // Every run to its root: parents precede their runs, so one pass in order.
+  for (std::size_t i = 0; i < R; ++i) parent[i] = parent[static_cast<std::size_t>(parent[i])];
   // Each component's first 2 x 2 block, (y / 2, x / 2) in scan order.
   key_of.assign(R, std::numeric_limits<int>::max());
   const int bw = (W + 1) / 2;
   for (std::size_t i = 0; i < R; ++i) {
-    const int root = find(static_cast<int>(i));
+    const int root = parent[i];
     const int key = runs[i].y / 2 * bw + runs[i].x0 / 2;
     key_of[static_cast<std::size_t>(root)] = std::min(key_of[static_cast<std::size_t>(root)], key);
   }
@@ -278,11 +283,13 @@ int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentB
   std::sort(roots.begin(), roots.end());
   label_of.assign(R, 0);
   for (std::size_t k = 0; k < roots.size(); ++k) label_of[static_cast<std::size_t>(roots[k].second)] = static_cast<int>(k) + 1;
-  boxes.assign(roots.size() + 1, ComponentBox{W, H, -1, -1, 0});
-  boxes[0] = ComponentBox{0, 0, -1, -1, 0};  // the background: not summed
+  boxes.assign(roots.size() + 1, ComponentBox{W, H, -1, -1, 0, 0});
+  boxes[0] = ComponentBox{0, 0, -1, -1, 0, 0};  // the background: not summed
+  // A root is its component's first run in raster order (unions keep the lower index).
+  for (const auto& [key, root] : roots) boxes[static_cast<std::size_t>(label_of[static_cast<std::size_t>(root)])].first_x = runs[static_cast<std::size_t>(root)].x0;
   for (std::size_t i = 0; i < R; ++i) {
     const Run& run = runs[i];
-    const int l = label_of[static_cast<std::size_t>(find(static_cast<int>(i)))];
+    const int l = label_of[static_cast<std::size_t>(parent[i])];
     ComponentBox& b = boxes[static_cast<std::size_t>(l)];
     b.left = std::min(b.left, run.x0);
     b.right = std::max(b.right, run.x1 - 1);
@@ -435,24 +442,41 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       mask_pixels += row_set;
     }
     // Keep the part connected to our component: the largest blob's outer
-    // border. The first blob in raster order is that one when it encloses
-    // at least half the mask's pixels (a blob's border encloses no more
-    // area than it has pixels, but for holes, which a glyph has none of);
-    // otherwise all borders (cv::findContours) and the largest.
-    thread_local std::vector<cv::Point> first_border;
-    thread_local std::vector<std::vector<cv::Point>> contours;
+    // border (by the area it encloses, as cv::contourArea gives it). The
+    // first blob in raster order is that one when it encloses at least half
+    // the mask's pixels (a blob's border encloses less area than it has
+    // pixels, but for holes, which a glyph has none of). Otherwise the
+    // mask's blobs (label_components), their borders followed from the
+    // most pixels down until no blob left has more pixels than the largest
+    // area found (cv::findContours on clutter's masks was a sixth of a
+    // forward camera's moderate frame).
+    thread_local std::vector<cv::Point> first_border, border, best_border;
     const std::vector<cv::Point>* contour_p = nullptr;
     if (mask_first.x >= 0) {
       outer_border(mask, mask_first, roi.tl(), first_border);
       if (std::abs(twice_area(first_border)) >= mask_pixels) contour_p = &first_border;
     }
     if (!contour_p) {
-      cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, roi.tl());
-      if (contours.empty()) continue;
-      std::size_t best = 0;
-      for (std::size_t k = 1; k < contours.size(); ++k)
-        if (cv::contourArea(contours[k]) > cv::contourArea(contours[best])) best = k;
-      contour_p = &contours[best];
+      thread_local cv::Mat mask_labels;
+      thread_local std::vector<ComponentBox> blobs;
+      thread_local std::vector<std::pair<int, int>> by_size;  // (-pixels, label)
+      const int nb = label_components(mask, mask_labels, blobs);
+      by_size.clear();
+      for (int b = 1; b < nb; ++b) by_size.emplace_back(-blobs[static_cast<std::size_t>(b)].area, b);
+      std::sort(by_size.begin(), by_size.end());
+      double best_area = -1;
+      for (const auto& [neg_pixels, b] : by_size) {
+        if (-neg_pixels <= best_area) break;
+        const ComponentBox& blob = blobs[static_cast<std::size_t>(b)];
+        outer_border(mask, cv::Point(blob.first_x, blob.top), roi.tl(), border);
+        const double a = 0.5 * std::abs(twice_area(border));
+        if (a > best_area) {
+          best_area = a;
+          std::swap(best_border, border);
+        }
+      }
+      if (best_area < 0) continue;
+      contour_p = &best_border;
     }
     const auto& contour = *contour_p;
     thread_local std::vector<cv::Point> hull;

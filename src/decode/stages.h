@@ -33,9 +33,11 @@ void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset
 // offset by `at` (glyph_detect.cc).
 void outer_border(const cv::Mat& mask, cv::Point p0, cv::Point at, std::vector<cv::Point>& out);
 
-// A component's box (inclusive) and pixel count.
+// A component's box (inclusive), pixel count, and the column of its first
+// pixel in raster order (in row `top`).
 struct ComponentBox {
   int left, top, right, bottom, area;
+  int first_x;
 };
 
 // 8-connected components of a binary CV_8UC1 image: the count with the

@@ -473,7 +473,7 @@ TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
 TEST(Decode, ComponentsAreConnectedComponentsLabels) {
   // Random binary images, sparse to dense and odd-sized, and a rendered
   // frame's threshold: the same label on every set pixel as
-  // cv::connectedComponents, and each component's box and area.
+  // cv::connectedComponents, and each component's box, area and first pixel.
   std::mt19937 rng(11);
   std::vector<cv::Mat> bins;
   for (int density : {3, 20, 45, 60, 85})
@@ -511,6 +511,8 @@ TEST(Decode, ComponentsAreConnectedComponentsLabels) {
       EXPECT_EQ(bx.right - bx.left + 1, stats.at<int>(c, cv::CC_STAT_WIDTH));
       EXPECT_EQ(bx.bottom - bx.top + 1, stats.at<int>(c, cv::CC_STAT_HEIGHT));
       EXPECT_EQ(bx.area, stats.at<int>(c, cv::CC_STAT_AREA));
+      EXPECT_EQ(ref.at<int>(bx.top, bx.first_x), c);
+      for (int x = 0; x < bx.first_x; ++x) EXPECT_NE(ref.at<int>(bx.top, x), c);
     }
   }
 }
