@@ -583,7 +583,11 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     double smallest = 1e300, largest = 0;
     for (const int gi : ch.glyph) {
       const GlyphRead& g = glyphs[static_cast<std::size_t>(gi)];
-      if (g.sampled) continue;
+      // A clipped glyph's outline is cut by the image border: its size says
+      // nothing of perspective (on a downward head's views they alone
+      // started the refinement, for a self-calibration that finds f
+      // unobservable there).
+      if (g.sampled || g.clipped) continue;
       smallest = std::min(smallest, g.module_px);
       largest = std::max(largest, g.module_px);
     }

@@ -836,6 +836,34 @@ namespace {
 // corners, whose corner_bias_refined_px moves the position less than
 // max_position_bias, where the outline's corner_bias_px would move it
 // farther: no_fix with refine_corners off.
+// A downward view's glyphs are all one size but those cut by the image
+// border: they do not start the corner refinement (it serves a camera pose,
+// and f is unobservable there); a forward view's perspective does.
+TEST(Decode, ClippedGlyphsDoNotStartTheRefinement) {
+  const gen::Layout& layout = loop_layout();
+  const Decoder decoder(layout, std::nullopt);
+  render::RenderOptions ro;
+  const render::ViewGeometry view(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1229.4, 1, 400, 90, 90, 0}, "t"), {});
+  const Fix f = decoder.decode(render::render_view(render::Scene(layout), view, ro));
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  double clipped_px = 1e9, whole_px = 0;
+  for (const auto& g : f.glyphs) {
+    if (g.sampled) continue;
+    if (g.clipped) clipped_px = std::min(clipped_px, g.module_px);
+    else whole_px = std::max(whole_px, g.module_px);
+  }
+  ASSERT_GT(whole_px, 1.25 * clipped_px) << "the view needs a clipped glyph small enough to have started it";
+  for (const auto& [stage, ms] : f.stage_ms) EXPECT_NE(stage, "refine_corners");
+  const gen::Layout& wh = warehouse_layout();
+  const Decoder forward(wh, std::nullopt);
+  const render::ViewGeometry fview(forward_camera(), render::camera_pose_from_track(wh, {}, render::TrackPose{"main", 3000, 0, 400, 0, 40, 0}, "t"), {});
+  const Fix g = forward.decode(render::render_view(render::Scene(wh), fview, ro));
+  ASSERT_EQ(g.status, "fix") << g.reason;
+  bool refined = false;
+  for (const auto& [stage, ms] : g.stage_ms) refined |= stage == "refine_corners";
+  EXPECT_TRUE(refined);
+}
+
 TEST(Decode, RefinedCornersHoldAPointFartherOffTheTape) {
   const gen::Layout& layout = warehouse_layout();
   const render::Scene scene(layout);
