@@ -25,6 +25,7 @@ void DecodeOptions::check() const {
   self_calibration.check();
   markers.check();
   if (!(threshold_offset >= 0 && threshold_offset < 128)) throw_input_error("threshold_offset", "must be in [0, 128)");
+  if (max_component_holes < 0) throw_input_error("max_component_holes", "must be 0 or more");
   if (!(min_confidence >= 0 && min_confidence <= 1)) throw_input_error("min_confidence", "must be in [0, 1]");
   if (!(assumed_weak_glyph_error >= assumed_glyph_error && assumed_weak_glyph_error < 0.5))
     throw_input_error("assumed_weak_glyph_error", "must be in [assumed_glyph_error, 0.5)");

@@ -24,6 +24,7 @@ struct DecodeOptions {
   std::string pipeline = "default";   // "default" or "thesis" (the thesis' nine steps, thesis.h, for comparison)
   thesis::ThesisOptions thesis;
   double threshold_offset = 8;        // adaptive threshold: dark if below the local mean minus this
+  int max_component_holes = 8;        // a thresholded component with more holes is no glyph (clutter, noisy dark regions)
   double min_confidence = 0.25;       // glyphs classified less surely are erasures
   double assumed_glyph_error = 1e-3;  // probability that a glyph read with min_confidence is misread (acceptance rule)
   double sure_confidence = 0.75;      // detected glyphs read at least this surely are misread with the probability below

@@ -214,7 +214,7 @@ int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentB
     int y, x0, x1;  // [x0, x1)
   };
   thread_local std::vector<Run> runs;
-  thread_local std::vector<int> parent, row_start, key_of, label_of;
+  thread_local std::vector<int> parent, row_start, key_of, label_of, touching;
   runs.clear();
   row_start.assign(static_cast<std::size_t>(H) + 1, 0);
   for (int y = 0; y < H; ++y) {
@@ -242,6 +242,7 @@ int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentB
   row_start[static_cast<std::size_t>(H)] = static_cast<int>(runs.size());
   const std::size_t R = runs.size();
   parent.resize(R);
+  touching.assign(R, 0);
   for (std::size_t i = 0; i < R; ++i) parent[i] = static_cast<int>(i);
   auto find = [&](int i) {
     while (parent[static_cast<std::size_t>(i)] != i) {
@@ -259,6 +260,7 @@ int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentB
       while (j < j_end && runs[static_cast<std::size_t>(j)].x1 < c.x0) ++j;
       int ri = i;  // the root of run i's set
       for (int k = j; k < j_end && runs[static_cast<std::size_t>(k)].x0 <= c.x1; ++k) {
+        ++touching[static_cast<std::size_t>(i)];
         const int rk = find(k);
         if (rk == ri) continue;
         parent[static_cast<std::size_t>(std::max(ri, rk))] = std::min(ri, rk);
@@ -283,8 +285,8 @@ int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentB
   std::sort(roots.begin(), roots.end());
   label_of.assign(R, 0);
   for (std::size_t k = 0; k < roots.size(); ++k) label_of[static_cast<std::size_t>(roots[k].second)] = static_cast<int>(k) + 1;
-  boxes.assign(roots.size() + 1, ComponentBox{W, H, -1, -1, 0, 0});
-  boxes[0] = ComponentBox{0, 0, -1, -1, 0, 0};  // the background: not summed
+  boxes.assign(roots.size() + 1, ComponentBox{W, H, -1, -1, 0, 0, 1});
+  boxes[0] = ComponentBox{0, 0, -1, -1, 0, 0, 1};  // the background: not summed
   // A root is its component's first run in raster order (unions keep the lower index).
   for (const auto& [key, root] : roots) boxes[static_cast<std::size_t>(label_of[static_cast<std::size_t>(root)])].first_x = runs[static_cast<std::size_t>(root)].x0;
   for (std::size_t i = 0; i < R; ++i) {
@@ -296,6 +298,10 @@ int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentB
     b.top = std::min(b.top, run.y);
     b.bottom = std::max(b.bottom, run.y);
     b.area += run.x1 - run.x0;
+    // Holes: the run graph's independent cycles, edges - runs + 1 (each
+    // cycle closes a 4-connected hole: the runs above and below it cover
+    // its columns).
+    b.holes += touching[i] - 1;
     int* lr = labels.ptr<int>(run.y);
     for (int x = run.x0; x < run.x1; ++x) lr[x] = l;
   }
@@ -362,6 +368,16 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     if (area < 20 || bw < 6 || bh < 6 || bw > W / 2 || bh > H / 2) continue;
     const double fill = static_cast<double>(area) / (bw * bh);
     if (fill < 0.2 || fill > 0.95) continue;
+    // A glyph is simply connected: at the local threshold noise in its ink
+    // leaves a few holes at most (of 24,100 components read as glyphs on
+    // 100 frames a suite, 98.9 % had none and all but seven at most 4; the
+    // seven, of 2,500-96,000 px^2, had 12-193). Clutter and noisy dark
+    // regions threshold to sponges of tens to hundreds of holes, and
+    // reading such large components was most of a forward moderate view's
+    // time. Dropping those over max_component_holes on 300 frames a suite
+    // left every read rate as it was and took 10 confident glyph reads, 6
+    // of them misread (of 8 misreads in 80,900).
+    if (box.holes > o.max_component_holes) continue;
     // Ink and paper levels around this component; re-threshold at 50 %.
     const int pad = std::max(2, std::max(bw, bh) / 6);
     cv::Rect roi = cv::Rect(bx - pad, by - pad, bw + 2 * pad, bh + 2 * pad) & cv::Rect(0, 0, W, H);

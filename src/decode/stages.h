@@ -33,11 +33,13 @@ void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset
 // offset by `at` (glyph_detect.cc).
 void outer_border(const cv::Mat& mask, cv::Point p0, cv::Point at, std::vector<cv::Point>& out);
 
-// A component's box (inclusive), pixel count, and the column of its first
-// pixel in raster order (in row `top`).
+// A component's box (inclusive), pixel count, the column of its first
+// pixel in raster order (in row `top`), and its holes (the 4-connected
+// background regions it encloses).
 struct ComponentBox {
   int left, top, right, bottom, area;
   int first_x;
+  int holes;
 };
 
 // 8-connected components of a binary CV_8UC1 image: the count with the

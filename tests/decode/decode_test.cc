@@ -473,7 +473,8 @@ TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
 TEST(Decode, ComponentsAreConnectedComponentsLabels) {
   // Random binary images, sparse to dense and odd-sized, and a rendered
   // frame's threshold: the same label on every set pixel as
-  // cv::connectedComponents, and each component's box, area and first pixel.
+  // cv::connectedComponents, and each component's box, area, first pixel
+  // and holes.
   std::mt19937 rng(11);
   std::vector<cv::Mat> bins;
   for (int density : {3, 20, 45, 60, 85})
@@ -514,6 +515,15 @@ TEST(Decode, ComponentsAreConnectedComponentsLabels) {
       EXPECT_EQ(ref.at<int>(bx.top, bx.first_x), c);
       for (int x = 0; x < bx.first_x; ++x) EXPECT_NE(ref.at<int>(bx.top, x), c);
     }
+    // Holes: the hole borders cv::findContours (RETR_CCOMP) puts under each
+    // component's outer border.
+    std::vector<std::vector<cv::Point>> contours;
+    std::vector<cv::Vec4i> hierarchy;
+    cv::findContours(b.clone(), contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
+    std::vector<int> holes(static_cast<std::size_t>(n), 0);
+    for (std::size_t k = 0; k < contours.size(); ++k)
+      if (hierarchy[k][3] >= 0) ++holes[static_cast<std::size_t>(ref.at<int>(contours[static_cast<std::size_t>(hierarchy[k][3])].front()))];
+    for (int c = 1; c < n; ++c) EXPECT_EQ(boxes[static_cast<std::size_t>(c)].holes, holes[static_cast<std::size_t>(c)]) << "component " << c << " of " << b.cols << "x" << b.rows;
   }
 }
 
@@ -1103,6 +1113,50 @@ cv::Mat draw_cell(const GlyphTemplate& t, int bit, bool turned, double px, const
   const double a = 15.5, b = 15.5 + M * px;
   q = {cv::Point2d(a, a), cv::Point2d(b, a), cv::Point2d(b, b), cv::Point2d(a, b)};
   return img;
+}
+
+// detect_glyphs drops a component with more holes than max_component_holes
+// (a sponge of noisy dark floor, not a glyph): the same glyph with light
+// specks in its ink, each a hole away from the module centres, is read with
+// a few and dropped with many.
+TEST(Decode, AComponentWithManyHolesIsNoGlyph) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const int M = t.modules;
+  const double px = 12;
+  for (const int bit : {0, 1}) {
+    std::array<cv::Point2d, 4> q;
+    const cv::Mat clean = draw_cell(t, bit, false, px, {}, q);
+    auto with_holes = [&](int holes) {
+      // On a larger sheet: a component over half the image is no glyph either.
+      cv::Mat img;
+      cv::copyMakeBorder(clean, img, 0, 100, 0, 100, cv::BORDER_CONSTANT, cv::Scalar(200));
+      int made = 0;
+      for (int r = 0; r < M && made < holes; ++r)
+        for (int c = 0; c < M && made < holes; ++c)
+          if (t.inked(bit, r, c)) {
+            const int x = static_cast<int>(16 + c * px + 3), y = static_cast<int>(16 + r * px + 3);
+            img(cv::Rect(x, y, 2, 2)).setTo(200);
+            ++made;
+          }
+      EXPECT_EQ(made, holes);
+      return img;
+    };
+    DecodeOptions o;
+    for (const int holes : {0, 3, o.max_component_holes}) {
+      const auto g = detect_glyphs(with_holes(holes), t, o);
+      ASSERT_EQ(g.size(), 1u) << "bit " << bit << ", " << holes << " holes";
+      EXPECT_EQ(g[0].bit, bit);
+    }
+    const cv::Mat sponge = with_holes(o.max_component_holes + 1);
+    EXPECT_TRUE(detect_glyphs(sponge, t, o).empty()) << "bit " << bit;
+    o.max_component_holes = 100;
+    const auto g = detect_glyphs(sponge, t, o);
+    ASSERT_EQ(g.size(), 1u) << "bit " << bit;
+    EXPECT_EQ(g[0].bit, bit);
+  }
+  DecodeOptions bad;
+  bad.max_component_holes = -1;
+  EXPECT_THROW(bad.check(), InputError);
 }
 
 // read_cell_at past a scratch (chain_fill.cc): wear lifts the ink along a
