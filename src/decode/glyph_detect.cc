@@ -308,15 +308,6 @@ int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentB
   return static_cast<int>(roots.size()) + 1;
 }
 
-double sample_bilinear(const cv::Mat& g, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  if (x0 < 0 || y0 < 0 || x0 + 1 >= g.cols || y0 + 1 >= g.rows) return -1;
-  const double fx = x - x0, fy = y - y0;
-  const auto* r0 = g.ptr<unsigned char>(y0);
-  const auto* r1 = g.ptr<unsigned char>(y0 + 1);
-  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
-}
-
 cv::Matx33d square_to_quad(const std::array<cv::Point2d, 4>& q, double side) {
   const double x0 = q[0].x, y0 = q[0].y, x1 = q[1].x, y1 = q[1].y, x2 = q[2].x, y2 = q[2].y, x3 = q[3].x, y3 = q[3].y;
   const double dx1 = x1 - x2, dx2 = x3 - x2, dx3 = x0 - x1 + x2 - x3;

@@ -10,6 +10,7 @@
 //   pose_refine.cc   the calibrated camera's pose, weighted
 //   decoder.cc       the entry point and the position from all glyph corners
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -49,7 +50,19 @@ struct ComponentBox {
 int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentBox>& boxes);
 
 // Grey level at (x, y) by bilinear interpolation; -1 outside the image.
-double sample_bilinear(const cv::Mat& g, double x, double y);
+// Inline: the fill and the corner refinement call it for every sample
+// (hundreds per glyph), from other files.
+inline double sample_bilinear(const cv::Mat& g, double x, double y) {
+  // floor by truncation (baseline x86-64 has no rounding instruction: std::floor is a call)
+  int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  x0 -= x0 > x;
+  y0 -= y0 > y;
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= g.cols || y0 + 1 >= g.rows) return -1;
+  const double fx = x - x0, fy = y - y0;
+  const auto* r0 = g.ptr<unsigned char>(y0);
+  const auto* r1 = g.ptr<unsigned char>(y0 + 1);
+  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+}
 
 // H (x, y, 1), dehomogenised.
 inline cv::Point2d apply_homography(const cv::Matx33d& H, double x, double y) {
