@@ -4,6 +4,7 @@
 // argument 0) and the thesis' (1), with the time of every stage.
 //   ./build/bench/bench_decode
 #include <benchmark/benchmark.h>
+#include <opencv2/imgproc.hpp>
 
 #include <map>
 #include <optional>
@@ -11,6 +12,7 @@
 #include "common/camera.h"
 #include "common/json_file.h"
 #include "decode/decoder.h"
+#include "decode/stages.h"
 #include "gen/layout.h"
 #include "render/render_view.h"
 #include "render/track_pose.h"
@@ -88,6 +90,31 @@ void BM_DecodeCartModerate(benchmark::State& state) {
   decode_repeatedly(state, decoder, img, false);
 }
 BENCHMARK(BM_DecodeCartModerate)->Unit(benchmark::kMillisecond);
+
+// Stage 1's components on a forward moderate view (clutter, noise): the
+// frame at half size, thresholded as detect_glyphs does, labelled by
+// label_components (argument 0) or cv::connectedComponents (1: its labels
+// only; the boxes took a second pass over them). Items: components.
+void BM_LabelComponents(benchmark::State& state) {
+  static const gen::Layout layout = gen::build_layout(gen::read_path_file(GUIDEPATH_SOURCE_DIR "/examples/warehouse.json"), gen::GenOptions{});
+  const Camera cam = read_camera(GUIDEPATH_SOURCE_DIR "/examples/cameras/forward.json");
+  const render::Scene scene(layout);
+  render::RenderOptions ro;
+  clutter_and_moderate(ro);
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, 3, 400, 2, 40, 0}, "b"), {});
+  cv::Mat grey = render::render_view(scene, view, ro), small, bin, labels;
+  if (grey.channels() == 3) cv::cvtColor(grey, grey, cv::COLOR_BGR2GRAY);
+  cv::resize(grey, small, cv::Size(grey.cols / 2, grey.rows / 2), 0, 0, cv::INTER_AREA);
+  decode::mean_threshold_inv(small, bin, (std::min(grey.cols, grey.rows) / 10 | 1) / 2 | 1, decode::DecodeOptions{}.threshold_offset);
+  std::vector<decode::ComponentBox> boxes;
+  int n = 0;
+  for (auto _ : state) {
+    n = state.range(0) ? cv::connectedComponents(bin, labels, 8, CV_32S) : decode::label_components(bin, labels, boxes);
+    benchmark::DoNotOptimize(labels.data);
+  }
+  state.counters["components"] = n;
+}
+BENCHMARK(BM_LabelComponents)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // The forward example camera (examples/cameras/forward.json: 1280x720, f 900,
 // 400 mm up, pitched 40 degrees) over the warehouse example, clean, 40-odd

@@ -4,6 +4,7 @@
 // fits at the 50 % grey level, and the 5 x 5 module grid sampled through the
 // square's homography against both templates in all four rotations.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -220,21 +221,33 @@ int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentB
   for (int y = 0; y < H; ++y) {
     row_start[static_cast<std::size_t>(y)] = static_cast<int>(runs.size());
     const unsigned char* r = bin.ptr<unsigned char>(y);
+    // Eight pixels a step: past clear words, to the first set byte of a
+    // word (its lowest-addressed: x86 is little-endian), and through words
+    // of 255 to the first byte that is not; bytes one at a time at the row's
+    // end and where a set byte is not 255.
     int x = 0;
     while (x < W) {
-      if (x + 8 <= W) {
+      while (x + 8 <= W) {
         std::uint64_t w;
         std::memcpy(&w, r + x, 8);
-        if (w == 0) {
-          x += 8;
-          continue;
+        if (w != 0) {
+          x += std::countr_zero(w) / 8;
+          break;
         }
+        x += 8;
       }
-      if (r[x] == 0) {
-        ++x;
-        continue;
-      }
+      while (x < W && r[x] == 0) ++x;
+      if (x >= W) break;
       const int x0 = x;
+      while (x + 8 <= W) {
+        std::uint64_t w;
+        std::memcpy(&w, r + x, 8);
+        if (~w != 0) {
+          x += std::countr_zero(~w) / 8;
+          break;
+        }
+        x += 8;
+      }
       while (x < W && r[x] != 0) ++x;
       runs.push_back({y, x0, x});
     }

@@ -482,7 +482,9 @@ TEST(Decode, ComponentsAreConnectedComponentsLabels) {
       const int W = 1 + static_cast<int>(rng() % 90), H = 1 + static_cast<int>(rng() % 60);
       cv::Mat b(H, W, CV_8UC1);
       for (int y = 0; y < H; ++y)
-        for (int x = 0; x < W; ++x) b.at<unsigned char>(y, x) = static_cast<int>(rng() % 100) < density ? 255 : 0;
+        for (int x = 0; x < W; ++x)
+          // Set is any non-zero value: every other image not only 255.
+          b.at<unsigned char>(y, x) = static_cast<int>(rng() % 100) < density ? (it % 2 ? static_cast<unsigned char>(1 + rng() % 255) : 255) : 0;
       bins.push_back(b);
     }
   {
