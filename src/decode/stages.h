@@ -219,6 +219,13 @@ class WindowMatcher {
   void read_pattern(const std::vector<GlyphRead>& glyphs, const Chain& chain, std::vector<int>& sym, std::vector<int>& cls) const;
   // P(at least |w| - E of the differing glyphs, w[c] of class c, misread) bound.
   double misread_bound(const std::array<int, kClasses>& w, int E) const;
+  // The glyphs of all classes in w.
+  static int weight(const std::array<int, kClasses>& w) { return w[0] + w[1] + w[2] + w[3]; }
+  // For a chain of unknown direction, the part of B that the shifts of one
+  // direction leave out: sum over every position on a route read the other
+  // way than the best (first, reversed) of misread_bound(distance to the
+  // best over the read glyphs, E); 1 if one lies within E.
+  double opposite_direction_bound(const std::vector<int>& sym, const std::vector<int>& cls, std::uint64_t first, bool reversed, int E) const;
   // The elementary symmetric sums behind it: out[m] = P-bound that some m of
   // the |w| glyphs are all misread, m = 0 .. |w|.
   void symmetric_sums(const std::array<int, kClasses>& w, std::vector<double>& out) const;

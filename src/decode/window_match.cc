@@ -87,7 +87,7 @@ double WindowMatcher::class_error(int cls) const {
 }
 
 void WindowMatcher::symmetric_sums(const std::array<int, kClasses>& w, std::vector<double>& out) const {
-  // sum_{a0 + a1 + a2 = m} prod_c C(w_c, a_c) eps_c^a_c: the polynomial
+  // sum_{a_0 + ... + a_3 = m} prod_c C(w_c, a_c) eps_c^a_c: the polynomial
   // prod_c (1 + eps_c x)^w_c, one class's factor at a time.
   out.assign(1, 1.0);
   thread_local std::vector<double> next;
@@ -108,8 +108,8 @@ void WindowMatcher::symmetric_sums(const std::array<int, kClasses>& w, std::vect
 double WindowMatcher::misread_bound(const std::array<int, kClasses>& w, int E) const {
   // P(at least m = sum(w) - E of the differing glyphs misread) <= the
   // elementary symmetric sum of degree m over their error probabilities:
-  //   sum_{a0 + a1 + a2 = m} prod_c C(w_c, a_c) eps_c^a_c.
-  const int m = w[0] + w[1] + w[2] - E;
+  //   sum_{a_0 + ... + a_3 = m} prod_c C(w_c, a_c) eps_c^a_c.
+  const int m = weight(w) - E;
   if (m <= 0) return 1;
   thread_local std::vector<double> sums;
   symmetric_sums(w, sums);
@@ -136,8 +136,8 @@ std::vector<std::pair<std::array<int, WindowMatcher::kClasses>, std::uint64_t>> 
     p = q;
   }
   // Shifts by how many glyphs of each class their pattern differs in.
-  const std::size_t d1 = static_cast<std::size_t>(k[1]) + 1, d2 = static_cast<std::size_t>(k[2]) + 1;
-  std::vector<std::uint64_t> A((static_cast<std::size_t>(k[0]) + 1) * d1 * d2, 0);
+  const std::size_t d1 = static_cast<std::size_t>(k[1]) + 1, d2 = static_cast<std::size_t>(k[2]) + 1, d3 = static_cast<std::size_t>(k[3]) + 1;
+  std::vector<std::uint64_t> A((static_cast<std::size_t>(k[0]) + 1) * d1 * d2 * d3, 0);
   const std::size_t N = static_cast<std::size_t>(seq_.period());
   // Per class, the weight at every shift, run by run: each run adds one
   // difference of prefix sums over all shifts (contiguous: the compiler
@@ -154,11 +154,12 @@ std::vector<std::pair<std::array<int, WindowMatcher::kClasses>, std::uint64_t>> 
       for (std::size_t i = 0; i < N; ++i) acc[i] += hi[i] - lo[i];
     }
   }
+  static_assert(kClasses == 4);
   for (std::size_t i = 0; i < N; ++i)
-    ++A[(static_cast<std::size_t>(wc[0][i]) * d1 + static_cast<std::size_t>(wc[1][i])) * d2 + static_cast<std::size_t>(wc[2][i])];
+    ++A[((static_cast<std::size_t>(wc[0][i]) * d1 + static_cast<std::size_t>(wc[1][i])) * d2 + static_cast<std::size_t>(wc[2][i])) * d3 + static_cast<std::size_t>(wc[3][i])];
   for (std::size_t idx = 0; idx < A.size(); ++idx)
     if (A[idx] && idx)
-      out.push_back({{static_cast<int>(idx / (d1 * d2)), static_cast<int>(idx / d2 % d1), static_cast<int>(idx % d2)}, A[idx]});
+      out.push_back({{static_cast<int>(idx / (d1 * d2 * d3)), static_cast<int>(idx / (d2 * d3) % d1), static_cast<int>(idx / d3 % d2), static_cast<int>(idx % d3)}, A[idx]});
   return out;
 }
 
@@ -166,7 +167,7 @@ std::vector<double> WindowMatcher::bounds_over(const std::vector<std::pair<std::
   std::vector<double> B(static_cast<std::size_t>(std::max(0, max_e + 1)), 0.0);
   thread_local std::vector<double> sums;
   for (const auto& [w, n] : hist) {
-    const int W = w[0] + w[1] + w[2];
+    const int W = weight(w);
     symmetric_sums(w, sums);
     for (int e = 0; e <= max_e; ++e) B[static_cast<std::size_t>(e)] += W <= e ? 1e300 : static_cast<double>(n) * sums[static_cast<std::size_t>(W - e)];
   }
@@ -177,7 +178,7 @@ std::vector<double> WindowMatcher::bounds_over(const std::vector<std::pair<std::
 double WindowMatcher::bound_over(const std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>>& hist, int E) const {
   double B = 0;
   for (const auto& [w, n] : hist) {
-    if (w[0] + w[1] + w[2] <= E) return 1;
+    if (weight(w) <= E) return 1;
     B += static_cast<double>(n) * misread_bound(w, E);
   }
   return std::min(1.0, B);
@@ -219,7 +220,8 @@ bool WindowMatcher::can_accept(const std::vector<GlyphRead>& glyphs, const Chain
   std::vector<int> sym, cls;
   read_pattern(glyphs, chain, sym, cls);
   const auto k_read = std::count_if(sym.begin(), sym.end(), [](int b) { return b >= 0; });
-  return disjoint_windows(sym) >= 1 && glyphs_ * std::pow(0.5, static_cast<double>(k_read)) <= o_.max_foreign_match;
+  const double positions = glyphs_ * (chain.oriented ? 1 : 2);  // a chain of unknown direction is tried both ways
+  return disjoint_windows(sym) >= 1 && positions * std::pow(0.5, static_cast<double>(k_read)) <= o_.max_foreign_match;
 }
 
 WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Chain& chain, double share) const {
@@ -265,8 +267,9 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   // some position within e glyphs with probability N sum_{j<=e} C(k, j) 2^-k.
   // Cap E so that this stays below max_foreign_match too.
   if (E >= 0) {
-    // Only positions on a route can be accepted: N = the layout's glyphs.
-    const double N = glyphs_;
+    // Only positions on a route can be accepted: N = the layout's glyphs,
+    // twice where the chain's direction is unknown (both are tried).
+    const double N = glyphs_ * (chain.oriented ? 1 : 2);
     double tail = 0, c = 1;
     int Er = -1;
     for (int e = 0; e <= k_read; ++e) {
@@ -368,11 +371,52 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
     best.reason = "ambiguous: " + std::to_string(within) + " positions agree within " + std::to_string(E) + " glyphs";
     return best;
   }
+  if (!chain.oriented) {
+    // Direction unknown: positions read the other way are candidates too,
+    // and the bound above (shifts in one direction) does not count them.
+    // The reversed sequence has another recurrence, so no shift-and-add
+    // closed form: the distance from the best to every position on a route
+    // read the other way, summed into B like the others.
+    const double b_other = opposite_direction_bound(sym, cls, c1->first, c1->reversed, E);
+    best.bound = std::min(1.0, bE + b_other);
+    if (bE + b_other > max_wrong_fix) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.2g", bE + b_other);
+      best.reason = "direction unknown and positions read the other way too close: wrong-fix bound " + std::string(buf);
+      return best;
+    }
+  }
   best.accepted = true;
   best.route = c1->route;
   best.first_index = c1->first;
   best.reversed = c1->reversed;
   return best;
+}
+
+double WindowMatcher::opposite_direction_bound(const std::vector<int>& sym, const std::vector<int>& cls, std::uint64_t first, bool reversed, int E) const {
+  const int span = static_cast<int>(sym.size());
+  // The best's expected bits in chain order.
+  const auto best_bits = seq_.generate_packed(first, static_cast<std::uint64_t>(span));
+  std::vector<int> expect(static_cast<std::size_t>(span));
+  for (int q = 0; q < span; ++q) expect[static_cast<std::size_t>(q)] = MSequence::packed_bit(best_bits, static_cast<std::uint64_t>(reversed ? span - 1 - q : q));
+  double B = 0;
+  for (const auto& rl : layout_.routes) {
+    if (rl.count < static_cast<std::uint64_t>(span)) continue;
+    const auto bits = seq_.generate_packed(rl.first_index, rl.count);
+    for (std::uint64_t f = 0; f + static_cast<std::uint64_t>(span) <= rl.count; ++f) {
+      std::array<int, kClasses> d{};
+      for (int q = 0; q < span; ++q) {
+        if (sym[static_cast<std::size_t>(q)] < 0) continue;
+        // Read the other way: chain position q at route cell f + (span - 1 - q) when the best runs forwards.
+        const std::uint64_t at = f + static_cast<std::uint64_t>(reversed ? q : span - 1 - q);
+        const int e = rl.is_omitted(rl.first_index + at) ? 2 : MSequence::packed_bit(bits, at);
+        if (e != expect[static_cast<std::size_t>(q)]) ++d[static_cast<std::size_t>(cls[static_cast<std::size_t>(q)])];
+      }
+      if (weight(d) <= E) return 1;
+      B += misread_bound(d, E);
+    }
+  }
+  return B;
 }
 
 WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, const Chain& chain, int route, std::uint64_t lo, std::uint64_t hi) const {
@@ -432,7 +476,7 @@ WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, cons
   auto bound_at = [&](int E) {
     double B = 0;
     for (const auto& d : w) {
-      if (d[0] + d[1] + d[2] <= E) return 1.0;
+      if (weight(d) <= E) return 1.0;
       B += misread_bound(d, E);
     }
     return std::min(1.0, B);

@@ -655,6 +655,89 @@ TEST(WindowMatcher, BoundsForEveryErrorCountInOnePass) {
   EXPECT_LT(all[0], all[8]);
 }
 
+// weight_histogram counts, over every shift of the period, how many of the
+// read glyphs of each of the four classes the sequence has a 1 at there
+// (by shift-and-add, the distance between two positions): the same as the
+// count taken shift by shift, masked reads included (a 3-class histogram
+// once left them out of every distance).
+TEST(WindowMatcher, WeightHistogramCountsEveryClass) {
+  const gen::Layout& layout = loop_layout();
+  const WindowMatcher m(layout, DecodeOptions{});
+  const int k = 30;
+  std::vector<GlyphRead> glyphs(k);
+  Chain chain;
+  for (int i = 0; i < k; ++i) {
+    GlyphRead& g = glyphs[static_cast<std::size_t>(i)];
+    g.bit = i % 2;
+    g.confidence = i % 7 == 3 ? 0.0 : i % 3 == 0 ? 0.9 : 0.6;
+    if (i % 11 == 4) g.confidence = 0.3;
+    g.sampled = i % 11 == 4;
+    g.masked = i % 8 == 6 && g.confidence > 0.5;
+    chain.glyph.push_back(i);
+    chain.offset.push_back(i);
+  }
+  std::vector<int> sym, cls;
+  m.read_pattern(glyphs, chain, sym, cls);
+  std::array<int, WindowMatcher::kClasses> per_class{};
+  for (int p = 0; p < k; ++p)
+    if (sym[static_cast<std::size_t>(p)] >= 0) ++per_class[static_cast<std::size_t>(cls[static_cast<std::size_t>(p)])];
+  for (int c = 0; c < WindowMatcher::kClasses; ++c) ASSERT_GT(per_class[static_cast<std::size_t>(c)], 0) << "class " << c;
+  const auto hist = m.weight_histogram(sym, cls);
+  std::map<std::array<int, WindowMatcher::kClasses>, std::uint64_t> ours(hist.begin(), hist.end()), direct;
+  const MSequence seq = layout.sequence();
+  const std::uint64_t N = seq.period();
+  const auto bits = seq.generate_packed(0, N + static_cast<std::uint64_t>(k));
+  for (std::uint64_t i = 0; i < N; ++i) {
+    std::array<int, WindowMatcher::kClasses> w{};
+    for (int p = 0; p < k; ++p)
+      if (sym[static_cast<std::size_t>(p)] >= 0) w[static_cast<std::size_t>(cls[static_cast<std::size_t>(p)])] += MSequence::packed_bit(bits, i + static_cast<std::uint64_t>(p));
+    if (WindowMatcher::weight(w) > 0) ++direct[w];
+  }
+  EXPECT_EQ(ours, direct);
+}
+
+// A chain whose direction is unknown: its wrong-fix bound adds the
+// positions read the other way (opposite_direction_bound), which the
+// shifts of one direction leave out; a chain of one known direction does
+// not need them.
+TEST(WindowMatcher, UnknownDirectionCountsPositionsReadTheOtherWay) {
+  const gen::Layout& layout = loop_layout();
+  const WindowMatcher m(layout, DecodeOptions{});
+  const auto& route = layout.routes.front();
+  const int k = 40;
+  const auto bits = layout.sequence().generate_packed(route.first_index + 300, k);
+  std::vector<GlyphRead> glyphs(k);
+  Chain chain;
+  for (int i = 0; i < k; ++i) {
+    glyphs[static_cast<std::size_t>(i)].bit = MSequence::packed_bit(bits, static_cast<std::uint64_t>(i));
+    glyphs[static_cast<std::size_t>(i)].confidence = 0.6;
+    chain.glyph.push_back(i);
+    chain.offset.push_back(i);
+  }
+  chain.oriented = true;
+  const WindowMatch known = m.match(glyphs, chain);
+  ASSERT_TRUE(known.accepted) << known.reason;
+  chain.oriented = false;
+  const WindowMatch unknown = m.match(glyphs, chain);
+  ASSERT_TRUE(unknown.accepted) << unknown.reason;
+  EXPECT_EQ(unknown.first_index, known.first_index);
+  EXPECT_FALSE(unknown.reversed);
+  std::vector<int> sym, cls;
+  m.read_pattern(glyphs, chain, sym, cls);
+  const double other = m.opposite_direction_bound(sym, cls, known.first_index, false, unknown.max_errors);
+  EXPECT_GT(other, 0);
+  EXPECT_NEAR(unknown.bound, std::min(1.0, known.bound + other), 1e-9 * unknown.bound);
+  // Brute force over the route, read the other way: the same sum.
+  double brute = 0;
+  const auto all = layout.sequence().generate_packed(route.first_index, route.count);
+  for (std::uint64_t f = 0; f + k <= route.count; ++f) {
+    std::array<int, WindowMatcher::kClasses> d{};
+    for (int q = 0; q < k; ++q) d[static_cast<std::size_t>(cls[static_cast<std::size_t>(q)])] += MSequence::packed_bit(all, f + static_cast<std::uint64_t>(k - 1 - q)) != sym[static_cast<std::size_t>(q)];
+    brute += m.misread_bound(d, unknown.max_errors);
+  }
+  EXPECT_NEAR(other, brute, 1e-12 * brute);
+}
+
 // Erasures scattered so that no n consecutive glyphs are read (every sixth
 // glyph doubtful on the order-9 loop): with candidate windows allowed two
 // erasures, each filled both ways, the position is found and accepted; with
@@ -707,7 +790,9 @@ TEST(WindowMatcher, MisreadBoundOverTwoClasses) {
   // m = 3 of (2 ordinary, 2 sure): 2 e0 e1^2 + 2 e0^2 e1.
   EXPECT_NEAR(m2.misread_bound(W{2, 2, 0}, 1), 2e-3 * 1e-8 + 2 * 1e-6 * 1e-4, 1e-22);
   // m = 2 of (1 ordinary, 1 weak): e0 e2.
-  EXPECT_NEAR(m2.misread_bound(W{1, 0, 1}, 0), 1e-3 * 3e-3, 1e-18);
+  EXPECT_NEAR(m2.misread_bound(W{1, 0, 1, 0}, 0), 1e-3 * 3e-3, 1e-18);
+  // m = 2 of (1 ordinary, 1 read past a scratch): e0 e3.
+  EXPECT_NEAR(m2.misread_bound(W{1, 0, 0, 1}, 0), 1e-3 * DecodeOptions{}.assumed_masked_glyph_error, 1e-18);
 }
 
 }  // namespace
