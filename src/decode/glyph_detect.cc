@@ -204,9 +204,10 @@ void outer_border(const cv::Mat& mask, cv::Point p0, cv::Point at, std::vector<c
 // and area summed over its runs. Labels are numbered as
 // cv::connectedComponents numbers them (its 2 x 2 block scan, Spaghetti or
 // BBDT: by each component's first block in that scan; tested against it),
-// and written only where `bin` is set. On a downward head's frame, a few
-// thousand runs: a fifth of the time of cv::connectedComponents and the
-// statistics pass that followed it.
+// and written only where `bin` is set. bench_decode BM_LabelComponents (a
+// forward moderate view's threshold, 485 components): 85 us, against 172 us
+// for cv::connectedComponents' labels alone, which our statistics pass then
+// read again.
 int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentBox>& boxes) {
   CV_Assert(bin.type() == CV_8UC1);
   const int W = bin.cols, H = bin.rows;

@@ -103,7 +103,7 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
     const int n = frames > 0 ? frames : s.value("ci_frames", 20);
     std::vector<double> times;
     // GUIDEPATH_SUITE_STAGES=1: each stage's median time over the suite's
-    // frames on stderr (where a frame's time goes).
+    // frames where it ran, on stderr (where a frame's time goes).
     std::map<std::string, std::vector<double>> stage_times;
     const bool stages = std::getenv("GUIDEPATH_SUITE_STAGES") != nullptr;
     double s2 = 0, l2 = 0;
