@@ -509,17 +509,17 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     // the total least squares line (cv::fitLine's DIST_L2, the same formula)
     // from moments gathered for all four sides in one pass over the contour
     // (four passes and cv::fitLine were a sixth of a downward head's frame).
-    std::array<cv::Point2d, 4> side_a, side_d;
+    // Side s runs from q[s] to q[s + 1].
+    std::array<cv::Point2d, 4> side_d;
     std::array<double, 4> side_len;
-    std::array<std::array<double, 6>, 4> mom{};  // n, sx, sy, sxx, syy, sxy about side_a
+    std::array<std::array<double, 6>, 4> mom{};  // n, sx, sy, sxx, syy, sxy about q[s]
     for (int s = 0; s < 4; ++s) {
-      side_a[s] = q[s];
       side_len[s] = cv::norm(q[(s + 1) % 4] - q[s]);
       side_d[s] = (q[(s + 1) % 4] - q[s]) / side_len[s];
     }
     for (const auto& p : contour) {
       for (int s = 0; s < 4; ++s) {
-        const double vx = p.x - side_a[s].x, vy = p.y - side_a[s].y;
+        const double vx = p.x - q[s].x, vy = p.y - q[s].y;
         const double along = vx * side_d[s].x + vy * side_d[s].y, across = side_d[s].x * vy - side_d[s].y * vx;
         if (along > 1.5 && along < side_len[s] - 1.5 && std::abs(across) < 1.2) {
           auto& m = mom[s];
@@ -534,7 +534,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     }
     std::array<cv::Vec4f, 4> lines;
     for (int s = 0; s < 4; ++s) {
-      const cv::Point2d a = side_a[s], d = side_d[s];
+      const cv::Point2d a = q[s], d = side_d[s];
       const auto& m = mom[s];
       if (m[0] >= 4) {
         const double mx = m[1] / m[0], my = m[2] / m[0];

@@ -219,6 +219,9 @@ class WindowMatcher {
   void read_pattern(const std::vector<GlyphRead>& glyphs, const Chain& chain, std::vector<int>& sym, std::vector<int>& cls) const;
   // P(at least |w| - E of the differing glyphs, w[c] of class c, misread) bound.
   double misread_bound(const std::array<int, kClasses>& w, int E) const;
+  // The positions a chain is matched against: the layout's glyphs, twice
+  // where the chain's direction is unknown (both are tried).
+  double tried_positions(const Chain& chain) const { return glyphs_ * (chain.oriented ? 1 : 2); }
   // The glyphs of all classes in w.
   static int weight(const std::array<int, kClasses>& w) { return w[0] + w[1] + w[2] + w[3]; }
   // For a chain of unknown direction, the part of B that the shifts of one

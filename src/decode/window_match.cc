@@ -220,8 +220,7 @@ bool WindowMatcher::can_accept(const std::vector<GlyphRead>& glyphs, const Chain
   std::vector<int> sym, cls;
   read_pattern(glyphs, chain, sym, cls);
   const auto k_read = std::count_if(sym.begin(), sym.end(), [](int b) { return b >= 0; });
-  const double positions = glyphs_ * (chain.oriented ? 1 : 2);  // a chain of unknown direction is tried both ways
-  return disjoint_windows(sym) >= 1 && positions * std::pow(0.5, static_cast<double>(k_read)) <= o_.max_foreign_match;
+  return disjoint_windows(sym) >= 1 && tried_positions(chain) * std::pow(0.5, static_cast<double>(k_read)) <= o_.max_foreign_match;
 }
 
 WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Chain& chain, double share) const {
@@ -267,9 +266,8 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   // some position within e glyphs with probability N sum_{j<=e} C(k, j) 2^-k.
   // Cap E so that this stays below max_foreign_match too.
   if (E >= 0) {
-    // Only positions on a route can be accepted: N = the layout's glyphs,
-    // twice where the chain's direction is unknown (both are tried).
-    const double N = glyphs_ * (chain.oriented ? 1 : 2);
+    // Only positions on a route can be accepted (tried_positions).
+    const double N = tried_positions(chain);
     double tail = 0, c = 1;
     int Er = -1;
     for (int e = 0; e <= k_read; ++e) {

@@ -579,6 +579,25 @@ TEST(Decode, ChainFillReadsGlyphsTheDetectorMissed) {
   EXPECT_GE(sampled, 4);
 }
 
+// k glyphs read as printed from `first` on, each with `confidence`, in a
+// chain with offsets 0 .. k - 1 (direction unknown).
+struct ReadChain {
+  std::vector<GlyphRead> glyphs;
+  Chain chain;
+};
+ReadChain read_chain(const gen::Layout& layout, std::uint64_t first, int k, double confidence) {
+  ReadChain r;
+  const auto bits = layout.sequence().generate_packed(first, static_cast<std::uint64_t>(k));
+  r.glyphs.resize(static_cast<std::size_t>(k));
+  for (int i = 0; i < k; ++i) {
+    r.glyphs[static_cast<std::size_t>(i)].bit = MSequence::packed_bit(bits, static_cast<std::uint64_t>(i));
+    r.glyphs[static_cast<std::size_t>(i)].confidence = confidence;
+    r.chain.glyph.push_back(i);
+    r.chain.offset.push_back(i);
+  }
+  return r;
+}
+
 // can_accept is a necessary condition of match() decided by the chain's
 // shape alone (the per-frame budget of chain_join.cc relies on it), and a
 // smaller share of the limits needs more glyphs: k glyphs read cleanly at the
@@ -592,16 +611,8 @@ TEST(WindowMatcher, CanAcceptAndSharesOfTheLimits) {
   const int n = layout.order;
   int first_accepted = -1;
   for (int k = n; k <= n + 30; ++k) {
-    const auto bits = layout.sequence().generate_packed(route.first_index + 100, static_cast<std::uint64_t>(k));
-    std::vector<GlyphRead> glyphs(static_cast<std::size_t>(k));
-    Chain chain;
+    auto [glyphs, chain] = read_chain(layout, route.first_index + 100, k, 1);
     chain.oriented = true;
-    for (int i = 0; i < k; ++i) {
-      glyphs[static_cast<std::size_t>(i)].bit = MSequence::packed_bit(bits, static_cast<std::uint64_t>(i));
-      glyphs[static_cast<std::size_t>(i)].confidence = 1;
-      chain.glyph.push_back(i);
-      chain.offset.push_back(i);
-    }
     const bool can = m.can_accept(glyphs, chain);
     EXPECT_EQ(can, G * std::pow(0.5, k) <= DecodeOptions{}.max_foreign_match) << k;
     const WindowMatch full = m.match(glyphs, chain, 1.0);
@@ -705,15 +716,7 @@ TEST(WindowMatcher, UnknownDirectionCountsPositionsReadTheOtherWay) {
   const WindowMatcher m(layout, DecodeOptions{});
   const auto& route = layout.routes.front();
   const int k = 40;
-  const auto bits = layout.sequence().generate_packed(route.first_index + 300, k);
-  std::vector<GlyphRead> glyphs(k);
-  Chain chain;
-  for (int i = 0; i < k; ++i) {
-    glyphs[static_cast<std::size_t>(i)].bit = MSequence::packed_bit(bits, static_cast<std::uint64_t>(i));
-    glyphs[static_cast<std::size_t>(i)].confidence = 0.6;
-    chain.glyph.push_back(i);
-    chain.offset.push_back(i);
-  }
+  auto [glyphs, chain] = read_chain(layout, route.first_index + 300, k, 0.6);
   chain.oriented = true;
   const WindowMatch known = m.match(glyphs, chain);
   ASSERT_TRUE(known.accepted) << known.reason;
@@ -747,16 +750,9 @@ TEST(WindowMatcher, CandidateWindowsWithErasures) {
   ASSERT_LT(layout.order, 12);
   const auto& route = layout.routes.front();
   const int k = 40;
-  const auto bits = layout.sequence().generate_packed(route.first_index + 200, k);
-  std::vector<GlyphRead> glyphs(k);
-  Chain chain;
+  auto [glyphs, chain] = read_chain(layout, route.first_index + 200, k, 1);
   chain.oriented = true;
-  for (int i = 0; i < k; ++i) {
-    glyphs[static_cast<std::size_t>(i)].bit = MSequence::packed_bit(bits, static_cast<std::uint64_t>(i));
-    glyphs[static_cast<std::size_t>(i)].confidence = i % 6 == 5 ? 0.0 : 1.0;
-    chain.glyph.push_back(i);
-    chain.offset.push_back(i);
-  }
+  for (int i = 5; i < k; i += 6) glyphs[static_cast<std::size_t>(i)].confidence = 0;
   DecodeOptions none;
   none.max_window_erasures = 0;
   const WindowMatch without = WindowMatcher(layout, none).match(glyphs, chain);
