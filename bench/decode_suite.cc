@@ -39,13 +39,13 @@ int main(int argc, char** argv) {
   // The acceptance rule assumes a confident glyph is misread with
   // probability eps (DecodeOptions::assumed_glyph_error); this is what the
   // suites show.
-  std::printf("\nConfident glyph reads against the printed glyph (errors / reads), detected | sampled at predicted cells | read past a scratch (chain_fill.cc):\n\n");
-  std::printf("| suite | conf < 0.5 | 0.5 - 0.75 | >= 0.75 | sampled < 0.5 | sampled 0.5 - 0.75 | sampled >= 0.75 | scratch < 0.5 | scratch 0.5 - 0.75 | scratch >= 0.75 |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("\nConfident glyph reads against the printed glyph (errors / reads), detected | sampled at predicted cells | read past a scratch or an occluder's edge | cut by the image border (chain_fill.cc):\n\n");
+  std::printf("| suite | conf < 0.5 | 0.5 - 0.75 | >= 0.75 | sampled < 0.5 | sampled 0.5 - 0.75 | sampled >= 0.75 | masked < 0.5 | masked 0.5 - 0.75 | masked >= 0.75 | border 0.5 - 0.75 | border >= 0.75 |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   long all_r = 0, all_e = 0;
   for (const auto& r : results) {
     std::printf("| %s |", r.name.c_str());
-    for (int s = 0; s < 3; ++s)
-      for (int b = 0; b < 3; ++b) {
+    for (int s = 0; s < 4; ++s)
+      for (int b = s == 3 ? 1 : 0; b < 3; ++b) {  // border reads are kept at 0.5 or more
         std::printf(" %ld / %ld |", r.glyph_errors[s][b], r.glyph_reads[s][b]);
         all_r += r.glyph_reads[s][b];
         all_e += r.glyph_errors[s][b];

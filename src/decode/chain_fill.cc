@@ -37,6 +37,7 @@ struct Roles {
   std::vector<std::vector<std::vector<bool>>> patterns;  // [0], [1]: the bits; then turned ones
   std::vector<int> pattern_bit;              // the bit each pattern reads as
   std::vector<std::uint32_t> scratch_masks;  // module r * M + c along one scratch line
+  std::vector<std::uint32_t> edge_masks;     // the first or last j columns (an occluder's edge across the glyph), narrowest first
   int differ = 1;
   explicit Roles(const GlyphTemplate& t) {
     const int M = t.modules;
@@ -66,6 +67,27 @@ struct Roles {
           }
         if (left >= 5 && std::find(scratch_masks.begin(), scratch_masks.end(), m) == scratch_masks.end()) scratch_masks.push_back(m);
       }
+    // An occluder lying across the tape hides the columns on one side of
+    // its edge. Masks that leave at least 2 modules where the bits differ
+    // (the image border's rule, fill_clipped_min_differ) and 4 shared ink
+    // and 2 shared paper to level the grid.
+    for (int j = 1; M * M <= 32 && j < M; ++j)
+      for (const bool left : {true, false}) {
+        std::uint32_t m = 0;
+        for (int r = 0; r < M; ++r)
+          for (int c = 0; c < M; ++c)
+            if (left ? c < j : c >= M - j) m |= 1u << (r * M + c);
+        int ink = 0, paper = 0, differ_left = 0;
+        for (int r = 0; r < M; ++r)
+          for (int c = 0; c < M; ++c) {
+            if ((m >> (r * M + c)) & 1u) continue;
+            const bool a = t.inked(0, r, c), b = t.inked(1, r, c);
+            ink += a && b;
+            paper += !a && !b;
+            differ_left += a != b;
+          }
+        if (differ_left >= 2 && ink >= 4 && paper >= 2) edge_masks.push_back(m);
+      }
     patterns = {t.ink[0], t.ink[1]};
     pattern_bit = {0, 1};
     for (int bit = 0; bit < 2; ++bit) {
@@ -80,7 +102,7 @@ struct Roles {
   }
 };
 
-bool masked_at(std::uint32_t mask, int M, int r, int c) { return ((mask >> (r * M + c)) & 1u) != 0; }
+bool masked_at(std::uint32_t mask, int M, int r, int c) { return mask != 0 && r * M + c < 32 && ((mask >> (r * M + c)) & 1u) != 0; }
 
 // The grey levels of the shared modules left by `mask`: ink and paper
 // means, and how many of those modules lie on the wrong side of their
@@ -299,80 +321,118 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   // then uphill quarter by quarter from the best (about 17 of the 49
   // shifts instead of all).
   const int Q = std::clamp(max_shift_quarters, 0, 3);
-  double memo[7][7];
-  bool done[7][7] = {};
-  auto score_at = [&](int i, int j) -> double {
-    double& m = memo[i + Q][j + Q];
-    if (done[i + Q][j + Q]) return m;
-    done[i + Q][j + Q] = true;
-    const double du = 0.25 * i, dv = 0.25 * j;
-    double ink = 0, paper = 0;
-    bool inside = true;
-    for (const auto& [r, c] : roles.common_ink) {
-      const cv::Point2d p = apply(H, c + 0.5 + du, r + 0.5 + dv);
-      const double s = sample_bilinear(grey, p.x, p.y);
-      if (s < 0) inside = false;
-      ink += s;
-    }
-    for (const auto& [r, c] : roles.common_paper) {
-      const cv::Point2d p = apply(H, c + 0.5 + du, r + 0.5 + dv);
-      const double s = sample_bilinear(grey, p.x, p.y);
-      if (s < 0) inside = false;
-      paper += s;
-    }
-    if (!inside) return m = -1e9;
-    const double contrast = paper / static_cast<double>(roles.common_paper.size()) - ink / static_cast<double>(roles.common_ink.size());
-    return m = contrast - 0.5 * (std::abs(du) + std::abs(dv));
+  // A cell cut by the image border: the modules whose centre lies outside
+  // the image (half a pixel in) are left out (hidden) of the alignment and
+  // the read; shifts that move another one out are not tried (score_at).
+  std::uint32_t hidden = 0;
+  const bool clip = co.clipped_min_differ > 0 && M * M <= 32;
+  auto enough_left = [&] {
+    int ink = 0, paper = 0, differ = 0;
+    for (const auto& [r, c] : roles.common_ink) ink += !masked_at(hidden, M, r, c);
+    for (const auto& [r, c] : roles.common_paper) paper += !masked_at(hidden, M, r, c);
+    for (int r = 0; r < M; ++r)
+      for (int c = 0; c < M; ++c) differ += !masked_at(hidden, M, r, c) && t.inked(0, r, c) != t.inked(1, r, c);
+    return ink >= 4 && paper >= 2 && differ >= co.clipped_min_differ;
   };
-  double best = -1e9;
-  int bi = 0, bj = 0;
-  for (int i = -Q; i <= Q; ++i)
-    for (int j = -Q; j <= Q; ++j)
-      if (i % 2 == 0 && j % 2 == 0) {
-        const double sc = score_at(i, j);
-        if (sc > best || (sc == best && std::abs(i) + std::abs(j) < std::abs(bi) + std::abs(bj))) {
-          best = sc;
-          bi = i;
-          bj = j;
-        }
+  if (clip) {
+    for (int r = 0; r < M; ++r)
+      for (int c = 0; c < M; ++c) {
+        const cv::Point2d p = apply(H, c + 0.5, r + 0.5);
+        if (!(p.x >= 0.5 && p.y >= 0.5 && p.x <= grey.cols - 1.5 && p.y <= grey.rows - 1.5)) hidden |= 1u << (r * M + c);
       }
-  for (bool moved = true; moved && best > -1e8;) {
-    moved = false;
-    const int ci = bi, cj = bj;
-    for (int di = -1; di <= 1; ++di)
-      for (int dj = -1; dj <= 1; ++dj) {
-        const int i = ci + di, j = cj + dj;
-        if ((di == 0 && dj == 0) || std::abs(i) > Q || std::abs(j) > Q) continue;
-        const double sc = score_at(i, j);
-        if (sc > best) {
-          best = sc;
-          bi = i;
-          bj = j;
-          moved = true;
-        }
-      }
+    if (hidden && !enough_left()) return {};
   }
-  const double bu = 0.25 * bi, bv = 0.25 * bj;
+  // The best shift with the modules of `hid` left out: {score, i, j}.
+  struct Shift {
+    double score = -1e9;
+    int i = 0, j = 0;
+  };
+  auto align = [&](std::uint32_t hid) -> Shift {
+    double memo[7][7];
+    bool done[7][7] = {};
+    auto score_at = [&](int i, int j) -> double {
+      double& m = memo[i + Q][j + Q];
+      if (done[i + Q][j + Q]) return m;
+      done[i + Q][j + Q] = true;
+      const double du = 0.25 * i, dv = 0.25 * j;
+      bool inside = true;
+      // The mean grey of one role's modules left by hid.
+      auto mean_of = [&](const std::vector<std::pair<int, int>>& modules) {
+        double sum = 0;
+        int n = 0;
+        for (const auto& [r, c] : modules) {
+          if (masked_at(hid, M, r, c)) continue;
+          const cv::Point2d p = apply(H, c + 0.5 + du, r + 0.5 + dv);
+          const double s = sample_bilinear(grey, p.x, p.y);
+          if (s < 0) inside = false;
+          sum += s;
+          ++n;
+        }
+        return sum / n;
+      };
+      const double ink = mean_of(roles.common_ink), paper = mean_of(roles.common_paper);
+      if (!inside) return m = -1e9;
+      const double contrast = paper - ink;
+      return m = contrast - 0.5 * (std::abs(du) + std::abs(dv));
+    };
+    Shift b;
+    for (int i = -Q; i <= Q; ++i)
+      for (int j = -Q; j <= Q; ++j)
+        if (i % 2 == 0 && j % 2 == 0) {
+          const double sc = score_at(i, j);
+          if (sc > b.score || (sc == b.score && std::abs(i) + std::abs(j) < std::abs(b.i) + std::abs(b.j))) b = {sc, i, j};
+        }
+    for (bool moved = true; moved && b.score > -1e8;) {
+      moved = false;
+      const int ci = b.i, cj = b.j;
+      for (int di = -1; di <= 1; ++di)
+        for (int dj = -1; dj <= 1; ++dj) {
+          const int i = ci + di, j = cj + dj;
+          if ((di == 0 && dj == 0) || std::abs(i) > Q || std::abs(j) > Q) continue;
+          const double sc = score_at(i, j);
+          if (sc > b.score) {
+            b = {sc, i, j};
+            moved = true;
+          }
+        }
+    }
+    return b;
+  };
+  auto sample_grid = [&](double bu, double bv, std::uint32_t hid, double (&out)[8][8]) {
+    for (int r = 0; r < M; ++r)
+      for (int c = 0; c < M; ++c) {
+        const cv::Point2d p = apply(H, c + 0.5 + bu, r + 0.5 + bv);
+        out[r][c] = masked_at(hid, M, r, c) ? 0 : sample_bilinear(grey, p.x, p.y);
+      }
+  };
+  const Shift sh = align(hidden);
+  double bu = 0.25 * sh.i, bv = 0.25 * sh.j;
   CellRead out;
-  if (best < -1e8) return out;
+  if (sh.score < -1e8) return out;
   out.shift_u = bu;
   out.shift_v = bv;
+  sample_grid(bu, bv, hidden, v);
   for (int r = 0; r < M; ++r)
-    for (int c = 0; c < M; ++c) {
-      const cv::Point2d p = apply(H, c + 0.5 + bu, r + 0.5 + bv);
-      v[r][c] = sample_bilinear(grey, p.x, p.y);
-    }
+    for (int c = 0; c < M; ++c)
+      if (clip && v[r][c] < 0) hidden |= 1u << (r * M + c);  // a module where the bits differ moved out by the shift
+  if (hidden && !enough_left()) return out;
   // The read over every module; where it fails or is unsure, again with
   // the modules along the scratch line the shared modules show left out.
   const bool bit_gap = co.bit_gap;
-  Classified cl = classify(v, roles, M, 0, min_contrast, bit_gap);
+  Classified cl = classify(v, roles, M, hidden, min_contrast, bit_gap);
   out.contrast = cl.contrast;
-  bool masked = false;
+  out.sampled = true;
+  if (hidden) {
+    // Cut by the border: no scratch mask on top of the border's (too few
+    // modules would decide), and kept only as surely as a scratch read.
+    if (!cl.present || cl.turned || cl.confidence < co.rescue_min_confidence) return out;
+  }
+  bool masked = hidden != 0;
   // Below 3 px a module a scratch half a module wide is blurred into its
   // neighbours: forward moderate views read 21 of 185 such cells wrong,
   // at 1.5-2.5 px a module (bench/decode_suite).
   const double cell_module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
-  if (rescue_below >= 0 && cell_module_px >= 3 && (!cl.present || cl.confidence < rescue_below)) {
+  if (!hidden && rescue_below >= 0 && cell_module_px >= 3 && (!cl.present || cl.confidence < rescue_below)) {
     if (const std::uint32_t m = scratch_mask(v, roles, M)) {
       const Classified cm = classify(v, roles, M, m, min_contrast, bit_gap);
       if (cm.present && !cm.turned && cm.confidence >= std::max(rescue_below, co.rescue_min_confidence)) {
@@ -381,11 +441,44 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
       }
     }
   }
+  if (!hidden && co.occluded_side != 0 && cell_module_px >= 3 && (!cl.present || cl.confidence < co.rescue_min_confidence) && !masked) {
+    // An occluder covers the neighbouring cell on occluded_side, and its
+    // edge crosses this one: the columns beyond the edge are left out
+    // (Roles::edge_masks on that side) and the grid aligned again on the
+    // rest. The mask is chosen on the shared modules alone, so the choice
+    // favours neither bit: of those whose shared modules left lie all but
+    // one on their side of the middle with enough contrast, the one that
+    // leaves the most contrast (the edge's half-covered column goes too).
+    double best_contrast = -1;
+    Classified ce;
+    Shift se_best;
+    for (const std::uint32_t m : roles.edge_masks) {
+      if (((m & 1u) != 0) != (co.occluded_side < 0)) continue;  // module (0, 0) is in every low-side mask
+      const Shift se = align(m);
+      if (se.score < -1e8) continue;
+      double ve[8][8];
+      sample_grid(0.25 * se.i, 0.25 * se.j, m, ve);
+      const SharedLevels sl = shared_levels(ve, roles, M, m);
+      if (!sl.ok || sl.wrong > 1 || sl.paper - sl.ink < min_contrast || sl.paper - sl.ink <= best_contrast) continue;
+      best_contrast = sl.paper - sl.ink;
+      ce = classify(ve, roles, M, m, min_contrast, bit_gap);
+      se_best = se;
+    }
+    if (ce.present && !ce.turned && ce.confidence >= co.rescue_min_confidence) {
+      cl = ce;
+      masked = true;
+      bu = 0.25 * se_best.i;
+      bv = 0.25 * se_best.j;
+      out.shift_u = bu;
+      out.shift_v = bv;
+    }
+  }
   if (!cl.present) return out;
   out.present = true;
   GlyphRead& g = out.glyph;
   g.sampled = true;
   g.masked = masked;
+  g.clipped = hidden != 0;
   g.bit = cl.bit;
   g.confidence = cl.confidence;
   out.turned = cl.turned;
@@ -483,7 +576,10 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     // running the same way is adopted from as before (an occluder's pieces
     // merge here).
     const int self = static_cast<int>(ci);
-    auto visit = [&](int p) -> int {
+    // Cells read in the image and found empty: their contrast (an occluder
+    // shows next to none).
+    std::map<int, double> empty;
+    auto visit = [&](int p, int clipped_min_differ = 0, int occluded_side = 0) -> int {
       std::array<cv::Point2d, 4> q;
       if (!predict(p, q)) return 0;
       cv::Point2d centre(0, 0);
@@ -502,6 +598,9 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
             (g.corners[1] - g.corners[0]).dot(axis) < 0)
           return -1;
         if (dist > 1.5 * module_px || gi >= detected || g.sampled) continue;  // another chain's reading of a cell is not adopted
+        // At the border the detected outline is cut there: the cell is read
+        // on what is left instead (its corners would enter the position).
+        if (clipped_min_differ > 0 && g.clipped) continue;
         // Its corners turned to the chain's frame.
         int rot = 0;
         double best = 1e300;
@@ -518,7 +617,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         std::array<cv::Point2d, 4> turned;
         for (int k = 0; k < 4; ++k) turned[static_cast<std::size_t>(k)] = g.corners[static_cast<std::size_t>((k + rot) % 4)];
         // Read it again in the chain's frame (an E turned against it is an erasure).
-        const CellRead s = read_cell_at(grey, turned, t, {0, 3, o.fill_bit_gap, rescue_below, o.weak_confidence});
+        const CellRead s = read_cell_at(grey, turned, t, {0, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side});
         g.corners = turned;
         if (s.present) {
           g.bit = s.glyph.bit;
@@ -538,9 +637,13 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         at[p] = static_cast<int>(gi);
         return 1;
       }
-      if (module_px < 1.5) return 0;
-      const CellRead s = read_cell_at(grey, q, t, {min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence});
-      if (!s.present) return 0;
+      if (module_px < (clipped_min_differ > 0 ? 2.5 : 1.5)) return 0;
+      const CellRead s = read_cell_at(grey, q, t, {min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side});
+      if (!s.present) {
+        if (s.sampled && clipped_min_differ == 0) empty[p] = std::abs(s.contrast);
+        return 0;
+      }
+      empty.erase(p);
       glyphs.push_back(s.glyph);
       owner.push_back(self);
       ++owned[ci];
@@ -567,7 +670,11 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         }
         bool inside = true;
         for (const auto& c : q) inside = inside && c.x >= 0 && c.y >= 0 && c.x <= grey.cols - 1 && c.y <= grey.rows - 1;
-        if (!inside) break;
+        if (!inside) {
+          // The cell the image border cuts: read on what is left of it.
+          if (o.fill_clipped_min_differ > 0) visit(p, o.fill_clipped_min_differ);
+          break;
+        }
         const int found = visit(p);
         if (found < 0) break;
         if (found > 0) misses = 0;
@@ -579,6 +686,18 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         // 88.3 -> 90.0 %).
         fit_glyphs = misses >= 1 ? o.fill_extrapolate_glyphs : 4;
       }
+    }
+    // Cells beside a covered one (an occluder: next to no contrast) read
+    // again with the columns on its side left out.
+    if (o.fill_occluder_edges) {
+      auto covered = [&](int p) {
+        const auto it = empty.find(p);
+        return it != empty.end() && it->second < o.fill_covered_contrast * contrast;
+      };
+      std::vector<int> retry;
+      for (const auto& [p, c] : empty)
+        if (!covered(p) && !at.count(p) && covered(p + 1) != covered(p - 1)) retry.push_back(p);
+      for (const int p : retry) visit(p, 0, covered(p + 1) ? 1 : -1);
     }
     ch.glyph.clear();
     ch.offset.clear();

@@ -48,6 +48,9 @@ struct DecodeOptions {
   bool recount_gaps = true;            // each gap's cell count from the homography of the larger glyphs before it (chain_fill.cc), not one glyph's frame
   bool fill_bit_gap = true;            // a cell's confidence is its gap to the other bit (CellReadOptions::bit_gap)
   bool fill_scratch_masks = true;      // a cell that fails or reads unsurely is read again past the scratch line its shared modules show
+  bool fill_occluder_edges = true;     // a cell that fails beside a covered one is read again with the columns beyond the occluder's edge left out (CellReadOptions::occluded_side)
+  double fill_covered_contrast = 0.2;  // a cell read empty is covered (an occluder) below this fraction of its chain's glyph contrast
+  int fill_clipped_min_differ = 2;     // a chain's end cell cut by the image border is read when this many modules where the bits differ are left in the image (0: never; CellReadOptions::clipped_min_differ)
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)
   bool join_chains = true;            // pieces of one tape joined across longer gaps: crossings, occluders (chain_join.cc)
@@ -93,6 +96,7 @@ struct CellRead {
   GlyphRead glyph;           // bit and confidence (0 when turned), aligned corners
   double shift_u = 0, shift_v = 0;  // grid alignment found, modules along / across
   double contrast = 0;       // paper minus ink on the shared modules, grey levels
+  bool sampled = false;      // the grid was sampled (the cell lies in the image); contrast is then the cell's
 };
 
 struct Fix {

@@ -118,6 +118,17 @@ struct CellReadOptions {
   // and kept only at rescue_min_confidence or more.
   double rescue_below = -1;
   double rescue_min_confidence = 0.5;
+  // > 0: a cell cut by the image border is read on the modules left in the
+  // image, when at least this many of those where the bits differ are left
+  // (and enough shared ones to align and level the grid); such a read is
+  // `masked` and `clipped`, kept only at rescue_min_confidence or more.
+  int clipped_min_differ = 0;
+  // +1 / -1: the neighbouring cell at the higher / lower columns is covered
+  // (an occluder): a cell that fails or reads less surely than
+  // rescue_min_confidence is read again with the columns beyond the
+  // occluder's edge left out; such a read is `masked`, and kept only at
+  // rescue_min_confidence or more.
+  int occluded_side = 0;
 };
 CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellReadOptions& co);
 

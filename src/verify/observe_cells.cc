@@ -76,6 +76,11 @@ Verifier::Verifier(const gen::Layout& layout, std::optional<Camera> camera, Veri
   // tape whose glyphs it read, near a crossing too.
   decode::DecodeOptions dopt;
   dopt.nearest_route = false;
+  // Fixes from the tape in full view: a defect at the image's edge read
+  // through the border cells only adds disagreements to the frame (the
+  // faulty drive's frame 177 lost its fix so, and with it the view of a
+  // foreign strip's far end); verify reads every cell in view itself.
+  dopt.fill_clipped_min_differ = 0;
   impl_->decoder = std::make_unique<decode::Decoder>(impl_->layout, impl_->camera, dopt);
   const double pitch = layout.tape.pitch_mm();
   const auto glyphs = gen::layout_glyphs(impl_->layout);

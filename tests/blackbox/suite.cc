@@ -37,12 +37,14 @@ render::RenderOptions condition(const nlohmann::json& c) {
 namespace {
 
 // Each confident glyph read against the printed glyph whose centre projects
-// nearest to it (within a module).
+// nearest to it (within a module), the glyphs the image border cuts
+// included.
 void count_glyph_errors(const render::Scene& scene, const render::ViewGeometry& view, const decode::Fix& f, double min_confidence, SuiteResult& r) {
-  const auto vis = render::visible_glyphs(scene, view);
+  const cv::Rect2d box = render::footprint_box(view, scene.layout().tape.pitch_mm());
   std::vector<std::pair<cv::Point2d, int>> printed;
-  for (int gi : vis.glyphs) {
+  for (int gi : scene.glyphs_in(box.x, box.y, box.x + box.width, box.y + box.height)) {
     const gen::Glyph& g = scene.glyphs()[static_cast<std::size_t>(gi)];
+    if (!g.printed) continue;
     double u, v;
     if (view.pixel_of_floor(g.pose.x_mm, g.pose.y_mm, u, v)) printed.emplace_back(cv::Point2d(u, v), g.bit);
   }
@@ -55,9 +57,9 @@ void count_glyph_errors(const render::Scene& scene, const render::ViewGeometry& 
         best = cv::norm(p - g.centre);
         bit = b;
       }
-    if (bit < 0) continue;  // clutter, or a glyph cut by the image border
+    if (bit < 0) continue;  // clutter
     const int bin = g.confidence < 0.5 ? 0 : g.confidence < 0.75 ? 1 : 2;
-    const int source = g.masked ? 2 : g.sampled ? 1 : 0;
+    const int source = g.sampled && g.clipped ? 3 : g.masked ? 2 : g.sampled ? 1 : 0;
     ++r.glyph_reads[source][bin];
     r.glyph_errors[source][bin] += g.bit != bit;
   }

@@ -1330,5 +1330,103 @@ TEST(ChainFill, ReadsACellPartlyUnderALightObject) {
   }
 }
 
+// A dark object lying across the tape covers the neighbouring cell and the
+// columns beyond its edge in this one (from column 2.4 on the high side,
+// from 2.9 down on the low): the plain read refuses the cell or reads it
+// unsurely; told which side is covered (CellReadOptions::occluded_side) the
+// fill reads it right, marked `masked`. A clean cell is read as before,
+// never masked, whichever side it is told.
+TEST(ChainFill, ReadsACellBesideACoveredOneOnWhatTheOccluderLeaves) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  std::array<cv::Point2d, 4> q;
+  CellReadOptions plain{20, 3, true, 0.25}, high = plain, low = plain;
+  high.occluded_side = 1;
+  low.occluded_side = -1;
+  for (int bit = 0; bit < 2; ++bit) {
+    for (const auto& [occluder, told] : std::vector<std::pair<std::array<double, 3>, CellReadOptions>>{{{2.4, 12, 40}, high}, {{-8, 2.9, 40}, low}}) {
+      const cv::Mat img = draw_cell(t, bit, false, 6, {}, q, occluder);
+      const CellRead before = read_cell_at(img, q, t, plain);
+      EXPECT_TRUE(!before.present || before.glyph.confidence < 0.5) << "bit " << bit << " occluder from column " << occluder[0];
+      const CellRead after = read_cell_at(img, q, t, told);
+      ASSERT_TRUE(after.present) << "bit " << bit << " occluder from column " << occluder[0];
+      EXPECT_TRUE(after.glyph.masked);
+      EXPECT_FALSE(after.glyph.clipped);
+      EXPECT_EQ(after.glyph.bit, bit);
+      EXPECT_GE(after.glyph.confidence, 0.5);
+    }
+    const cv::Mat clean = draw_cell(t, bit, false, 6, {}, q);
+    for (const CellReadOptions& o : {plain, high, low}) {
+      const CellRead c = read_cell_at(clean, q, t, o);
+      ASSERT_TRUE(c.present);
+      EXPECT_FALSE(c.glyph.masked);
+      EXPECT_EQ(c.glyph.bit, bit);
+    }
+  }
+}
+
+// A cell cut by the image border is read on the modules left in the image
+// when at least clipped_min_differ of those where the bits differ are left
+// (CellReadOptions::clipped_min_differ), marked `clipped` and `masked`; it
+// is refused where fewer are left.
+TEST(ChainFill, ReadsACellCutByTheImageBorderOnWhatIsLeft) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const int M = t.modules;
+  const double px = 6;
+  std::array<cv::Point2d, 4> q;
+  CellReadOptions whole{20, 3, true, 0.25}, cut = whole;
+  cut.clipped_min_differ = 2;
+  // The modules where the bits differ in columns [c0, c1).
+  auto differ_in = [&](int c0, int c1) {
+    int n = 0;
+    for (int r = 0; r < M; ++r)
+      for (int c = c0; c < c1; ++c) n += t.inked(0, r, c) != t.inked(1, r, c);
+    return n;
+  };
+  for (int bit = 0; bit < 2; ++bit) {
+    const cv::Mat img = draw_cell(t, bit, false, px, {}, q);
+    // Columns kept: [0, k) with the right side cut, [M - k, M) with the left.
+    for (int k = 1; k < M; ++k)
+      for (const bool right_cut : {true, false}) {
+        const int c0 = right_cut ? 0 : M - k, c1 = right_cut ? k : M;
+        // The border a quarter module past the last column kept.
+        const int x_cut = static_cast<int>(std::lround(right_cut ? 16 + (c1 + 0.25) * px : 16 + (c0 - 0.25) * px));
+        const cv::Rect keep = right_cut ? cv::Rect(0, 0, x_cut, img.rows) : cv::Rect(x_cut, 0, img.cols - x_cut, img.rows);
+        const cv::Mat part = img(keep).clone();
+        std::array<cv::Point2d, 4> qp = q;
+        for (auto& c : qp) c.x -= keep.x;
+        // (the whole cell's grid may shift into the image, but never reads as cut)
+        EXPECT_FALSE(read_cell_at(part, qp, t, whole).glyph.clipped);
+        const CellRead r = read_cell_at(part, qp, t, cut);
+        const bool enough = differ_in(c0, c1) >= cut.clipped_min_differ;
+        int ink = 0, paper = 0;
+        for (int rr = 0; rr < M; ++rr)
+          for (int c = c0; c < c1; ++c) {
+            ink += t.inked(0, rr, c) && t.inked(1, rr, c);
+            paper += !t.inked(0, rr, c) && !t.inked(1, rr, c);
+          }
+        if (!enough || ink < 4 || paper < 2) {
+          EXPECT_FALSE(r.present) << "bit " << bit << ", " << k << " columns";
+          continue;
+        }
+        ASSERT_TRUE(r.present) << "bit " << bit << ", columns " << c0 << " to " << c1 - 1;
+        EXPECT_TRUE(r.glyph.clipped);
+        EXPECT_TRUE(r.glyph.masked);
+        EXPECT_EQ(r.glyph.bit, bit) << "columns " << c0 << " to " << c1 - 1;
+        EXPECT_GE(r.glyph.confidence, cut.rescue_min_confidence);
+      }
+    // A whole cell reads as before.
+    const CellRead w = read_cell_at(img, q, t, cut);
+    ASSERT_TRUE(w.present);
+    EXPECT_FALSE(w.glyph.clipped || w.glyph.masked);
+    EXPECT_EQ(w.glyph.bit, bit);
+  }
+  DecodeOptions bad;
+  bad.fill_clipped_min_differ = -1;
+  EXPECT_THROW(bad.check(), InputError);
+  bad = {};
+  bad.fill_covered_contrast = 1.5;
+  EXPECT_THROW(bad.check(), InputError);
+}
+
 }  // namespace
 }  // namespace guidepath::decode
