@@ -16,7 +16,11 @@ TMP=$(mktemp -d)
 ./build/bench/bench_render --benchmark_counters_tabular=true \
   --benchmark_out="$TMP/render.json" --benchmark_out_format=json > "$TMP/render.txt" 2>&1
 ./build/bench/decode_suite "${DECODE_FRAMES:-300}" > "$TMP/decode.txt" 2>&1 || true
-./build/bench/bench_decode --benchmark_counters_tabular=true \
+# Five repetitions, interleaved at random so that each benchmark's runs are
+# spread over the minute or so the whole set takes (the VM's speed drifts by
+# up to 2x within minutes); the targets read the median.
+./build/bench/bench_decode --benchmark_counters_tabular=true --benchmark_repetitions=5 --benchmark_enable_random_interleaving=true \
+  --benchmark_display_aggregates_only=true \
   --benchmark_out="$TMP/decode_speed.json" --benchmark_out_format=json > "$TMP/decode_speed.txt" 2>&1
 bash bench/verify_speed.sh > "$TMP/verify.txt" 2>&1
 bash bench/run_rect.sh --section > "$TMP/rect.txt" 2>&1
@@ -64,7 +68,7 @@ bash bench/run_thesis.sh --section > "$TMP/thesis.txt" 2>&1
   echo
   cat "$TMP/decode.txt"
   echo
-  echo "## decode speed (\`./build/bench/bench_decode --benchmark_counters_tabular=true\`)"
+  echo "## decode speed (\`./build/bench/bench_decode --benchmark_counters_tabular=true --benchmark_repetitions=5 --benchmark_enable_random_interleaving=true --benchmark_display_aggregates_only=true\`; the targets above are the medians)"
   echo
   echo "BM_Decode: one rendered view (downward camera 400 mm over the loop, the same field of view at each size) decoded repeatedly, one thread, default pipeline. BM_DecodeCartModerate: the verify camera (bench/cart_landscape.json) over the warehouse with clutter and moderate degradations. BM_DecodeHead/0|1: the example head camera (examples/cameras/head.json, 100 mm up, barrel distortion, no camera file) over the warehouse at 0.5 mm modules, clean and with clutter plus moderate degradations. BM_DecodeForward/0|1: the forward example camera without and with its camera file. The *_ms counters are the stages (Fix::stage_ms). The VM's speed varies by up to 2x within minutes: compare stage counters of one run."
   echo

@@ -37,7 +37,7 @@ struct Roles {
   std::vector<std::vector<std::vector<bool>>> patterns;  // [0], [1]: the bits; then turned ones
   std::vector<int> pattern_bit;              // the bit each pattern reads as
   std::vector<std::uint32_t> scratch_masks;  // module r * M + c along one scratch line
-  std::vector<std::uint32_t> edge_masks;     // the first or last j columns (an occluder's edge across the glyph), narrowest first
+  std::vector<std::uint32_t> edge_masks;     // the first or last j columns: beyond an occluder's edge across the glyph
   int differ = 1;
   explicit Roles(const GlyphTemplate& t) {
     const int M = t.modules;
