@@ -7,11 +7,10 @@ runs = {}
 for path in sys.argv[1:]:
     for b in json.load(open(path))["benchmarks"]:
         # Repeated benchmarks (bench_decode): the median of the repetitions.
-        if b.get("run_type") == "aggregate":
-            if b.get("aggregate_name") == "median":
-                runs[b["run_name"]] = b
-        elif b.get("repetitions", 1) <= 1 or b["name"] not in runs:
+        if b.get("run_type") != "aggregate":
             runs.setdefault(b["name"], b)
+        elif b.get("aggregate_name") == "median":
+            runs[b["run_name"]] = b
 
 def ns(name):
     b = runs.get(name)

@@ -30,26 +30,38 @@ const auto& apply = apply_homography;
 
 constexpr double kCorner[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
 
+bool masked_at(std::uint32_t mask, int M, int r, int c) { return mask != 0 && r * M + c < 32 && ((mask >> (r * M + c)) & 1u) != 0; }
+
 // The template's modules by role, and the 180-degree turned patterns (a
 // glyph read against the chain's direction) that are not themselves a bit.
 struct Roles {
-  std::vector<std::pair<int, int>> common_ink, common_paper;
+  std::vector<std::pair<int, int>> common_ink, common_paper, differing;
   std::vector<std::vector<std::vector<bool>>> patterns;  // [0], [1]: the bits; then turned ones
   std::vector<int> pattern_bit;              // the bit each pattern reads as
   std::vector<std::uint32_t> scratch_masks;  // module r * M + c along one scratch line
   std::vector<std::uint32_t> edge_masks;     // the first or last j columns: beyond an occluder's edge across the glyph
   int differ = 1;
+  // How many modules of each role `mask` leaves.
+  struct Left {
+    int ink = 0, paper = 0, differ = 0;
+  };
+  Left left_by(std::uint32_t mask, int M) const {
+    Left n;
+    for (const auto& [r, c] : common_ink) n.ink += !masked_at(mask, M, r, c);
+    for (const auto& [r, c] : common_paper) n.paper += !masked_at(mask, M, r, c);
+    for (const auto& [r, c] : differing) n.differ += !masked_at(mask, M, r, c);
+    return n;
+  }
   explicit Roles(const GlyphTemplate& t) {
     const int M = t.modules;
-    differ = 0;
     for (int r = 0; r < M; ++r)
       for (int c = 0; c < M; ++c) {
         const bool a = t.inked(0, r, c), b = t.inked(1, r, c);
         if (a && b) common_ink.emplace_back(r, c);
         else if (!a && !b) common_paper.emplace_back(r, c);
-        else ++differ;
+        else differing.emplace_back(r, c);
       }
-    differ = std::max(1, differ);
+    differ = std::max(1, static_cast<int>(differing.size()));
     // Scratch lines (wear lifts the ink along a line across the tape, up
     // to about 30 degrees off square; render_view.cc draws them so): the
     // modules within 0.75 module of the line c = c0 + slope (r - centre),
@@ -59,13 +71,10 @@ struct Roles {
     for (int h = 0; M * M <= 32 && h <= 2 * (M - 1); ++h)
       for (const double slope : {-0.5, -0.25, 0.0, 0.25, 0.5}) {
         std::uint32_t m = 0;
-        int left = 0;
         for (int r = 0; r < M; ++r)
-          for (int c = 0; c < M; ++c) {
+          for (int c = 0; c < M; ++c)
             if (std::abs(c - (0.5 * h + slope * (r - centre))) <= 0.75) m |= 1u << (r * M + c);
-            else left += t.inked(0, r, c) != t.inked(1, r, c);
-          }
-        if (left >= 5 && std::find(scratch_masks.begin(), scratch_masks.end(), m) == scratch_masks.end()) scratch_masks.push_back(m);
+        if (left_by(m, M).differ >= 5 && std::find(scratch_masks.begin(), scratch_masks.end(), m) == scratch_masks.end()) scratch_masks.push_back(m);
       }
     // An occluder lying across the tape hides the columns on one side of
     // its edge. Masks that leave at least 2 modules where the bits differ
@@ -77,16 +86,8 @@ struct Roles {
         for (int r = 0; r < M; ++r)
           for (int c = 0; c < M; ++c)
             if (left ? c < j : c >= M - j) m |= 1u << (r * M + c);
-        int ink = 0, paper = 0, differ_left = 0;
-        for (int r = 0; r < M; ++r)
-          for (int c = 0; c < M; ++c) {
-            if ((m >> (r * M + c)) & 1u) continue;
-            const bool a = t.inked(0, r, c), b = t.inked(1, r, c);
-            ink += a && b;
-            paper += !a && !b;
-            differ_left += a != b;
-          }
-        if (differ_left >= 2 && ink >= 4 && paper >= 2) edge_masks.push_back(m);
+        const Left n = left_by(m, M);
+        if (n.differ >= 2 && n.ink >= 4 && n.paper >= 2) edge_masks.push_back(m);
       }
     patterns = {t.ink[0], t.ink[1]};
     pattern_bit = {0, 1};
@@ -102,7 +103,6 @@ struct Roles {
   }
 };
 
-bool masked_at(std::uint32_t mask, int M, int r, int c) { return mask != 0 && r * M + c < 32 && ((mask >> (r * M + c)) & 1u) != 0; }
 
 // The grey levels of the shared modules left by `mask`: ink and paper
 // means, and how many of those modules lie on the wrong side of their
@@ -327,12 +327,8 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   std::uint32_t hidden = 0;
   const bool clip = co.clipped_min_differ > 0 && M * M <= 32;
   auto enough_left = [&] {
-    int ink = 0, paper = 0, differ = 0;
-    for (const auto& [r, c] : roles.common_ink) ink += !masked_at(hidden, M, r, c);
-    for (const auto& [r, c] : roles.common_paper) paper += !masked_at(hidden, M, r, c);
-    for (int r = 0; r < M; ++r)
-      for (int c = 0; c < M; ++c) differ += !masked_at(hidden, M, r, c) && t.inked(0, r, c) != t.inked(1, r, c);
-    return ink >= 4 && paper >= 2 && differ >= co.clipped_min_differ;
+    const Roles::Left n = roles.left_by(hidden, M);
+    return n.ink >= 4 && n.paper >= 2 && n.differ >= co.clipped_min_differ;
   };
   if (clip) {
     for (int r = 0; r < M; ++r)
@@ -412,10 +408,12 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   out.shift_u = bu;
   out.shift_v = bv;
   sample_grid(bu, bv, hidden, v);
-  for (int r = 0; r < M; ++r)
-    for (int c = 0; c < M; ++c)
-      if (clip && v[r][c] < 0) hidden |= 1u << (r * M + c);  // a module where the bits differ moved out by the shift
-  if (hidden && !enough_left()) return out;
+  if (clip) {
+    for (int r = 0; r < M; ++r)
+      for (int c = 0; c < M; ++c)
+        if (v[r][c] < 0) hidden |= 1u << (r * M + c);  // a module where the bits differ moved out by the shift
+    if (hidden && !enough_left()) return out;
+  }
   // The read over every module; where it fails or is unsure, again with
   // the modules along the scratch line the shared modules show left out.
   const bool bit_gap = co.bit_gap;
