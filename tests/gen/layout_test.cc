@@ -234,6 +234,14 @@ TEST(LayoutRefusals, BadFiles) {
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()).rfind("plant.json:3:14: invalid JSON", 0), 0u) << e.what();
   }
+  // A number past the range of a double is the parser's other error (found
+  // by fuzz_readers: it escaped as nlohmann's out_of_range).
+  try {
+    parse_json_text("{\n  \"format\": \"guidepath-paths/1\",\n  \"width\": 1037e3871290036\n}", "plant.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "plant.json:3:12: invalid JSON: the number 1037e3871290036 is too large for a double; write a finite number");
+  }
   expect_refusal(R"({"format": "guidepath-paths/2", "routes": []})", "is not one this version reads");
   expect_refusal(R"({"format": "guidepath-paths/1", "routes": [{"id": "a", "start": {"x": 0}, "segments": [{"line": 1}]}]})",
                  "routes[0].start.y: missing");

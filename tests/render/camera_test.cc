@@ -78,6 +78,12 @@ TEST(CameraFiles, FuzzerFindsAreInputErrors) {
   expect_input_error("short.yaml", short_data, "data must hold rows x cols = 12 numbers");
   expect_input_error("wide.json", R"({"format": "guidepath-camera/1", "width": 1e30, "height": 720, "fx": 900, "fy": 900})", "width: expected a whole number of pixels");
   expect_input_error("ros.yaml", "image_width: 7.2e48\nimage_height: 720\ncamera_matrix:\n  data: [1,0,0,0,1,0,0,0,1]\n", "image_width: expected a whole number");
+  // A number beyond a double (nlohmann's out_of_range escaped the JSON
+  // reader) and NUL bytes in an XML tag (OpenCV 4.6's parser read past its
+  // buffer: a segmentation fault).
+  expect_input_error("huge.json", "{\n  \"format\": \"guidepath-camera/2\",\n  \"width\": 1037e387129003634391\n}", "huge.json:3:12: invalid JSON: the number 1037e387129003634391 is too large");
+  expect_input_error("nul.xml", std::string("<?xml versmon=") + std::string(40, '\0') + "\"1.<camera_matrix type_id[=\"open cv-matr" + std::string(40, '\0') + "ix",
+                     "nul.xml:1:15: a control character (byte 0x00)");
 }
 
 TEST(CameraModel, DistortionRoundTripsThroughOpenCV) {
