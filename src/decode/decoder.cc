@@ -26,6 +26,8 @@ void DecodeOptions::check() const {
   markers.check();
   if (!(threshold_offset >= 0 && threshold_offset < 128)) throw_input_error("threshold_offset", "must be in [0, 128)");
   if (max_component_holes < 0) throw_input_error("max_component_holes", "must be 0 or more");
+  if (!(coarse_reject >= 0 && coarse_reject <= 1)) throw_input_error("coarse_reject", "must be in [0, 1] (0: no coarse test)");
+  if (!(coarse_min_module_px >= 1)) throw_input_error("coarse_min_module_px", "must be 1 or more");
   if (!(min_confidence >= 0 && min_confidence <= 1)) throw_input_error("min_confidence", "must be in [0, 1]");
   if (!(assumed_weak_glyph_error >= assumed_glyph_error && assumed_weak_glyph_error < 0.5))
     throw_input_error("assumed_weak_glyph_error", "must be in [assumed_glyph_error, 0.5)");

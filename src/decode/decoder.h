@@ -25,6 +25,8 @@ struct DecodeOptions {
   thesis::ThesisOptions thesis;
   double threshold_offset = 8;        // adaptive threshold: dark if below the local mean minus this
   int max_component_holes = 8;        // a thresholded component with more holes is no glyph (clutter, noisy dark regions)
+  double coarse_reject = 0.4;         // a component whose outline, sampled as a glyph, mismatches both templates in more than this fraction of the modules is no glyph (coarse_mismatch; 0: no such test) ...
+  double coarse_min_module_px = 4;    // ... tested where its area says this many pixels a module or more (area / 15 modules of ink; smaller glyphs' outlines at 1/detect_scale are too coarse)
   double min_confidence = 0.25;       // glyphs classified less surely are erasures
   double assumed_glyph_error = 1e-3;  // probability that a glyph read with min_confidence is misread (acceptance rule)
   double sure_confidence = 0.75;      // detected glyphs read at least this surely are misread with the probability below

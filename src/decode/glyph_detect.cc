@@ -336,6 +336,109 @@ cv::Matx33d square_to_quad(const std::array<cv::Point2d, 4>& q, double side) {
   return cv::Matx33d((x1 - x0 + g * x1) * k, (x3 - x0 + h * x3) * k, x0, (y1 - y0 + g * y1) * k, (y3 - y0 + h * y3) * k, y0, g * k, h * k, 1);
 }
 
+// Ink and paper from the samples alone (no levels around the component
+// yet): E and H have eight paper modules or more, so the five darkest and
+// the five brightest of 25 are each one kind.
+double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, const ComponentBox& box, int S, const cv::Mat& grey,
+                       const GlyphTemplate& tmpl) {
+  // The hull of each row's leftmost and rightmost pixel (Andrew's monotone
+  // chain: they come sorted by row, then column). Following the outer border
+  // and cv::convexHull instead cost twice the rest of this test.
+  thread_local std::vector<cv::Point> pts, hull;
+  pts.clear();
+  for (int y = box.top; y <= box.bottom; ++y) {
+    const int* lr = labels.ptr<int>(y);
+    const unsigned char* br = bin.ptr<unsigned char>(y);
+    int a = box.left, b = box.right;
+    while (a <= b && !(br[a] && lr[a] == label)) ++a;
+    if (a > b) continue;
+    while (!(br[b] && lr[b] == label)) --b;
+    pts.emplace_back(a, y);
+    if (b != a) pts.emplace_back(b, y);
+  }
+  if (pts.size() < 4) return 1;
+  auto cross = [](const cv::Point& o, const cv::Point& a, const cv::Point& b) {
+    return static_cast<long>(a.x - o.x) * (b.y - o.y) - static_cast<long>(a.y - o.y) * (b.x - o.x);
+  };
+  hull.assign(2 * pts.size() + 1, cv::Point());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  for (std::size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  hull.resize(k > 1 ? k - 1 : k);
+  std::array<cv::Point2d, 4> q;
+  if (!quad_of(hull, q)) return 1;
+  cv::Point2d c(0, 0);
+  for (auto& p : q) {
+    p = p * S + cv::Point2d(0.5 * (S - 1), 0.5 * (S - 1));
+    c += 0.25 * p;
+  }
+  for (auto& p : q) {
+    const cv::Point2d d = p - c;
+    const double len = std::hypot(d.x, d.y);
+    if (len > 0) p += d * (0.5 * S / len);
+  }
+  const int M = tmpl.modules;
+  const cv::Matx33d Hq = square_to_quad(q, M);
+  double v[8][8];
+  std::array<double, 64> sorted{};
+  for (int r = 0; r < M; ++r)
+    for (int cc = 0; cc < M; ++cc) {
+      const cv::Vec3d p = Hq * cv::Vec3d(cc + 0.5, r + 0.5, 1);
+      const double x = p[0] / p[2], y = p[1] / p[2];
+      if (!(std::abs(x) < 1e6 && std::abs(y) < 1e6)) return 1;
+      const double g = sample_bilinear(grey, x, y);
+      if (g < 0) return 1;
+      v[r][cc] = g;
+      sorted[static_cast<std::size_t>(r * M + cc)] = g;
+    }
+  const int cells = M * M, few = std::min(5, cells / 2);
+  std::sort(sorted.begin(), sorted.begin() + cells);
+  double ink = 0, paper = 0;
+  for (int i = 0; i < few; ++i) {
+    ink += sorted[static_cast<std::size_t>(i)] / few;
+    paper += sorted[static_cast<std::size_t>(cells - 1 - i)] / few;
+  }
+  if (paper - ink < 15) return 1;
+  for (int r = 0; r < M; ++r)
+    for (int cc = 0; cc < M; ++cc) v[r][cc] = std::clamp((paper - v[r][cc]) / (paper - ink), 0.0, 1.0);
+  // The four rotations of the grid against each template (the set of
+  // rotations is the same whichever way the corners were assigned), the
+  // rotated templates kept per thread for the template last used.
+  thread_local const GlyphTemplate* rotated_for = nullptr;
+  thread_local std::array<std::array<double, 64>, 8> rotated;
+  if (rotated_for != &tmpl) {
+    for (int bit = 0; bit < 2; ++bit)
+      for (int rot = 0; rot < 4; ++rot)
+        for (int r = 0; r < M; ++r)
+          for (int cc = 0; cc < M; ++cc) {
+            int tr = r, tc = cc;
+            for (int t = 0; t < rot; ++t) {
+              const int nr = tc, nc = M - 1 - tr;
+              tr = nr;
+              tc = nc;
+            }
+            rotated[static_cast<std::size_t>(bit * 4 + rot)][static_cast<std::size_t>(r * M + cc)] = tmpl.inked(bit, tr, tc) ? 1.0 : 0.0;
+          }
+    rotated_for = &tmpl;
+  }
+  double flat[64];
+  for (int r = 0; r < M; ++r)
+    for (int cc = 0; cc < M; ++cc) flat[r * M + cc] = v[r][cc];
+  double best = cells;
+  for (const auto& T : rotated) {
+    double score = 0;
+    for (int i = 0; i < cells; ++i) score += std::abs(flat[i] - T[static_cast<std::size_t>(i)]);
+    best = std::min(best, score);
+  }
+  return best / cells;
+}
+
 std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o) {
   std::vector<GlyphRead> out;
   const int W = grey.cols, H = grey.rows;
@@ -383,6 +486,10 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     // left every read rate as it was and took 10 confident glyph reads, 6
     // of them misread (of 8 misreads in 80,900).
     if (box.holes > o.max_component_holes) continue;
+    // E inks 17 modules of 25, H 13: a glyph of m px a module has about 15 m^2 px of ink.
+    if (o.coarse_reject > 0 && area >= 15 * o.coarse_min_module_px * o.coarse_min_module_px &&
+        coarse_mismatch(bin, labels, c, box, S, grey, tmpl) > o.coarse_reject)
+      continue;
     // Ink and paper levels around this component; re-threshold at 50 %.
     const int pad = std::max(2, std::max(bw, bh) / 6);
     cv::Rect roi = cv::Rect(bx - pad, by - pad, bw + 2 * pad, bh + 2 * pad) & cv::Rect(0, 0, W, H);

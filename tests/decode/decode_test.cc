@@ -5,6 +5,7 @@
 #include "common/camera.h"
 #include "common/error.h"
 
+#include <functional>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -468,6 +469,69 @@ TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
         cv::adaptiveThreshold(f, ref, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, win, offset);
         EXPECT_EQ(cv::countNonZero(ours != ref), 0) << f.cols << "x" << f.rows << " win " << win << " offset " << offset;
       }
+}
+
+// The detector's cheap test (coarse_mismatch, DecodeOptions::coarse_reject)
+// passes glyphs of either bit at any rotation and 4-8 px a module (below
+// coarse_min_module_px it is not used), blurred and noisy, and refuses dark shapes that are no glyph: a filled square, a
+// disk, a checkerboard, a thick bar.
+TEST(Detect, CoarseTestPassesGlyphsAndRefusesOtherShapes) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const DecodeOptions o;
+  const int S = 2;
+  // One dark shape on light paper, given per module (5 x 5) or as a drawing.
+  auto scene = [&](double module_px, double angle_deg, const std::function<bool(int, int)>& inked, bool disk) {
+    cv::Mat img(360, 640, CV_8UC1, cv::Scalar(200));
+    const cv::Point2d c(320.3, 180.6);
+    const double a = angle_deg * CV_PI / 180, ca = std::cos(a), sa = std::sin(a);
+    auto at = [&](double u, double v) {  // module coordinates, glyph centre at (2.5, 2.5)
+      const double x = (u - 2.5) * module_px, y = (v - 2.5) * module_px;
+      return cv::Point2d(c.x + ca * x - sa * y, c.y + sa * x + ca * y);
+    };
+    if (disk) cv::circle(img, cv::Point(c), static_cast<int>(2.5 * module_px), cv::Scalar(40), cv::FILLED, cv::LINE_AA);
+    else
+      for (int r = 0; r < 5; ++r)
+        for (int k = 0; k < 5; ++k)
+          if (inked(r, k)) {
+            const std::vector<cv::Point2d> q = {at(k, r), at(k + 1, r), at(k + 1, r + 1), at(k, r + 1)};
+            std::vector<cv::Point> qi;
+            for (const auto& p : q) qi.emplace_back(cvRound(p.x * 16), cvRound(p.y * 16));
+            cv::fillConvexPoly(img, qi, cv::Scalar(40), cv::LINE_AA, 4);
+          }
+    cv::GaussianBlur(img, img, cv::Size(0, 0), 0.8);
+    cv::Mat noise(img.size(), CV_16SC1);
+    cv::randn(noise, 0, 4);
+    cv::Mat out;
+    img.convertTo(out, CV_16SC1);
+    out += noise;
+    out.convertTo(img, CV_8UC1);
+    return img;
+  };
+  // The component's coarse mismatch, as detect_glyphs finds it.
+  auto mismatch = [&](const cv::Mat& grey) {
+    cv::Mat small, bin, labels;
+    cv::resize(grey, small, cv::Size(grey.cols / S, grey.rows / S), 0, 0, cv::INTER_AREA);
+    mean_threshold_inv(small, bin, std::max(15, (std::min(grey.cols, grey.rows) / 10) | 1) / S | 1, o.threshold_offset);
+    std::vector<ComponentBox> boxes;
+    const int n = label_components(bin, labels, boxes);
+    int biggest = 0;
+    for (int k = 1; k < n; ++k)
+      if (!biggest || boxes[static_cast<std::size_t>(k)].area > boxes[static_cast<std::size_t>(biggest)].area) biggest = k;
+    EXPECT_GT(biggest, 0);
+    return biggest ? coarse_mismatch(bin, labels, biggest, boxes[static_cast<std::size_t>(biggest)], S, grey, t) : 1.0;
+  };
+  for (int bit = 0; bit < 2; ++bit)
+    for (double module_px : {o.coarse_min_module_px, 5.0, 8.0})
+      for (double angle : {0.0, 17.0, 45.0, 90.0, 163.0, 270.0}) {
+        const double m = mismatch(scene(module_px, angle, [&](int r, int k) { return t.inked(bit, r, k); }, false));
+        EXPECT_LT(m, 0.5 * o.coarse_reject) << "bit " << bit << " at " << module_px << " px a module, " << angle << " deg";
+      }
+  for (double angle : {0.0, 30.0}) {
+    EXPECT_GT(mismatch(scene(6, angle, [](int, int) { return true; }, false)), o.coarse_reject) << "filled square at " << angle;
+    EXPECT_GT(mismatch(scene(6, angle, [](int, int) { return true; }, true)), o.coarse_reject) << "disk";
+    EXPECT_GT(mismatch(scene(6, angle, [](int r, int k) { return (r + k) % 2 == 0; }, false)), o.coarse_reject) << "checkerboard at " << angle;
+    EXPECT_GT(mismatch(scene(6, angle, [](int r, int) { return r >= 1 && r <= 3; }, false)), o.coarse_reject) << "bar at " << angle;
+  }
 }
 
 TEST(Decode, ComponentsAreConnectedComponentsLabels) {
