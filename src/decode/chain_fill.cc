@@ -243,7 +243,7 @@ std::uint32_t scratch_mask(const double (&v)[8][8], const Roles& roles, int M) {
 // of one cell and more than half a pitch from the linked one; the
 // acceptance rule still checks every bit, so a miscount costs a fix, never
 // gives a wrong one.
-void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& ch, const GlyphTemplate& t) {
+void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& ch, const GlyphTemplate& t, int fit_iterations) {
   const int M = t.modules, P = t.pitch_modules;
   const std::size_t n = ch.glyph.size();
   if (n < 3) return;
@@ -269,7 +269,7 @@ void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& ch, const GlyphTe
       add_glyph_corners(glyph(static_cast<std::size_t>(k)), ch.offset[static_cast<std::size_t>(k)], t, src, dst);
     }
     cv::Matx33d H;
-    if (src.size() < 8 || !fit_homography(src.data(), dst.data(), src.size(), H)) continue;
+    if (src.size() < 8 || !fit_homography(src.data(), dst.data(), src.size(), H, fit_iterations)) continue;
     const int dir = near_low ? 1 : -1;
     auto centre_at = [&](int cells) { return apply(H, (ch.offset[a] + dir * cells) * P + M / 2.0, M / 2.0); };
     // Distance of the far glyph from each predicted cell, in local pitches.
@@ -502,7 +502,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
   const std::size_t detected = glyphs.size();
   for (std::size_t ci = 0; ci < chains.size(); ++ci) {
     Chain& ch = chains[ci];
-    if (o.recount_gaps) recount_gaps(glyphs, ch, t);
+    if (o.recount_gaps) recount_gaps(glyphs, ch, t, o.fill_fit_iterations);
     std::map<int, int> at;  // offset -> glyph; glyphs adopted by a longer chain (-1) are gone
     for (std::size_t k = 0; k < ch.glyph.size(); ++k)
       if (ch.glyph[k] >= 0) at[ch.offset[k]] = ch.glyph[k];
@@ -528,7 +528,12 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         dst.clear();
         for (std::size_t k = 0; k < K; ++k) add_glyph_corners(glyphs[static_cast<std::size_t>(at[near[k].second])], near[k].second, t, src, dst);
         cv::Matx33d H;
-        it = fits.emplace(key, fit_homography(src.data(), dst.data(), src.size(), H) ? std::optional<cv::Matx33d>(H) : std::nullopt).first;
+        // A prediction needs a fraction of a module, not the position's
+        // accuracy: DLT and two refining steps read as ten did
+        // (decode_suite 300) and took a tenth of a forward moderate frame
+        // less (callgrind).
+        it = fits.emplace(key, fit_homography(src.data(), dst.data(), src.size(), H, o.fill_fit_iterations) ? std::optional<cv::Matx33d>(H) : std::nullopt)
+                 .first;
       }
       if (!it->second) return false;
       const cv::Matx33d& Hm = *it->second;

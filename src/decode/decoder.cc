@@ -41,6 +41,7 @@ void DecodeOptions::check() const {
   if (!(max_wrong_fix > 0 && max_wrong_fix < 1)) throw_input_error("max_wrong_fix", "must be in (0, 1)");
   if (detect_scale < 0 || detect_scale > 4) throw_input_error("detect_scale", "must be 0 (auto) or 1..4");
   if (!(fill_covered_contrast >= 0 && fill_covered_contrast <= 1)) throw_input_error("fill_covered_contrast", "must be in [0, 1]");
+  if (fill_fit_iterations < 0 || fill_fit_iterations > 50) throw_input_error("fill_fit_iterations", "must be in [0, 50]");
   if (fill_clipped_min_differ < 0 || fill_clipped_min_differ > 25) throw_input_error("fill_clipped_min_differ", "must be in [0, 25]");
   if (fill_max_misses < 0 || fill_max_misses > 50) throw_input_error("fill_max_misses", "must be in [0, 50]");
   if (max_window_erasures < 0 || max_window_erasures > 4) throw_input_error("max_window_erasures", "must be in [0, 4]");

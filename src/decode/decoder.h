@@ -52,6 +52,7 @@ struct DecodeOptions {
   bool fill_scratch_masks = true;      // a cell that fails or reads unsurely is read again past the scratch line its shared modules show
   bool fill_occluder_edges = true;     // a cell that fails beside a covered one is read again with the columns beyond the occluder's edge left out (CellReadOptions::occluded_side)
   double fill_covered_contrast = 0.2;  // a cell read empty is covered (an occluder) below this fraction of its chain's glyph contrast
+  int fill_fit_iterations = 2;         // Levenberg-Marquardt steps after the DLT for the homographies that predict cells (the position's own fit takes 10)
   int fill_clipped_min_differ = 2;     // a chain's end cell cut by the image border is read when this many modules where the bits differ are left in the image (0: never; CellReadOptions::clipped_min_differ)
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)

@@ -160,7 +160,8 @@ inline void add_glyph_corners(const GlyphRead& g, int offset, const GlyphTemplat
 // Before it is filled, each gap in a chain counted again by the homography
 // of the glyphs on its near side (chain_fill.cc); offsets past a recounted
 // gap move with it.
-void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& chain, const GlyphTemplate& tmpl);
+// fit_iterations: the refining steps of its homographies (DecodeOptions::fill_fit_iterations).
+void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& chain, const GlyphTemplate& tmpl, int fit_iterations = 10);
 
 // Stage 2b: every chain of two or more glyphs read on through its gaps and
 // past its ends where its glyphs' homographies predict cells (new glyphs are
