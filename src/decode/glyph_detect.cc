@@ -384,6 +384,7 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
     if (len > 0) p += d * (0.5 * S / len);
   }
   const int M = tmpl.modules;
+  if (M > 8) return 0;  // no coarse test for templates beyond 8 x 8 modules
   const cv::Matx33d Hq = square_to_quad(q, M);
   double v[8][8];
   std::array<double, 64> sorted{};
@@ -409,10 +410,15 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
     for (int cc = 0; cc < M; ++cc) v[r][cc] = std::clamp((paper - v[r][cc]) / (paper - ink), 0.0, 1.0);
   // The four rotations of the grid against each template (the set of
   // rotations is the same whichever way the corners were assigned), the
-  // rotated templates kept per thread for the template last used.
-  thread_local const GlyphTemplate* rotated_for = nullptr;
+  // rotated templates kept per thread for the template last used (known by
+  // its size and inked modules).
+  std::array<std::uint64_t, 3> key{static_cast<std::uint64_t>(M), 0, 0};
+  for (int bit = 0; bit < 2; ++bit)
+    for (int i = 0; i < cells; ++i)
+      if (tmpl.inked(bit, i / M, i % M)) key[static_cast<std::size_t>(1 + bit)] |= std::uint64_t{1} << i;
+  thread_local std::array<std::uint64_t, 3> rotated_for{};
   thread_local std::array<std::array<double, 64>, 8> rotated;
-  if (rotated_for != &tmpl) {
+  if (rotated_for != key) {
     for (int bit = 0; bit < 2; ++bit)
       for (int rot = 0; rot < 4; ++rot)
         for (int r = 0; r < M; ++r)
@@ -425,7 +431,7 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
             }
             rotated[static_cast<std::size_t>(bit * 4 + rot)][static_cast<std::size_t>(r * M + cc)] = tmpl.inked(bit, tr, tc) ? 1.0 : 0.0;
           }
-    rotated_for = &tmpl;
+    rotated_for = key;
   }
   double flat[64];
   for (int r = 0; r < M; ++r)

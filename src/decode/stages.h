@@ -79,11 +79,11 @@ cv::Matx33d square_to_quad(const std::array<cv::Point2d, 4>& q, double side);
 // fraction of the modules, of component `label` (its box `box`) of the
 // binary image `bin` and its labels (label_components, at 1/S of grey's
 // resolution) read as a glyph from its outline at that resolution: the quad
-// of its hull, taken to full
-// resolution and pushed out half a pixel, its module centres sampled in
-// `grey` and scored against both templates in all four rotations. 1 where
-// the outline is no quad, the grid leaves the image or the samples show no
-// contrast. Most of the clutter a forward moderate view thresholds into
+// of its hull, taken to full resolution and pushed out half a pixel, its
+// module centres sampled in `grey` and scored against both templates in all
+// four rotations. 1 where the outline is no quad, the grid leaves the image
+// or the samples show no contrast (0 for templates beyond 8 x 8 modules:
+// no test). Most of the clutter a forward moderate view thresholds into
 // components passes the box tests and was two thirds of the pixels the
 // full-resolution steps went through before the template refused it;
 // DecodeOptions::coarse_reject refuses most of it from 25 samples.

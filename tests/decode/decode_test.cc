@@ -473,8 +473,9 @@ TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
 
 // The detector's cheap test (coarse_mismatch, DecodeOptions::coarse_reject)
 // passes glyphs of either bit at any rotation and 4-8 px a module (below
-// coarse_min_module_px it is not used), blurred and noisy, and refuses dark shapes that are no glyph: a filled square, a
-// disk, a checkerboard, a thick bar.
+// coarse_min_module_px it is not used), blurred and noisy, and refuses dark
+// shapes that are no glyph: a filled square, a disk, a checkerboard, a
+// thick bar.
 TEST(Detect, CoarseTestPassesGlyphsAndRefusesOtherShapes) {
   const GlyphTemplate& t = glyph_template("eh5");
   const DecodeOptions o;
