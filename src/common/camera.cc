@@ -261,27 +261,21 @@ Camera read_camera(const std::string& path) {
   const std::string text = read_text_file(path);
   Camera c;
   const auto first = text.find_first_not_of(" \t\r\n");
-  if (first != std::string::npos && text[first] == '{') {
-    c = camera_from_json(parse_json_text(text, path), path);
-    c.check();
-    return c;
-  }
   // A calibration file is text. OpenCV 4.6's XML parser reads past the end
   // of its buffer on a NUL byte in a tag (a segmentation fault, found by
   // fuzz_readers), so control characters are refused before it sees them.
-  for (std::size_t k = 0, line = 1, col = 1; k < text.size(); ++k, ++col) {
-    const auto b = static_cast<unsigned char>(text[k]);
-    if (b == '\n') {
-      ++line;
-      col = 0;
-    } else if (b < 0x20 && b != '\t' && b != '\r' && b != '\f') {
-      char hex[8];
-      std::snprintf(hex, sizeof hex, "0x%02x", b);
-      throw InputError(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": a control character (byte " + hex +
-                       ") in a calibration file, which is text; is this the right file?");
-    }
-  }
-  if (text.find("camera_matrix") != std::string::npos && text.find("%YAML") == std::string::npos &&
+  auto is_control = [](char ch) {
+    const auto b = static_cast<unsigned char>(ch);
+    return b < 0x20 && b != '\t' && b != '\n' && b != '\r' && b != '\f';
+  };
+  if (first != std::string::npos && text[first] == '{') {
+    c = camera_from_json(parse_json_text(text, path), path);
+  } else if (const auto control = std::find_if(text.begin(), text.end(), is_control); control != text.end()) {
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "0x%02x", static_cast<unsigned char>(*control));
+    throw InputError(text_place(text, static_cast<std::size_t>(control - text.begin()), path) + ": a control character (byte " + hex +
+                     ") in a calibration file, which is text; is this the right file?");
+  } else if (text.find("camera_matrix") != std::string::npos && text.find("%YAML") == std::string::npos &&
              text.find("<?xml") == std::string::npos && text.find("<opencv_storage>") == std::string::npos) {
     c = camera_from_ros_yaml(text, path);
   } else if (text.find("camera_matrix") != std::string::npos) {

@@ -7,24 +7,6 @@
 
 namespace guidepath {
 
-namespace {
-
-// "file:line:col" of the 0-based character `at` of text.
-std::string place_of(const std::string& text, std::size_t at, const std::string& file) {
-  std::size_t line = 1, col = 1;
-  for (std::size_t k = 0, upto = std::min(at, text.size()); k < upto; ++k) {
-    if (text[k] == '\n') {
-      ++line;
-      col = 1;
-    } else {
-      ++col;
-    }
-  }
-  return file + ":" + std::to_string(line) + ":" + std::to_string(col);
-}
-
-}  // namespace
-
 nlohmann::json parse_json_text(const std::string& text, const std::string& file) {
   try {
     return nlohmann::json::parse(text);
@@ -35,7 +17,7 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& file)
     if (pos != std::string::npos) what = what.substr(pos);
     const auto nl = what.find('\n');
     if (nl != std::string::npos) what = what.substr(0, nl);
-    throw InputError(place_of(text, e.byte == 0 ? 0 : e.byte - 1, file) + ": invalid JSON: " + what);
+    throw InputError(text_place(text, e.byte == 0 ? 0 : e.byte - 1, file) + ": invalid JSON: " + what);
   } catch (const nlohmann::json::exception& e) {
     // The parser's other error is a number too large for a double
     // (out_of_range 406, "number overflow parsing '1e400'"): it carries no
@@ -45,7 +27,7 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& file)
     if (q1 != std::string::npos) {
       const std::string number = what.substr(q0 + 1, q1 - q0 - 1);
       const auto at = text.find(number);
-      throw InputError(place_of(text, at == std::string::npos ? 0 : at, file) + ": invalid JSON: the number " + number +
+      throw InputError(text_place(text, at == std::string::npos ? 0 : at, file) + ": invalid JSON: the number " + number +
                        " is too large for a double; write a finite number");
     }
     throw InputError(file + ": invalid JSON: " + what);

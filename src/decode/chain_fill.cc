@@ -529,9 +529,9 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         for (std::size_t k = 0; k < K; ++k) add_glyph_corners(glyphs[static_cast<std::size_t>(at[near[k].second])], near[k].second, t, src, dst);
         cv::Matx33d H;
         // A prediction needs a fraction of a module, not the position's
-        // accuracy: DLT and two refining steps read as ten did
-        // (decode_suite 300) and took a tenth of a forward moderate frame
-        // less (callgrind).
+        // accuracy: DLT and two refining steps take a tenth of a forward
+        // moderate frame less than ten (callgrind) and read about as well
+        // (docs/DECISIONS.md: forward hard loses 10 of 2,300 frames).
         it = fits.emplace(key, fit_homography(src.data(), dst.data(), src.size(), H, o.fill_fit_iterations) ? std::optional<cv::Matx33d>(H) : std::nullopt)
                  .first;
       }

@@ -339,8 +339,25 @@ cv::Matx33d square_to_quad(const std::array<cv::Point2d, 4>& q, double side) {
 // Ink and paper from the samples alone (no levels around the component
 // yet): E and H have eight paper modules or more, so the five darkest and
 // the five brightest of 25 are each one kind.
+RotatedTemplates::RotatedTemplates(const GlyphTemplate& tmpl) : modules(tmpl.modules) {
+  const int M = modules;
+  if (M > 8) return;
+  for (int bit = 0; bit < 2; ++bit)
+    for (int rot = 0; rot < 4; ++rot)
+      for (int r = 0; r < M; ++r)
+        for (int cc = 0; cc < M; ++cc) {
+          int tr = r, tc = cc;  // (r, cc) turned back `rot` quarter turns
+          for (int t = 0; t < rot; ++t) {
+            const int nr = tc, nc = M - 1 - tr;
+            tr = nr;
+            tc = nc;
+          }
+          cells[static_cast<std::size_t>(bit * 4 + rot)][static_cast<std::size_t>(r * M + cc)] = tmpl.inked(bit, tr, tc) ? 1.0 : 0.0;
+        }
+}
+
 double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, const ComponentBox& box, int S, const cv::Mat& grey,
-                       const GlyphTemplate& tmpl) {
+                       const RotatedTemplates& rotated) {
   // The hull of each row's leftmost and rightmost pixel (Andrew's monotone
   // chain: they come sorted by row, then column). Following the outer border
   // and cv::convexHull instead cost twice the rest of this test.
@@ -383,11 +400,11 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
     const double len = std::hypot(d.x, d.y);
     if (len > 0) p += d * (0.5 * S / len);
   }
-  const int M = tmpl.modules;
+  const int M = rotated.modules;
   if (M > 8) return 0;  // no coarse test for templates beyond 8 x 8 modules
   const cv::Matx33d Hq = square_to_quad(q, M);
-  double v[8][8];
-  std::array<double, 64> sorted{};
+  const int cells = M * M, few = std::min(5, cells / 2);
+  double v[64], sorted[64];  // the samples, row by row
   for (int r = 0; r < M; ++r)
     for (int cc = 0; cc < M; ++cc) {
       const cv::Vec3d p = Hq * cv::Vec3d(cc + 0.5, r + 0.5, 1);
@@ -395,51 +412,22 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
       if (!(std::abs(x) < 1e6 && std::abs(y) < 1e6)) return 1;
       const double g = sample_bilinear(grey, x, y);
       if (g < 0) return 1;
-      v[r][cc] = g;
-      sorted[static_cast<std::size_t>(r * M + cc)] = g;
+      v[r * M + cc] = sorted[r * M + cc] = g;
     }
-  const int cells = M * M, few = std::min(5, cells / 2);
-  std::sort(sorted.begin(), sorted.begin() + cells);
+  std::sort(sorted, sorted + cells);
   double ink = 0, paper = 0;
   for (int i = 0; i < few; ++i) {
-    ink += sorted[static_cast<std::size_t>(i)] / few;
-    paper += sorted[static_cast<std::size_t>(cells - 1 - i)] / few;
+    ink += sorted[i] / few;
+    paper += sorted[cells - 1 - i] / few;
   }
   if (paper - ink < 15) return 1;
-  for (int r = 0; r < M; ++r)
-    for (int cc = 0; cc < M; ++cc) v[r][cc] = std::clamp((paper - v[r][cc]) / (paper - ink), 0.0, 1.0);
+  for (int i = 0; i < cells; ++i) v[i] = std::clamp((paper - v[i]) / (paper - ink), 0.0, 1.0);
   // The four rotations of the grid against each template (the set of
-  // rotations is the same whichever way the corners were assigned), the
-  // rotated templates kept per thread for the template last used (known by
-  // its size and inked modules).
-  std::array<std::uint64_t, 3> key{static_cast<std::uint64_t>(M), 0, 0};
-  for (int bit = 0; bit < 2; ++bit)
-    for (int i = 0; i < cells; ++i)
-      if (tmpl.inked(bit, i / M, i % M)) key[static_cast<std::size_t>(1 + bit)] |= std::uint64_t{1} << i;
-  thread_local std::array<std::uint64_t, 3> rotated_for{};
-  thread_local std::array<std::array<double, 64>, 8> rotated;
-  if (rotated_for != key) {
-    for (int bit = 0; bit < 2; ++bit)
-      for (int rot = 0; rot < 4; ++rot)
-        for (int r = 0; r < M; ++r)
-          for (int cc = 0; cc < M; ++cc) {
-            int tr = r, tc = cc;
-            for (int t = 0; t < rot; ++t) {
-              const int nr = tc, nc = M - 1 - tr;
-              tr = nr;
-              tc = nc;
-            }
-            rotated[static_cast<std::size_t>(bit * 4 + rot)][static_cast<std::size_t>(r * M + cc)] = tmpl.inked(bit, tr, tc) ? 1.0 : 0.0;
-          }
-    rotated_for = key;
-  }
-  double flat[64];
-  for (int r = 0; r < M; ++r)
-    for (int cc = 0; cc < M; ++cc) flat[r * M + cc] = v[r][cc];
+  // rotations is the same whichever way the corners were assigned).
   double best = cells;
-  for (const auto& T : rotated) {
+  for (const auto& T : rotated.cells) {
     double score = 0;
-    for (int i = 0; i < cells; ++i) score += std::abs(flat[i] - T[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < cells; ++i) score += std::abs(v[i] - T[static_cast<std::size_t>(i)]);
     best = std::min(best, score);
   }
   return best / cells;
@@ -473,6 +461,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   int differ = 0;
   for (int r = 0; r < M; ++r)
     for (int cc = 0; cc < M; ++cc) differ += tmpl.inked(0, r, cc) != tmpl.inked(1, r, cc);
+  const RotatedTemplates rotated(tmpl);  // for the coarse test
   for (int c = 1; c < n; ++c) {
     // Box and area in full-resolution pixels.
     const ComponentBox& box = boxes[static_cast<std::size_t>(c)];
@@ -494,7 +483,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     if (box.holes > o.max_component_holes) continue;
     // E inks 17 modules of 25, H 13: a glyph of m px a module has about 15 m^2 px of ink.
     if (o.coarse_reject > 0 && area >= 15 * o.coarse_min_module_px * o.coarse_min_module_px &&
-        coarse_mismatch(bin, labels, c, box, S, grey, tmpl) > o.coarse_reject)
+        coarse_mismatch(bin, labels, c, box, S, grey, rotated) > o.coarse_reject)
       continue;
     // Ink and paper levels around this component; re-threshold at 50 %.
     const int pad = std::max(2, std::max(bw, bh) / 6);

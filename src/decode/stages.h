@@ -87,8 +87,16 @@ cv::Matx33d square_to_quad(const std::array<cv::Point2d, 4>& q, double side);
 // components passes the box tests and was two thirds of the pixels the
 // full-resolution steps went through before the template refused it;
 // DecodeOptions::coarse_reject refuses most of it from 25 samples.
+// Both templates in the four quarter turns of the module grid, row by row:
+// cells[bit * 4 + turns][row * modules + column], 1 where inked (built once
+// a frame; none for templates beyond 8 x 8 modules).
+struct RotatedTemplates {
+  int modules = 0;
+  std::array<std::array<double, 64>, 8> cells{};
+  explicit RotatedTemplates(const GlyphTemplate& tmpl);
+};
 double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, const ComponentBox& box, int S, const cv::Mat& grey,
-                       const GlyphTemplate& tmpl);
+                       const RotatedTemplates& rotated);
 
 // Stage 1: glyphs in a grey image (dark ink). `invert` reads light-on-dark.
 std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o);

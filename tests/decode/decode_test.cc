@@ -519,7 +519,7 @@ TEST(Detect, CoarseTestPassesGlyphsAndRefusesOtherShapes) {
     for (int k = 1; k < n; ++k)
       if (!biggest || boxes[static_cast<std::size_t>(k)].area > boxes[static_cast<std::size_t>(biggest)].area) biggest = k;
     EXPECT_GT(biggest, 0);
-    return biggest ? coarse_mismatch(bin, labels, biggest, boxes[static_cast<std::size_t>(biggest)], S, grey, t) : 1.0;
+    return biggest ? coarse_mismatch(bin, labels, biggest, boxes[static_cast<std::size_t>(biggest)], S, grey, RotatedTemplates(t)) : 1.0;
   };
   for (int bit = 0; bit < 2; ++bit)
     for (double module_px : {o.coarse_min_module_px, 5.0, 8.0})
