@@ -42,9 +42,14 @@ guidepath_test(render_test
 target_compile_definitions(render_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(render_test PRIVATE ${PROJECT_SOURCE_DIR})
 
+# Black-box suites over rendered scenes (conditions in tests/blackbox/conditions.json).
+add_library(guidepath_blackbox STATIC blackbox/suite.cc blackbox/rect_suite.cc blackbox/profile_suite.cc)
+target_include_directories(guidepath_blackbox PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(guidepath_blackbox PUBLIC guidepath_decode guidepath_render)
+
 guidepath_test(decode_test
   SOURCES decode/decode_test.cc
-  LIBS guidepath_decode guidepath_render
+  LIBS guidepath_decode guidepath_render guidepath_blackbox
   LABELS unit)
 target_compile_definitions(decode_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(decode_test PRIVATE ${PROJECT_SOURCE_DIR})
@@ -56,10 +61,7 @@ guidepath_test(thesis_test
 target_compile_definitions(thesis_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(thesis_test PRIVATE ${PROJECT_SOURCE_DIR})
 
-# Black-box suites over rendered scenes (conditions in tests/blackbox/conditions.json).
-add_library(guidepath_blackbox STATIC blackbox/suite.cc blackbox/rect_suite.cc blackbox/profile_suite.cc)
-target_include_directories(guidepath_blackbox PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(guidepath_blackbox PUBLIC guidepath_decode guidepath_render)
+# Black-box suites over rendered scenes: blackbox_test below.
 guidepath_test(blackbox_test
   SOURCES blackbox/blackbox_test.cc
   LIBS guidepath_blackbox

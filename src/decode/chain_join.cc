@@ -166,7 +166,7 @@ Chain merged(const Chain& a, const Chain& b, bool b_reversed, int delta) {
 }  // namespace
 
 std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& t, const WindowMatcher& matcher,
-                                      const DecodeOptions& o) {
+                                      const DecodeOptions& o, const PlaceIndex* places) {
   // Units: each chain, or a chain with its continuation (the pair's
   // hypotheses: B at each placement, and A alone). B stays a unit of its own.
   struct Unit {
@@ -174,6 +174,8 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
     std::optional<Candidate> join;
     std::vector<Chain> hypotheses;  // those whose shape allows a fix at all
     int placements = 0;             // the first `placements` hypotheses hold B
+    std::optional<TapeContext> context;  // where no hypothesis could fix A: A beside another tape (tape_context.cc)
+    bool live() const { return !hypotheses.empty() || context.has_value(); }
   };
   std::vector<Unit> units;
   std::set<std::pair<std::size_t, std::size_t>> paired;
@@ -204,16 +206,34 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
     if (matcher.can_accept(glyphs, chains[ai])) u.hypotheses.push_back(chains[ai]);
     units.push_back(std::move(u));
   }
+  // A chain that nothing above could fix, with another tape in view: its
+  // placements beside that tape (decided by positions only, like the rest).
+  if (places && o.tape_context && chains.size() >= 2)
+    for (Unit& u : units) {
+      if (!u.hypotheses.empty() || chains[u.a].glyph.size() < 4) continue;
+      auto ctx = tape_context(glyphs, chains, u.a, *places, matcher.layout(), t, o);
+      if (ctx && matcher.can_accept_context(glyphs, chains[u.a], chains[static_cast<std::size_t>(ctx->b)], *ctx)) u.context = std::move(ctx);
+    }
   // One budget per frame: the limits split equally between the units that
   // could give a fix, and within a unit between its hypotheses. Whether a
   // hypothesis could is decided by its shape alone (glyphs read, runs), so
   // the shares are fixed before any bit is compared and the union bound
   // over everything tried stays within max_wrong_fix and max_foreign_match.
-  const int live = static_cast<int>(std::count_if(units.begin(), units.end(), [](const Unit& u) { return !u.hypotheses.empty(); }));
+  const int live = static_cast<int>(std::count_if(units.begin(), units.end(), [](const Unit& u) { return u.live(); }));
   std::vector<WindowMatch> out(chains.size());
   std::vector<char> gone(chains.size(), 0), changed(chains.size(), 0);
   for (Unit& u : units) {
     if (gone[u.a]) continue;  // joined to an earlier chain
+    if (u.hypotheses.empty() && u.context) {
+      out[u.a] = matcher.match_context(glyphs, chains[u.a], chains[static_cast<std::size_t>(u.context->b)], *u.context, 1.0 / live);
+      if (out[u.a].accepted) out[u.a].beside_chain = u.context->b;
+      if (!out[u.a].accepted) {
+        // The chain's own reason, where the context gave none better.
+        const WindowMatch alone = matcher.match(glyphs, chains[u.a], 1.0);
+        out[u.a].reason = alone.reason + "; " + out[u.a].reason;
+      }
+      continue;
+    }
     if (u.hypotheses.empty()) {
       out[u.a] = matcher.match(glyphs, chains[u.a], 1.0);  // refused by its shape at any share: the reason
       continue;
@@ -249,10 +269,20 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
   }
   std::vector<Chain> kept;
   std::vector<WindowMatch> kept_match;
+  std::vector<int> renumbered(chains.size(), -1);
   for (std::size_t i = 0; i < chains.size(); ++i)
     if (!gone[i]) {
+      renumbered[i] = static_cast<int>(kept.size());
       kept.push_back(std::move(chains[i]));
       kept_match.push_back(std::move(out[i]));
+    }
+  // The other tape of a match read beside it, in the chains kept (none where
+  // a join changed it or took it into another chain: the match stands, on
+  // its own glyphs' geometry).
+  for (WindowMatch& m : kept_match)
+    if (m.beside_chain >= 0) {
+      const auto b = static_cast<std::size_t>(m.beside_chain);
+      m.beside_chain = changed[b] ? -1 : renumbered[b];
     }
   chains = std::move(kept);
   return kept_match;

@@ -50,6 +50,8 @@ void DecodeOptions::check() const {
   if (!(join_max_lateral > 0 && join_max_lateral <= 10)) throw_input_error("join_max_lateral", "must be in (0, 10] modules");
   if (join_max_gap < 1 || join_max_gap > 200) throw_input_error("join_max_gap", "must be in [1, 200] cells");
   if (join_uncertain_radius < 0 || join_uncertain_radius > 5) throw_input_error("join_uncertain_radius", "must be in [0, 5] cells");
+  if (!(context_radius_pitches >= 1 && context_radius_pitches <= 200)) throw_input_error("context_radius_pitches", "must be in [1, 200] pitches");
+  if (context_max_placements < 1 || context_max_placements > 10000) throw_input_error("context_max_placements", "must be in [1, 10000]");
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
   if (!(corner_bias_px > 0 && corner_bias_px <= 5)) throw_input_error("corner_bias_px", "must be in (0, 5] px");
   if (!(corner_bias_refined_px > 0 && corner_bias_refined_px <= 5)) throw_input_error("corner_bias_refined_px", "must be in (0, 5] px");
@@ -253,6 +255,7 @@ struct Decoder::Impl {
   DecodeOptions options;
   const GlyphTemplate* tmpl = nullptr;
   std::unique_ptr<WindowMatcher> matcher;
+  std::unique_ptr<PlaceIndex> places;  // a tape beside another (tape_context.cc)
   thesis::ThesisContext thesis;  // --pipeline thesis
 };
 
@@ -335,11 +338,18 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
       cg.image.emplace_back(ip);
     }
   }
-  // Fitted floor -> image, where the corner errors are (a far glyph's
-  // half-pixel error is many millimetres on the floor: fitting image ->
-  // floor would let the far glyphs pull the fit), then inverted.
-  // Floor points relative to their mean (plant coordinates reach tens of
-  // metres; float precision and conditioning).
+  cg.own_glyphs = cg.index.size();
+  fit_geometry(cg);
+  return cg;
+}
+
+// Fitted floor -> image, where the corner errors are (a far glyph's
+// half-pixel error is many millimetres on the floor: fitting image ->
+// floor would let the far glyphs pull the fit), then inverted.
+// Floor points relative to their mean (plant coordinates reach tens of
+// metres; float precision and conditioning).
+void Decoder::fit_geometry(ChainGeometry& cg) {
+  cg.H = cv::Mat();
   if (cg.image.size() >= 4) {
     double mx = 0, my = 0;
     for (const auto& p : cg.floor) {
@@ -358,6 +368,27 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
       cg.floor_mean = {mx, my};
     }
   }
+}
+
+// A chain's geometry, with the glyphs of the other tape it was read beside
+// (match_context) where there is one: two tapes span the floor across as
+// well as along, so the principal point's floor point is no longer an
+// extrapolation across one narrow strip.
+Decoder::ChainGeometry Decoder::match_geometry(const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, std::size_t c,
+                                               const WindowMatch& match) const {
+  ChainGeometry cg = chain_geometry(glyphs, chains[c], match);
+  if (match.beside_chain < 0 || static_cast<std::size_t>(match.beside_chain) >= chains.size()) return cg;
+  WindowMatch mb;
+  mb.route = match.beside_route;
+  mb.first_index = match.beside_first;
+  mb.reversed = match.beside_reversed;
+  const ChainGeometry b = chain_geometry(glyphs, chains[static_cast<std::size_t>(match.beside_chain)], mb);
+  cg.image.insert(cg.image.end(), b.image.begin(), b.image.end());
+  cg.floor.insert(cg.floor.end(), b.floor.begin(), b.floor.end());
+  cg.raw.insert(cg.raw.end(), b.raw.begin(), b.raw.end());
+  cg.index.insert(cg.index.end(), b.index.begin(), b.index.end());
+  cg.sigma_px.insert(cg.sigma_px.end(), b.sigma_px.begin(), b.sigma_px.end());
+  fit_geometry(cg);
   return cg;
 }
 
@@ -368,6 +399,8 @@ Decoder::Decoder(const gen::Layout& layout, std::optional<Camera> camera, Decode
   impl_->options = options;
   impl_->tmpl = &glyph_template(layout.tape.template_name);
   impl_->matcher = std::make_unique<WindowMatcher>(impl_->layout, impl_->options);
+  if (impl_->options.tape_context)
+    impl_->places = std::make_unique<PlaceIndex>(impl_->layout, impl_->options.context_radius_pitches * impl_->layout.tape.pitch_mm());
   thesis::ThesisContext& tc = impl_->thesis;
   tc.tmpl = impl_->tmpl;
   tc.models = thesis::build_models(*impl_->tmpl);
@@ -535,7 +568,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // on its own by match_near, which needs no n-window in each piece.
   std::vector<WindowMatch> matches;
   if (thesis) matches = std::move(thesis_matches);
-  else if (!prior) matches = match_chains(glyphs, chains, *impl_->tmpl, *impl_->matcher, o);
+  else if (!prior) matches = match_chains(glyphs, chains, *impl_->tmpl, *impl_->matcher, o, impl_->places.get());
   else matches.resize(chains.size());
   fix.glyphs = glyphs;  // after match_chains, which turns a joined piece's glyphs into its chain's frame
   std::vector<ChainGeometry> geometry(chains.size());
@@ -556,7 +589,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       if (first_reason.empty()) first_reason = matches[c].reason;
       continue;
     }
-    geometry[c] = chain_geometry(glyphs, chains[c], matches[c]);
+    geometry[c] = match_geometry(glyphs, chains, c, matches[c]);
     lap("geometry");
     if (geometry[c].H.empty()) continue;
     const cv::Vec3d q = cv::Matx33d(geometry[c].H) * cv::Vec3d(cx, cy, 1);
@@ -575,6 +608,11 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   }
   for (std::size_t c = 0; c < chains.size(); ++c)
     if (static_cast<int>(c) != best_chain && matches[c].accepted) fix.other_routes.push_back(layout.routes[static_cast<std::size_t>(matches[c].route)].id);
+  // The tape the fix was read beside is placed by the same match.
+  if (const int rb = matches[static_cast<std::size_t>(best_chain)].beside_route; rb >= 0) {
+    const std::string& id = layout.routes[static_cast<std::size_t>(rb)].id;
+    if (std::find(fix.other_routes.begin(), fix.other_routes.end(), id) == fix.other_routes.end()) fix.other_routes.push_back(id);
+  }
 
   // Where a camera pose is wanted (a camera file, or self-calibration on a
   // view with perspective: glyphs of different sizes; a downward head's are
@@ -605,7 +643,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
         g.fine = refine_corners(read_grey, square_to_quad(g.corners, impl_->tmpl->modules), *impl_->tmpl, g.bit, g.ink, g.paper, g.fine_corners);
         fix.glyphs[static_cast<std::size_t>(gi)] = g;
       }
-      ChainGeometry fine = chain_geometry(glyphs, ch, wm);
+      ChainGeometry fine = match_geometry(glyphs, chains, static_cast<std::size_t>(best_chain), wm);
       if (!fine.H.empty()) {
         geometry[static_cast<std::size_t>(best_chain)] = std::move(fine);
         refined = true;
@@ -762,6 +800,10 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       lap("flat_earth");
     }
     if (o.profile) {
+      // The profile follows the tape read: its own glyphs only.
+      cc.index.resize(cg.own_glyphs);
+      cc.image_px.resize(4 * cg.own_glyphs);
+      cc.floor_mm.resize(4 * cg.own_glyphs);
       for (const ProfilePoint& p : track_profile(cc, cam, o.profile_patch_glyphs)) {
         Fix::ProfileOut q;
         q.index = p.index;

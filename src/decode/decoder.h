@@ -61,6 +61,9 @@ struct DecodeOptions {
   double join_max_lateral = 1.5;      // the far piece's first glyph at most this many modules off the near piece's centre line
   int join_max_gap = 40;              // ... and at most this many cells beyond its end
   int join_uncertain_radius = 1;      // where the far piece's cell is uncertain, this many cells either side tried too
+  bool tape_context = true;           // a chain too short to fix alone, with another tape in view: matched where the layout has that other tape beside it (tape_context.cc)
+  double context_radius_pitches = 40;  // ... the other tape's glyph at most this many pitches from the chain's nearest one
+  int context_max_placements = 64;     // ... more placements than this: no context
   bool self_calibrate = true;         // without a camera file: f and the camera pose from the glyphs (self_calibrate.h)
   SelfCalibrationOptions self_calibration;
   bool read_markers = true;           // the layout's dock markers in view: the camera's pose relative to them (marker_pose.h)
@@ -195,10 +198,13 @@ class Decoder {
     cv::Mat H;  // image -> floor; empty when degenerate
     cv::Matx33d image_from_floor;  // the fit H inverts: floor relative to floor_mean -> image
     cv::Point2d floor_mean;
+    std::size_t own_glyphs = 0;  // the chain's own glyphs come first (index); the other tape's read beside it follow
   };
   Fix decode_impl(const cv::Mat& image, const Prior* prior) const;
   void add_marker(const cv::Mat& image, Fix& fix, std::optional<double> focal_hint) const;
   ChainGeometry chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match) const;
+  ChainGeometry match_geometry(const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, std::size_t c, const WindowMatch& match) const;
+  static void fit_geometry(ChainGeometry& cg);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -177,6 +177,22 @@ void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& chain, const Glyp
 // chains split by an occluder join. Chains stay sorted, longest first.
 void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& tmpl, const DecodeOptions& o);
 
+// Where a chain A could lie given another tape B in view (tape_context.cc):
+// each placement of A on a route (first index, direction, as WindowMatch)
+// at which B's glyphs, carried to the floor through A's glyph corners at that
+// placement, land on the layout's glyphs of another tape, and where B's lie.
+struct ContextPlacement {
+  int route = -1;
+  std::uint64_t first = 0;
+  bool reversed = false;
+  int route_b = -1;
+  std::uint64_t first_b = 0;
+  bool reversed_b = false;
+};
+struct TapeContext {
+  int b = -1;  // the other tape's chain
+  std::vector<ContextPlacement> placements;
+};
 // Stage 3: the index of the chain's offset 0, if the acceptance rule allows.
 struct WindowMatch {
   bool accepted = false;
@@ -187,6 +203,11 @@ struct WindowMatch {
   int symbols = 0, errors = 0;
   int max_errors = -1;            // E of the acceptance rule (-1: the read pattern's shape allows no fix at all)
   double bound = 1;
+  // Read beside another tape (match_context): that tape's chain (-1: none)
+  // and its placement, whose glyphs join the fix's geometry.
+  int beside_chain = -1, beside_route = -1;
+  std::uint64_t beside_first = 0;
+  bool beside_reversed = false;
 };
 
 class WindowMatcher {
@@ -214,6 +235,14 @@ class WindowMatcher {
   // union bound of match() restricted to the window), and
   //   (hi - lo + 1) sum_{i <= E} C(k, i) 2^-k <= max_foreign_match.
   WindowMatch match_near(const std::vector<GlyphRead>& glyphs, const Chain& chain, int route, std::uint64_t lo, std::uint64_t hi) const;
+  // Chain A beside another tape B (tape_context): only the context's
+  // placements are tried, each scored over the glyphs read in A and in B
+  // together; the acceptance rule of match_near over that set (B(E) over
+  // the distances from the best placement to every other, A's and B's
+  // glyphs; the foreign-tape rule with the placements' count and the glyphs
+  // of both). can_accept_context: whether it could accept at all, by shape.
+  WindowMatch match_context(const std::vector<GlyphRead>& glyphs, const Chain& a, const Chain& b, const TapeContext& context, double share = 1) const;
+  bool can_accept_context(const std::vector<GlyphRead>& glyphs, const Chain& a, const Chain& b, const TapeContext& context) const;
   // The thesis' window (Algorithm V.2): n glyphs in chain order, looked up
   // with no check beyond the window's existence on one route; the bound is
   // the chance that one of them was misread, 1 - (1 - eps)^n (d(n) = 1: one
@@ -257,6 +286,7 @@ class WindowMatcher {
   // The positions a chain is matched against: the layout's glyphs, twice
   // where the chain's direction is unknown (both are tried).
   double tried_positions(const Chain& chain) const { return glyphs_ * (chain.oriented ? 1 : 2); }
+  const gen::Layout& layout() const { return layout_; }
   // The glyphs of all classes in w.
   static int weight(const std::array<int, kClasses>& w) { return w[0] + w[1] + w[2] + w[3]; }
   // For a chain of unknown direction, the part of B that the shifts of one
@@ -264,6 +294,16 @@ class WindowMatcher {
   // way than the best (first, reversed) of misread_bound(distance to the
   // best over the read glyphs, E); 1 if one lies within E.
   double opposite_direction_bound(const std::vector<int>& sym, const std::vector<int>& cls, std::uint64_t first, bool reversed, int E) const;
+  // The acceptance rule over an explicit candidate set (match_near,
+  // match_context): sym / cls the read pattern, expect[c] candidate c's
+  // printed symbols at the same places (2: none printed). The best
+  // candidate, its errors, E (-1: none allowed) and B(E).
+  struct AmongResult {
+    int best = -1, errors = 0, E = -1, within = 0;
+    double bound = 1;
+  };
+  AmongResult accept_among(const std::vector<int>& sym, const std::vector<int>& cls, const std::vector<std::vector<int>>& expect, double max_wrong_fix,
+                           double max_foreign_match) const;
   // The elementary symmetric sums behind it: out[m] = P-bound that some m of
   // the |w| glyphs are all misread, m = 0 .. |w|.
   void symmetric_sums(const std::array<int, kClasses>& w, std::vector<double>& out) const;
@@ -278,13 +318,60 @@ class WindowMatcher {
   double glyphs_ = 0;        // the layout's glyphs (positions a fix can take)
 };
 
+// The layout's glyphs on the floor, for a tape seen beside another
+// (tape_context.cc): every glyph's pose by route and index, the printed ones
+// in a grid by position, and for each glyph how far the nearest printed
+// glyph off its own centre line is (another tape, or its own route coming
+// back), within radius_mm.
+class PlaceIndex {
+ public:
+  PlaceIndex(const gen::Layout& layout, double radius_mm);
+  // Route r's glyph `index` (nullptr off the route).
+  const gen::Pose2* pose(int route, std::uint64_t index) const;
+  // The nearest printed glyph off that glyph's centre line (half a code band
+  // or more to its side), within radius_mm; infinity where none is.
+  double other_tape_mm(int route, std::uint64_t index) const;
+  // The printed glyph nearest (x, y) within r_mm: false where none is.
+  bool nearest(double x_mm, double y_mm, double r_mm, int& route, std::uint64_t& index) const;
+  // The glyphs (route, index) with a finite other_tape_mm, in layout order:
+  // the only places a tape can be seen beside another.
+  const std::vector<std::pair<int, std::uint64_t>>& beside() const { return beside_; }
+  double radius_mm() const { return radius_mm_; }
+
+ private:
+  struct Entry {
+    float x, y;
+    int route;
+    std::uint64_t index;
+  };
+  std::int64_t key(double x_mm, double y_mm) const;
+  double radius_mm_, cell_mm_;
+  std::vector<std::uint64_t> first_;               // per route
+  std::vector<std::vector<gen::Pose2>> poses_;     // per route, by index - first
+  std::vector<std::vector<float>> other_mm_;       // per route, by index - first
+  std::vector<std::pair<std::int64_t, Entry>> grid_;  // printed glyphs, sorted by cell key
+  std::vector<std::pair<int, std::uint64_t>> beside_;
+};
+
+// The context of chains[a]: the chain off A's centre line with the most
+// glyphs read, and the placements its position allows. Decided by the glyphs'
+// positions alone (no bit is compared), so that match_chains can fix the
+// frame's shares first. nullopt where no other chain is off A's line, A's
+// corners fix no homography, or more than context_max_placements fit.
+std::optional<TapeContext> tape_context(const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, std::size_t a, const PlaceIndex& places,
+                                        const gen::Layout& layout, const GlyphTemplate& tmpl, const DecodeOptions& o);
+
 // Stage 3 without a prior (chain_join.cc): every chain matched, a chain's
 // continuation beyond a gap too long for the fill joined to it when exactly
 // one placement of it is accepted; the limits of the acceptance rule split
 // between the chains (and a chain's join hypotheses) whose shape allows a
 // fix, so that they bound the whole frame. Returns one match per chain left
 // (joined pieces removed).
+// A chain that no hypothesis of its own could fix (WindowMatcher::can_accept)
+// with another tape in view is matched in that context instead
+// (tape_context, WindowMatcher::match_context), under the same budget;
+// places may be null (no context is tried).
 std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& tmpl,
-                                      const WindowMatcher& matcher, const DecodeOptions& o);
+                                      const WindowMatcher& matcher, const DecodeOptions& o, const PlaceIndex* places = nullptr);
 
 }  // namespace guidepath::decode

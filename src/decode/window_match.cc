@@ -417,6 +417,18 @@ double WindowMatcher::opposite_direction_bound(const std::vector<int>& sym, cons
   return B;
 }
 
+namespace {
+// A chain's printed symbols at a placement, in chain order (2: none printed
+// there), appended to out.
+void expected_symbols(const MSequence& seq, const gen::RouteLayout& rl, std::uint64_t first, bool reversed, int span, std::vector<int>& out) {
+  const auto bits = seq.generate_packed(first, static_cast<std::uint64_t>(span));
+  for (int q = 0; q < span; ++q) {
+    const auto p = static_cast<std::uint64_t>(reversed ? span - 1 - q : q);
+    out.push_back(rl.is_omitted(first + p) ? 2 : MSequence::packed_bit(bits, p));
+  }
+}
+}  // namespace
+
 WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, const Chain& chain, int route, std::uint64_t lo, std::uint64_t hi) const {
   WindowMatch best;
   const int span = chain.offset.back() + 1;
@@ -436,39 +448,63 @@ WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, cons
     best.reason = "the expected position leaves no room for the chain on route " + rl.id;
     return best;
   }
-  // Expected symbol per candidate (2: no glyph printed there), per direction.
-  struct Cand {
-    std::uint64_t first;
-    bool reversed;
-    std::vector<int> expect;
-    int errors;
-  };
-  std::vector<Cand> cands;
-  for (std::uint64_t first = lo; first <= hi; ++first) {
-    const auto bits = seq_.generate_packed(first, static_cast<std::uint64_t>(span));
-    std::vector<int> e(static_cast<std::size_t>(span));
-    for (int q = 0; q < span; ++q)
-      e[static_cast<std::size_t>(q)] = rl.is_omitted(first + static_cast<std::uint64_t>(q)) ? 2 : MSequence::packed_bit(bits, static_cast<std::uint64_t>(q));
+  // Expected symbol per candidate (2: no glyph printed there), per
+  // direction, in chain order.
+  std::vector<std::pair<std::uint64_t, bool>> cands;  // first, reversed
+  std::vector<std::vector<int>> expect;
+  for (std::uint64_t first = lo; first <= hi; ++first)
     for (int dir = 0; dir < (chain.oriented ? 1 : 2); ++dir) {
-      Cand c{first, dir == 1, e, 0};
-      if (c.reversed) std::reverse(c.expect.begin(), c.expect.end());  // chain order
-      for (int q = 0; q < span; ++q)
-        if (sym[static_cast<std::size_t>(q)] >= 0 && sym[static_cast<std::size_t>(q)] != c.expect[static_cast<std::size_t>(q)]) ++c.errors;
-      cands.push_back(std::move(c));
+      cands.emplace_back(first, dir == 1);
+      expect.emplace_back();
+      expected_symbols(seq_, rl, first, dir == 1, span, expect.back());
     }
+  const AmongResult r = accept_among(sym, cls, expect, o_.max_wrong_fix, o_.max_foreign_match);
+  const std::size_t b = static_cast<std::size_t>(r.best);
+  const int E = r.E;
+  best.errors = r.errors;
+  best.bound = r.bound;
+  if (E < 0) {
+    best.reason = "too few glyphs for a trustworthy fix near the expected position: " + std::to_string(k_read) + " read";
+    return best;
   }
+  if (r.errors > E) {
+    best.reason = "best position near the expected one disagrees with " + std::to_string(r.errors) + " of " + std::to_string(k_read) +
+                  " glyphs (at most " + std::to_string(E) + " allowed)";
+    return best;
+  }
+  if (r.within > 1) {
+    best.reason = "ambiguous near the expected position: " + std::to_string(r.within) + " positions agree within " + std::to_string(E) + " glyphs";
+    return best;
+  }
+  best.accepted = true;
+  best.route = route;
+  best.first_index = cands[b].first;
+  best.reversed = cands[b].second;
+  return best;
+}
+
+WindowMatcher::AmongResult WindowMatcher::accept_among(const std::vector<int>& sym, const std::vector<int>& cls, const std::vector<std::vector<int>>& expect,
+                                                       double max_wrong_fix, double max_foreign_match) const {
+  AmongResult r;
+  if (expect.empty()) return r;
+  const std::size_t span = sym.size();
+  const int k_read = static_cast<int>(std::count_if(sym.begin(), sym.end(), [](int b) { return b >= 0; }));
+  std::vector<int> errors(expect.size(), 0);
+  for (std::size_t i = 0; i < expect.size(); ++i)
+    for (std::size_t q = 0; q < span; ++q)
+      if (sym[q] >= 0 && sym[q] != expect[i][q]) ++errors[i];
   std::size_t b = 0;
-  for (std::size_t i = 1; i < cands.size(); ++i)
-    if (cands[i].errors < cands[b].errors) b = i;
+  for (std::size_t i = 1; i < expect.size(); ++i)
+    if (errors[i] < errors[b]) b = i;
   // Distances from the best to every other candidate over the read glyphs,
-  // ordinary and sure ones apart.
+  // by class.
   std::vector<std::array<int, kClasses>> w;
-  for (std::size_t i = 0; i < cands.size(); ++i) {
+  w.reserve(expect.size());
+  for (std::size_t i = 0; i < expect.size(); ++i) {
     if (i == b) continue;
     std::array<int, kClasses> d{};
-    for (int q = 0; q < span; ++q)
-      if (sym[static_cast<std::size_t>(q)] >= 0 && cands[i].expect[static_cast<std::size_t>(q)] != cands[b].expect[static_cast<std::size_t>(q)])
-        ++d[static_cast<std::size_t>(cls[static_cast<std::size_t>(q)])];
+    for (std::size_t q = 0; q < span; ++q)
+      if (sym[q] >= 0 && expect[i][q] != expect[b][q]) ++d[static_cast<std::size_t>(cls[q])];
     w.push_back(d);
   }
   auto bound_at = [&](int E) {
@@ -479,36 +515,74 @@ WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, cons
     }
     return std::min(1.0, B);
   };
-  const double N = static_cast<double>(cands.size());
-  int E = -1;
+  const double N = static_cast<double>(expect.size());
   double tail = 0, c = 1;
   for (int e = 0; e <= k_read; ++e) {
     if (e > 0) c = c * (k_read - e + 1) / e;
     tail += c;
-    if (bound_at(e) > o_.max_wrong_fix || N * tail * std::pow(0.5, k_read) > o_.max_foreign_match) break;
-    E = e;
+    if (bound_at(e) > max_wrong_fix || N * tail * std::pow(0.5, k_read) > max_foreign_match) break;
+    r.E = e;
   }
-  best.errors = cands[b].errors;
-  best.bound = E >= 0 ? bound_at(E) : bound_at(0);
-  if (E < 0) {
-    best.reason = "too few glyphs for a trustworthy fix near the expected position: " + std::to_string(k_read) + " read";
+  r.best = static_cast<int>(b);
+  r.errors = errors[b];
+  r.bound = bound_at(std::max(r.E, 0));
+  for (const int e : errors) r.within += e <= r.E;
+  return r;
+}
+
+bool WindowMatcher::can_accept_context(const std::vector<GlyphRead>& glyphs, const Chain& a, const Chain& b, const TapeContext& context) const {
+  if (context.placements.empty() || a.glyph.empty() || b.glyph.empty()) return false;
+  std::vector<int> sa, ca, sb, cb;
+  read_pattern(glyphs, a, sa, ca);
+  read_pattern(glyphs, b, sb, cb);
+  const auto k = std::count_if(sa.begin(), sa.end(), [](int s) { return s >= 0; }) + std::count_if(sb.begin(), sb.end(), [](int s) { return s >= 0; });
+  return static_cast<double>(context.placements.size()) * std::pow(0.5, static_cast<double>(k)) <= o_.max_foreign_match;
+}
+
+WindowMatch WindowMatcher::match_context(const std::vector<GlyphRead>& glyphs, const Chain& a, const Chain& b, const TapeContext& context, double share) const {
+  WindowMatch best;
+  std::vector<int> sym, cls, sb, cb;
+  read_pattern(glyphs, a, sym, cls);
+  read_pattern(glyphs, b, sb, cb);
+  const int span_a = static_cast<int>(sym.size()), span_b = static_cast<int>(sb.size());
+  sym.insert(sym.end(), sb.begin(), sb.end());
+  cls.insert(cls.end(), cb.begin(), cb.end());
+  const int k_read = static_cast<int>(std::count_if(sym.begin(), sym.end(), [](int s) { return s >= 0; }));
+  best.symbols = k_read;
+  std::vector<std::vector<int>> expect(context.placements.size());
+  for (std::size_t i = 0; i < context.placements.size(); ++i) {
+    const ContextPlacement& p = context.placements[i];
+    expect[i].reserve(sym.size());
+    expected_symbols(seq_, layout_.routes[static_cast<std::size_t>(p.route)], p.first, p.reversed, span_a, expect[i]);
+    expected_symbols(seq_, layout_.routes[static_cast<std::size_t>(p.route_b)], p.first_b, p.reversed_b, span_b, expect[i]);
+  }
+  const AmongResult r = accept_among(sym, cls, expect, share * o_.max_wrong_fix, share * o_.max_foreign_match);
+  best.errors = r.errors;
+  best.bound = r.bound;
+  best.max_errors = r.E;
+  const std::string where = " beside another tape (" + std::to_string(context.placements.size()) + " placements)";
+  if (r.E < 0) {
+    best.reason = "too few glyphs for a trustworthy fix" + where + ": " + std::to_string(k_read) + " read";
     return best;
   }
-  if (cands[b].errors > E) {
-    best.reason = "best position near the expected one disagrees with " + std::to_string(cands[b].errors) + " of " + std::to_string(k_read) +
-                  " glyphs (at most " + std::to_string(E) + " allowed)";
+  if (r.errors > r.E) {
+    best.reason = "best placement" + where + " disagrees with " + std::to_string(r.errors) + " of " + std::to_string(k_read) + " glyphs (at most " +
+                  std::to_string(r.E) + " allowed)";
     return best;
   }
-  int within = 0;
-  for (const auto& x : cands) within += x.errors <= E;
-  if (within > 1) {
-    best.reason = "ambiguous near the expected position: " + std::to_string(within) + " positions agree within " + std::to_string(E) + " glyphs";
+  if (r.within > 1) {
+    best.reason = "ambiguous" + where + ": " + std::to_string(r.within) + " placements agree within " + std::to_string(r.E) + " glyphs";
     return best;
   }
+  const ContextPlacement& p = context.placements[static_cast<std::size_t>(r.best)];
   best.accepted = true;
-  best.route = route;
-  best.first_index = cands[b].first;
-  best.reversed = cands[b].reversed;
+  best.route = p.route;
+  best.first_index = p.first;
+  best.reversed = p.reversed;
+  best.beside_chain = context.b;
+  best.beside_route = p.route_b;
+  best.beside_first = p.first_b;
+  best.beside_reversed = p.reversed_b;
   return best;
 }
 

@@ -5,6 +5,7 @@
 #include "common/camera.h"
 #include "common/error.h"
 
+#include <fstream>
 #include <functional>
 #include <gtest/gtest.h>
 
@@ -18,6 +19,7 @@
 #include "render/render_view.h"
 #include "render/track_pose.h"
 #include "render/truth.h"
+#include "tests/blackbox/suite.h"
 #include "tests/gen/test_util.h"
 #include "decode/stages.h"
 
@@ -35,6 +37,15 @@ const gen::Layout& warehouse_layout() {
 }
 
 Camera forward_camera() { return read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json"); }
+
+// A condition of tests/blackbox/conditions.json as the suites render it,
+// with one frame's degradation seed.
+render::RenderOptions suite_condition(const std::string& name, unsigned seed) {
+  std::ifstream in(gen::testing::source_dir() + "/tests/blackbox/conditions.json");
+  render::RenderOptions o = blackbox::condition(nlohmann::json::parse(in).at("conditions").at(name));
+  o.degrade.seed = seed;
+  return o;
+}
 
 // A downward camera 400 mm above the loop, its long image side along the tape.
 Camera down_camera() {
@@ -1209,15 +1220,7 @@ TEST(ChainFill, ReadsOnWhereTheFarGlyphsFitAHorizonPastTheEnd) {
   const gen::Layout& layout = warehouse_layout();
   const render::Scene scene(layout);
   const Camera cam = forward_camera();
-  render::RenderOptions ro;  // tests/blackbox/conditions.json "moderate", as the suite renders it
-  ro.supersample = 2;
-  ro.clutter = true;
-  ro.degrade.blur_sigma_px = 0.8;
-  ro.degrade.noise_sigma = 4;
-  ro.degrade.gradient = 0.3;
-  ro.degrade.shadow_bands = 1;
-  ro.degrade.jpeg_quality = 80;
-  ro.degrade.seed = 3046796746u;
+  const render::RenderOptions ro = suite_condition("moderate", 3046796746u);
   const render::TrackPose pose{"main", 2494.9231015054993, 0.83046496884302456, 400, 2.7565076248813076, 40, 0};
   const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, pose, "t"), ro.floor);
   const cv::Mat img = render::render_view(scene, view, ro);
@@ -1491,6 +1494,135 @@ TEST(ChainFill, ReadsACellCutByTheImageBorderOnWhatIsLeft) {
   bad = {};
   bad.fill_covered_contrast = 1.5;
   EXPECT_THROW(bad.check(), InputError);
+}
+
+}  // namespace
+}  // namespace guidepath::decode
+
+namespace guidepath::decode {
+namespace {
+
+// The head's layout: the warehouse at 0.5 mm modules (tests/blackbox/conditions.json).
+const gen::Layout& warehouse_05mm_layout() {
+  static const gen::Layout l = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/warehouse.json"), [] {
+    gen::GenOptions o;
+    o.module_mm = 0.5;
+    return o;
+  }());
+  return l;
+}
+
+// Every glyph's pose by route and index; the nearest printed glyph to a
+// point; and how far the nearest glyph off a glyph's own line is: none on
+// some stretches, another tape beside it where routes meet.
+TEST(PlaceIndex, PosesNearestGlyphsAndTheOtherTape) {
+  const gen::Layout& layout = warehouse_layout();
+  const double pitch = layout.tape.pitch_mm(), radius = 40 * pitch;
+  const PlaceIndex places(layout, radius);
+  EXPECT_DOUBLE_EQ(places.radius_mm(), radius);
+  int alone = 0, beside = 0;
+  for (const gen::Glyph& g : gen::layout_glyphs(layout)) {
+    const gen::Pose2* p = places.pose(g.route, g.index);
+    ASSERT_NE(p, nullptr);
+    EXPECT_DOUBLE_EQ(p->x_mm, g.pose.x_mm);
+    EXPECT_DOUBLE_EQ(p->heading_rad, g.pose.heading_rad);
+    int r = -1;
+    std::uint64_t i = 0;
+    if (g.printed) {
+      ASSERT_TRUE(places.nearest(g.pose.x_mm + 0.1, g.pose.y_mm - 0.1, 0.25 * pitch, r, i));
+      EXPECT_EQ(r, g.route);
+      EXPECT_EQ(i, g.index);
+    }
+    // Two code bands to the side of a glyph: floor, unless another tape is there.
+    const double ct = std::cos(g.pose.heading_rad), sn = std::sin(g.pose.heading_rad), off = 2 * layout.tape.band_mm();
+    const bool floor_there = !places.nearest(g.pose.x_mm - off * sn, g.pose.y_mm + off * ct, 0.25 * pitch, r, i);
+    const double other = places.other_tape_mm(g.route, g.index);
+    EXPECT_TRUE(std::isinf(other) || (other >= 0.5 * layout.tape.band_mm() && other <= radius));
+    if (!floor_there) {
+      EXPECT_LE(other, off + 0.25 * pitch);
+    }
+    (std::isinf(other) ? alone : beside) += 1;
+  }
+  EXPECT_GT(alone, 0);   // stretches with no other tape within a metre
+  EXPECT_GT(beside, 0);  // the warehouse's routes branch off main
+  EXPECT_EQ(places.pose(0, layout.routes[0].first_index + layout.routes[0].count), nullptr);
+  EXPECT_TRUE(std::isinf(places.other_tape_mm(99, 0)));
+}
+
+// Synthetic chains: A on one route, B on another, each too short to fix
+// alone, scored together over placements of both.
+TEST(WindowMatcher, ContextPlacementsAreScoredOverBothTapes) {
+  const gen::Layout& layout = warehouse_layout();
+  ASSERT_GE(layout.routes.size(), 2u);
+  const WindowMatcher m(layout, DecodeOptions{});
+  const auto& ra = layout.routes[0];
+  const auto& rb = layout.routes[1];
+  const std::uint64_t ia = ra.first_index + 100, ib = rb.first_index + 40;
+  const int ka = 14, kb = 12;
+  auto [glyphs, a] = read_chain(layout, ia, ka, 1);
+  auto [gb, b] = read_chain(layout, ib, kb, 1);
+  for (int& g : b.glyph) g += ka;
+  glyphs.insert(glyphs.end(), gb.begin(), gb.end());
+  a.oriented = b.oriented = true;
+  ASSERT_FALSE(m.can_accept(glyphs, a));  // 14 glyphs over the warehouse's 1,600: too few alone
+  ASSERT_FALSE(m.match(glyphs, a).accepted);
+  TapeContext ctx;
+  ctx.b = 1;
+  for (int d = -1; d <= 1; ++d) ctx.placements.push_back({0, ia + static_cast<std::uint64_t>(d + 1) - 1, false, 1, ib + static_cast<std::uint64_t>(d + 1) - 1, false});
+  ASSERT_TRUE(m.can_accept_context(glyphs, a, b, ctx));
+  const WindowMatch w = m.match_context(glyphs, a, b, ctx);
+  ASSERT_TRUE(w.accepted) << w.reason;
+  EXPECT_EQ(w.route, 0);
+  EXPECT_EQ(w.first_index, ia);
+  EXPECT_FALSE(w.reversed);
+  EXPECT_EQ(w.symbols, ka + kb);
+  EXPECT_EQ(w.errors, 0);
+  EXPECT_LE(w.bound, DecodeOptions{}.max_wrong_fix);
+  // A smaller share of the limits is spent the same way, just more strictly.
+  EXPECT_LE(m.match_context(glyphs, a, b, ctx, 0.5).max_errors, w.max_errors);
+  // Without the true placement: every one disagrees with half the glyphs.
+  TapeContext shifted = ctx;
+  shifted.placements.erase(shifted.placements.begin() + 1);
+  const WindowMatch ws = m.match_context(glyphs, a, b, shifted);
+  EXPECT_FALSE(ws.accepted);
+  EXPECT_NE(ws.reason.find("beside another tape"), std::string::npos) << ws.reason;
+  // B read as another tape than the layout has there (its bits turned): no fix.
+  std::vector<GlyphRead> turned = glyphs;
+  for (int g : b.glyph) turned[static_cast<std::size_t>(g)].bit ^= 1;
+  EXPECT_FALSE(m.match_context(turned, a, b, ctx).accepted);
+  // Too many placements for the glyphs read: refused by shape.
+  TapeContext many = ctx;
+  ReadChain few = read_chain(layout, ia, 6, 1);
+  few.chain.oriented = true;
+  many.placements.assign(5000, ctx.placements[1]);
+  EXPECT_FALSE(m.can_accept_context(few.glyphs, few.chain, few.chain, many));
+}
+
+// The head at the fork of route main under the hard suite's conditions
+// (a frame of bench/decode_suite's head/warehouse_05mm/hard): an occluder
+// leaves 19 glyphs of main read in one piece, too few alone; the branch
+// beside it says where main is, and the frame fixes where it did not.
+TEST(TapeContext, ForkUnderHardConditionsFixesWithTheOtherTape) {
+  const gen::Layout& layout = warehouse_05mm_layout();
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/head.json");
+  const render::RenderOptions ro = suite_condition("hard", 3924834141u);
+  const render::TrackPose pose{"main", 4096.1075193268152, -1.7790632289718138, 100, 90.581016162787591, 90, 0};
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, pose, "t"), ro.floor);
+  const cv::Mat img = render::render_view(scene, view, ro);
+  const auto truth = render::view_truth(scene, view, "v");
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_EQ(f.route, "main");
+  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 0.5);
+  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 0.5);
+  // The branch it was read beside is placed by the same match.
+  ASSERT_FALSE(f.other_routes.empty());
+  EXPECT_NE(f.other_routes.front(), "main");
+  DecodeOptions alone;
+  alone.tape_context = false;
+  const Fix g = Decoder(layout, std::nullopt, alone).decode(img);
+  EXPECT_EQ(g.status, "no_fix");
 }
 
 }  // namespace
