@@ -29,7 +29,7 @@ struct DecodeOptions {
   double coarse_min_module_px = 4;    // ... tested where its area says this many pixels a module or more (area / 15 modules of ink; smaller glyphs' outlines at 1/detect_scale are too coarse)
   double min_confidence = 0.25;       // glyphs classified less surely are erasures
   double assumed_glyph_error = 1e-3;  // probability that a glyph read with min_confidence is misread (acceptance rule)
-  double sure_confidence = 0.75;      // detected glyphs read at least this surely are misread with the probability below
+  double sure_confidence = 0.75;      // glyphs read at least this surely (detected, or sampled at a predicted cell) are misread with the probability below
   double assumed_sure_glyph_error = 1e-4;
   double weak_confidence = 0.5;       // glyphs read less surely than this (detected, or at a cell the chain predicts: chain_fill.cc)
   double assumed_weak_glyph_error = 2e-2;  // are misread with this probability (all four classes measured by bench/decode_suite; docs/DECISIONS.md)

@@ -255,10 +255,10 @@ class WindowMatcher {
   // Union bound over every other shift j of the sequence: the read pattern
   // (erasures excluded) differs from shift j in w_j glyphs, and a wrong shift
   // passes with e <= E only if w_j - E of them were misread. Glyphs count
-  // with the error probability of their class (glyph_class: detected at
-  // sure_confidence or more, ordinary, any read below weak_confidence, read
-  // past a scratch; DecodeOptions, measured by bench/decode_suite); w_j
-  // split by class:
+  // with the error probability of their class (glyph_class: read at
+  // sure_confidence or more, detected or sampled at a predicted cell;
+  // ordinary; any read below weak_confidence; read past a scratch;
+  // DecodeOptions, measured by bench/decode_suite); w_j split by class:
   //   B(E) = sum_j misread_bound(w_j, E)  (a term with |w_j| <= E makes B = 1).
   // The w_j come from the pattern's windows over the whole period
   // (shift-and-add: the difference of two shifts is a third shift).
@@ -266,7 +266,6 @@ class WindowMatcher {
   int glyph_class(const GlyphRead& g) const {
     if (g.masked) return kMasked;
     if (g.confidence < o_.weak_confidence) return kWeak;
-    if (g.sampled) return kOrdinary;
     return g.confidence >= o_.sure_confidence ? kSure : kOrdinary;
   }
   double class_error(int cls) const;

@@ -722,7 +722,7 @@ TEST(WindowMatcher, BoundsForEveryErrorCountInOnePass) {
     GlyphRead& g = glyphs[static_cast<std::size_t>(i)];
     g.bit = MSequence::packed_bit(bits, static_cast<std::uint64_t>(i));
     g.confidence = i % 7 == 3 ? 0.0 : i % 3 == 0 ? 0.9 : 0.6;  // erasures, sure and ordinary
-    g.sampled = i % 5 == 1;                                       // sampled at 0.6 or 0.9: ordinary
+    g.sampled = i % 5 == 1;                                       // sampled at 0.6: ordinary, at 0.9: sure
     if (i % 11 == 4) g.confidence = 0.3;                           // a weak sampled cell
     if (i % 11 == 4) g.sampled = true;
     chain.glyph.push_back(i);
@@ -1547,6 +1547,31 @@ TEST(PlaceIndex, PosesNearestGlyphsAndTheOtherTape) {
   EXPECT_GT(beside, 0);  // the warehouse's routes branch off main
   EXPECT_EQ(places.pose(0, layout.routes[0].first_index + layout.routes[0].count), nullptr);
   EXPECT_TRUE(std::isinf(places.other_tape_mm(99, 0)));
+}
+
+// A read's class in the acceptance rule: its confidence decides, whether it
+// was detected or sampled at a predicted cell (both measured: no sampled read
+// at sure_confidence or more was wrong in 55,872, bench/RESULTS.md); a read
+// past a scratch is a class of its own.
+TEST(WindowMatcher, ClassOfARead) {
+  const DecodeOptions o;
+  const WindowMatcher m(warehouse_layout(), o);
+  GlyphRead g;
+  for (const bool sampled : {false, true}) {
+    g.sampled = sampled;
+    g.masked = false;
+    g.confidence = 0.9;
+    EXPECT_EQ(m.glyph_class(g), WindowMatcher::kSure) << sampled;
+    g.confidence = 0.6;
+    EXPECT_EQ(m.glyph_class(g), WindowMatcher::kOrdinary) << sampled;
+    g.confidence = 0.3;
+    EXPECT_EQ(m.glyph_class(g), WindowMatcher::kWeak) << sampled;
+    g.masked = true;
+    g.confidence = 0.9;
+    EXPECT_EQ(m.glyph_class(g), WindowMatcher::kMasked) << sampled;
+  }
+  EXPECT_LT(m.class_error(WindowMatcher::kSure), m.class_error(WindowMatcher::kOrdinary));
+  EXPECT_LT(m.class_error(WindowMatcher::kOrdinary), m.class_error(WindowMatcher::kWeak));
 }
 
 // Synthetic chains: A on one route, B on another, each too short to fix
