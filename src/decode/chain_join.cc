@@ -27,7 +27,9 @@
 // (WindowMatcher::match(..., share)). The shares are fixed before any bit is
 // compared, so the union bound over everything the frame tried stays within
 // max_wrong_fix and max_foreign_match: the bound holds for the frame, not
-// for each tape in it.
+// for each tape in it. A chain that no hypothesis could fix, with another
+// tape in view, is a unit of one hypothesis: the chain beside that tape
+// (tape_context.cc), its placements found from positions alone.
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -226,12 +228,7 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
     if (gone[u.a]) continue;  // joined to an earlier chain
     if (u.hypotheses.empty() && u.context) {
       out[u.a] = matcher.match_context(glyphs, chains[u.a], chains[static_cast<std::size_t>(u.context->b)], *u.context, 1.0 / live);
-      if (out[u.a].accepted) out[u.a].beside_chain = u.context->b;
-      if (!out[u.a].accepted) {
-        // The chain's own reason, where the context gave none better.
-        const WindowMatch alone = matcher.match(glyphs, chains[u.a], 1.0);
-        out[u.a].reason = alone.reason + "; " + out[u.a].reason;
-      }
+      if (!out[u.a].accepted) out[u.a].reason = matcher.match(glyphs, chains[u.a], 1.0).reason + "; " + out[u.a].reason;  // why not alone, then why not beside
       continue;
     }
     if (u.hypotheses.empty()) {
