@@ -39,6 +39,12 @@
 
 namespace guidepath::decode {
 
+namespace {
+// A grid cell's key: its column and row in one integer.
+std::int64_t cell_key(std::int64_t i, std::int64_t j) { return (i << 32) ^ (j & 0xffffffff); }
+std::int64_t cell_of(double v_mm, double cell_mm) { return static_cast<std::int64_t>(std::floor(v_mm / cell_mm)); }
+}  // namespace
+
 PlaceIndex::PlaceIndex(const gen::Layout& layout, double radius_mm) : radius_mm_(radius_mm), cell_mm_(layout.tape.pitch_mm()) {
   const std::vector<gen::Glyph> all = gen::layout_glyphs(layout);
   first_.resize(layout.routes.size());
@@ -61,17 +67,14 @@ PlaceIndex::PlaceIndex(const gen::Layout& layout, double radius_mm) : radius_mm_
   // around a glyph hold everything within the radius.
   const double half_band = 0.5 * layout.tape.band_mm();
   std::unordered_map<std::int64_t, std::vector<const gen::Glyph*>> coarse;
-  auto coarse_key = [&](double x, double y) {
-    return (static_cast<std::int64_t>(std::floor(x / radius_mm)) << 32) ^ (static_cast<std::int64_t>(std::floor(y / radius_mm)) & 0xffffffff);
-  };
-  for (const gen::Glyph* g : printed) coarse[coarse_key(g->pose.x_mm, g->pose.y_mm)].push_back(g);
+  for (const gen::Glyph* g : printed) coarse[cell_key(cell_of(g->pose.x_mm, radius_mm), cell_of(g->pose.y_mm, radius_mm))].push_back(g);
   for (const gen::Glyph& g : all) {
     const double ct = std::cos(g.pose.heading_rad), sn = std::sin(g.pose.heading_rad);
-    const auto cx = static_cast<std::int64_t>(std::floor(g.pose.x_mm / radius_mm)), cy = static_cast<std::int64_t>(std::floor(g.pose.y_mm / radius_mm));
+    const std::int64_t cx = cell_of(g.pose.x_mm, radius_mm), cy = cell_of(g.pose.y_mm, radius_mm);
     double best = std::numeric_limits<double>::infinity();
     for (std::int64_t i = cx - 1; i <= cx + 1; ++i)
       for (std::int64_t j = cy - 1; j <= cy + 1; ++j) {
-        const auto it = coarse.find((i << 32) ^ (j & 0xffffffff));
+        const auto it = coarse.find(cell_key(i, j));
         if (it == coarse.end()) continue;
         for (const gen::Glyph* h : it->second) {
           const double dx = h->pose.x_mm - g.pose.x_mm, dy = h->pose.y_mm - g.pose.y_mm;
@@ -85,9 +88,7 @@ PlaceIndex::PlaceIndex(const gen::Layout& layout, double radius_mm) : radius_mm_
   }
 }
 
-std::int64_t PlaceIndex::key(double x_mm, double y_mm) const {
-  return (static_cast<std::int64_t>(std::floor(x_mm / cell_mm_)) << 32) ^ (static_cast<std::int64_t>(std::floor(y_mm / cell_mm_)) & 0xffffffff);
-}
+std::int64_t PlaceIndex::key(double x_mm, double y_mm) const { return cell_key(cell_of(x_mm, cell_mm_), cell_of(y_mm, cell_mm_)); }
 
 const gen::Pose2* PlaceIndex::pose(int route, std::uint64_t index) const {
   if (route < 0 || static_cast<std::size_t>(route) >= poses_.size()) return nullptr;
@@ -102,13 +103,13 @@ double PlaceIndex::other_tape_mm(int route, std::uint64_t index) const {
 }
 
 bool PlaceIndex::nearest(double x_mm, double y_mm, double r_mm, int& route, std::uint64_t& index) const {
-  const auto cx = static_cast<std::int64_t>(std::floor(x_mm / cell_mm_)), cy = static_cast<std::int64_t>(std::floor(y_mm / cell_mm_));
+  const std::int64_t cx = cell_of(x_mm, cell_mm_), cy = cell_of(y_mm, cell_mm_);
   const auto reach = static_cast<std::int64_t>(std::ceil(r_mm / cell_mm_));
   double best = r_mm;
   bool found = false;
   for (std::int64_t i = cx - reach; i <= cx + reach; ++i)
     for (std::int64_t j = cy - reach; j <= cy + reach; ++j) {
-      const std::int64_t k = (i << 32) ^ (j & 0xffffffff);
+      const std::int64_t k = cell_key(i, j);
       auto it = std::lower_bound(grid_.begin(), grid_.end(), k, [](const auto& e, std::int64_t v) { return e.first < v; });
       for (; it != grid_.end() && it->first == k; ++it) {
         const double d = std::hypot(it->second.x - x_mm, it->second.y - y_mm);
