@@ -336,9 +336,6 @@ cv::Matx33d square_to_quad(const std::array<cv::Point2d, 4>& q, double side) {
   return cv::Matx33d((x1 - x0 + g * x1) * k, (x3 - x0 + h * x3) * k, x0, (y1 - y0 + g * y1) * k, (y3 - y0 + h * y3) * k, y0, g * k, h * k, 1);
 }
 
-// Ink and paper from the samples alone (no levels around the component
-// yet): E and H have eight paper modules or more, so the five darkest and
-// the five brightest of 25 are each one kind.
 RotatedTemplates::RotatedTemplates(const GlyphTemplate& tmpl) : modules(tmpl.modules) {
   const int M = modules;
   if (M > 8) return;
@@ -356,6 +353,9 @@ RotatedTemplates::RotatedTemplates(const GlyphTemplate& tmpl) : modules(tmpl.mod
         }
 }
 
+// Ink and paper from the samples alone (no levels around the component
+// yet): E and H have eight paper modules or more, so the five darkest and
+// the five brightest of 25 are each one kind.
 double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, const ComponentBox& box, int S, const cv::Mat& grey,
                        const RotatedTemplates& rotated) {
   // The hull of each row's leftmost and rightmost pixel (Andrew's monotone

@@ -156,7 +156,7 @@ std::optional<TapeContext> tape_context(const std::vector<GlyphRead>& glyphs, co
   // with the most glyphs read, and its glyph nearest A.
   struct Other {
     int b = -1, near_k = -1, reads = 0, a_offset = 0;
-    double along_mm = 0, left_mm = 0;
+    double along_mm = 0, left_mm = 0, d_mm = 1e300;
   } best;
   for (std::size_t c = 0; c < chains.size(); ++c) {
     const Chain& B = chains[c];
@@ -165,7 +165,6 @@ std::optional<TapeContext> tape_context(const std::vector<GlyphRead>& glyphs, co
     for (int g : B.glyph) reads += glyphs[static_cast<std::size_t>(g)].confidence >= o.min_confidence;
     if (reads <= best.reads) continue;
     Other cand;
-    double best_d = 1e300;
     bool off_line = true;
     for (std::size_t k = 0; k < B.glyph.size(); ++k) {
       const cv::Point2d c0 = glyphs[static_cast<std::size_t>(B.glyph[k])].centre;
@@ -174,12 +173,9 @@ std::optional<TapeContext> tape_context(const std::vector<GlyphRead>& glyphs, co
       const double along = (q.x - half - off * P) * m, left = (half - q.y) * m;
       off_line = off_line && std::abs(left) >= layout.tape.glyph_mm();  // a glyph's width off A's line: beside it, not on it (at a fork the branch's first glyphs are that close)
       const double d = std::hypot(along, left);
-      if (d < best_d) {
-        best_d = d;
-        cand = {static_cast<int>(c), static_cast<int>(k), reads, off, along, left};
-      }
+      if (d < cand.d_mm) cand = {static_cast<int>(c), static_cast<int>(k), reads, off, along, left, d};
     }
-    if (!off_line || best_d > o.context_radius_pitches * pitch || best_d > places.radius_mm()) continue;
+    if (!off_line || cand.d_mm > places.radius_mm()) continue;  // the index knows other tapes only that far (context_radius_pitches)
     best = cand;
   }
   if (best.b < 0) return std::nullopt;
@@ -188,7 +184,7 @@ std::optional<TapeContext> tape_context(const std::vector<GlyphRead>& glyphs, co
   const std::size_t near_k = static_cast<std::size_t>(best.near_k);
   // B's glyph farthest along B from the near one: checks B's direction and length.
   const std::size_t far_k = near_k < B.glyph.size() / 2 ? B.glyph.size() - 1 : 0;
-  const double D = std::hypot(best.along_mm, best.left_mm);
+  const double D = best.d_mm;
   const double slack = 0.5 * pitch + 0.1 * D;
   TapeContext ctx;
   ctx.b = best.b;
@@ -208,13 +204,13 @@ std::optional<TapeContext> tape_context(const std::vector<GlyphRead>& glyphs, co
       // Step 1: a glyph off this one's line about as far as B is.
       if (places.other_tape_mm(ri, idx) > D + slack) continue;
       // Step 2: a printed glyph about where B's nearest glyph would be.
-      const cv::Point2d approx = from_pose(*places.pose(ri, idx), best.along_mm, best.left_mm, sign);
+      const gen::Pose2& origin = *places.pose(ri, idx);
+      const cv::Point2d approx = from_pose(origin, best.along_mm, best.left_mm, sign);
       int rb = -1;
       std::uint64_t jb = 0;
       if (!places.nearest(approx.x, approx.y, slack, rb, jb)) continue;
       // Step 3: A's corners at this placement -> the image -> floor
       // homography (floor relative to that glyph, for conditioning).
-      const gen::Pose2& origin = *places.pose(ri, idx);
       img.clear();
       floor.clear();
       for (std::size_t k = 0; k < A.glyph.size(); ++k) {

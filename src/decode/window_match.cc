@@ -452,12 +452,15 @@ WindowMatch WindowMatcher::match_near(const std::vector<GlyphRead>& glyphs, cons
   // direction, in chain order.
   std::vector<std::pair<std::uint64_t, bool>> cands;  // first, reversed
   std::vector<std::vector<int>> expect;
-  for (std::uint64_t first = lo; first <= hi; ++first)
-    for (int dir = 0; dir < (chain.oriented ? 1 : 2); ++dir) {
-      cands.emplace_back(first, dir == 1);
-      expect.emplace_back();
-      expected_symbols(seq_, rl, first, dir == 1, span, expect.back());
-    }
+  for (std::uint64_t first = lo; first <= hi; ++first) {
+    cands.emplace_back(first, false);
+    expect.emplace_back();
+    expected_symbols(seq_, rl, first, false, span, expect.back());
+    if (chain.oriented) continue;
+    cands.emplace_back(first, true);  // read the other way: the same cells in reverse
+    std::vector<int> turned(expect.back().rbegin(), expect.back().rend());
+    expect.push_back(std::move(turned));
+  }
   const AmongResult r = accept_among(sym, cls, expect, o_.max_wrong_fix, o_.max_foreign_match);
   const std::size_t b = static_cast<std::size_t>(r.best);
   const int E = r.E;
