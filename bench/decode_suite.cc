@@ -39,17 +39,29 @@ int main(int argc, char** argv) {
   // The acceptance rule assumes a confident glyph is misread with
   // probability eps (DecodeOptions::assumed_glyph_error); this is what the
   // suites show.
-  std::printf("\nConfident glyph reads against the printed glyph (errors / reads), detected | sampled at predicted cells | read past a scratch or an occluder's edge | cut by the image border (chain_fill.cc):\n\n");
-  std::printf("| suite | conf < 0.5 | 0.5 - 0.75 | >= 0.75 | sampled < 0.5 | sampled 0.5 - 0.75 | sampled >= 0.75 | masked < 0.5 | masked 0.5 - 0.75 | masked >= 0.75 | border 0.5 - 0.75 | border >= 0.75 |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("\nConfident glyph reads against the printed glyph (errors / reads), detected | sampled at predicted cells | read past a scratch or an occluder's edge | cut by the image border (chain_fill.cc) | read by its pixels, by the fit's statistic (cell_match.cc):\n\n");
+  std::printf("| suite | conf < 0.5 | 0.5 - 0.75 | >= 0.75 | sampled < 0.5 | sampled 0.5 - 0.75 | sampled >= 0.75 | masked < 0.5 | masked 0.5 - 0.75 | masked >= 0.75 | border 0.5 - 0.75 | border >= 0.75 | matched < 1024 | matched 1024 - 4096 | matched >= 4096 |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   long all_r = 0, all_e = 0;
   for (const auto& r : results) {
     std::printf("| %s |", r.name.c_str());
-    for (int s = 0; s < 4; ++s)
+    for (int s = 0; s < 5; ++s)
       for (int b = s == 3 ? 1 : 0; b < 3; ++b) {  // border reads are kept at 0.5 or more
         std::printf(" %ld / %ld |", r.glyph_errors[s][b], r.glyph_reads[s][b]);
         all_r += r.glyph_reads[s][b];
         all_e += r.glyph_errors[s][b];
       }
+    std::printf("\n");
+  }
+  {
+    long mr[16] = {}, me[16] = {};
+    for (const auto& r : results)
+      for (int z = 0; z < 16; ++z) {
+        mr[z] += r.matched_reads[z];
+        me[z] += r.matched_errors[z];
+      }
+    std::printf("\nReads by their pixels, all suites, by the fit's statistic (errors / reads):");
+    for (int z = 0; z < 16; ++z)
+      if (mr[z]) std::printf(" [%d, %d) %ld / %ld;", 1 << z, 2 << z, me[z], mr[z]);
     std::printf("\n");
   }
   std::printf("\nAll suites: %ld misread of %ld confident glyph reads (%.2g).\n", all_e, all_r, all_r ? static_cast<double>(all_e) / all_r : 0.0);

@@ -89,17 +89,7 @@ struct Roles {
         const Left n = left_by(m, M);
         if (n.differ >= 2 && n.ink >= 4 && n.paper >= 2) edge_masks.push_back(m);
       }
-    patterns = {t.ink[0], t.ink[1]};
-    pattern_bit = {0, 1};
-    for (int bit = 0; bit < 2; ++bit) {
-      std::vector<std::vector<bool>> turned(static_cast<std::size_t>(M), std::vector<bool>(static_cast<std::size_t>(M)));
-      for (int r = 0; r < M; ++r)
-        for (int c = 0; c < M; ++c) turned[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] = t.inked(bit, M - 1 - r, M - 1 - c);
-      if (turned != t.ink[0] && turned != t.ink[1]) {
-        patterns.push_back(turned);
-        pattern_bit.push_back(bit);
-      }
-    }
+    cell_patterns(t, patterns, pattern_bit);
   }
 };
 
@@ -305,13 +295,7 @@ void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& ch, const GlyphTe
 CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellReadOptions& co) {
   const double min_contrast = co.min_contrast, rescue_below = co.rescue_below;
   const int max_shift_quarters = co.max_shift_quarters;
-  thread_local const GlyphTemplate* cached = nullptr;
-  thread_local std::unique_ptr<Roles> roles_cache;
-  if (cached != &t) {
-    roles_cache = std::make_unique<Roles>(t);
-    cached = &t;
-  }
-  const Roles& roles = *roles_cache;
+  const Roles& roles = per_template<Roles>(t);
   const int M = t.modules;
   const cv::Matx33d H = square_to_quad(q, M);
   double v[8][8];
@@ -338,6 +322,34 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
       }
     if (hidden && !enough_left()) return {};
   }
+  const double cell_module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
+  // The read by the cell's pixels (match_cell), kept when it is sure
+  // enough; its corners where the fit aligned the grid.
+  auto matched = [&]() -> std::optional<CellRead> {
+    const CellMatch m = match_cell(grey, q, t);
+    if (!m.present || m.turned || m.contrast < min_contrast || m.explained < co.match_min_explained || m.statistic < co.match_min_statistic) return std::nullopt;
+    CellRead r;
+    r.present = r.sampled = true;
+    r.contrast = m.contrast;
+    r.shift_u = m.shift_u;
+    r.shift_v = m.shift_v;
+    GlyphRead& g = r.glyph;
+    g.sampled = g.matched = true;
+    g.bit = m.bit;
+    g.statistic = m.statistic;
+    // Always in the weak class of the acceptance rule (under
+    // weak_confidence): the fit's statistic is not a calibrated likelihood
+    // (the model leaves out JPEG, dirt and the neighbours' blur), and the
+    // reads' measured error rate supports that class (docs/DECISIONS.md).
+    g.confidence = std::min(co.rescue_min_confidence - 0.01, 0.25 + 0.2 * std::log2(m.statistic / co.match_min_statistic + 1) / 6);
+    for (int k = 0; k < 4; ++k) g.corners[static_cast<std::size_t>(k)] = apply(H, kCorner[k][0] * M + m.shift_u, kCorner[k][1] * M + m.shift_v);
+    g.centre = apply(H, M / 2.0 + m.shift_u, M / 2.0 + m.shift_v);
+    g.module_px = cell_module_px;
+    return r;
+  };
+  const bool match = co.match_below_px > 0 && !hidden && cell_module_px < co.match_below_px;
+  // Below 1.5 px a module one sample a module reads blur: the pixels only.
+  if (match && cell_module_px < 1.5) return matched().value_or(CellRead{});
   // The best shift with the modules of `hid` left out: {score, i, j}.
   struct Shift {
     double score = -1e9;
@@ -429,7 +441,6 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   // Below 3 px a module a scratch half a module wide is blurred into its
   // neighbours: forward moderate views read 21 of 185 such cells wrong,
   // at 1.5-2.5 px a module (bench/decode_suite).
-  const double cell_module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
   if (!hidden && rescue_below >= 0 && cell_module_px >= 3 && (!cl.present || cl.confidence < rescue_below)) {
     if (const std::uint32_t m = scratch_mask(v, roles, M)) {
       const Classified cm = classify(v, roles, M, m, min_contrast, bit_gap);
@@ -471,6 +482,13 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
       out.shift_v = bv;
     }
   }
+  if (match && !masked && (!cl.present || (!cl.turned && cl.confidence < co.rescue_min_confidence))) {
+    if (auto m = matched()) {
+      // A read of the samples that the pixels contradict is neither.
+      if (!cl.present || cl.bit == m->glyph.bit) return *m;
+      cl.confidence = 0;
+    }
+  }
   if (!cl.present) return out;
   out.present = true;
   GlyphRead& g = out.glyph;
@@ -488,7 +506,7 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   return out;
 }
 
-void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& t, const DecodeOptions& o) {
+void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& t, const DecodeOptions& o, int enough_reads) {
   if (!o.fill_chains) return;
   const int M = t.modules, P = t.pitch_modules;
   const Roles roles(t);  // shared modules, for the chain's own contrast
@@ -500,6 +518,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       ++owned[c];
     }
   const std::size_t detected = glyphs.size();
+  bool enough_read = false;  // a chain read enough_reads glyphs
   for (std::size_t ci = 0; ci < chains.size(); ++ci) {
     Chain& ch = chains[ci];
     if (o.recount_gaps) recount_gaps(glyphs, ch, t, o.fill_fit_iterations);
@@ -582,6 +601,9 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     // Cells read in the image and found empty: their contrast (an occluder
     // shows next to none).
     std::map<int, double> empty;
+    // Cells under this many px a module are read by their pixels where the
+    // samples fail: 0 in the first pass.
+    double match_below_px = 0;
     auto visit = [&](int p, int clipped_min_differ = 0, int occluded_side = 0) -> int {
       std::array<cv::Point2d, 4> q;
       if (!predict(p, q)) return 0;
@@ -640,8 +662,9 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         at[p] = static_cast<int>(gi);
         return 1;
       }
-      if (module_px < (clipped_min_differ > 0 ? 2.5 : 1.5)) return 0;
-      const CellRead s = read_cell_at(grey, q, t, {min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side});
+      if (module_px < (clipped_min_differ > 0 ? 2.5 : match_below_px > 0 ? o.fill_match_min_px : 1.5)) return 0;
+      const CellRead s = read_cell_at(grey, q, t, {min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side,
+                                                   match_below_px, o.fill_match_min_statistic, o.fill_match_min_explained});
       if (!s.present) {
         if (s.sampled && clipped_min_differ == 0) empty[p] = std::abs(s.contrast);
         return 0;
@@ -655,13 +678,14 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     };
     // Interior gaps first, then outwards from both ends while the
     // prediction stays in the image.
+    auto fill_pass = [&] {
     const int lo = at.begin()->first, hi = at.rbegin()->first;
     for (int p = lo + 1; p < hi; ++p)
       if (!at.count(p)) visit(p);
     for (int dir : {1, -1}) {
       int misses = 0;
       fit_glyphs = 4;
-      for (int p = dir > 0 ? hi + 1 : lo - 1, steps = 0; misses < o.fill_max_misses && steps < 400; p += dir, ++steps) {
+      for (int p = dir > 0 ? hi + 1 : lo - 1, steps = 0; steps < 400; p += dir, ++steps) {
         std::array<cv::Point2d, 4> q;
         // Four small glyphs far ahead, one of them outlined a little small,
         // can put the fit's horizon just past the end (the cell maps
@@ -671,6 +695,10 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
           fit_glyphs = o.fill_extrapolate_glyphs;
           if (!predict(p, q)) break;
         }
+        // Past an occluder far ahead the cells are small and many are
+        // covered: the matching pass reads on across more of them.
+        const double module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
+        if (misses >= (match_below_px > 0 && module_px < match_below_px ? o.fill_match_max_misses : o.fill_max_misses)) break;
         bool inside = true;
         for (const auto& c : q) inside = inside && c.x >= 0 && c.y >= 0 && c.x <= grey.cols - 1 && c.y <= grey.rows - 1;
         if (!inside) {
@@ -702,6 +730,24 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         if (!covered(p) && !at.count(p) && covered(p + 1) != covered(p - 1)) retry.push_back(p);
       for (const int p : retry) visit(p, 0, covered(p + 1) ? 1 : -1);
     }
+    };
+    fill_pass();
+    // Too few glyphs read to be fixed surely, and no longer chain read
+    // enough: filled again with the small cells the samples fail read by
+    // their pixels (match_cell, about 50 us a cell, so only where needed;
+    // the second pass also predicts from the cells the first read). Told by
+    // the count of reads alone, never by their bits, so the frame's one
+    // acceptance test keeps its whole budget.
+    int reads = 0;
+    for (const auto& [off, g] : at) reads += glyphs[static_cast<std::size_t>(g)].confidence >= o.min_confidence;
+    if (o.fill_match_below_px > 0 && reads < enough_reads && !enough_read) {
+      match_below_px = o.fill_match_below_px;
+      empty.clear();
+      fill_pass();
+      reads = 0;
+      for (const auto& [off, g] : at) reads += glyphs[static_cast<std::size_t>(g)].confidence >= o.min_confidence;
+    }
+    enough_read = enough_read || reads >= enough_reads;
     ch.glyph.clear();
     ch.offset.clear();
     const int first = at.begin()->first;

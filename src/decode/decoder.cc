@@ -44,6 +44,12 @@ void DecodeOptions::check() const {
   if (fill_fit_iterations < 0 || fill_fit_iterations > 50) throw_input_error("fill_fit_iterations", "must be in [0, 50]");
   if (fill_clipped_min_differ < 0 || fill_clipped_min_differ > 25) throw_input_error("fill_clipped_min_differ", "must be in [0, 25]");
   if (fill_max_misses < 0 || fill_max_misses > 50) throw_input_error("fill_max_misses", "must be in [0, 50]");
+  if (fill_match_max_misses < 0 || fill_match_max_misses > 50) throw_input_error("fill_match_max_misses", "must be in [0, 50]");
+  if (fill_match_below_px < 0 || fill_match_below_px > 20) throw_input_error("fill_match_below_px", "must be in [0, 20]");
+  if (!(fill_match_min_px > 0) || fill_match_min_px > 1.5) throw_input_error("fill_match_min_px", "must be in (0, 1.5]");
+  if (!(fill_match_min_statistic > 0)) throw_input_error("fill_match_min_statistic", "must be positive");
+  if (fill_match_min_explained < 0 || fill_match_min_explained > 1) throw_input_error("fill_match_min_explained", "must be in [0, 1]");
+  if (fill_match_margin_reads < 0 || fill_match_margin_reads > 100) throw_input_error("fill_match_margin_reads", "must be in [0, 100]");
   if (max_window_erasures < 0 || max_window_erasures > 4) throw_input_error("max_window_erasures", "must be in [0, 4]");
   if (fill_extrapolate_glyphs < 1 || fill_extrapolate_glyphs > 64) throw_input_error("fill_extrapolate_glyphs", "must be in [1, 64]");
   if (join_fit_pitches < 1 || join_fit_pitches > 100) throw_input_error("join_fit_pitches", "must be in [1, 100]");
@@ -534,7 +540,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     lap("detect");
     std::vector<Chain> ch = chain_glyphs(gl, *impl_->tmpl);
     lap("chain");
-    fill_chains(g, gl, ch, *impl_->tmpl, o);
+    fill_chains(g, gl, ch, *impl_->tmpl, o, impl_->matcher->foreign_min_reads() + o.fill_match_margin_reads);
     lap("fill");
     const std::size_t have = chains.empty() ? 0 : chains.front().glyph.size();
     if (pass == 0 || (!ch.empty() && ch.front().glyph.size() > have)) {

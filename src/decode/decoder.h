@@ -54,6 +54,12 @@ struct DecodeOptions {
   double fill_covered_contrast = 0.2;  // a cell read empty is covered (an occluder) below this fraction of its chain's glyph contrast
   int fill_fit_iterations = 2;         // Levenberg-Marquardt steps after the DLT for the homographies that predict cells (the position's own fit takes 10)
   int fill_clipped_min_differ = 2;     // a chain's end cell cut by the image border is read when this many modules where the bits differ are left in the image (0: never; CellReadOptions::clipped_min_differ)
+  double fill_match_below_px = 3;     // cells under this many px a module that the samples fail are read by their pixels (CellReadOptions::match_below_px; 0: never)
+  double fill_match_min_px = 0.8;     // ... down to this many (the samples read from 1.5)
+  double fill_match_min_statistic = 128;      // CellReadOptions::match_min_statistic
+  double fill_match_min_explained = 0.5;      // CellReadOptions::match_min_explained
+  int fill_match_margin_reads = 4;   // ... in chains that read fewer glyphs than a foreign tape needs (WindowMatcher::foreign_min_reads) plus this many
+  int fill_match_max_misses = 12;     // ... and extends a chain across this many empty cells in a row of them (else fill_max_misses)
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)
   bool join_chains = true;            // pieces of one tape joined across longer gaps: crossings, occluders (chain_join.cc)
@@ -84,6 +90,8 @@ struct GlyphRead {
   double module_px = 0;
   bool sampled = false;                // read at a cell predicted by its chain, not detected
   bool masked = false;                 // read with the modules along a scratch left out (chain_fill.cc)
+  bool matched = false;                // read by fitting the cell's pixels to each pattern (cell_match.cc)
+  double statistic = 0;                // matched: the fit's statistic (CellMatch::statistic)
   double ink = 0, paper = 0;           // grey levels of the detected glyph's ink and the paper around it
   // The corners moved to the grey level's steepest rise across each side
   // (corner_refine.cc), in the same order as `corners`, where the decoder

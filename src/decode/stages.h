@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <vector>
@@ -152,8 +153,58 @@ struct CellReadOptions {
   // occluder's edge left out; such a read is `masked`, and kept only at
   // rescue_min_confidence or more.
   int occluded_side = 0;
+  // > 0: a cell smaller than this (px a module) that the samples do not
+  // read, or read less surely than rescue_min_confidence, is read by its
+  // pixels (match_cell); below 1.5 px a module by its pixels only. Such a
+  // read is `matched`: kept at match_min_statistic or more and when the
+  // best fit explains match_min_explained of the cell's grey variance, with
+  // a confidence under rescue_min_confidence (the weak class).
+  double match_below_px = 0;
+  double match_min_statistic = 128;
+  double match_min_explained = 0.5;
 };
 CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellReadOptions& co);
+
+// A T built from the template, once per thread while the template stays
+// the same (the cell readers' tables of modules and patterns).
+template <class T>
+const T& per_template(const GlyphTemplate& t) {
+  thread_local const GlyphTemplate* cached = nullptr;
+  thread_local std::unique_ptr<T> value;
+  if (cached != &t) {
+    value = std::make_unique<T>(t);
+    cached = &t;
+  }
+  return *value;
+}
+
+// The patterns a cell may hold: ink[0], ink[1] the bits, then each turned
+// by 180 degrees where that is not itself a bit (an E read against the
+// chain), bit[k] the bit pattern k reads as.
+void cell_patterns(const GlyphTemplate& t, std::vector<std::vector<std::vector<bool>>>& ink, std::vector<int>& bit);
+
+// A cell read by fitting all its pixels to each pattern blurred as the
+// camera images it (cell_match.cc): for cells of a few pixels a module.
+struct CellMatchOptions {
+  std::vector<double> sigmas_px{0.7, 1.1, 1.6};  // blurs tried (image px); the fit's best
+  double margin_modules = 1;    // pixels this far outside the cell join the fit (its quiet zone)
+  int max_shift_quarters = 3;   // the grid is aligned within this many quarter modules
+  double max_pixels = 4000;     // larger cells are left to read_cell_at
+  double min_noise_var = 1;     // grey levels^2: a floor under the noise the best fit leaves
+  double coarse_min_explained = 0.25;  // cells whose coarse grid's best fit explains less of their variance are not fitted further (not present)
+};
+struct CellMatch {
+  bool present = false;         // fitted (the cell lies in the image)
+  bool turned = false;          // best fit a pattern turned by 180 degrees
+  int bit = -1, pattern = -1;
+  double statistic = 0;         // other bit's least residual less the best's, over the noise variance
+  double contrast = 0;          // grey levels from paper to ink the best fit gives
+  double explained = 0;         // fraction of the cell's grey variance the best fit explains
+  double noise_sd = 0, sigma_px = 0, module_px = 0;
+  double shift_u = 0, shift_v = 0;  // modules
+  int pixels = 0;
+};
+CellMatch match_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellMatchOptions& o = {});
 
 // A chain glyph's four corners as fit correspondences: tape modules
 // (offset P + {0, M}, {0, M}, module-square order) -> its image corners.
@@ -175,7 +226,11 @@ void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& chain, const Glyp
 // past its ends where its glyphs' homographies predict cells (new glyphs are
 // appended, marked `sampled`); detected glyphs found there are adopted, so
 // chains split by an occluder join. Chains stay sorted, longest first.
-void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& tmpl, const DecodeOptions& o);
+// A chain that reads fewer than enough_reads glyphs, where no longer chain
+// read that many, is filled a second time with its small cells read by their
+// pixels where the samples fail (DecodeOptions::fill_match_below_px).
+void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& tmpl, const DecodeOptions& o,
+                 int enough_reads = 0);
 
 // Where a chain A could lie given another tape B in view (tape_context.cc):
 // each placement of A on a route (first index, direction, as WindowMatch)
@@ -265,7 +320,7 @@ class WindowMatcher {
   static constexpr int kOrdinary = 0, kSure = 1, kWeak = 2, kMasked = 3, kClasses = 4;
   int glyph_class(const GlyphRead& g) const {
     if (g.masked) return kMasked;
-    if (g.confidence < o_.weak_confidence) return kWeak;
+    if (g.matched || g.confidence < o_.weak_confidence) return kWeak;  // read by its pixels (cell_match.cc): weak whatever its fit
     return g.confidence >= o_.sure_confidence ? kSure : kOrdinary;
   }
   double class_error(int cls) const;
@@ -285,6 +340,9 @@ class WindowMatcher {
   // The positions a chain is matched against: the layout's glyphs, twice
   // where the chain's direction is unknown (both are tried).
   double tried_positions(const Chain& chain) const { return glyphs_ * (chain.oriented ? 1 : 2); }
+  // The fewest glyphs a chain of unknown direction must read to be told
+  // from a foreign tape with no error (rule (c) with e = 0, the whole budget).
+  int foreign_min_reads() const { return static_cast<int>(std::ceil(std::log2(2 * glyphs_ / o_.max_foreign_match))); }
   const gen::Layout& layout() const { return layout_; }
   // The glyphs of all classes in w.
   static int weight(const std::array<int, kClasses>& w) { return w[0] + w[1] + w[2] + w[3]; }

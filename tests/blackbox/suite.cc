@@ -58,8 +58,13 @@ void count_glyph_errors(const render::Scene& scene, const render::ViewGeometry& 
         bit = b;
       }
     if (bit < 0) continue;  // clutter
-    const int bin = g.confidence < 0.5 ? 0 : g.confidence < 0.75 ? 1 : 2;
-    const int source = g.sampled && g.clipped ? 3 : g.masked ? 2 : g.sampled ? 1 : 0;
+    if (g.matched) {
+      const int z = std::clamp(static_cast<int>(std::log2(std::max(1.0, g.statistic))), 0, 15);
+      ++r.matched_reads[z];
+      r.matched_errors[z] += g.bit != bit;
+    }
+    const int bin = g.matched ? (g.statistic < 1024 ? 0 : g.statistic < 4096 ? 1 : 2) : g.confidence < 0.5 ? 0 : g.confidence < 0.75 ? 1 : 2;
+    const int source = g.matched ? 4 : g.sampled && g.clipped ? 3 : g.masked ? 2 : g.sampled ? 1 : 0;
     ++r.glyph_reads[source][bin];
     r.glyph_errors[source][bin] += g.bit != bit;
   }

@@ -28,7 +28,9 @@ struct SuiteResult {
   // Glyph reads that count in the acceptance rule (confidence at least the
   // decoder's minimum), against the printed glyph under them: [sampled][bin]
   // with confidence bins [min, 0.5), [0.5, 0.75), [0.75, 1].
-  long glyph_reads[4][3] = {}, glyph_errors[4][3] = {};  // [detected, sampled, read past a scratch or an occluder's edge, cut by the image border][confidence < 0.5, < 0.75, more]
+  long glyph_reads[5][3] = {}, glyph_errors[5][3] = {};  // [detected, sampled, read past a scratch or an occluder's edge, cut by the image border][confidence < 0.5, < 0.75, more];
+  // [read by its pixels (matched)][statistic < 1024, < 4096, more]
+  long matched_reads[16] = {}, matched_errors[16] = {};  // matched reads by log2 of their statistic
   double read_rate() const { return frames ? static_cast<double>(fixes) / frames : 0; }
 };
 

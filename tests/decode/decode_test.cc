@@ -412,9 +412,13 @@ TEST(Decode, JoinsTheTapeAcrossAGap) {
   const Camera cam = forward_camera();
   render::RenderOptions ro;
   ro.supersample = 2;
-  DecodeOptions no_join;
+  // The matching fill reads on across 12 small empty cells
+  // (fill_match_max_misses): here it may cross no more than the plain fill.
+  DecodeOptions join;
+  join.fill_match_max_misses = join.fill_max_misses;
+  DecodeOptions no_join = join;
   no_join.join_chains = false;
-  const Decoder with(layout, std::nullopt), without(layout, std::nullopt, no_join);
+  const Decoder with(layout, std::nullopt, join), without(layout, std::nullopt, no_join);
   int joined = 0;
   for (const double s : {6400.0, 7300.5, 8100.2}) {
     const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", s, -4, 400, 0.5, 40, 0}, "t"), {});
@@ -1349,6 +1353,105 @@ TEST(ChainFill, ReadsACellPastAScratchAcrossTheTape) {
 // nearly as well turned; as the gap to the other bit it is a sure E, as
 // the gap to every other pattern (verify) an unsure one. A turned E still
 // reads turned.
+// A far cell as the forward camera sees it: px_u pixels a module along the
+// tape (foreshortened), px_v across, its corner at (ox, oy), blurred by
+// sigma 1.3 px with noise of sd 8 grey levels, paper 200 and ink 60
+// (hard conditions). pattern: 0 / 1 the bits, 2 an E turned, -1 no glyph,
+// -2 covered (an occluder: uniform dark). q: the cell's true corners.
+cv::Mat draw_far_cell(const GlyphTemplate& t, int pattern, double px_u, double px_v, double ox, double oy, std::mt19937& rng,
+                      std::array<cv::Point2d, 4>& q) {
+  const int S = 8, M = t.modules, W = 48, Hh = 40;
+  cv::Mat big(Hh * S, W * S, CV_8UC1, cv::Scalar(pattern == -2 ? 70 : 200));
+  for (int r = 0; pattern >= 0 && r < M; ++r)
+    for (int c = 0; c < M; ++c)
+      if (pattern == 2 ? t.inked(1, M - 1 - r, M - 1 - c) : t.inked(pattern, r, c))
+        cv::rectangle(big, cv::Rect2d((ox + c * px_u) * S, (oy + r * px_v) * S, px_u * S, px_v * S), cv::Scalar(60), cv::FILLED);
+  cv::Mat img;
+  cv::resize(big, img, cv::Size(W, Hh), 0, 0, cv::INTER_AREA);
+  cv::GaussianBlur(img, img, cv::Size(), 1.3);
+  cv::Mat noise(img.size(), CV_32F);
+  std::normal_distribution<float> nd(0, 8);
+  for (int y = 0; y < noise.rows; ++y)
+    for (int x = 0; x < noise.cols; ++x) noise.at<float>(y, x) = nd(rng);
+  cv::Mat f;
+  img.convertTo(f, CV_32F);
+  f += noise;
+  f.convertTo(img, CV_8U);  // saturating
+  // Pixel centres are integer coordinates: an edge at x is x - 0.5.
+  const double a = ox - 0.5, b = oy - 0.5;
+  q = {cv::Point2d(a, b), cv::Point2d(a + M * px_u, b), cv::Point2d(a + M * px_u, b + M * px_v), cv::Point2d(a, b + M * px_v)};
+  return img;
+}
+
+// match_cell (cell_match.cc) on far cells of 1-2.5 px a module along: the
+// fit of all pixels reads most of them, never a bit wrong where it passes
+// the decoder's thresholds, finds no glyph in a blank or covered cell, and
+// reads an E turned as turned; the corners may be predicted off by up to
+// 0.4 module (the shift search). read_cell_at with match_below_px reads such
+// cells `matched`, in the weak class, where the samples fail.
+TEST(CellMatch, ReadsFarCellsByTheirPixels) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const CellReadOptions defaults;
+  const double min_statistic = defaults.match_min_statistic, min_explained = defaults.match_min_explained;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u01(0, 1);
+  auto passes = [&](const CellMatch& m) { return m.present && !m.turned && m.contrast >= 20 && m.explained >= min_explained && m.statistic >= min_statistic; };
+  int cells = 0, read = 0, wrong = 0, sampled_read = 0, matched_weak = 0;
+  for (int k = 0; k < 400; ++k) {
+    const int bit = k % 2;
+    const double px_u = 1.0 + 1.5 * u01(rng), px_v = 2.5 + 1.5 * u01(rng);
+    std::array<cv::Point2d, 4> q;
+    const cv::Mat img = draw_far_cell(t, bit, px_u, px_v, 10 + u01(rng), 10 + u01(rng), rng, q);
+    // The prediction off by up to 0.4 module along and across.
+    std::array<cv::Point2d, 4> p = q;
+    const cv::Point2d off((u01(rng) - 0.5) * 0.8 * px_u, (u01(rng) - 0.5) * 0.8 * px_v);
+    for (auto& c : p) c += off;
+    const CellMatch m = match_cell(img, p, t);
+    ++cells;
+    if (passes(m)) {
+      ++read;
+      wrong += m.bit != bit;
+    }
+    const CellRead plain = read_cell_at(img, p, t, {20, 3, true, -1, 0.5});
+    sampled_read += plain.present && !plain.turned && plain.glyph.confidence >= 0.25 && plain.glyph.bit == bit;
+    CellReadOptions with{20, 3, true, -1, 0.5};
+    with.match_below_px = 3;
+    const CellRead r = read_cell_at(img, p, t, with);
+    if (r.present && r.glyph.matched) {
+      EXPECT_EQ(r.glyph.bit, bit);
+      EXPECT_GE(r.glyph.confidence, 0.25);
+      EXPECT_LT(r.glyph.confidence, 0.5);
+      EXPECT_GE(r.glyph.statistic, min_statistic);
+      ++matched_weak;
+    }
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GE(read, cells * 95 / 100) << read << " of " << cells;
+  EXPECT_GT(read, sampled_read + cells / 5) << "the pixels should read many cells the samples do not (" << sampled_read << ")";
+  EXPECT_GT(matched_weak, cells / 5);
+  // No glyph: blank tape and an occluder.
+  for (const int pattern : {-1, -2})
+    for (int k = 0; k < 50; ++k) {
+      std::array<cv::Point2d, 4> q;
+      const cv::Mat img = draw_far_cell(t, pattern, 1.5, 3, 10.3, 10.6, rng, q);
+      EXPECT_FALSE(passes(match_cell(img, q, t))) << "pattern " << pattern;
+    }
+  // An E turned against the chain.
+  int turned = 0;
+  for (int k = 0; k < 50; ++k) {
+    std::array<cv::Point2d, 4> q;
+    const cv::Mat img = draw_far_cell(t, 2, 2.2, 3.5, 10.2, 10.4, rng, q);
+    const CellMatch m = match_cell(img, q, t);
+    EXPECT_FALSE(passes(m));
+    turned += m.present && m.turned;
+  }
+  EXPECT_GE(turned, 45);
+  // A cell the image border cuts is left to the samples.
+  std::array<cv::Point2d, 4> q;
+  const cv::Mat img = draw_far_cell(t, 1, 2, 3, 0.5, 10, rng, q);
+  EXPECT_FALSE(match_cell(img, q, t).present);
+}
+
 TEST(ChainFill, ConfidenceIsTheGapToTheOtherBit) {
   const GlyphTemplate& t = glyph_template("eh5");
   int e = -1;  // the bit whose glyph turned by 180 degrees is another pattern
@@ -1570,6 +1673,11 @@ TEST(WindowMatcher, ClassOfARead) {
     g.confidence = 0.9;
     EXPECT_EQ(m.glyph_class(g), WindowMatcher::kMasked) << sampled;
   }
+  // A read by its pixels is weak, however sure its fit.
+  g.masked = false;
+  g.matched = true;
+  g.confidence = 0.9;
+  EXPECT_EQ(m.glyph_class(g), WindowMatcher::kWeak);
   EXPECT_LT(m.class_error(WindowMatcher::kSure), m.class_error(WindowMatcher::kOrdinary));
   EXPECT_LT(m.class_error(WindowMatcher::kOrdinary), m.class_error(WindowMatcher::kWeak));
 }
@@ -1648,6 +1756,40 @@ TEST(TapeContext, ForkUnderHardConditionsFixesWithTheOtherTape) {
   alone.tape_context = false;
   const Fix g = Decoder(layout, std::nullopt, alone).decode(img);
   EXPECT_EQ(g.status, "no_fix");
+}
+
+}  // namespace
+}  // namespace guidepath::decode
+
+namespace guidepath::decode {
+namespace {
+
+// A forward hard-suite frame whose far glyphs, at 1-2.5 px a module under
+// blur and JPEG, the samples do not read: with the small cells read by
+// their pixels (fill_match_below_px) the chain reads enough to be fixed,
+// right within a few mm; without, no_fix.
+TEST(CellMatch, ForwardHardFrameFixesWithItsFarCellsReadByTheirPixels) {
+  const gen::Layout& layout = warehouse_layout();
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
+  const render::RenderOptions ro = suite_condition("hard", 919693614u);
+  const render::TrackPose pose{"main", 4591.3403326545995, -9.0436913226890177, cam.mount->height_mm, -0.13099139087460188, cam.mount->pitch_deg, 0};
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, pose, "t"), ro.floor);
+  const cv::Mat img = render::render_view(scene, view, ro);
+  const auto truth = render::view_truth(scene, view, "v");
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_EQ(f.route, truth["route"].get<std::string>());
+  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 3);
+  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
+  int matched = 0;
+  for (const auto& g : f.glyphs) matched += g.matched;
+  EXPECT_GT(matched, 0);
+  DecodeOptions samples_only;
+  samples_only.fill_match_below_px = 0;
+  const Fix g = Decoder(layout, std::nullopt, samples_only).decode(img);
+  EXPECT_EQ(g.status, "no_fix");
+  for (const auto& r : g.glyphs) EXPECT_FALSE(r.matched);
 }
 
 }  // namespace
