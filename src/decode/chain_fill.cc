@@ -679,57 +679,57 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     // Interior gaps first, then outwards from both ends while the
     // prediction stays in the image.
     auto fill_pass = [&] {
-    const int lo = at.begin()->first, hi = at.rbegin()->first;
-    for (int p = lo + 1; p < hi; ++p)
-      if (!at.count(p)) visit(p);
-    for (int dir : {1, -1}) {
-      int misses = 0;
-      fit_glyphs = 4;
-      for (int p = dir > 0 ? hi + 1 : lo - 1, steps = 0; steps < 400; p += dir, ++steps) {
-        std::array<cv::Point2d, 4> q;
-        // Four small glyphs far ahead, one of them outlined a little small,
-        // can put the fit's horizon just past the end (the cell maps
-        // behind the camera); the longer baseline then predicts it.
-        if (!predict(p, q)) {
-          if (fit_glyphs == o.fill_extrapolate_glyphs) break;
-          fit_glyphs = o.fill_extrapolate_glyphs;
-          if (!predict(p, q)) break;
+      const int lo = at.begin()->first, hi = at.rbegin()->first;
+      for (int p = lo + 1; p < hi; ++p)
+        if (!at.count(p)) visit(p);
+      for (int dir : {1, -1}) {
+        int misses = 0;
+        fit_glyphs = 4;
+        for (int p = dir > 0 ? hi + 1 : lo - 1, steps = 0; steps < 400; p += dir, ++steps) {
+          std::array<cv::Point2d, 4> q;
+          // Four small glyphs far ahead, one of them outlined a little small,
+          // can put the fit's horizon just past the end (the cell maps
+          // behind the camera); the longer baseline then predicts it.
+          if (!predict(p, q)) {
+            if (fit_glyphs == o.fill_extrapolate_glyphs) break;
+            fit_glyphs = o.fill_extrapolate_glyphs;
+            if (!predict(p, q)) break;
+          }
+          // Past an occluder far ahead the cells are small and many are
+          // covered: the matching pass reads on across more of them.
+          const double module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
+          if (misses >= (match_below_px > 0 && module_px < match_below_px ? o.fill_match_max_misses : o.fill_max_misses)) break;
+          bool inside = true;
+          for (const auto& c : q) inside = inside && c.x >= 0 && c.y >= 0 && c.x <= grey.cols - 1 && c.y <= grey.rows - 1;
+          if (!inside) {
+            // The cell the image border cuts: read on what is left of it.
+            if (o.fill_clipped_min_differ > 0) visit(p, o.fill_clipped_min_differ);
+            break;
+          }
+          const int found = visit(p);
+          if (found < 0) break;
+          if (found > 0) misses = 0;
+          else ++misses;
+          // Across empty cells (an occluder, blank tape) a longer baseline
+          // extrapolates better: on the head's hard suite the fill reached
+          // glyphs past a 3-cell occluder that the four nearest missed by a
+          // module (bench/decode_suite: 56.3 -> 58.7 % read, forward moderate
+          // 88.3 -> 90.0 %).
+          fit_glyphs = misses >= 1 ? o.fill_extrapolate_glyphs : 4;
         }
-        // Past an occluder far ahead the cells are small and many are
-        // covered: the matching pass reads on across more of them.
-        const double module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
-        if (misses >= (match_below_px > 0 && module_px < match_below_px ? o.fill_match_max_misses : o.fill_max_misses)) break;
-        bool inside = true;
-        for (const auto& c : q) inside = inside && c.x >= 0 && c.y >= 0 && c.x <= grey.cols - 1 && c.y <= grey.rows - 1;
-        if (!inside) {
-          // The cell the image border cuts: read on what is left of it.
-          if (o.fill_clipped_min_differ > 0) visit(p, o.fill_clipped_min_differ);
-          break;
-        }
-        const int found = visit(p);
-        if (found < 0) break;
-        if (found > 0) misses = 0;
-        else ++misses;
-        // Across empty cells (an occluder, blank tape) a longer baseline
-        // extrapolates better: on the head's hard suite the fill reached
-        // glyphs past a 3-cell occluder that the four nearest missed by a
-        // module (bench/decode_suite: 56.3 -> 58.7 % read, forward moderate
-        // 88.3 -> 90.0 %).
-        fit_glyphs = misses >= 1 ? o.fill_extrapolate_glyphs : 4;
       }
-    }
-    // Cells beside a covered one (an occluder: next to no contrast) read
-    // again with the columns on its side left out.
-    if (o.fill_occluder_edges) {
-      auto covered = [&](int p) {
-        const auto it = empty.find(p);
-        return it != empty.end() && it->second < o.fill_covered_contrast * contrast;
-      };
-      std::vector<int> retry;
-      for (const auto& [p, c] : empty)
-        if (!covered(p) && !at.count(p) && covered(p + 1) != covered(p - 1)) retry.push_back(p);
-      for (const int p : retry) visit(p, 0, covered(p + 1) ? 1 : -1);
-    }
+      // Cells beside a covered one (an occluder: next to no contrast) read
+      // again with the columns on its side left out.
+      if (o.fill_occluder_edges) {
+        auto covered = [&](int p) {
+          const auto it = empty.find(p);
+          return it != empty.end() && it->second < o.fill_covered_contrast * contrast;
+        };
+        std::vector<int> retry;
+        for (const auto& [p, c] : empty)
+          if (!covered(p) && !at.count(p) && covered(p + 1) != covered(p - 1)) retry.push_back(p);
+        for (const int p : retry) visit(p, 0, covered(p + 1) ? 1 : -1);
+      }
     };
     fill_pass();
     // Too few glyphs read to be fixed surely, and no longer chain read
