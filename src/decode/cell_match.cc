@@ -28,7 +28,7 @@ namespace guidepath::decode {
 
 namespace {
 
-// Normal CDF by table: the fit evaluates ten a pixel per shift and blur.
+// Normal CDF by table: the fit evaluates twelve a pixel per shift and blur.
 struct NormalCdf {
   static constexpr double kRange = 6, kStep = 1.0 / 64;
   std::array<double, 769> table{};
@@ -144,11 +144,9 @@ CellMatch match_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, c
   const NormalCdf& cdf = normal_cdf();
   const Patterns& pats = per_template<Patterns>(t);
   const std::size_t np = pats.ink.size(), nrows = pats.rows.size();
-  if (np > Patterns::kMax || nrows > 8) return out;
+  if (np > Patterns::kMax) return out;
   std::array<double, Patterns::kMax> best{}, best_slope{}, best_u{}, best_v{};
   best.fill(1e300);
-  // Per pixel and fit: the column and row weights, each distinct row's
-  // coverage, and the patterns' sums.
   // The column weights enter through each distinct row's coverage, which
   // depends on the shift along (i) only; the row weights on the shift across
   // (j) only: both cached per shift for the blur at hand.
