@@ -140,7 +140,6 @@ CellMatch match_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, c
   if (std::abs(det) < 1e-9) return out;
   // J^-1 (rows a, b); the module covariance J^-1 s^2 J^-T's diagonal.
   const double a0 = j11 / det, a1 = -j01 / det, b0 = -j10 / det, b1 = j00 / det;
-  out.module_px = std::sqrt(std::abs(det));
   const NormalCdf& cdf = normal_cdf();
   const Patterns& pats = per_template<Patterns>(t);
   const std::size_t np = pats.ink.size(), nrows = pats.rows.size();
@@ -286,7 +285,6 @@ CellMatch match_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, c
   // pattern well at any shift of the coarse grid: not worth the rest.
   if (var_i <= 0 || 1 - b / var_i < o.coarse_min_explained) return out;
   uphill(mid);
-  out.sigma_px = mid;
   double best_sigma = mid, bs = b;
   for (const double sg : sigmas) {
     if (sg == mid) continue;
@@ -301,7 +299,6 @@ CellMatch match_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, c
     done[bi + Q][bj + Q] = true;
     memo[bi + Q][bj + Q] = b = bs;
     uphill(best_sigma);
-    out.sigma_px = best_sigma;
   }
   std::size_t k1 = 0;
   for (std::size_t k = 1; k < np; ++k)
@@ -311,14 +308,11 @@ CellMatch match_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, c
     if (pats.bit[k] != pats.bit[k1]) other = std::min(other, best[k]);
   const double dof = std::max(1.0, n - 4);
   const double noise = std::max(best[k1] / dof, o.min_noise_var);
-  out.pixels = static_cast<int>(px.size());
   out.contrast = -best_slope[k1];
   out.explained = var_i > 0 ? 1 - best[k1] / var_i : 0;
-  out.noise_sd = std::sqrt(noise);
   out.statistic = (other - best[k1]) / noise;
   out.shift_u = best_u[k1];
   out.shift_v = best_v[k1];
-  out.pattern = static_cast<int>(k1);
   out.bit = pats.bit[k1];
   out.turned = k1 >= 2;
   out.present = true;

@@ -28,8 +28,6 @@ namespace {
 
 const auto& apply = apply_homography;
 
-constexpr double kCorner[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-
 bool masked_at(std::uint32_t mask, int M, int r, int c) { return mask != 0 && r * M + c < 32 && ((mask >> (r * M + c)) & 1u) != 0; }
 
 // The template's modules by role, and the 180-degree turned patterns (a
@@ -322,7 +320,12 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
       }
     if (hidden && !enough_left()) return {};
   }
-  const double cell_module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
+  const double cell_module_px = quad_module_px(q, M);
+  // A read's corners and centre: the cell's grid shifted by (su, sv) modules.
+  auto place = [&](GlyphRead& g, double su, double sv) {
+    for (int k = 0; k < 4; ++k) g.corners[static_cast<std::size_t>(k)] = apply(H, kUnitSquare[k][0] * M + su, kUnitSquare[k][1] * M + sv);
+    g.centre = apply(H, M / 2.0 + su, M / 2.0 + sv);
+  };
   // The read by the cell's pixels (match_cell), kept when it is sure
   // enough; its corners where the fit aligned the grid.
   auto matched = [&]() -> std::optional<CellRead> {
@@ -342,8 +345,7 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
     // (the model leaves out JPEG, dirt and the neighbours' blur), and the
     // reads' measured error rate supports that class (docs/DECISIONS.md).
     g.confidence = std::min(co.rescue_min_confidence - 0.01, 0.25 + 0.2 * std::log2(m.statistic / co.match_min_statistic + 1) / 6);
-    for (int k = 0; k < 4; ++k) g.corners[static_cast<std::size_t>(k)] = apply(H, kCorner[k][0] * M + m.shift_u, kCorner[k][1] * M + m.shift_v);
-    g.centre = apply(H, M / 2.0 + m.shift_u, M / 2.0 + m.shift_v);
+    place(g, m.shift_u, m.shift_v);
     g.module_px = cell_module_px;
     return r;
   };
@@ -499,10 +501,8 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   g.confidence = cl.confidence;
   out.turned = cl.turned;
   g.directed = false;
-  for (int k = 0; k < 4; ++k) g.corners[static_cast<std::size_t>(k)] = apply(H, kCorner[k][0] * M + bu, kCorner[k][1] * M + bv);
-  g.centre = apply(H, M / 2.0 + bu, M / 2.0 + bv);
-  g.module_px = 0.25 * (cv::norm(g.corners[1] - g.corners[0]) + cv::norm(g.corners[2] - g.corners[1]) + cv::norm(g.corners[3] - g.corners[2]) +
-                        cv::norm(g.corners[0] - g.corners[3])) / M;
+  place(g, bu, bv);
+  g.module_px = quad_module_px(g.corners, M);
   return out;
 }
 
@@ -557,7 +557,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       if (!it->second) return false;
       const cv::Matx33d& Hm = *it->second;
       for (int c = 0; c < 4; ++c) {
-        const cv::Vec3d v = Hm * cv::Vec3d(p * P + kCorner[c][0] * M, kCorner[c][1] * M, 1);
+        const cv::Vec3d v = Hm * cv::Vec3d(p * P + kUnitSquare[c][0] * M, kUnitSquare[c][1] * M, 1);
         if (v[2] <= 0) return false;
         q[static_cast<std::size_t>(c)] = {v[0] / v[2], v[1] / v[2]};
       }
@@ -609,7 +609,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       if (!predict(p, q)) return 0;
       cv::Point2d centre(0, 0);
       for (const auto& c : q) centre += 0.25 * c;
-      const double module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
+      const double module_px = quad_module_px(q, M);
       const cv::Point2d axis = q[1] - q[0];
       for (std::size_t gi = 0; gi < glyphs.size(); ++gi) {
         GlyphRead& g = glyphs[gi];
@@ -697,7 +697,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
           }
           // Past an occluder far ahead the cells are small and many are
           // covered: the matching pass reads on across more of them.
-          const double module_px = 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / M;
+          const double module_px = quad_module_px(q, M);
           if (misses >= (match_below_px > 0 && module_px < match_below_px ? o.fill_match_max_misses : o.fill_max_misses)) break;
           bool inside = true;
           for (const auto& c : q) inside = inside && c.x >= 0 && c.y >= 0 && c.x <= grey.cols - 1 && c.y <= grey.rows - 1;

@@ -71,6 +71,15 @@ inline cv::Point2d apply_homography(const cv::Matx33d& H, double x, double y) {
   return {v[0] / v[2], v[1] / v[2]};
 }
 
+// A glyph cell's corners in module-square order, in units of its side: the
+// order of GlyphRead::corners.
+inline constexpr double kUnitSquare[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+
+// A cell's mean side over its modules, in px a module, from its four corners.
+inline double quad_module_px(const std::array<cv::Point2d, 4>& q, int modules) {
+  return 0.25 * (cv::norm(q[1] - q[0]) + cv::norm(q[2] - q[1]) + cv::norm(q[3] - q[2]) + cv::norm(q[0] - q[3])) / modules;
+}
+
 // The homography taking the square (0,0), (side,0), (side,side), (0,side) to
 // the quad q, in closed form (Heckbert's square-to-quad): no linear solve,
 // which made up a tenth of a frame's time through getPerspectiveTransform.
@@ -196,22 +205,19 @@ struct CellMatchOptions {
 struct CellMatch {
   bool present = false;         // fitted (the cell lies in the image)
   bool turned = false;          // best fit a pattern turned by 180 degrees
-  int bit = -1, pattern = -1;
+  int bit = -1;
   double statistic = 0;         // other bit's least residual less the best's, over the noise variance
   double contrast = 0;          // grey levels from paper to ink the best fit gives
   double explained = 0;         // fraction of the cell's grey variance the best fit explains
-  double noise_sd = 0, sigma_px = 0, module_px = 0;
   double shift_u = 0, shift_v = 0;  // modules
-  int pixels = 0;
 };
 CellMatch match_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellMatchOptions& o = {});
 
 // A chain glyph's four corners as fit correspondences: tape modules
 // (offset P + {0, M}, {0, M}, module-square order) -> its image corners.
 inline void add_glyph_corners(const GlyphRead& g, int offset, const GlyphTemplate& t, std::vector<cv::Point2f>& tape, std::vector<cv::Point2f>& image) {
-  static constexpr int kSquare[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
   for (int c = 0; c < 4; ++c) {
-    tape.emplace_back(static_cast<float>(offset * t.pitch_modules + kSquare[c][0] * t.modules), static_cast<float>(kSquare[c][1] * t.modules));
+    tape.emplace_back(static_cast<float>(offset * t.pitch_modules + kUnitSquare[c][0] * t.modules), static_cast<float>(kUnitSquare[c][1] * t.modules));
     image.emplace_back(g.corners[static_cast<std::size_t>(c)]);
   }
 }

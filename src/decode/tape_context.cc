@@ -126,8 +126,6 @@ bool PlaceIndex::nearest(double x_mm, double y_mm, double r_mm, int& route, std:
 
 namespace {
 
-constexpr double kSquare[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-
 // The floor point (along, left) mm from a glyph's pose, read the route's way
 // (sign +1) or against it (-1).
 cv::Point2d from_pose(const gen::Pose2& p, double along, double left, double sign) {
@@ -220,7 +218,7 @@ std::optional<TapeContext> tape_context(const std::vector<GlyphRead>& glyphs, co
         const gen::Pose2& p = *places.pose(ri, index);
         for (int c = 0; c < 4; ++c) {
           const int ci = rev ? (c + 2) % 4 : c;
-          const cv::Point2d f = from_pose(p, (kSquare[c][0] * 2 * half - half) * m, (half - kSquare[c][1] * 2 * half) * m, 1);
+          const cv::Point2d f = from_pose(p, (kUnitSquare[c][0] * 2 * half - half) * m, (half - kUnitSquare[c][1] * 2 * half) * m, 1);
           floor.emplace_back(f.x - origin.x_mm, f.y - origin.y_mm);
           img.push_back(g.corners[static_cast<std::size_t>(ci)]);
         }

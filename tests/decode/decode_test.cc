@@ -47,6 +47,19 @@ render::RenderOptions suite_condition(const std::string& name, unsigned seed) {
   return o;
 }
 
+// A black-box suite's frame rendered again from its pose and seed (the
+// suite's no_fix dump prints both), with its truth.
+struct SuiteFrame {
+  cv::Mat image;
+  nlohmann::json truth;
+};
+SuiteFrame suite_frame(const gen::Layout& layout, const Camera& cam, const std::string& condition, unsigned seed, const render::TrackPose& pose) {
+  const render::Scene scene(layout);
+  const render::RenderOptions ro = suite_condition(condition, seed);
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, pose, "t"), ro.floor);
+  return {render::render_view(scene, view, ro), render::view_truth(scene, view, "v")};
+}
+
 // A downward camera 400 mm above the loop, its long image side along the tape.
 Camera down_camera() {
   Camera c;
@@ -1222,13 +1235,8 @@ namespace {
 // tape from a foreign one, and a fix.
 TEST(ChainFill, ReadsOnWhereTheFarGlyphsFitAHorizonPastTheEnd) {
   const gen::Layout& layout = warehouse_layout();
-  const render::Scene scene(layout);
-  const Camera cam = forward_camera();
-  const render::RenderOptions ro = suite_condition("moderate", 3046796746u);
-  const render::TrackPose pose{"main", 2494.9231015054993, 0.83046496884302456, 400, 2.7565076248813076, 40, 0};
-  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, pose, "t"), ro.floor);
-  const cv::Mat img = render::render_view(scene, view, ro);
-  const auto truth = render::view_truth(scene, view, "v");
+  const auto [img, truth] =
+      suite_frame(layout, forward_camera(), "moderate", 3046796746u, {"main", 2494.9231015054993, 0.83046496884302456, 400, 2.7565076248813076, 40, 0});
   const Fix f = Decoder(layout, std::nullopt).decode(img);
   ASSERT_EQ(f.status, "fix") << f.reason;
   EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 1.0);
@@ -1737,13 +1745,8 @@ TEST(WindowMatcher, ContextPlacementsAreScoredOverBothTapes) {
 // beside it says where main is, and the frame fixes where it did not.
 TEST(TapeContext, ForkUnderHardConditionsFixesWithTheOtherTape) {
   const gen::Layout& layout = warehouse_05mm_layout();
-  const render::Scene scene(layout);
   const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/head.json");
-  const render::RenderOptions ro = suite_condition("hard", 3924834141u);
-  const render::TrackPose pose{"main", 4096.1075193268152, -1.7790632289718138, 100, 90.581016162787591, 90, 0};
-  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, pose, "t"), ro.floor);
-  const cv::Mat img = render::render_view(scene, view, ro);
-  const auto truth = render::view_truth(scene, view, "v");
+  const auto [img, truth] = suite_frame(layout, cam, "hard", 3924834141u, {"main", 4096.1075193268152, -1.7790632289718138, 100, 90.581016162787591, 90, 0});
   const Fix f = Decoder(layout, std::nullopt).decode(img);
   ASSERT_EQ(f.status, "fix") << f.reason;
   EXPECT_EQ(f.route, "main");
@@ -1758,25 +1761,15 @@ TEST(TapeContext, ForkUnderHardConditionsFixesWithTheOtherTape) {
   EXPECT_EQ(g.status, "no_fix");
 }
 
-}  // namespace
-}  // namespace guidepath::decode
-
-namespace guidepath::decode {
-namespace {
-
 // A forward hard-suite frame whose far glyphs, at 1-2.5 px a module under
 // blur and JPEG, the samples do not read: with the small cells read by
 // their pixels (fill_match_below_px) the chain reads enough to be fixed,
 // right within a few mm; without, no_fix.
 TEST(CellMatch, ForwardHardFrameFixesWithItsFarCellsReadByTheirPixels) {
   const gen::Layout& layout = warehouse_layout();
-  const render::Scene scene(layout);
-  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/forward.json");
-  const render::RenderOptions ro = suite_condition("hard", 919693614u);
-  const render::TrackPose pose{"main", 4591.3403326545995, -9.0436913226890177, cam.mount->height_mm, -0.13099139087460188, cam.mount->pitch_deg, 0};
-  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, pose, "t"), ro.floor);
-  const cv::Mat img = render::render_view(scene, view, ro);
-  const auto truth = render::view_truth(scene, view, "v");
+  const Camera cam = forward_camera();
+  const auto [img, truth] =
+      suite_frame(layout, cam, "hard", 919693614u, {"main", 4591.3403326545995, -9.0436913226890177, cam.mount->height_mm, -0.13099139087460188, cam.mount->pitch_deg, 0});
   const Fix f = Decoder(layout, std::nullopt).decode(img);
   ASSERT_EQ(f.status, "fix") << f.reason;
   EXPECT_EQ(f.route, truth["route"].get<std::string>());
