@@ -604,6 +604,8 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     // Cells under this many px a module are read by their pixels where the
     // samples fail: 0 in the first pass.
     double match_below_px = 0;
+    // E glyphs read turned against the chain's frame (erasures).
+    int turned_reads = 0;
     auto visit = [&](int p, int clipped_min_differ = 0, int occluded_side = 0) -> int {
       std::array<cv::Point2d, 4> q;
       if (!predict(p, q)) return 0;
@@ -644,6 +646,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         // Read it again in the chain's frame (an E turned against it is an erasure).
         const CellRead s = read_cell_at(grey, turned, t, {0, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side});
         g.corners = turned;
+        turned_reads += s.turned;
         if (s.present) {
           g.bit = s.glyph.bit;
           g.confidence = s.glyph.confidence;
@@ -665,6 +668,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       if (module_px < (clipped_min_differ > 0 ? 2.5 : match_below_px > 0 ? o.fill_match_min_px : 1.5)) return 0;
       const CellRead s = read_cell_at(grey, q, t, {min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side,
                                                    match_below_px, o.fill_match_min_statistic, o.fill_match_min_explained});
+      turned_reads += s.turned;
       if (!s.present) {
         if (s.sampled && clipped_min_differ == 0) empty[p] = std::abs(s.contrast);
         return 0;
@@ -698,7 +702,8 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
           // Past an occluder far ahead the cells are small and many are
           // covered: the matching pass reads on across more of them.
           const double module_px = quad_module_px(q, M);
-          if (misses >= (match_below_px > 0 && module_px < match_below_px ? o.fill_match_max_misses : o.fill_max_misses)) break;
+          const bool far_small = match_below_px > 0 && module_px < match_below_px;
+          if (misses >= (far_small ? o.fill_match_max_misses : o.fill_max_misses)) break;
           bool inside = true;
           for (const auto& c : q) inside = inside && c.x >= 0 && c.y >= 0 && c.x <= grey.cols - 1 && c.y <= grey.rows - 1;
           if (!inside) {
@@ -715,7 +720,15 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
           // glyphs past a 3-cell occluder that the four nearest missed by a
           // module (bench/decode_suite: 56.3 -> 58.7 % read, forward moderate
           // 88.3 -> 90.0 %).
-          fit_glyphs = misses >= 1 ? o.fill_extrapolate_glyphs : 4;
+          // Far ahead the four nearest glyphs are small, their corners the
+          // least sure and a few pitches apart: in the matching pass the
+          // cells there are predicted from a longer stretch of the chain
+          // (fill_match_extrapolate_glyphs), which lands on the far cells a
+          // short baseline drifts off (docs/DECISIONS.md: with 20 misses
+          // instead of 12, forward hard 190 -> 237 of 300). The head's large
+          // cells keep the short one: there the longer fit bent off curved
+          // tape (head hard 280 -> 243).
+          fit_glyphs = misses >= 1 ? (far_small ? o.fill_match_extrapolate_glyphs : o.fill_extrapolate_glyphs) : 4;
         }
       }
       // Cells beside a covered one (an occluder: next to no contrast) read
@@ -732,6 +745,37 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       }
     };
     fill_pass();
+    // A chain its E glyphs did not orient (none detected surely, or as
+    // many each way) runs in an arbitrary frame: where the fill read more E
+    // glyphs turned against it than along it, the frame is the wrong way
+    // round and every E in it an erasure (a forward hard view read 20 H
+    // glyphs and erased all its 8 E glyphs). It is turned round and filled
+    // again: its H glyphs keep their bits (H is symmetric), the E glyphs
+    // read along the old frame are erasures now, and the cells left out
+    // are read along the new one. The chain stays unoriented, so the window
+    // decoder still tries both directions under its bound.
+    int along_reads = 0;
+    for (const auto& [off, g] : at) along_reads += glyphs[static_cast<std::size_t>(g)].bit == 1 && glyphs[static_cast<std::size_t>(g)].confidence >= o.min_confidence;
+    if (o.fill_reorient && !ch.oriented && turned_reads >= 2 && turned_reads > 2 * along_reads) {
+      std::map<int, int> flipped;
+      for (const auto& [off, g] : at) {
+        GlyphRead& gr = glyphs[static_cast<std::size_t>(g)];
+        // Erased E glyphs (detected ones read turned in this frame) are
+        // left out, so that their cells are read again.
+        if (gr.confidence < o.min_confidence || gr.bit == 1) {
+          gr.confidence = 0;
+          continue;
+        }
+        std::rotate(gr.corners.begin(), gr.corners.begin() + 2, gr.corners.end());
+        flipped[-off] = g;
+      }
+      if (flipped.size() >= 2) {
+        at.swap(flipped);
+        fits.clear();
+        empty.clear();
+        fill_pass();
+      }
+    }
     // Too few glyphs read to be fixed surely, and no longer chain read
     // enough: filled again with the small cells the samples fail read by
     // their pixels (match_cell, about 50 us a cell, so only where needed;

@@ -52,6 +52,7 @@ void DecodeOptions::check() const {
   if (fill_match_margin_reads < 0 || fill_match_margin_reads > 100) throw_input_error("fill_match_margin_reads", "must be in [0, 100]");
   if (max_window_erasures < 0 || max_window_erasures > 4) throw_input_error("max_window_erasures", "must be in [0, 4]");
   if (fill_extrapolate_glyphs < 1 || fill_extrapolate_glyphs > 64) throw_input_error("fill_extrapolate_glyphs", "must be in [1, 64]");
+  if (fill_match_extrapolate_glyphs < 1 || fill_match_extrapolate_glyphs > 64) throw_input_error("fill_match_extrapolate_glyphs", "must be in [1, 64]");
   if (join_fit_pitches < 1 || join_fit_pitches > 100) throw_input_error("join_fit_pitches", "must be in [1, 100]");
   if (!(join_max_lateral > 0 && join_max_lateral <= 10)) throw_input_error("join_max_lateral", "must be in (0, 10] modules");
   if (join_max_gap < 1 || join_max_gap > 200) throw_input_error("join_max_gap", "must be in [1, 200] cells");

@@ -59,8 +59,10 @@ struct DecodeOptions {
   double fill_match_min_statistic = 128;      // CellReadOptions::match_min_statistic
   double fill_match_min_explained = 0.5;      // CellReadOptions::match_min_explained
   int fill_match_margin_reads = 4;   // ... in chains that read fewer glyphs than a foreign tape needs (WindowMatcher::foreign_min_reads) plus this many
-  int fill_match_max_misses = 12;     // ... and extends a chain across this many empty cells in a row of them (else fill_max_misses)
+  int fill_match_max_misses = 20;     // ... and extends a chain across this many empty cells in a row of them (else fill_max_misses)
+  int fill_match_extrapolate_glyphs = 24;  // ... predicting such cells past an empty one from this many nearest glyphs (else fill_extrapolate_glyphs)
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
+  bool fill_reorient = true;          // a chain its E glyphs did not orient is turned round where the fill reads more of them turned against it than along it
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)
   bool join_chains = true;            // pieces of one tape joined across longer gaps: crossings, occluders (chain_join.cc)
   int join_fit_pitches = 12;          // the gap predicted from the glyphs this near the chain's end

@@ -1785,5 +1785,52 @@ TEST(CellMatch, ForwardHardFrameFixesWithItsFarCellsReadByTheirPixels) {
   for (const auto& r : g.glyphs) EXPECT_FALSE(r.matched);
 }
 
+// A forward hard-suite frame whose far piece lies past empty cells: the
+// matching pass predicts the cells there from the 24 nearest glyphs
+// (fill_match_extrapolate_glyphs), which land on them; from the 8 nearest,
+// small and a few pitches apart, the prediction drifts off and the frame is
+// no_fix.
+TEST(Fill, FarCellsPredictedFromALongerStretchOfTheChain) {
+  const gen::Layout& layout = warehouse_layout();
+  const Camera cam = forward_camera();
+  const auto [img, truth] =
+      suite_frame(layout, cam, "hard", 1017047646u, {"main", 3306.4250936500289, 6.2766593774986141, cam.mount->height_mm, -0.17199567182285147, cam.mount->pitch_deg, 0});
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_EQ(f.route, truth["route"].get<std::string>());
+  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 3);
+  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
+  DecodeOptions short_baseline;
+  short_baseline.fill_match_extrapolate_glyphs = short_baseline.fill_extrapolate_glyphs;
+  const Fix g = Decoder(layout, std::nullopt, short_baseline).decode(img);
+  EXPECT_EQ(g.status, "no_fix");
+  EXPECT_LT(g.symbols, f.symbols);
+}
+
+// A forward hard-suite frame whose detected glyphs fall into short chains
+// and whose longest chain no E glyph orients: filled in the frame it was
+// given, which runs against the tape, every E read turned (an erasure) and
+// only H glyphs were left. The fill turns it round (fill_reorient) and
+// reads the E glyphs; the fix is right.
+TEST(Fill, UnorientedChainTurnedRoundWhereItsEGlyphsReadTurned) {
+  const gen::Layout& layout = warehouse_layout();
+  const Camera cam = forward_camera();
+  const auto [img, truth] =
+      suite_frame(layout, cam, "hard", 534170123u, {"main", 11606.801282093318, 7.2893263798456651, cam.mount->height_mm, -0.5372389580308039, cam.mount->pitch_deg, 0});
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_EQ(f.route, truth["route"].get<std::string>());
+  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 3);
+  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
+  EXPECT_NE(f.window.find('1'), std::string::npos);
+  DecodeOptions as_given;
+  as_given.fill_reorient = false;
+  const Fix g = Decoder(layout, std::nullopt, as_given).decode(img);
+  EXPECT_EQ(g.status, "no_fix");
+  int e_read = 0;
+  for (const auto& r : g.glyphs) e_read += r.bit == 1 && r.confidence >= as_given.min_confidence;
+  EXPECT_EQ(e_read, 0);
+}
+
 }  // namespace
 }  // namespace guidepath::decode
