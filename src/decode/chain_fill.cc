@@ -531,6 +531,10 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     // share their nearest glyphs, and the glyphs of `at` keep their corners
     // while this chain is filled (adoption only takes other chains' glyphs).
     std::map<std::vector<int>, std::optional<cv::Matx33d>> fits;
+    // ... and bent-strip fits (tape_arc.cc) where the fill extrapolates far
+    // small cells (use_arc).
+    std::map<std::vector<int>, std::optional<TapeArcMap>> arcs;
+    bool use_arc = false;
     std::vector<std::pair<int, int>> near;  // |offset - p|, offset
     std::vector<int> key;
     std::vector<cv::Point2f> src, dst;
@@ -541,6 +545,24 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(K), near.end());
       key.clear();
       for (std::size_t k = 0; k < K; ++k) key.push_back(near[k].second);
+      if (use_arc) {
+        auto ia = arcs.find(key);
+        if (ia == arcs.end()) {
+          src.clear();
+          dst.clear();
+          for (std::size_t k = 0; k < K; ++k) add_glyph_corners(glyphs[static_cast<std::size_t>(at[near[k].second])], near[k].second, t, src, dst);
+          TapeArcMap A;
+          ia = arcs.emplace(key, fit_tape_arc(src.data(), dst.data(), src.size(), A) ? std::optional<TapeArcMap>(A) : std::nullopt).first;
+        }
+        if (ia->second) {
+          for (int c = 0; c < 4; ++c) {
+            const cv::Point2d v = ia->second->image_of(p * P + kUnitSquare[c][0] * M, kUnitSquare[c][1] * M);
+            if (!std::isfinite(v.x) || !std::isfinite(v.y)) return false;
+            q[static_cast<std::size_t>(c)] = v;
+          }
+          return true;
+        }
+      }
       auto it = fits.find(key);
       if (it == fits.end()) {
         src.clear();
@@ -689,6 +711,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       for (int dir : {1, -1}) {
         int misses = 0;
         fit_glyphs = 4;
+        use_arc = false;
         for (int p = dir > 0 ? hi + 1 : lo - 1, steps = 0; steps < 400; p += dir, ++steps) {
           std::array<cv::Point2d, 4> q;
           // Four small glyphs far ahead, one of them outlined a little small,
@@ -724,13 +747,17 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
           // least sure and a few pitches apart: in the matching pass the
           // cells there are predicted from a longer stretch of the chain
           // (fill_match_extrapolate_glyphs), which lands on the far cells a
-          // short baseline drifts off (docs/DECISIONS.md: with 20 misses
-          // instead of 12, forward hard 190 -> 237 of 300). The head's large
-          // cells keep the short one: there the longer fit bent off curved
-          // tape (head hard 280 -> 243).
+          // short baseline drifts off (docs/DECISIONS.md: 24 glyphs and 20
+          // misses instead of 12, forward hard 190 -> 237 of 300). The head's
+          // large cells keep the short one: there the longer homography bent
+          // off curved tape (head hard 280 -> 243).
           fit_glyphs = misses >= 1 ? (far_small ? o.fill_match_extrapolate_glyphs : o.fill_extrapolate_glyphs) : 4;
+          // There the tape is predicted as a bent strip (tape_arc.cc): across
+          // an occluder on a curve the homography runs off the bend.
+          use_arc = o.fill_match_arc && misses >= 1 && far_small;
         }
       }
+      use_arc = false;
       // Cells beside a covered one (an occluder: next to no contrast) read
       // again with the columns on its side left out.
       if (o.fill_occluder_edges) {
@@ -772,6 +799,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       if (flipped.size() >= 2) {
         at.swap(flipped);
         fits.clear();
+        arcs.clear();
         empty.clear();
         fill_pass();
       }

@@ -60,7 +60,8 @@ struct DecodeOptions {
   double fill_match_min_explained = 0.5;      // CellReadOptions::match_min_explained
   int fill_match_margin_reads = 4;   // ... in chains that read fewer glyphs than a foreign tape needs (WindowMatcher::foreign_min_reads) plus this many
   int fill_match_max_misses = 20;     // ... and extends a chain across this many empty cells in a row of them (else fill_max_misses)
-  int fill_match_extrapolate_glyphs = 24;  // ... predicting such cells past an empty one from this many nearest glyphs (else fill_extrapolate_glyphs)
+  int fill_match_extrapolate_glyphs = 40;  // ... predicting such cells past an empty one from this many nearest glyphs (else fill_extrapolate_glyphs)
+  bool fill_match_arc = true;         // ... by the bent strip through them (tape_arc.cc: a line or an arc on the floor), not their homography
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   bool fill_reorient = true;          // a chain its E glyphs did not orient is turned round where the fill reads more of them turned against it than along it
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)

@@ -213,6 +213,20 @@ struct CellMatch {
 };
 CellMatch match_cell(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellMatchOptions& o = {});
 
+// The tape's image as a bent strip (tape_arc.cc): tape coordinates in
+// modules (along, across) -> an arc of curvature `params[8]` (1/modules)
+// on the floor -> the floor's homography `params[0..7]` into the image.
+// Exact over a stretch of one line or one arc of a flat floor.
+struct TapeArcMap {
+  std::array<double, 9> params{};
+  double x0 = 0, y0 = 0;  // the tape point the arc is centred on
+  double rms_px = 0;      // the fit's residual per point
+  cv::Point2d image_of(double x_modules, double y_modules) const;
+};
+// Least squares (Levenberg-Marquardt from the homography, kappa = 0) over n
+// correspondences tape (modules) -> image (px); false where degenerate.
+bool fit_tape_arc(const cv::Point2f* tape, const cv::Point2f* image, std::size_t n, TapeArcMap& out, int iterations = 8);
+
 // A chain glyph's four corners as fit correspondences: tape modules
 // (offset P + {0, M}, {0, M}, module-square order) -> its image corners.
 inline void add_glyph_corners(const GlyphRead& g, int offset, const GlyphTemplate& t, std::vector<cv::Point2f>& tape, std::vector<cv::Point2f>& image) {

@@ -21,6 +21,7 @@
 #include "render/truth.h"
 #include "tests/blackbox/suite.h"
 #include "tests/gen/test_util.h"
+#include "common/homography.h"
 #include "decode/stages.h"
 
 namespace guidepath::decode {
@@ -1391,6 +1392,59 @@ cv::Mat draw_far_cell(const GlyphTemplate& t, int pattern, double px_u, double p
   return img;
 }
 
+// A forward camera's view of a tape on a floor arc (radius 1.5 m, 3 mm
+// modules): the bent strip fitted to the corners of the 16 nearest glyphs
+// predicts glyph 40's corners within a hundredth of a pixel, where their
+// homography is tens of pixels off; on a straight tape both predict alike.
+TEST(TapeArc, BentStripPredictsFarGlyphsOnACurve) {
+  const double module_mm = 3, h = 400, pitch = 40 * std::numbers::pi / 180, fx = 900, cx = 639.5, cy = 359.5;
+  auto pixel = [&](double X, double Y) {
+    // Camera at height h looking forward (+X), pitched down; image x right (-Y), y down.
+    const double dx = X, dy = Y, dz = -h;
+    const double f = std::cos(pitch) * dx - std::sin(pitch) * dz, r = -dy, d = -std::sin(pitch) * dx - std::cos(pitch) * dz;
+    return cv::Point2d(cx + fx * r / f, cy + fx * d / f);
+  };
+  for (const double radius_mm : {1500.0, 0.0}) {
+    // Tape point (modules along, across; the glyph rows 0-5 centred on the line) on the floor.
+    auto floor_of = [&](double x, double y) {
+      const double s = x * module_mm, l = (y - 2.5) * module_mm, X0 = 200;
+      if (radius_mm == 0) return cv::Point2d(X0 + s, l);
+      const double th = s / radius_mm;
+      return cv::Point2d(X0 + (radius_mm - l) * std::sin(th), radius_mm - (radius_mm - l) * std::cos(th));
+    };
+    auto image_of = [&](double x, double y) {
+      const cv::Point2d f = floor_of(x, y);
+      return pixel(f.x, f.y);
+    };
+    std::vector<cv::Point2f> tape, image;
+    for (int g = 0; g < 16; ++g)
+      for (int c = 0; c < 4; ++c) {
+        const double x = g * 8 + kUnitSquare[c][0] * 5, y = kUnitSquare[c][1] * 5;
+        tape.emplace_back(static_cast<float>(x), static_cast<float>(y));
+        image.emplace_back(image_of(x, y));
+      }
+    TapeArcMap arc;
+    ASSERT_TRUE(fit_tape_arc(tape.data(), image.data(), tape.size(), arc));
+    EXPECT_LT(arc.rms_px, 0.01);
+    cv::Matx33d H;
+    ASSERT_TRUE(fit_homography(tape.data(), image.data(), tape.size(), H, 10));
+    double arc_err = 0, hom_err = 0;
+    for (int c = 0; c < 4; ++c) {
+      const double x = 40 * 8 + kUnitSquare[c][0] * 5, y = kUnitSquare[c][1] * 5;
+      const cv::Point2d truth = image_of(x, y);
+      arc_err = std::max(arc_err, cv::norm(arc.image_of(x, y) - truth));
+      hom_err = std::max(hom_err, cv::norm(apply_homography(H, x, y) - truth));
+    }
+    if (radius_mm > 0) {
+      EXPECT_LT(arc_err, 0.01) << "radius " << radius_mm;
+      EXPECT_GT(hom_err, 20.0) << "radius " << radius_mm;
+    } else {
+      EXPECT_LT(arc_err, 0.05);
+      EXPECT_LT(hom_err, 0.05);
+    }
+  }
+}
+
 // match_cell (cell_match.cc) on far cells of 1-2.5 px a module along: the
 // fit of all pixels reads most of them, never a bit wrong where it passes
 // the decoder's thresholds, finds no glyph in a blank or covered cell, and
@@ -1803,6 +1857,27 @@ TEST(Fill, FarCellsPredictedFromALongerStretchOfTheChain) {
   DecodeOptions short_baseline;
   short_baseline.fill_match_extrapolate_glyphs = short_baseline.fill_extrapolate_glyphs;
   const Fix g = Decoder(layout, std::nullopt, short_baseline).decode(img);
+  EXPECT_EQ(g.status, "no_fix");
+  EXPECT_LT(g.symbols, f.symbols);
+}
+
+// A forward hard-suite frame on a curve with an occluder across the tape:
+// the far piece's cells, predicted by the bent strip through the near
+// piece's glyphs (fill_match_arc), are read and the frame is fixed; by
+// their homography the prediction runs off the bend and it is no_fix.
+TEST(Fill, FarPieceOnACurvePredictedByTheBentStrip) {
+  const gen::Layout& layout = warehouse_layout();
+  const Camera cam = forward_camera();
+  const auto [img, truth] =
+      suite_frame(layout, cam, "hard", 4195360161u, {"main", 10607.309836710316, -5.6102348424279818, cam.mount->height_mm, 1.6940872800094526, cam.mount->pitch_deg, 0});
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_EQ(f.route, truth["route"].get<std::string>());
+  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 3);
+  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
+  DecodeOptions homography;
+  homography.fill_match_arc = false;
+  const Fix g = Decoder(layout, std::nullopt, homography).decode(img);
   EXPECT_EQ(g.status, "no_fix");
   EXPECT_LT(g.symbols, f.symbols);
 }
