@@ -734,7 +734,17 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
             if (o.fill_clipped_min_differ > 0) visit(p, o.fill_clipped_min_differ);
             break;
           }
-          const int found = visit(p);
+          int found = visit(p);
+          // The cell right past a read one, missed where the four nearest
+          // glyphs put it: read again where the longer baseline below puts
+          // it (their corners at 4-6 px a module under blur and scratches
+          // put a cell one pitch on up to two modules off, more than the
+          // grid's alignment searches: forward hard 249 -> 256 of 300).
+          if (found == 0 && misses == 0 && o.fill_retry_longer_baseline) {
+            fit_glyphs = far_small ? o.fill_match_extrapolate_glyphs : o.fill_extrapolate_glyphs;
+            use_arc = o.fill_match_arc && far_small;
+            found = visit(p);
+          }
           if (found < 0) break;
           if (found > 0) misses = 0;
           else ++misses;

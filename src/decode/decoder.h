@@ -64,6 +64,7 @@ struct DecodeOptions {
   bool fill_match_arc = true;         // ... by the bent strip through them (tape_arc.cc: a line or an arc on the floor), not their homography
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   bool fill_reorient = true;          // a chain its E glyphs did not orient is turned round where the fill reads more of them turned against it than along it
+  bool fill_retry_longer_baseline = true;  // a cell right past a read one that the four nearest glyphs' prediction misses is read again where the longer baseline below predicts it
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)
   bool join_chains = true;            // pieces of one tape joined across longer gaps: crossings, occluders (chain_join.cc)
   int join_fit_pitches = 12;          // the gap predicted from the glyphs this near the chain's end

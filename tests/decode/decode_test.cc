@@ -1882,6 +1882,27 @@ TEST(Fill, FarPieceOnACurvePredictedByTheBentStrip) {
   EXPECT_LT(g.symbols, f.symbols);
 }
 
+// A forward hard-suite frame whose near piece ends at an occluder: the cell
+// right past its last glyph, where its four nearest glyphs put it, is two
+// modules off; read again where the longer baseline puts it
+// (fill_retry_longer_baseline), the chain reads on and the frame is fixed.
+TEST(Fill, CellMissedByTheFourNearestReadAgainByTheLongerBaseline) {
+  const gen::Layout& layout = warehouse_layout();
+  const Camera cam = forward_camera();
+  const auto [img, truth] =
+      suite_frame(layout, cam, "hard", 2528661084u, {"main", 8280.5650432661241, -1.8687649560395716, cam.mount->height_mm, 0.5103960126668694, cam.mount->pitch_deg, 0});
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_EQ(f.route, truth["route"].get<std::string>());
+  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 3);
+  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
+  DecodeOptions once;
+  once.fill_retry_longer_baseline = false;
+  const Fix g = Decoder(layout, std::nullopt, once).decode(img);
+  EXPECT_EQ(g.status, "no_fix");
+  EXPECT_LT(g.symbols, f.symbols);
+}
+
 // A forward hard-suite frame whose detected glyphs fall into short chains
 // and whose longest chain no E glyph orients: filled in the frame it was
 // given, which runs against the tape, every E read turned (an erasure) and
