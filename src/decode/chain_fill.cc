@@ -340,10 +340,13 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
     g.sampled = g.matched = true;
     g.bit = m.bit;
     g.statistic = m.statistic;
-    // Always in the weak class of the acceptance rule (under
-    // weak_confidence): the fit's statistic is not a calibrated likelihood
-    // (the model leaves out JPEG, dirt and the neighbours' blur), and the
-    // reads' measured error rate supports that class (docs/DECISIONS.md).
+    // Its class in the acceptance rule goes by the statistic
+    // (WindowMatcher::glyph_class: weak below matched_ordinary_statistic,
+    // ordinary from it, never sure), not by this confidence: the statistic
+    // is no calibrated likelihood (the model leaves out JPEG, dirt and the
+    // neighbours' blur), so the classes rest on the reads' measured error
+    // rates (docs/DECISIONS.md). The confidence stays under
+    // weak_confidence, below every read by the samples.
     g.confidence = std::min(co.rescue_min_confidence - 0.01, 0.25 + 0.2 * std::log2(m.statistic / co.match_min_statistic + 1) / 6);
     place(g, m.shift_u, m.shift_v);
     g.module_px = cell_module_px;

@@ -48,6 +48,7 @@ void DecodeOptions::check() const {
   if (fill_match_below_px < 0 || fill_match_below_px > 20) throw_input_error("fill_match_below_px", "must be in [0, 20]");
   if (!(fill_match_min_px > 0) || fill_match_min_px > 1.5) throw_input_error("fill_match_min_px", "must be in (0, 1.5]");
   if (!(fill_match_min_statistic > 0)) throw_input_error("fill_match_min_statistic", "must be positive");
+  if (!(matched_ordinary_statistic > 0)) throw_input_error("matched_ordinary_statistic", "must be positive");
   if (fill_match_min_explained < 0 || fill_match_min_explained > 1) throw_input_error("fill_match_min_explained", "must be in [0, 1]");
   if (fill_match_margin_reads < 0 || fill_match_margin_reads > 100) throw_input_error("fill_match_margin_reads", "must be in [0, 100]");
   if (max_window_erasures < 0 || max_window_erasures > 4) throw_input_error("max_window_erasures", "must be in [0, 4]");

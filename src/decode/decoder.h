@@ -34,6 +34,7 @@ struct DecodeOptions {
   double weak_confidence = 0.5;       // glyphs read less surely than this (detected, or at a cell the chain predicts: chain_fill.cc)
   double assumed_weak_glyph_error = 2e-2;  // are misread with this probability (all four classes measured by bench/decode_suite; docs/DECISIONS.md)
   double assumed_masked_glyph_error = 3e-2;  // glyphs read past a scratch (fill_scratch_masks, kept at weak_confidence or more) are misread with this probability
+  double matched_ordinary_statistic = 256;  // reads by their pixels (cell_match.cc) at this statistic or more count as ordinary (assumed_glyph_error), the rest as weak
   double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
   int max_window_erasures = 2;        // candidate windows may hold this many erasures, each filled both ways

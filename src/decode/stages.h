@@ -332,7 +332,9 @@ class WindowMatcher {
   // passes with e <= E only if w_j - E of them were misread. Glyphs count
   // with the error probability of their class (glyph_class: read at
   // sure_confidence or more, detected or sampled at a predicted cell;
-  // ordinary; any read below weak_confidence; read past a scratch;
+  // ordinary (and reads by their pixels at matched_ordinary_statistic or
+  // more); any read below weak_confidence (and the other reads by their
+  // pixels); read past a scratch;
   // DecodeOptions, measured by bench/decode_suite); w_j split by class:
   //   B(E) = sum_j misread_bound(w_j, E)  (a term with |w_j| <= E makes B = 1).
   // The w_j come from the pattern's windows over the whole period
@@ -340,7 +342,10 @@ class WindowMatcher {
   static constexpr int kOrdinary = 0, kSure = 1, kWeak = 2, kMasked = 3, kClasses = 4;
   int glyph_class(const GlyphRead& g) const {
     if (g.masked) return kMasked;
-    if (g.matched || g.confidence < o_.weak_confidence) return kWeak;  // read by its pixels (cell_match.cc): weak whatever its fit
+    // Read by its pixels (cell_match.cc): by the fit's statistic, whatever
+    // the confidence it was given.
+    if (g.matched) return g.statistic >= o_.matched_ordinary_statistic ? kOrdinary : kWeak;
+    if (g.confidence < o_.weak_confidence) return kWeak;
     return g.confidence >= o_.sure_confidence ? kSure : kOrdinary;
   }
   double class_error(int cls) const;

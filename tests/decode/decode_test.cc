@@ -1735,11 +1735,19 @@ TEST(WindowMatcher, ClassOfARead) {
     g.confidence = 0.9;
     EXPECT_EQ(m.glyph_class(g), WindowMatcher::kMasked) << sampled;
   }
-  // A read by its pixels is weak, however sure its fit.
+  // A read by its pixels is weak below matched_ordinary_statistic and
+  // ordinary from it, whatever its confidence: never sure.
   g.masked = false;
   g.matched = true;
-  g.confidence = 0.9;
-  EXPECT_EQ(m.glyph_class(g), WindowMatcher::kWeak);
+  for (const double confidence : {0.3, 0.9}) {
+    g.confidence = confidence;
+    g.statistic = 0.99 * o.matched_ordinary_statistic;
+    EXPECT_EQ(m.glyph_class(g), WindowMatcher::kWeak) << confidence;
+    g.statistic = o.matched_ordinary_statistic;
+    EXPECT_EQ(m.glyph_class(g), WindowMatcher::kOrdinary) << confidence;
+    g.statistic = 100 * o.matched_ordinary_statistic;
+    EXPECT_EQ(m.glyph_class(g), WindowMatcher::kOrdinary) << confidence;
+  }
   EXPECT_LT(m.class_error(WindowMatcher::kSure), m.class_error(WindowMatcher::kOrdinary));
   EXPECT_LT(m.class_error(WindowMatcher::kOrdinary), m.class_error(WindowMatcher::kWeak));
 }
@@ -1840,7 +1848,7 @@ TEST(CellMatch, ForwardHardFrameFixesWithItsFarCellsReadByTheirPixels) {
 }
 
 // A forward hard-suite frame whose far piece lies past empty cells: the
-// matching pass predicts the cells there from the 24 nearest glyphs
+// matching pass predicts the cells there from the 40 nearest glyphs
 // (fill_match_extrapolate_glyphs), which land on them; from the 8 nearest,
 // small and a few pitches apart, the prediction drifts off and the frame is
 // no_fix.
@@ -1848,7 +1856,7 @@ TEST(Fill, FarCellsPredictedFromALongerStretchOfTheChain) {
   const gen::Layout& layout = warehouse_layout();
   const Camera cam = forward_camera();
   const auto [img, truth] =
-      suite_frame(layout, cam, "hard", 1017047646u, {"main", 3306.4250936500289, 6.2766593774986141, cam.mount->height_mm, -0.17199567182285147, cam.mount->pitch_deg, 0});
+      suite_frame(layout, cam, "hard", 3826582245u, {"main", 5939.8986694270252, 7.9862273634468508, cam.mount->height_mm, -1.221042537993118, cam.mount->pitch_deg, 0});
   const Fix f = Decoder(layout, std::nullopt).decode(img);
   ASSERT_EQ(f.status, "fix") << f.reason;
   EXPECT_EQ(f.route, truth["route"].get<std::string>());
