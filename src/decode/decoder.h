@@ -55,7 +55,7 @@ struct DecodeOptions {
   double fill_covered_contrast = 0.2;  // a cell read empty is covered (an occluder) below this fraction of its chain's glyph contrast
   int fill_fit_iterations = 2;         // Levenberg-Marquardt steps after the DLT for the homographies that predict cells (the position's own fit takes 10)
   int fill_clipped_min_differ = 2;     // a chain's end cell cut by the image border is read when this many modules where the bits differ are left in the image (0: never; CellReadOptions::clipped_min_differ)
-  double fill_match_below_px = 3;     // cells under this many px a module that the samples fail are read by their pixels (CellReadOptions::match_below_px; 0: never)
+  double fill_match_below_px = 4;     // cells under this many px a module that the samples fail are read by their pixels (CellReadOptions::match_below_px; 0: never)
   double fill_match_min_px = 0.8;     // ... down to this many (the samples read from 1.5)
   double fill_match_min_statistic = 128;      // CellReadOptions::match_min_statistic
   double fill_match_min_explained = 0.5;      // CellReadOptions::match_min_explained

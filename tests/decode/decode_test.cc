@@ -1890,15 +1890,15 @@ TEST(Fill, FarPieceOnACurvePredictedByTheBentStrip) {
   EXPECT_LT(g.symbols, f.symbols);
 }
 
-// A forward hard-suite frame whose near piece ends at an occluder: the cell
-// right past its last glyph, where its four nearest glyphs put it, is two
-// modules off; read again where the longer baseline puts it
+// A forward hard-suite frame with an occluder across the tape: cells right
+// past a chain's last glyph, where its four nearest glyphs put them, are
+// missed; read again where the longer baseline puts them
 // (fill_retry_longer_baseline), the chain reads on and the frame is fixed.
 TEST(Fill, CellMissedByTheFourNearestReadAgainByTheLongerBaseline) {
   const gen::Layout& layout = warehouse_layout();
   const Camera cam = forward_camera();
   const auto [img, truth] =
-      suite_frame(layout, cam, "hard", 2528661084u, {"main", 8280.5650432661241, -1.8687649560395716, cam.mount->height_mm, 0.5103960126668694, cam.mount->pitch_deg, 0});
+      suite_frame(layout, cam, "hard", 2248451284u, {"main", 5930.2320574382793, -7.4820682479910934, cam.mount->height_mm, 2.4214912803699926, cam.mount->pitch_deg, 0});
   const Fix f = Decoder(layout, std::nullopt).decode(img);
   ASSERT_EQ(f.status, "fix") << f.reason;
   EXPECT_EQ(f.route, truth["route"].get<std::string>());
