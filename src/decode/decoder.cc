@@ -49,6 +49,8 @@ void DecodeOptions::check() const {
   if (!(fill_match_min_px > 0) || fill_match_min_px > 1.5) throw_input_error("fill_match_min_px", "must be in (0, 1.5]");
   if (!(fill_match_min_statistic > 0)) throw_input_error("fill_match_min_statistic", "must be positive");
   if (!(matched_ordinary_statistic > 0)) throw_input_error("matched_ordinary_statistic", "must be positive");
+  if (cluster_reads < 0 || cluster_reads > 64) throw_input_error("cluster_reads", "must be in [0, 64]");
+  if (cluster_reads > 0 && (max_clustered_errors < 0 || max_clustered_errors >= cluster_reads)) throw_input_error("max_clustered_errors", "must be in [0, cluster_reads)");
   if (fill_match_min_explained < 0 || fill_match_min_explained > 1) throw_input_error("fill_match_min_explained", "must be in [0, 1]");
   if (fill_match_margin_reads < 0 || fill_match_margin_reads > 100) throw_input_error("fill_match_margin_reads", "must be in [0, 100]");
   if (max_window_erasures < 0 || max_window_erasures > 4) throw_input_error("max_window_erasures", "must be in [0, 4]");
@@ -596,6 +598,30 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     if (!matches[c].accepted) {
       if (first_reason.empty()) first_reason = matches[c].reason;
       continue;
+    }
+    // The acceptance rule takes misreads as independent. A chain whose
+    // offsets slipped by a cell past a gap, or that runs onto another tape
+    // past an occluder, reads a stretch that disagrees with the true
+    // position half the time: the best position may then follow that
+    // stretch and the errors gather elsewhere. Misreads cluster so rarely
+    // (three of eight consecutive reads at the weak class's 2e-2: 5e-4
+    // per stretch) that a match whose errors cluster is refused: of 2,300
+    // forward hard views, 12 accepted matches had 3-7 errors in 8
+    // consecutive reads, four of them wrong fixes by 17-31 mm, and the
+    // other 2,150 at most one (docs/DECISIONS.md).
+    if (o.cluster_reads > 0) {
+      const WindowMatch& m = matches[c];
+      int worst = impl_->matcher->clustered_errors(glyphs, chains[c], m.route, m.first_index, m.reversed, o.cluster_reads);
+      if (m.beside_chain >= 0 && static_cast<std::size_t>(m.beside_chain) < chains.size())
+        worst = std::max(worst, impl_->matcher->clustered_errors(glyphs, chains[static_cast<std::size_t>(m.beside_chain)], m.beside_route, m.beside_first,
+                                                                  m.beside_reversed, o.cluster_reads));
+      if (worst > o.max_clustered_errors) {
+        matches[c].accepted = false;
+        matches[c].reason = "the glyphs disagree with the best position in " + std::to_string(worst) + " of " + std::to_string(o.cluster_reads) +
+                            " consecutive reads (a chain slipped by a cell or run onto another tape)";
+        if (first_reason.empty()) first_reason = matches[c].reason;
+        continue;
+      }
     }
     geometry[c] = match_geometry(glyphs, chains, c, matches[c]);
     lap("geometry");

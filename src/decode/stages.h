@@ -318,6 +318,9 @@ class WindowMatcher {
   // of both). can_accept_context: whether it could accept at all, by shape.
   WindowMatch match_context(const std::vector<GlyphRead>& glyphs, const Chain& a, const Chain& b, const TapeContext& context, double share = 1) const;
   bool can_accept_context(const std::vector<GlyphRead>& glyphs, const Chain& a, const Chain& b, const TapeContext& context) const;
+  // The most reads that disagree with the position accepted (route, first
+  // index, direction) among any `run` consecutive reads of the chain.
+  int clustered_errors(const std::vector<GlyphRead>& glyphs, const Chain& chain, int route, std::uint64_t first, bool reversed, int run = 8) const;
   // The thesis' window (Algorithm V.2): n glyphs in chain order, looked up
   // with no check beyond the window's existence on one route; the bound is
   // the chance that one of them was misread, 1 - (1 - eps)^n (d(n) = 1: one

@@ -589,6 +589,22 @@ WindowMatch WindowMatcher::match_context(const std::vector<GlyphRead>& glyphs, c
   return best;
 }
 
+int WindowMatcher::clustered_errors(const std::vector<GlyphRead>& glyphs, const Chain& chain, int route, std::uint64_t first, bool reversed, int run) const {
+  std::vector<int> sym, cls, expect;
+  read_pattern(glyphs, chain, sym, cls);
+  expected_symbols(seq_, layout_.routes[static_cast<std::size_t>(route)], first, reversed, static_cast<int>(sym.size()), expect);
+  std::vector<int> wrong;  // per read, in order along the chain
+  for (std::size_t q = 0; q < sym.size(); ++q)
+    if (sym[q] >= 0) wrong.push_back(sym[q] != expect[q]);
+  int most = 0, in_run = 0;
+  for (std::size_t i = 0; i < wrong.size(); ++i) {
+    in_run += wrong[i];
+    if (i >= static_cast<std::size_t>(run)) in_run -= wrong[i - static_cast<std::size_t>(run)];
+    most = std::max(most, in_run);
+  }
+  return most;
+}
+
 WindowMatch WindowMatcher::locate_window(const std::vector<GlyphRead>& glyphs, const Chain& chain, bool reversed) const {
   WindowMatch m;
   const int n = layout_.order;

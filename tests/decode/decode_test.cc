@@ -1911,6 +1911,70 @@ TEST(Fill, CellMissedByTheFourNearestReadAgainByTheLongerBaseline) {
   EXPECT_LT(g.symbols, f.symbols);
 }
 
+// Four forward hard-suite frames at a branch with an occluder across both
+// tapes, which the decoder once fixed 17-31 mm wrong: a chain read past the
+// occluder onto the wrong stretch, and the best placement beside the other
+// tape followed that stretch, with 5-14 errors gathered in the rest. The
+// errors cluster (3-7 of 8 consecutive reads; misreads at most 1 in 2,150
+// accepted matches), so the match is refused: no wrong fix, and without
+// the test (cluster_reads 0) at least one of the four is wrong.
+TEST(Decode, MatchWhoseErrorsClusterIsRefused) {
+  const gen::Layout& layout = warehouse_layout();
+  const Camera cam = forward_camera();
+  struct Frame {
+    unsigned seed;
+    double s, lateral, yaw;
+  };
+  const Frame frames[] = {{128051113u, 3826.636509, 8.168177, -1.534498},
+                          {4193611295u, 4066.085986, -6.880125, -2.236973},
+                          {2684028118u, 4120.685435, 0.046434, 2.689432},
+                          {3566326496u, 4179.843969, -1.916356, 0.966033}};
+  DecodeOptions unchecked;
+  unchecked.cluster_reads = 0;
+  int wrong_unchecked = 0;
+  for (const Frame& fr : frames) {
+    const auto [img, truth] = suite_frame(layout, cam, "hard", fr.seed, {"main", fr.s, fr.lateral, cam.mount->height_mm, fr.yaw, cam.mount->pitch_deg, 0});
+    const double pitch = layout.tape.pitch_mm();
+    auto wrong = [&](const Fix& f) {
+      return f.status == "fix" && std::hypot(f.x_mm - truth["x_mm"].get<double>(), f.y_mm - truth["y_mm"].get<double>()) > pitch / 2;
+    };
+    const Fix f = Decoder(layout, std::nullopt).decode(img);
+    EXPECT_FALSE(wrong(f)) << fr.s << ": " << f.s_mm << " against " << truth["s_mm"].get<double>();
+    wrong_unchecked += wrong(Decoder(layout, std::nullopt, unchecked).decode(img));
+  }
+  EXPECT_GE(wrong_unchecked, 1);
+}
+
+// Errors counted along a chain: the most among any `run` consecutive reads.
+TEST(WindowMatcher, ClusteredErrorsCountsTheWorstStretch) {
+  const gen::Layout& layout = warehouse_layout();
+  const DecodeOptions o;
+  const WindowMatcher m(layout, o);
+  const auto& route = layout.routes.front();
+  const std::uint64_t first = route.first_index + 100;
+  const auto bits = layout.sequence().generate_packed(first, 30);
+  std::vector<GlyphRead> glyphs(30);
+  Chain chain;
+  chain.oriented = true;
+  for (int p = 0; p < 30; ++p) {
+    glyphs[static_cast<std::size_t>(p)].bit = MSequence::packed_bit(bits, static_cast<std::uint64_t>(p));
+    glyphs[static_cast<std::size_t>(p)].confidence = 0.9;
+    chain.glyph.push_back(p);
+    chain.offset.push_back(p);
+  }
+  EXPECT_EQ(m.clustered_errors(glyphs, chain, 0, first, false), 0);
+  // Two misreads far apart: one in any 8.
+  glyphs[3].bit ^= 1;
+  glyphs[20].bit ^= 1;
+  EXPECT_EQ(m.clustered_errors(glyphs, chain, 0, first, false), 1);
+  // Three within 8 reads (an erasure between them does not count).
+  glyphs[22].bit ^= 1;
+  glyphs[25].bit ^= 1;
+  glyphs[21].confidence = 0;
+  EXPECT_EQ(m.clustered_errors(glyphs, chain, 0, first, false), 3);
+  EXPECT_EQ(m.clustered_errors(glyphs, chain, 0, first, false, 4), 2);
+}
+
 // A forward hard-suite frame whose detected glyphs fall into short chains
 // and whose longest chain no E glyph orients: filled in the frame it was
 // given, which runs against the tape, every E read turned (an erasure) and
