@@ -759,8 +759,8 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
           // Far ahead the four nearest glyphs are small, their corners the
           // least sure and a few pitches apart: in the matching pass the
           // cells there are predicted from a longer stretch of the chain
-          // (fill_match_extrapolate_glyphs), which lands on the far cells a
-          // short baseline drifts off (docs/DECISIONS.md: 24 glyphs and 20
+          // (fill_match_extrapolate_glyphs, 40), which lands on the far cells
+          // a short baseline drifts off (docs/DECISIONS.md: 24 glyphs and 20
           // misses instead of 12, forward hard 190 -> 237 of 300). The head's
           // large cells keep the short one: there the longer homography bent
           // off curved tape (head hard 280 -> 243).
@@ -789,33 +789,37 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     // many each way) runs in an arbitrary frame: where the fill read more E
     // glyphs turned against it than along it, the frame is the wrong way
     // round and every E in it an erasure (a forward hard view read 20 H
-    // glyphs and erased all its 8 E glyphs). It is turned round and filled
+    // glyphs and erased every E glyph). It is turned round and filled
     // again: its H glyphs keep their bits (H is symmetric), the E glyphs
     // read along the old frame are erasures now, and the cells left out
     // are read along the new one. The chain stays unoriented, so the window
     // decoder still tries both directions under its bound.
     int along_reads = 0;
     for (const auto& [off, g] : at) along_reads += glyphs[static_cast<std::size_t>(g)].bit == 1 && glyphs[static_cast<std::size_t>(g)].confidence >= o.min_confidence;
-    if (o.fill_reorient && !ch.oriented && turned_reads >= 2 && turned_reads > 2 * along_reads) {
+    auto kept_when_turned = [&](int g) {
+      // Erased E glyphs (detected ones read turned in this frame) and the E
+      // glyphs read along it are left out, so that their cells are read
+      // again.
+      const GlyphRead& gr = glyphs[static_cast<std::size_t>(g)];
+      return gr.confidence >= o.min_confidence && gr.bit == 0;
+    };
+    const auto kept = std::count_if(at.begin(), at.end(), [&](const auto& e) { return kept_when_turned(e.second); });
+    if (o.fill_reorient && !ch.oriented && turned_reads >= 2 && turned_reads > 2 * along_reads && kept >= 2) {
       std::map<int, int> flipped;
       for (const auto& [off, g] : at) {
         GlyphRead& gr = glyphs[static_cast<std::size_t>(g)];
-        // Erased E glyphs (detected ones read turned in this frame) are
-        // left out, so that their cells are read again.
-        if (gr.confidence < o.min_confidence || gr.bit == 1) {
+        if (!kept_when_turned(g)) {
           gr.confidence = 0;
           continue;
         }
         std::rotate(gr.corners.begin(), gr.corners.begin() + 2, gr.corners.end());
         flipped[-off] = g;
       }
-      if (flipped.size() >= 2) {
-        at.swap(flipped);
-        fits.clear();
-        arcs.clear();
-        empty.clear();
-        fill_pass();
-      }
+      at.swap(flipped);
+      fits.clear();
+      arcs.clear();
+      empty.clear();
+      fill_pass();
     }
     // Too few glyphs read to be fixed surely, and no longer chain read
     // enough: filled again with the small cells the samples fail read by

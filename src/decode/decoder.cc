@@ -608,7 +608,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     // per stretch) that a match whose errors cluster is refused: of 2,300
     // forward hard views, 12 accepted matches had 3-7 errors in 8
     // consecutive reads, four of them wrong fixes by 17-31 mm, and the
-    // other 2,150 at most one (docs/DECISIONS.md).
+    // other 2,148 at most one (docs/DECISIONS.md).
     if (o.cluster_reads > 0) {
       const WindowMatch& m = matches[c];
       int worst = impl_->matcher->clustered_errors(glyphs, chains[c], m.route, m.first_index, m.reversed, o.cluster_reads);

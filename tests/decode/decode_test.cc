@@ -1915,9 +1915,9 @@ TEST(Fill, CellMissedByTheFourNearestReadAgainByTheLongerBaseline) {
 // tapes, which the decoder once fixed 17-31 mm wrong: a chain read past the
 // occluder onto the wrong stretch, and the best placement beside the other
 // tape followed that stretch, with 5-14 errors gathered in the rest. The
-// errors cluster (3-7 of 8 consecutive reads; misreads at most 1 in 2,150
-// accepted matches), so the match is refused: no wrong fix, and without
-// the test (cluster_reads 0) at least one of the four is wrong.
+// errors cluster (4-7 in 8 consecutive reads; the 2,148 right matches of
+// the same run had at most 1), so the match is refused: no wrong fix, and
+// without the test (cluster_reads 0) at least one of the four is wrong.
 TEST(Decode, MatchWhoseErrorsClusterIsRefused) {
   const gen::Layout& layout = warehouse_layout();
   const Camera cam = forward_camera();
