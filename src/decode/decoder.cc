@@ -608,8 +608,11 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     // per stretch) that a match whose errors cluster is refused: of 2,300
     // forward hard views, 12 accepted matches had 3-7 errors in 8
     // consecutive reads, four of them wrong fixes by 17-31 mm, and the
-    // other 2,148 at most one (docs/DECISIONS.md).
-    if (o.cluster_reads > 0) {
+    // other 2,148 at most one (docs/DECISIONS.md). Not with a prior
+    // (decode_near): there the candidates are the few positions the prior
+    // allows, and verify reads a swapped or foreign piece of tape by just
+    // such a cluster of errors at the position expected.
+    if (o.cluster_reads > 0 && !prior) {
       const WindowMatch& m = matches[c];
       int worst = impl_->matcher->clustered_errors(glyphs, chains[c], m.route, m.first_index, m.reversed, o.cluster_reads);
       if (m.beside_chain >= 0 && static_cast<std::size_t>(m.beside_chain) < chains.size())

@@ -35,7 +35,7 @@ struct DecodeOptions {
   double assumed_weak_glyph_error = 2e-2;  // are misread with this probability (all four classes measured by bench/decode_suite; docs/DECISIONS.md)
   double assumed_masked_glyph_error = 3e-2;  // glyphs read past a scratch (fill_scratch_masks, kept at weak_confidence or more) are misread with this probability
   double matched_ordinary_statistic = 256;  // reads by their pixels (cell_match.cc) at this statistic or more count as ordinary (assumed_glyph_error), the rest as weak
-  int cluster_reads = 8;              // a match whose glyphs disagree with it in more than max_clustered_errors of any cluster_reads consecutive reads is refused (0: no such test) ...
+  int cluster_reads = 8;              // a match whose glyphs disagree with it in more than max_clustered_errors of any cluster_reads consecutive reads is refused (0: no such test; not with a prior) ...
   int max_clustered_errors = 2;       // ... (misreads are independent; a slipped or mixed chain's are not)
   double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
   double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position
