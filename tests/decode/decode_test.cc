@@ -1395,7 +1395,8 @@ cv::Mat draw_far_cell(const GlyphTemplate& t, int pattern, double px_u, double p
 // A forward camera's view of a tape on a floor arc (radius 1.5 m, 3 mm
 // modules): the bent strip fitted to the corners of the 16 nearest glyphs
 // predicts glyph 40's corners within a hundredth of a pixel, where their
-// homography is tens of pixels off; on a straight tape both predict alike.
+// homography is over 20 px off (167 px); on a straight tape both predict
+// alike.
 TEST(TapeArc, BentStripPredictsFarGlyphsOnACurve) {
   const double module_mm = 3, h = 400, pitch = 40 * std::numbers::pi / 180, fx = 900, cx = 639.5, cy = 359.5;
   auto pixel = [&](double X, double Y) {
