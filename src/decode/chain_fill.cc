@@ -548,12 +548,16 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(K), near.end());
       key.clear();
       for (std::size_t k = 0; k < K; ++k) key.push_back(near[k].second);
+      // The K nearest glyphs' corners as fit correspondences.
+      auto gather = [&] {
+        src.clear();
+        dst.clear();
+        for (std::size_t k = 0; k < K; ++k) add_glyph_corners(glyphs[static_cast<std::size_t>(at[near[k].second])], near[k].second, t, src, dst);
+      };
       if (use_arc) {
         auto ia = arcs.find(key);
         if (ia == arcs.end()) {
-          src.clear();
-          dst.clear();
-          for (std::size_t k = 0; k < K; ++k) add_glyph_corners(glyphs[static_cast<std::size_t>(at[near[k].second])], near[k].second, t, src, dst);
+          gather();
           TapeArcMap A;
           ia = arcs.emplace(key, fit_tape_arc(src.data(), dst.data(), src.size(), A) ? std::optional<TapeArcMap>(A) : std::nullopt).first;
         }
@@ -568,9 +572,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       }
       auto it = fits.find(key);
       if (it == fits.end()) {
-        src.clear();
-        dst.clear();
-        for (std::size_t k = 0; k < K; ++k) add_glyph_corners(glyphs[static_cast<std::size_t>(at[near[k].second])], near[k].second, t, src, dst);
+        gather();
         cv::Matx33d H;
         // A prediction needs a fraction of a module, not the position's
         // accuracy: DLT and two refining steps take a tenth of a forward

@@ -1824,20 +1824,39 @@ TEST(TapeContext, ForkUnderHardConditionsFixesWithTheOtherTape) {
   EXPECT_EQ(g.status, "no_fix");
 }
 
+// A forward hard-suite frame rendered again from its pose and seed.
+SuiteFrame forward_hard_frame(unsigned seed, double s_mm, double lateral_mm, double yaw_deg) {
+  const Camera cam = forward_camera();
+  return suite_frame(warehouse_layout(), cam, "hard", seed, {"main", s_mm, lateral_mm, cam.mount->height_mm, yaw_deg, cam.mount->pitch_deg, 0});
+}
+
+// A fix on the truth's route within 3 mm of its s and lateral.
+void expect_right_fix(const Fix& f, const nlohmann::json& truth) {
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_EQ(f.route, truth["route"].get<std::string>());
+  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 3);
+  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
+}
+
+// The default decoder fixes the frame right; with `without` (a step turned
+// off) it is no_fix, having read fewer glyphs.
+void expect_fixed_only_by_the_step(const SuiteFrame& frame, const DecodeOptions& without) {
+  const Fix f = Decoder(warehouse_layout(), std::nullopt).decode(frame.image);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, frame.truth));
+  const Fix g = Decoder(warehouse_layout(), std::nullopt, without).decode(frame.image);
+  EXPECT_EQ(g.status, "no_fix");
+  EXPECT_LT(g.symbols, f.symbols);
+}
+
 // A forward hard-suite frame whose far glyphs, at 1-2.5 px a module under
 // blur and JPEG, the samples do not read: with the small cells read by
 // their pixels (fill_match_below_px) the chain reads enough to be fixed,
 // right within a few mm; without, no_fix.
 TEST(CellMatch, ForwardHardFrameFixesWithItsFarCellsReadByTheirPixels) {
   const gen::Layout& layout = warehouse_layout();
-  const Camera cam = forward_camera();
-  const auto [img, truth] =
-      suite_frame(layout, cam, "hard", 919693614u, {"main", 4591.3403326545995, -9.0436913226890177, cam.mount->height_mm, -0.13099139087460188, cam.mount->pitch_deg, 0});
+  const auto [img, truth] = forward_hard_frame(919693614u, 4591.3403326545995, -9.0436913226890177, -0.13099139087460188);
   const Fix f = Decoder(layout, std::nullopt).decode(img);
-  ASSERT_EQ(f.status, "fix") << f.reason;
-  EXPECT_EQ(f.route, truth["route"].get<std::string>());
-  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 3);
-  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, truth));
   int matched = 0;
   for (const auto& g : f.glyphs) matched += g.matched;
   EXPECT_GT(matched, 0);
@@ -1854,20 +1873,9 @@ TEST(CellMatch, ForwardHardFrameFixesWithItsFarCellsReadByTheirPixels) {
 // small and a few pitches apart, the prediction drifts off and the frame is
 // no_fix.
 TEST(Fill, FarCellsPredictedFromALongerStretchOfTheChain) {
-  const gen::Layout& layout = warehouse_layout();
-  const Camera cam = forward_camera();
-  const auto [img, truth] =
-      suite_frame(layout, cam, "hard", 3826582245u, {"main", 5939.8986694270252, 7.9862273634468508, cam.mount->height_mm, -1.221042537993118, cam.mount->pitch_deg, 0});
-  const Fix f = Decoder(layout, std::nullopt).decode(img);
-  ASSERT_EQ(f.status, "fix") << f.reason;
-  EXPECT_EQ(f.route, truth["route"].get<std::string>());
-  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 3);
-  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
   DecodeOptions short_baseline;
   short_baseline.fill_match_extrapolate_glyphs = short_baseline.fill_extrapolate_glyphs;
-  const Fix g = Decoder(layout, std::nullopt, short_baseline).decode(img);
-  EXPECT_EQ(g.status, "no_fix");
-  EXPECT_LT(g.symbols, f.symbols);
+  expect_fixed_only_by_the_step(forward_hard_frame(3826582245u, 5939.8986694270252, 7.9862273634468508, -1.221042537993118), short_baseline);
 }
 
 // A forward hard-suite frame on a curve with an occluder across the tape:
@@ -1875,20 +1883,9 @@ TEST(Fill, FarCellsPredictedFromALongerStretchOfTheChain) {
 // piece's glyphs (fill_match_arc), are read and the frame is fixed; by
 // their homography the prediction runs off the bend and it is no_fix.
 TEST(Fill, FarPieceOnACurvePredictedByTheBentStrip) {
-  const gen::Layout& layout = warehouse_layout();
-  const Camera cam = forward_camera();
-  const auto [img, truth] =
-      suite_frame(layout, cam, "hard", 4195360161u, {"main", 10607.309836710316, -5.6102348424279818, cam.mount->height_mm, 1.6940872800094526, cam.mount->pitch_deg, 0});
-  const Fix f = Decoder(layout, std::nullopt).decode(img);
-  ASSERT_EQ(f.status, "fix") << f.reason;
-  EXPECT_EQ(f.route, truth["route"].get<std::string>());
-  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 3);
-  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
   DecodeOptions homography;
   homography.fill_match_arc = false;
-  const Fix g = Decoder(layout, std::nullopt, homography).decode(img);
-  EXPECT_EQ(g.status, "no_fix");
-  EXPECT_LT(g.symbols, f.symbols);
+  expect_fixed_only_by_the_step(forward_hard_frame(4195360161u, 10607.309836710316, -5.6102348424279818, 1.6940872800094526), homography);
 }
 
 // A forward hard-suite frame with an occluder across the tape: cells right
@@ -1896,20 +1893,9 @@ TEST(Fill, FarPieceOnACurvePredictedByTheBentStrip) {
 // missed; read again where the longer baseline puts them
 // (fill_retry_longer_baseline), the chain reads on and the frame is fixed.
 TEST(Fill, CellMissedByTheFourNearestReadAgainByTheLongerBaseline) {
-  const gen::Layout& layout = warehouse_layout();
-  const Camera cam = forward_camera();
-  const auto [img, truth] =
-      suite_frame(layout, cam, "hard", 2248451284u, {"main", 5930.2320574382793, -7.4820682479910934, cam.mount->height_mm, 2.4214912803699926, cam.mount->pitch_deg, 0});
-  const Fix f = Decoder(layout, std::nullopt).decode(img);
-  ASSERT_EQ(f.status, "fix") << f.reason;
-  EXPECT_EQ(f.route, truth["route"].get<std::string>());
-  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 3);
-  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
   DecodeOptions once;
   once.fill_retry_longer_baseline = false;
-  const Fix g = Decoder(layout, std::nullopt, once).decode(img);
-  EXPECT_EQ(g.status, "no_fix");
-  EXPECT_LT(g.symbols, f.symbols);
+  expect_fixed_only_by_the_step(forward_hard_frame(2248451284u, 5930.2320574382793, -7.4820682479910934, 2.4214912803699926), once);
 }
 
 // Four forward hard-suite frames at a branch with an occluder across both
@@ -1921,7 +1907,6 @@ TEST(Fill, CellMissedByTheFourNearestReadAgainByTheLongerBaseline) {
 // without the test (cluster_reads 0) at least one of the four is wrong.
 TEST(Decode, MatchWhoseErrorsClusterIsRefused) {
   const gen::Layout& layout = warehouse_layout();
-  const Camera cam = forward_camera();
   struct Frame {
     unsigned seed;
     double s, lateral, yaw;
@@ -1934,7 +1919,7 @@ TEST(Decode, MatchWhoseErrorsClusterIsRefused) {
   unchecked.cluster_reads = 0;
   int wrong_unchecked = 0;
   for (const Frame& fr : frames) {
-    const auto [img, truth] = suite_frame(layout, cam, "hard", fr.seed, {"main", fr.s, fr.lateral, cam.mount->height_mm, fr.yaw, cam.mount->pitch_deg, 0});
+    const auto [img, truth] = forward_hard_frame(fr.seed, fr.s, fr.lateral, fr.yaw);
     const double pitch = layout.tape.pitch_mm();
     auto wrong = [&](const Fix& f) {
       return f.status == "fix" && std::hypot(f.x_mm - truth["x_mm"].get<double>(), f.y_mm - truth["y_mm"].get<double>()) > pitch / 2;
@@ -1983,14 +1968,9 @@ TEST(WindowMatcher, ClusteredErrorsCountsTheWorstStretch) {
 // reads the E glyphs; the fix is right.
 TEST(Fill, UnorientedChainTurnedRoundWhereItsEGlyphsReadTurned) {
   const gen::Layout& layout = warehouse_layout();
-  const Camera cam = forward_camera();
-  const auto [img, truth] =
-      suite_frame(layout, cam, "hard", 534170123u, {"main", 11606.801282093318, 7.2893263798456651, cam.mount->height_mm, -0.5372389580308039, cam.mount->pitch_deg, 0});
+  const auto [img, truth] = forward_hard_frame(534170123u, 11606.801282093318, 7.2893263798456651, -0.5372389580308039);
   const Fix f = Decoder(layout, std::nullopt).decode(img);
-  ASSERT_EQ(f.status, "fix") << f.reason;
-  EXPECT_EQ(f.route, truth["route"].get<std::string>());
-  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 3);
-  EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, truth));
   EXPECT_NE(f.window.find('1'), std::string::npos);
   DecodeOptions as_given;
   as_given.fill_reorient = false;
