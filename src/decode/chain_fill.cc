@@ -225,13 +225,14 @@ std::uint32_t scratch_mask(const double (&v)[8][8], const Roles& roles, int M) {
 // perspective: a gap of two missed glyphs taken for one, and everything past
 // it read a cell off ("best position disagrees with 6 of 30 glyphs", the far
 // six). Each gap is counted again by the homography of up to four glyphs on
-// its near side (the larger glyphs, corners surer), gaps taken from the
-// near end on, so that each fit stands on glyphs already placed. A count is
+// its near side (the larger glyphs, corners surer), or where those do not
+// tell, of four on its far side, gaps taken from the near end on, so that
+// each near-side fit stands on glyphs already placed. A count is
 // changed only where the fit puts the far glyph within a third of a pitch
 // of one cell and more than half a pitch from the linked one; the
 // acceptance rule still checks every bit, so a miscount costs a fix, never
 // gives a wrong one.
-void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& ch, const GlyphTemplate& t, int fit_iterations) {
+void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& ch, const GlyphTemplate& t, int fit_iterations, bool from_far_side) {
   const int M = t.modules, P = t.pitch_modules;
   const std::size_t n = ch.glyph.size();
   if (n < 3) return;
@@ -248,34 +249,57 @@ void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& ch, const GlyphTe
     const std::size_t a = near_low ? step - 1 : n - step, b = near_low ? step : n - 1 - step;
     const int jump = std::abs(ch.offset[b] - ch.offset[a]);
     if (jump < 2 || ch.glyph[a] < 0 || ch.glyph[b] < 0) continue;
-    src.clear();
-    dst.clear();
-    for (int m = 0; m < 4; ++m) {
-      const std::ptrdiff_t k = near_low ? static_cast<std::ptrdiff_t>(a) - m : static_cast<std::ptrdiff_t>(a) + m;
-      if (k < 0 || k >= static_cast<std::ptrdiff_t>(n)) break;
-      if (ch.glyph[static_cast<std::size_t>(k)] < 0) continue;
-      add_glyph_corners(glyph(static_cast<std::size_t>(k)), ch.offset[static_cast<std::size_t>(k)], t, src, dst);
-    }
-    cv::Matx33d H;
-    if (src.size() < 8 || !fit_homography(src.data(), dst.data(), src.size(), H, fit_iterations)) continue;
-    const int dir = near_low ? 1 : -1;
-    auto centre_at = [&](int cells) { return apply(H, (ch.offset[a] + dir * cells) * P + M / 2.0, M / 2.0); };
-    // Distance of the far glyph from each predicted cell, in local pitches.
-    const cv::Point2d target = glyph(b).centre;
-    int best = -1;
-    double best_d = 1e9, linked_d = 1e9;
-    for (int j = 1; j <= jump + 2; ++j) {
-      const cv::Point2d c = centre_at(j), prev = centre_at(j - 1);
-      const double pitch_px = cv::norm(c - prev);
-      if (!(pitch_px > 1)) break;
-      const double d = cv::norm(target - c) / pitch_px;
-      if (d < best_d) {
-        best_d = d;
-        best = j;
+    // The cell count from the glyphs on one side of the gap (near: a and
+    // before it; far: b and beyond), predicting the other side's glyph:
+    // the count when the fit puts that glyph within a third of a pitch of
+    // one cell and more than half a pitch from the linked one.
+    auto count_from = [&](bool from_near, int glyphs_used) -> int {
+      src.clear();
+      dst.clear();
+      const std::size_t from = from_near ? a : b;
+      const int away = (from_near == near_low) ? -1 : 1;  // chain index step away from the gap
+      for (int m = 0, used = 0; used < glyphs_used; ++m) {
+        const std::ptrdiff_t k = static_cast<std::ptrdiff_t>(from) + away * m;
+        if (k < 0 || k >= static_cast<std::ptrdiff_t>(n)) break;
+        if (ch.glyph[static_cast<std::size_t>(k)] < 0) continue;
+        add_glyph_corners(glyph(static_cast<std::size_t>(k)), ch.offset[static_cast<std::size_t>(k)], t, src, dst);
+        ++used;
       }
-      if (j == jump) linked_d = d;
-    }
-    if (best < 1 || best == jump || best_d > 1.0 / 3 || linked_d < 0.5) continue;
+      cv::Matx33d H;
+      if (src.size() < 8 || !fit_homography(src.data(), dst.data(), src.size(), H, fit_iterations)) return -1;
+      // From the near side the far glyph lies dir cells on; from the far
+      // side the near glyph lies dir cells back.
+      const int dir = (near_low ? 1 : -1) * (from_near ? 1 : -1);
+      const int base = ch.offset[from];
+      auto centre_at = [&](int cells) { return apply(H, (base + dir * cells) * P + M / 2.0, M / 2.0); };
+      const cv::Point2d target = glyph(from_near ? b : a).centre;
+      int best = -1;
+      double best_d = 1e9, linked_d = 1e9;
+      for (int j = 1; j <= jump + 2; ++j) {
+        const cv::Point2d c = centre_at(j), prev = centre_at(j - 1);
+        const double pitch_px = cv::norm(c - prev);
+        if (!(pitch_px > 1)) break;
+        const double d = cv::norm(target - c) / pitch_px;
+        if (d < best_d) {
+          best_d = d;
+          best = j;
+        }
+        if (j == jump) linked_d = d;
+      }
+      if (best < 1 || best_d > 1.0 / 3) return -1;
+      if (best != jump && linked_d < 0.5) return -1;
+      return best;
+    };
+    // Near the chain's near end the near side may hold only a glyph or two
+    // (blur and scratches on the largest glyphs leave them undetected): a
+    // homography of two glyphs' corners misjudged a gap of two cells for one
+    // in a forward hard view, and every later glyph read a cell off. Where
+    // the near side does not tell, the far side's four glyphs count the gap
+    // backwards (bench/decode_suite 2300 forward/warehouse/hard: 1,973 ->
+    // 1,980 read).
+    int best = count_from(true, 4);
+    if (best < 0 && from_far_side) best = count_from(false, 4);
+    if (best < 0 || best == jump) continue;
     // Every glyph past the gap moves by the difference.
     const int shift = best - jump;
     if (near_low)
@@ -524,7 +548,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
   bool enough_read = false;  // a chain read enough_reads glyphs
   for (std::size_t ci = 0; ci < chains.size(); ++ci) {
     Chain& ch = chains[ci];
-    if (o.recount_gaps) recount_gaps(glyphs, ch, t, o.fill_fit_iterations);
+    if (o.recount_gaps) recount_gaps(glyphs, ch, t, o.fill_fit_iterations, o.recount_from_far_side);
     std::map<int, int> at;  // offset -> glyph; glyphs adopted by a longer chain (-1) are gone
     for (std::size_t k = 0; k < ch.glyph.size(); ++k)
       if (ch.glyph[k] >= 0) at[ch.offset[k]] = ch.glyph[k];

@@ -317,7 +317,7 @@ double corner_sigma_px(const GlyphRead& g) {
 // PnP), the floor (plant) coordinates of the same corners, and the
 // image -> floor homography through all of them. Glyphs at omitted indices
 // are left out.
-Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match) const {
+Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match, bool with_sampled) const {
   const gen::Layout& layout = impl_->layout;
   const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(match.route)];
   const double m = layout.tape.module_mm, half = impl_->tmpl->modules / 2.0;
@@ -327,7 +327,10 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
     const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
     const int p = match.reversed ? span - 1 - chain.offset[k] : chain.offset[k];
     const std::uint64_t index = match.first_index + static_cast<std::uint64_t>(p);
-    if (route.is_omitted(index) || g.sampled) continue;  // sampled cells' corners are predictions
+    // Sampled cells' corners are the prediction moved by the grid's
+    // alignment (to a quarter module): only where asked (with_sampled), and
+    // not where the read is unsure or the image border cuts the cell.
+    if (route.is_omitted(index) || (g.sampled && (!with_sampled || g.confidence < impl_->options.min_confidence || g.clipped))) continue;
     const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, layout.tape.pitch_mm()));
     const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
     static const double cc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
@@ -385,14 +388,14 @@ void Decoder::fit_geometry(ChainGeometry& cg) {
 // well as along, so the principal point's floor point is no longer an
 // extrapolation across one narrow strip.
 Decoder::ChainGeometry Decoder::match_geometry(const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, std::size_t c,
-                                               const WindowMatch& match) const {
-  ChainGeometry cg = chain_geometry(glyphs, chains[c], match);
+                                               const WindowMatch& match, bool with_sampled) const {
+  ChainGeometry cg = chain_geometry(glyphs, chains[c], match, with_sampled);
   if (match.beside_chain < 0 || static_cast<std::size_t>(match.beside_chain) >= chains.size()) return cg;
   WindowMatch mb;
   mb.route = match.beside_route;
   mb.first_index = match.beside_first;
   mb.reversed = match.beside_reversed;
-  const ChainGeometry b = chain_geometry(glyphs, chains[static_cast<std::size_t>(match.beside_chain)], mb);
+  const ChainGeometry b = chain_geometry(glyphs, chains[static_cast<std::size_t>(match.beside_chain)], mb, with_sampled);
   cg.image.insert(cg.image.end(), b.image.begin(), b.image.end());
   cg.floor.insert(cg.floor.end(), b.floor.begin(), b.floor.end());
   cg.raw.insert(cg.raw.end(), b.raw.begin(), b.raw.end());
@@ -688,6 +691,34 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       lap("refine_corners");
     }
   }
+  const double max_sigma = o.max_position_sigma * layout.tape.pitch_mm(), max_bias = o.max_position_bias * layout.tape.pitch_mm();
+  const double bias_px = refined ? o.corner_bias_refined_px : o.corner_bias_px;
+  // The position from the detected glyphs' outlines alone; where the
+  // extrapolation guard (below) would refuse it, with the cells the chain
+  // fill read too. Those cells' corners are the prediction moved by the
+  // grid's alignment (to a quarter module), a measurement where the cell
+  // was read surely enough to be a read; far ahead on a curve they are most
+  // of the strip, whose span across the floor is what holds a principal
+  // point far off it (forward hard: the guard refused 74 of 2,300 views
+  // with the principal point 80-200 mm off the curve; docs/DECISIONS.md).
+  // Only as a second chance: on the head's and the clean views the outlines
+  // alone place the tape more accurately than with the cells' quarter
+  // modules (bench/decode_suite 300: forward clean s RMS 0.099 -> 0.140 mm
+  // with the cells in every fit).
+  if (o.position_from_fill_cells && !thesis) {
+    ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
+    auto guarded = [&](const ChainGeometry& g) {
+      if (g.H.empty()) return false;
+      const cv::Vec3d q = cv::Matx33d(g.H) * cv::Vec3d(cx, cy, 1);
+      const FloorErrors e = floor_errors_mm(g.floor, g.image, q[0] / q[2], q[1] / q[2], g.image_from_floor, bias_px);
+      return e.bias_mm <= max_bias && e.sigma_mm <= max_sigma;
+    };
+    if (!guarded(g0)) {
+      ChainGeometry g1 = match_geometry(glyphs, chains, static_cast<std::size_t>(best_chain), wm, true);
+      if (g1.image.size() > g0.image.size() && guarded(g1)) g0 = std::move(g1);
+    }
+    lap("geometry");
+  }
   // Position: the chosen chain's image -> floor homography.
   const ChainGeometry& cg = geometry[static_cast<std::size_t>(best_chain)];
   const std::vector<cv::Point2f>& floor_pts = cg.floor;
@@ -744,10 +775,9 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // across the strip (code bands, the corners' spread, the strip's length):
   // bench/decode_suite 500 forward moderate 96.6 -> 98.0 % read, none
   // wrong, lateral RMS 0.20 -> 0.16 mm (docs/DECISIONS.md).
-  const FloorErrors errors = floor_errors_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, cg.image_from_floor, refined ? o.corner_bias_refined_px : o.corner_bias_px);
+  const FloorErrors errors = floor_errors_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, cg.image_from_floor, bias_px);
   fix.position_sigma_mm = errors.sigma_mm;
   fix.position_bias_mm = errors.bias_mm;
-  const double max_sigma = o.max_position_sigma * pitch, max_bias = o.max_position_bias * pitch;
   if (!(fix.position_bias_mm <= max_bias) || !(fix.position_sigma_mm <= max_sigma)) {
     const double across_mm = across_mm_of(floor_pts, fix.x_mm, fix.y_mm);
     fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(across_mm)))) +

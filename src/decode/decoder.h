@@ -45,12 +45,14 @@ struct DecodeOptions {
   double corner_bias_refined_px = 0.25;  // ... and of refined ones (refine_corners); the position's sensitivity to it:
   double max_position_bias = 0.1;     // at most this many pitches, else no_fix (the position would be extrapolated)
   double max_position_sigma = 0.1;    // predicted sigma of the position at most this many pitches (else no_fix)
+  bool position_from_fill_cells = true;  // where the detected glyphs alone would extrapolate the position past those limits, the cells the chain fill read join its fit
   bool both_polarities = true;
   bool refine_corners = true;         // the fix's glyph corners from the grey level's steepest rise across each side (corner_refine.cc), where a pose is wanted
   int detect_scale = 0;               // components found at 1/scale resolution (0: 2 for frames of 1280x720 and more)
   bool nearest_route = true;           // the fix on the route nearest the principal point's floor point, where that is not the tape read (a branch, a crossing); false: the tape read
   bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)
   bool recount_gaps = true;            // each gap's cell count from the homography of the larger glyphs before it (chain_fill.cc), not one glyph's frame
+  bool recount_from_far_side = true;   // ... or where those do not tell, of the glyphs after it
   bool fill_bit_gap = true;            // a cell's confidence is its gap to the other bit (CellReadOptions::bit_gap)
   bool fill_scratch_masks = true;      // a cell that fails or reads unsurely is read again past the scratch line its shared modules show
   bool fill_occluder_edges = true;     // a cell that fails beside a covered one is read again with the columns beyond the occluder's edge left out (CellReadOptions::occluded_side)
@@ -217,8 +219,11 @@ class Decoder {
   };
   Fix decode_impl(const cv::Mat& image, const Prior* prior) const;
   void add_marker(const cv::Mat& image, Fix& fix, std::optional<double> focal_hint) const;
-  ChainGeometry chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match) const;
-  ChainGeometry match_geometry(const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, std::size_t c, const WindowMatch& match) const;
+  // with_sampled: the cells the chain fill read count too (their grid's
+  // corners), not only the detected glyphs' outlines.
+  ChainGeometry chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match, bool with_sampled = false) const;
+  ChainGeometry match_geometry(const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, std::size_t c, const WindowMatch& match,
+                               bool with_sampled = false) const;
   static void fit_geometry(ChainGeometry& cg);
   struct Impl;
   std::unique_ptr<Impl> impl_;

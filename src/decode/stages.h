@@ -237,10 +237,11 @@ inline void add_glyph_corners(const GlyphRead& g, int offset, const GlyphTemplat
 }
 
 // Before it is filled, each gap in a chain counted again by the homography
-// of the glyphs on its near side (chain_fill.cc); offsets past a recounted
-// gap move with it.
+// of the glyphs on its near side, or where they do not tell and
+// from_far_side, of those on its far side (chain_fill.cc); offsets past a
+// recounted gap move with it.
 // fit_iterations: the refining steps of its homographies (DecodeOptions::fill_fit_iterations).
-void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& chain, const GlyphTemplate& tmpl, int fit_iterations = 10);
+void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& chain, const GlyphTemplate& tmpl, int fit_iterations = 10, bool from_far_side = true);
 
 // Stage 2b: every chain of two or more glyphs read on through its gaps and
 // past its ends where its glyphs' homographies predict cells (new glyphs are

@@ -1158,6 +1158,36 @@ TEST(ChainFill, RecountGapsFromTheNearSide) {
   }
 }
 
+// The same tape with the two cells right after the nearest glyph missed and
+// the gap linked as one: on its near side one glyph, whose four corners fit
+// no homography, so only the glyphs past it count the gap (from_far_side);
+// without them the slip stays.
+TEST(ChainFill, RecountGapsFromTheFarSideWhereTheNearSideHoldsOneGlyph) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const int M = t.modules, P = t.pitch_modules;
+  const cv::Matx33d image_from_tape(0, 5.8, 600, -3, 0, 700, 0.004, 0, 1);
+  std::vector<GlyphRead> glyphs;
+  Chain truth;
+  for (int cell = 0; cell <= 20; ++cell) {
+    if (cell == 1 || cell == 2) continue;  // missed
+    GlyphRead g;
+    static const double cc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    for (int c = 0; c < 4; ++c) g.corners[static_cast<std::size_t>(c)] = apply_homography(image_from_tape, cell * P + cc[c][0] * M, cc[c][1] * M);
+    g.centre = apply_homography(image_from_tape, cell * P + M / 2.0, M / 2.0);
+    g.module_px = cv::norm(g.corners[1] - g.corners[0]) / M;
+    truth.glyph.push_back(static_cast<int>(glyphs.size()));
+    truth.offset.push_back(cell);
+    glyphs.push_back(g);
+  }
+  Chain slipped = truth;
+  for (std::size_t k = 1; k < slipped.offset.size(); ++k) --slipped.offset[k];
+  Chain near_only = slipped;
+  recount_gaps(glyphs, near_only, t, 10, false);
+  EXPECT_EQ(near_only.offset, slipped.offset);
+  recount_gaps(glyphs, slipped, t);
+  EXPECT_EQ(slipped.offset, truth.offset);
+}
+
 }  // namespace
 }  // namespace guidepath::decode
 namespace guidepath::decode {
@@ -1892,6 +1922,35 @@ TEST(Fill, FarPieceOnACurvePredictedByTheBentStrip) {
 // past a chain's last glyph, where its four nearest glyphs put them, are
 // missed; read again where the longer baseline puts them
 // (fill_retry_longer_baseline), the chain reads on and the frame is fixed.
+// A forward hard-suite frame whose nearest glyphs, blurred and scratched,
+// are mostly undetected: the gap after the one found is linked a cell
+// short, and the chain past it reads a cell off. Counted again from the far
+// side's glyphs (recount_from_far_side), it is fixed; from the near side
+// alone, no_fix.
+TEST(Fill, GapNearTheCameraCountedFromTheFarSide) {
+  DecodeOptions near_only;
+  near_only.recount_from_far_side = false;
+  expect_fixed_only_by_the_step(forward_hard_frame(3355282631u, 10111.61601509004, 4.4330587972017721, -0.17022532182687033), near_only);
+}
+
+// A forward hard-suite frame on a curve whose principal point lies 80-odd
+// mm off the tape read: the detected glyphs' outlines alone, near the
+// camera, extrapolate the position past the guard (no_fix, "the principal
+// point is ... off the tape read"); with the cells the fill read far ahead
+// on the bend in the fit (position_from_fill_cells) it is fixed, right
+// within a few mm.
+TEST(Decode, PositionFarOffACurveHeldByTheFillCells) {
+  const SuiteFrame frame = forward_hard_frame(94016437u, 10571.482266438925, 5.417399486380269, -2.8719974018304812);
+  const Fix f = Decoder(warehouse_layout(), std::nullopt).decode(frame.image);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, frame.truth));
+  EXPECT_LE(f.position_sigma_mm, 0.1 * warehouse_layout().tape.pitch_mm());
+  DecodeOptions outlines;
+  outlines.position_from_fill_cells = false;
+  const Fix g = Decoder(warehouse_layout(), std::nullopt, outlines).decode(frame.image);
+  EXPECT_EQ(g.status, "no_fix");
+  EXPECT_NE(g.reason.find("off the tape read"), std::string::npos) << g.reason;
+}
+
 TEST(Fill, CellMissedByTheFourNearestReadAgainByTheLongerBaseline) {
   DecodeOptions once;
   once.fill_retry_longer_baseline = false;
