@@ -546,6 +546,14 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     }
   const std::size_t detected = glyphs.size();
   bool enough_read = false;  // a chain read enough_reads glyphs
+  for (std::size_t c = 0; c < chains.size(); ++c) chains[c].tag = static_cast<int>(c);
+  // Far pieces found past an occluder (far_piece.cc): the chain's tag, the
+  // offset its first cell had then, and the reads (offset, glyph).
+  struct FarPiece {
+    int tag, first;
+    std::vector<std::pair<int, GlyphRead>> cells;
+  };
+  std::vector<FarPiece> far_pieces;
   for (std::size_t ci = 0; ci < chains.size(); ++ci) {
     Chain& ch = chains[ci];
     if (o.recount_gaps) recount_gaps(glyphs, ch, t, o.fill_fit_iterations, o.recount_from_far_side);
@@ -861,6 +869,14 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       fill_pass();
       reads = 0;
       for (const auto& [off, g] : at) reads += glyphs[static_cast<std::size_t>(g)].confidence >= o.min_confidence;
+      // Still too few: the tape's far piece past an occluder, found where
+      // the image shows its structure (far_piece.cc), a chain of its own.
+      if (o.fill_far_piece && reads < enough_reads) {
+        const CellReadOptions co{min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, 0, 0, match_below_px, o.fill_match_min_statistic,
+                                 o.fill_match_min_explained};
+        auto cells = find_far_piece(grey, glyphs, at, t, FarPieceOptions{}, co);
+        if (!cells.empty()) far_pieces.push_back({ch.tag, at.begin()->first, std::move(cells)});
+      }
     }
     enough_read = enough_read || reads >= enough_reads;
     ch.glyph.clear();
@@ -872,9 +888,11 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     }
   }
   // Chains whose glyphs were adopted by another keep the rest.
+  std::map<int, int> moved;  // tag -> how far its offsets moved here
   for (auto& ch : chains) {
     Chain kept;
     kept.oriented = ch.oriented;
+    kept.tag = ch.tag;
     for (std::size_t k = 0; k < ch.glyph.size(); ++k)
       if (ch.glyph[k] >= 0) {
         kept.glyph.push_back(ch.glyph[k]);
@@ -883,8 +901,24 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     if (!kept.offset.empty()) {
       const int first = kept.offset.front();
       for (int& off : kept.offset) off -= first;
+      moved[ch.tag] = first;
     }
     ch = std::move(kept);
+  }
+  // Each far piece a chain, placed in its chain's final frame.
+  for (FarPiece& fp : far_pieces) {
+    const auto mv = moved.find(fp.tag);
+    if (mv == moved.end()) continue;
+    std::sort(fp.cells.begin(), fp.cells.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    Chain piece;
+    piece.far_piece_of = fp.tag;
+    piece.far_piece_at = fp.cells.front().first - fp.first - mv->second;
+    for (auto& [off, g] : fp.cells) {
+      piece.glyph.push_back(static_cast<int>(glyphs.size()));
+      piece.offset.push_back(off - fp.cells.front().first);
+      glyphs.push_back(std::move(g));
+    }
+    chains.push_back(std::move(piece));
   }
   chains.erase(std::remove_if(chains.begin(), chains.end(), [](const Chain& c) { return c.glyph.empty(); }), chains.end());
   std::stable_sort(chains.begin(), chains.end(), [](const Chain& a, const Chain& b) { return a.glyph.size() > b.glyph.size(); });

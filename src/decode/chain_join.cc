@@ -184,7 +184,17 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
   for (std::size_t ai = 0; ai < chains.size(); ++ai) {
     Unit u;
     u.a = ai;
-    if (o.join_chains && chains[ai].glyph.size() >= 2) {
+    // A far piece the fill found for this chain (far_piece.cc): joined
+    // where it was read, or a cell either side.
+    for (std::size_t bi = 0; o.join_chains && chains[ai].tag >= 0 && bi < chains.size(); ++bi)
+      if (bi != ai && chains[bi].far_piece_of == chains[ai].tag && !paired.count({std::min(ai, bi), std::max(ai, bi)})) {
+        Candidate c;
+        c.b = static_cast<int>(bi);
+        c.delta0 = chains[bi].far_piece_at;
+        c.radius = o.far_piece_radius;
+        u.join = c;
+      }
+    if (!u.join && o.join_chains && chains[ai].glyph.size() >= 2) {
       const TapeFrame fa(glyphs, chains[ai], t, o);
       for (std::size_t bi = 0; bi < chains.size(); ++bi) {
         if (bi == ai || chains[bi].glyph.size() < 3) continue;

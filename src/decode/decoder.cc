@@ -60,6 +60,7 @@ void DecodeOptions::check() const {
   if (!(join_max_lateral > 0 && join_max_lateral <= 10)) throw_input_error("join_max_lateral", "must be in (0, 10] modules");
   if (join_max_gap < 1 || join_max_gap > 200) throw_input_error("join_max_gap", "must be in [1, 200] cells");
   if (join_uncertain_radius < 0 || join_uncertain_radius > 5) throw_input_error("join_uncertain_radius", "must be in [0, 5] cells");
+  if (far_piece_radius < 0 || far_piece_radius > 5) throw_input_error("far_piece_radius", "must be in [0, 5] cells");
   if (!(context_radius_pitches >= 1 && context_radius_pitches <= 200)) throw_input_error("context_radius_pitches", "must be in [1, 200] pitches");
   if (context_max_placements < 1 || context_max_placements > 10000) throw_input_error("context_max_placements", "must be in [1, 10000]");
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
@@ -330,7 +331,7 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
     // Sampled cells' corners are the prediction moved by the grid's
     // alignment (to a quarter module): only where asked (with_sampled), and
     // not where the read is unsure or the image border cuts the cell.
-    if (route.is_omitted(index) || (g.sampled && (!with_sampled || g.confidence < impl_->options.min_confidence || g.clipped))) continue;
+    if (route.is_omitted(index) || (g.sampled && (!with_sampled || g.confidence < impl_->options.min_confidence || g.clipped || g.far_piece))) continue;
     const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, layout.tape.pitch_mm()));
     const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
     static const double cc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};

@@ -68,6 +68,8 @@ struct DecodeOptions {
   int fill_match_extrapolate_glyphs = 40;  // ... predicting such cells past an empty one from this many nearest glyphs (else fill_extrapolate_glyphs)
   bool fill_match_arc = true;         // ... by the bent strip through them (tape_arc.cc: a line or an arc on the floor), not their homography
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
+  bool fill_far_piece = true;         // ... and where that reads too few, the tape's far piece past an occluder found by its structure (far_piece.cc) ...
+  int far_piece_radius = 1;           // ... joined at the cell it was read in or this many either side (chain_join.cc)
   bool fill_reorient = true;          // a chain its E glyphs did not orient is turned round where the fill reads more of them turned against it than along it
   bool fill_retry_longer_baseline = true;  // a cell right past a read one that the four nearest glyphs' prediction misses is read again where the longer baseline below predicts it
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)
@@ -110,6 +112,7 @@ struct GlyphRead {
   std::array<cv::Point2d, 4> fine_corners;
   bool fine = false;
   bool clipped = false;                // touches the image border: its outline may be cut there
+  bool far_piece = false;              // read in a far piece past an occluder (far_piece.cc): its corners are no part of the position
 };
 
 // A glyph cell read at predicted corners (Decoder::read_cell).

@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -131,6 +132,12 @@ struct Chain {
   std::vector<int> glyph;    // into the glyph list
   std::vector<int> offset;   // increasing
   bool oriented = false;     // direction known from E glyphs
+  // The fill's far piece of another chain's tape (far_piece.cc): that
+  // chain's tag, and the offset in its frame this piece's offset 0 was read
+  // at (match_chains joins the two there or a cell either side).
+  int tag = -1;
+  int far_piece_of = -1;
+  int far_piece_at = 0;
 };
 std::vector<Chain> chain_glyphs(std::vector<GlyphRead>& glyphs, const GlyphTemplate& tmpl);
 
@@ -242,6 +249,31 @@ inline void add_glyph_corners(const GlyphRead& g, int offset, const GlyphTemplat
 // recounted gap move with it.
 // fit_iterations: the refining steps of its homographies (DecodeOptions::fill_fit_iterations).
 void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& chain, const GlyphTemplate& tmpl, int fit_iterations = 10, bool from_far_side = true);
+
+// The far piece of a chain's tape past an occluder (far_piece.cc): cells
+// beyond the chain's far end (the smaller glyphs' end), min_gap to max_gap
+// cells on, scored by the template's shared ink and paper through the bent
+// strip of the chain's fit_glyphs nearest glyphs shifted by up to
+// max_shift_along / max_shift_across modules; the best run of run_cells
+// cells that each show min_contrast grey levels or more starts the piece,
+// read on (co) until max_misses empty cells in a row or max_cells. Its
+// reads at min_confidence or more, (chain offset, glyph) in the chain's
+// frame; none unless min_piece_glyphs were read.
+struct FarPieceOptions {
+  int min_chain_glyphs = 8;
+  double max_far_module_ratio = 0.8;  // searched only where the far end's glyphs are at most this fraction of the near end's (perspective)
+  int fit_glyphs = 40;
+  int min_gap = 2, max_gap = 30;
+  int max_shift_along = 4, max_shift_across = 6;
+  int run_cells = 3;
+  int max_drift_along = 1;  // modules the shift may change by from one cell to the next, along (across: 1)
+  double min_contrast = 12;
+  int max_cells = 30, max_misses = 3;
+  double min_confidence = 0.25;
+  int min_piece_glyphs = 3;
+};
+std::vector<std::pair<int, GlyphRead>> find_far_piece(const cv::Mat& grey, const std::vector<GlyphRead>& glyphs, const std::map<int, int>& at,
+                                                       const GlyphTemplate& tmpl, const FarPieceOptions& fo, const CellReadOptions& co);
 
 // Stage 2b: every chain of two or more glyphs read on through its gaps and
 // past its ends where its glyphs' homographies predict cells (new glyphs are

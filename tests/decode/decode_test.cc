@@ -1933,6 +1933,80 @@ TEST(Fill, GapNearTheCameraCountedFromTheFarSide) {
   expect_fixed_only_by_the_step(forward_hard_frame(3355282631u, 10111.61601509004, 4.4330587972017721, -0.17022532182687033), near_only);
 }
 
+// A tape drawn in strong perspective (modules 5.8 px near, 2 px far) with
+// an occluder over cells 17-21 and its far piece, cells 22 on, beyond: no
+// cell there was detected. find_far_piece (far_piece.cc) finds the piece
+// from the chain of cells 0-16 by its structure and reads it, every read at
+// its own cell with the bit drawn there; with the far cells covered too, or
+// in a view without perspective, it finds none.
+TEST(FarPiece, FoundPastAnOccluderByItsStructure) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const int M = t.modules, P = t.pitch_modules;
+  auto draw = [&](const cv::Matx33d& image_from_tape, int covered_from, int covered_to) {
+    cv::Mat img(720, 1280, CV_8UC1, cv::Scalar(90));
+    auto quad = [&](double u0, double v0, double u1, double v1, int grey) {
+      std::vector<cv::Point> pts;
+      for (const auto& [u, v] : {std::pair{u0, v0}, {u1, v0}, {u1, v1}, {u0, v1}}) {
+        const cv::Point2d q = apply_homography(image_from_tape, u, v);
+        pts.emplace_back(static_cast<int>(std::lround(q.x * 8)), static_cast<int>(std::lround(q.y * 8)));
+      }
+      cv::fillConvexPoly(img, pts, cv::Scalar(grey), cv::LINE_AA, 3);
+    };
+    quad(-8, -2, 40 * P, M + 2, 210);  // the tape's band
+    for (int cell = 0; cell < 40; ++cell)
+      for (int r = 0; r < M; ++r)
+        for (int c = 0; c < M; ++c)
+          if (t.inked((cell * 7) % 3 == 0, r, c)) quad(cell * P + c, r, cell * P + c + 1, r + 1, 40);
+    quad(covered_from * P - 1.5, -4, covered_to * P + M + 1.5, M + 4, 90);  // the occluder
+    cv::GaussianBlur(img, img, {0, 0}, 0.8);
+    return img;
+  };
+  auto chain_of = [&](const cv::Matx33d& image_from_tape, std::vector<GlyphRead>& glyphs, std::map<int, int>& at) {
+    for (int cell = 0; cell <= 16; ++cell) {
+      GlyphRead g;
+      for (int c = 0; c < 4; ++c) g.corners[static_cast<std::size_t>(c)] = apply_homography(image_from_tape, cell * P + kUnitSquare[c][0] * M, kUnitSquare[c][1] * M);
+      g.centre = apply_homography(image_from_tape, cell * P + M / 2.0, M / 2.0);
+      g.module_px = cv::norm(g.corners[1] - g.corners[0]) / M;
+      g.bit = (cell * 7) % 3 == 0;
+      g.confidence = 1;
+      at[cell] = static_cast<int>(glyphs.size());
+      glyphs.push_back(g);
+    }
+  };
+  const CellReadOptions co{12, 3, true, 0.25, 0.5, 0, 0, 4, 128, 0.5};
+  const cv::Matx33d perspective(0, 5.8, 600, -3, 0, 700, 0.004, 0, 1);  // (along, across) modules -> px
+  std::vector<GlyphRead> glyphs;
+  std::map<int, int> at;
+  chain_of(perspective, glyphs, at);
+  const auto piece = find_far_piece(draw(perspective, 17, 21), glyphs, at, t, FarPieceOptions{}, co);
+  ASSERT_GE(piece.size(), 3u);
+  for (const auto& [cell, g] : piece) {
+    EXPECT_GE(cell, 22);
+    EXPECT_EQ(g.bit, (cell * 7) % 3 == 0 ? 1 : 0) << cell;
+    EXPECT_LT(cv::norm(g.centre - apply_homography(perspective, cell * P + M / 2.0, M / 2.0)), 0.75 * g.module_px) << cell;
+  }
+  EXPECT_TRUE(find_far_piece(draw(perspective, 17, 39), glyphs, at, t, FarPieceOptions{}, co).empty());
+  const cv::Matx33d downward(0, 5, 600, -5, 0, 700, 0, 0, 1);
+  std::vector<GlyphRead> flat;
+  std::map<int, int> flat_at;
+  chain_of(downward, flat, flat_at);
+  EXPECT_TRUE(find_far_piece(draw(downward, 17, 21), flat, flat_at, t, FarPieceOptions{}, co).empty());
+}
+
+// A forward hard-suite frame whose tape runs on past an occluder as glyphs
+// of 1-2 px a module that the detector does not find and the fill's
+// prediction across the covered cells misses: the far piece found by its
+// structure (fill_far_piece) and joined under the frame's budget fixes it;
+// without, no_fix with fewer glyphs read.
+TEST(Fill, FarPiecePastAnOccluderJoinsTheChain) {
+  DecodeOptions without;
+  without.fill_far_piece = false;
+  const SuiteFrame frame = forward_hard_frame(1501930012u, 11265.38269227451, 2.5250724926321553, 0.73930335108007839);
+  expect_fixed_only_by_the_step(frame, without);
+  const Fix f = Decoder(warehouse_layout(), std::nullopt).decode(frame.image);
+  EXPECT_TRUE(std::any_of(f.glyphs.begin(), f.glyphs.end(), [](const GlyphRead& g) { return g.far_piece && g.confidence >= 0.25; }));
+}
+
 // A forward hard-suite frame on a curve whose principal point lies 80-odd
 // mm off the tape read: the detected glyphs' outlines alone, near the
 // camera, extrapolate the position past the guard (no_fix, "the principal
