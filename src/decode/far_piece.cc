@@ -12,11 +12,12 @@
 // the middle row) and some paper ones (eh5: rows 1 and 3 inside), and the
 // gap to the next glyph and the quiet zone either side are paper, whatever
 // the bits. Each cell past the gap is scored by that contrast (paper less
-// ink, the few dozen grey levels a bilinear sample each) at every shift of
-// the strip within half a pitch along and a few modules across; the run of
-// consecutive cells whose sum is the largest gives the far piece's start
-// and shift. A shift by half a pitch along puts the middle row's ink in the
-// gap: no such run scores well across both bits.
+// ink, a few dozen grey levels from one lattice of the strip) at every
+// shift of the strip within half a pitch along and 6 modules across; the
+// path of consecutive cells, the shift drifting by at most a module from
+// one to the next, whose scores sum the largest gives the far piece's
+// cells and shifts. A shift by half a pitch along puts the middle row's ink
+// in the gap: no such path scores well across both bits.
 //
 // The cells are then read there (read_cell_at, by their pixels where
 // small), each read moving the shift by its grid's alignment, and on from

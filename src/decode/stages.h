@@ -254,9 +254,11 @@ void recount_gaps(const std::vector<GlyphRead>& glyphs, Chain& chain, const Glyp
 // beyond the chain's far end (the smaller glyphs' end), min_gap to max_gap
 // cells on, scored by the template's shared ink and paper through the bent
 // strip of the chain's fit_glyphs nearest glyphs shifted by up to
-// max_shift_along / max_shift_across modules; the best run of run_cells
-// cells that each show min_contrast grey levels or more starts the piece,
-// read on (co) until max_misses empty cells in a row or max_cells. Its
+// max_shift_along / max_shift_across modules; the path of at least
+// run_cells consecutive cells, each showing min_contrast grey levels or
+// more at a shift within max_drift_along (along) and 1 (across) modules of
+// the cell before's, with the largest sum starts the piece, read on (co)
+// until max_misses empty cells in a row or max_cells. Its
 // reads at min_confidence or more, (chain offset, glyph) in the chain's
 // frame; none unless min_piece_glyphs were read.
 struct FarPieceOptions {
