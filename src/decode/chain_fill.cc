@@ -665,6 +665,11 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     double match_below_px = 0;
     // E glyphs read turned against the chain's frame (erasures).
     int turned_reads = 0;
+    // How a predicted cell is read, in this pass.
+    auto cell_options = [&](int clipped_min_differ, int occluded_side) {
+      return CellReadOptions{min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side,
+                             match_below_px, o.fill_match_min_statistic, o.fill_match_min_explained};
+    };
     auto visit = [&](int p, int clipped_min_differ = 0, int occluded_side = 0) -> int {
       std::array<cv::Point2d, 4> q;
       if (!predict(p, q)) return 0;
@@ -725,8 +730,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         return 1;
       }
       if (module_px < (clipped_min_differ > 0 ? 2.5 : match_below_px > 0 ? o.fill_match_min_px : 1.5)) return 0;
-      const CellRead s = read_cell_at(grey, q, t, {min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side,
-                                                   match_below_px, o.fill_match_min_statistic, o.fill_match_min_explained});
+      const CellRead s = read_cell_at(grey, q, t, cell_options(clipped_min_differ, occluded_side));
       turned_reads += s.turned;
       if (!s.present) {
         if (s.sampled && clipped_min_differ == 0) empty[p] = std::abs(s.contrast);
@@ -872,9 +876,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
       // Still too few: the tape's far piece past an occluder, found where
       // the image shows its structure (far_piece.cc), a chain of its own.
       if (o.fill_far_piece && reads < enough_reads) {
-        const CellReadOptions co{min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, 0, 0, match_below_px, o.fill_match_min_statistic,
-                                 o.fill_match_min_explained};
-        auto cells = find_far_piece(grey, glyphs, at, t, FarPieceOptions{}, co);
+        auto cells = find_far_piece(grey, glyphs, at, t, FarPieceOptions{}, cell_options(0, 0));
         if (!cells.empty()) far_pieces.push_back({ch.tag, at.begin()->first, std::move(cells)});
       }
     }

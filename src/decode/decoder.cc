@@ -694,29 +694,36 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   }
   const double max_sigma = o.max_position_sigma * layout.tape.pitch_mm(), max_bias = o.max_position_bias * layout.tape.pitch_mm();
   const double bias_px = refined ? o.corner_bias_refined_px : o.corner_bias_px;
+  // The extrapolation guard's figures (below) for a chain geometry: how far
+  // a systematic corner error would move the principal point's floor
+  // point, and its predicted sigma.
+  auto guard_errors = [&](const ChainGeometry& g) {
+    const cv::Vec3d q = cv::Matx33d(g.H) * cv::Vec3d(cx, cy, 1);
+    return floor_errors_mm(g.floor, g.image, q[0] / q[2], q[1] / q[2], g.image_from_floor, bias_px);
+  };
+  auto guarded = [&](const FloorErrors& e) { return e.bias_mm <= max_bias && e.sigma_mm <= max_sigma; };
+  FloorErrors errors = guard_errors(geometry[static_cast<std::size_t>(best_chain)]);
   // The position from the detected glyphs' outlines alone; where the
-  // extrapolation guard (below) would refuse it, with the cells the chain
-  // fill read too. Those cells' corners are the prediction moved by the
-  // grid's alignment (to a quarter module), a measurement where the cell
-  // was read surely enough to be a read; far ahead on a curve they are most
-  // of the strip, whose span across the floor is what holds a principal
-  // point far off it (forward hard: the guard refused 74 of 2,300 views
-  // with the principal point 80-200 mm off the curve; docs/DECISIONS.md).
-  // Only as a second chance: on the head's and the clean views the outlines
-  // alone place the tape more accurately than with the cells' quarter
-  // modules (bench/decode_suite 300: forward clean s RMS 0.099 -> 0.140 mm
-  // with the cells in every fit).
-  if (o.position_from_fill_cells && !thesis) {
+  // extrapolation guard would refuse it, with the cells the chain fill read
+  // too. Those cells' corners are the prediction moved by the grid's
+  // alignment (to a quarter module), a measurement where the cell was read
+  // surely enough to be a read; far ahead on a curve they are most of the
+  // strip, whose span across the floor is what holds a principal point far
+  // off it (forward hard: the guard refused 74 of 2,300 views with the
+  // principal point 80-200 mm off the curve; docs/DECISIONS.md). Only as a
+  // second chance: on the head's and the clean views the outlines alone
+  // place the tape more accurately than with the cells' quarter modules
+  // (bench/decode_suite 300: forward clean s RMS 0.099 -> 0.140 mm with the
+  // cells in every fit).
+  if (o.position_from_fill_cells && !thesis && !guarded(errors)) {
     ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
-    auto guarded = [&](const ChainGeometry& g) {
-      if (g.H.empty()) return false;
-      const cv::Vec3d q = cv::Matx33d(g.H) * cv::Vec3d(cx, cy, 1);
-      const FloorErrors e = floor_errors_mm(g.floor, g.image, q[0] / q[2], q[1] / q[2], g.image_from_floor, bias_px);
-      return e.bias_mm <= max_bias && e.sigma_mm <= max_sigma;
-    };
-    if (!guarded(g0)) {
-      ChainGeometry g1 = match_geometry(glyphs, chains, static_cast<std::size_t>(best_chain), wm, true);
-      if (g1.image.size() > g0.image.size() && guarded(g1)) g0 = std::move(g1);
+    ChainGeometry g1 = match_geometry(glyphs, chains, static_cast<std::size_t>(best_chain), wm, true);
+    if (!g1.H.empty() && g1.image.size() > g0.image.size()) {
+      const FloorErrors e1 = guard_errors(g1);
+      if (guarded(e1)) {
+        g0 = std::move(g1);
+        errors = e1;
+      }
     }
     lap("geometry");
   }
@@ -776,13 +783,12 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // across the strip (code bands, the corners' spread, the strip's length):
   // bench/decode_suite 500 forward moderate 96.6 -> 98.0 % read, none
   // wrong, lateral RMS 0.20 -> 0.16 mm (docs/DECISIONS.md).
-  const FloorErrors errors = floor_errors_mm(floor_pts, cg.image, fix.x_mm, fix.y_mm, cg.image_from_floor, bias_px);
   fix.position_sigma_mm = errors.sigma_mm;
   fix.position_bias_mm = errors.bias_mm;
-  if (!(fix.position_bias_mm <= max_bias) || !(fix.position_sigma_mm <= max_sigma)) {
+  if (!guarded(errors)) {
     const double across_mm = across_mm_of(floor_pts, fix.x_mm, fix.y_mm);
     fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(across_mm)))) +
-                 " mm off the tape read: a corner error of " + fmt(refined ? o.corner_bias_refined_px : o.corner_bias_px, 2) + " px would move its position by " +
+                 " mm off the tape read: a corner error of " + fmt(bias_px, 2) + " px would move its position by " +
                  fmt(fix.position_bias_mm, 2) + " mm (at most " + fmt(max_bias, 2) + "), its position uncertain by " + fmt(fix.position_sigma_mm, 2) + " mm (at most " +
                  fmt(max_sigma, 2) + " mm): the position would be extrapolated";
     fix.symbols = wm.symbols;

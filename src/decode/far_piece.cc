@@ -91,12 +91,7 @@ std::vector<std::pair<int, GlyphRead>> find_far_piece(const cv::Mat& grey, const
     add_glyph_corners(glyphs[static_cast<std::size_t>(at.at(near[k].second))], near[k].second, t, src, dst);
   TapeArcMap arc;
   if (!fit_tape_arc(src.data(), dst.data(), src.size(), arc)) return piece;
-  static thread_local const GlyphTemplate* cached = nullptr;
-  static thread_local std::unique_ptr<Structure> st;
-  if (cached != &t) {
-    st = std::make_unique<Structure>(t);
-    cached = &t;
-  }
+  const Structure* st = &per_template<Structure>(t);
   if (st->ink.empty() || st->paper.empty()) return piece;
   const auto in_image = [&](const cv::Point2d& p) { return p.x >= 0 && p.y >= 0 && p.x <= grey.cols - 1 && p.y <= grey.rows - 1; };
   // The grey level at every half module of the strip the search covers
