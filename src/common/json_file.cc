@@ -68,4 +68,8 @@ std::string json_string(const nlohmann::json& j, const std::string& key, const s
   return v.get<std::string>();
 }
 
+std::string json_string_or(const nlohmann::json& j, const std::string& key, const std::string& fallback, const std::string& where) {
+  return j.is_object() && j.contains(key) ? json_string(j, key, where) : fallback;
+}
+
 }  // namespace guidepath

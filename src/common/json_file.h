@@ -19,6 +19,7 @@ void expect_format(const nlohmann::json& j, const std::string& expected, const s
 double json_number(const nlohmann::json& j, const std::string& key, const std::string& where);
 double json_number_or(const nlohmann::json& j, const std::string& key, double fallback, const std::string& where);
 std::string json_string(const nlohmann::json& j, const std::string& key, const std::string& where);
+std::string json_string_or(const nlohmann::json& j, const std::string& key, const std::string& fallback, const std::string& where);
 const nlohmann::json& json_member(const nlohmann::json& j, const std::string& key, const std::string& where);
 
 }  // namespace guidepath

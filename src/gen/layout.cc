@@ -20,6 +20,25 @@ namespace {
 
 std::string fill_string(int n) { return std::string(static_cast<std::size_t>(n - 1), '0') + "1"; }
 
+// The SPEC's fill (§1: a(0) ... a(n-2) = 0, a(n-1) = 1) as a layout may
+// write it: spelt out, as gen writes it, or abbreviated the way SPEC §3's
+// example writes it, "0...01" (or with the ellipsis character, "0…01"):
+// zeros, the ellipsis, zeros, a final 1.
+bool is_spec_fill(const nlohmann::json& fill, int n) {
+  if (!fill.is_string()) return false;
+  const std::string f = fill.get<std::string>();
+  if (f == fill_string(n)) return true;
+  for (const std::string dots : {"...", "\u2026"}) {
+    const std::size_t at = f.find(dots);
+    if (at == std::string::npos || f.size() < at + dots.size() + 1) continue;
+    const std::string head = f.substr(0, at), tail = f.substr(at + dots.size());
+    const bool zeros = head.find_first_not_of('0') == std::string::npos &&
+                       tail.substr(0, tail.size() - 1).find_first_not_of('0') == std::string::npos;
+    if (zeros && tail.back() == '1' && static_cast<int>(head.size() + tail.size()) <= n) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 bool RouteLayout::is_omitted(std::uint64_t index) const {
@@ -308,23 +327,34 @@ nlohmann::json layout_to_json(const Layout& layout) {
 Layout layout_from_json(const nlohmann::json& j, const std::string& file) {
   expect_format(j, "guidepath-layout/1", file);
   Layout layout;
-  layout.source = j.value("source", "");
+  layout.source = json_string_or(j, "source", "", file);
   const auto& s = json_member(j, "sequence", file);
   const std::string ws = file + ": sequence";
   layout.order = static_cast<int>(json_number(s, "order", ws));
-  layout.polynomial = gf2::parse_poly(json_string(s, "polynomial", ws), ws + ".polynomial");
+  // SPEC §1 writes a polynomial both as a hex mask and as a tap list; either one will do.
+  auto taps = [&]() {
+    const auto& tj = s["taps"];
+    bool ok = tj.is_array() && !tj.empty();
+    for (const auto& e : tj) ok = ok && e.is_number_integer() && e.get<long long>() >= 0 && e.get<long long>() <= 63;
+    if (!ok) throw_input_error(ws + ".taps", "expected a list of the polynomial's exponents, whole numbers 0..63 (SPEC §1: [12, 6, 4, 1, 0])");
+    return gf2::from_taps(tj.get<std::vector<int>>());
+  };
+  if (!s.contains("polynomial") && s.contains("taps"))
+    layout.polynomial = taps();
+  else
+    layout.polynomial = gf2::parse_poly(json_string(s, "polynomial", ws), ws + ".polynomial");
   if (gf2::degree(layout.polynomial) != layout.order)
     throw_input_error(ws, "polynomial " + gf2::to_hex(layout.polynomial) + " does not have degree " + std::to_string(layout.order));
-  if (s.contains("taps") && gf2::from_taps(s["taps"].get<std::vector<int>>()) != layout.polynomial)
+  if (s.contains("taps") && taps() != layout.polynomial)
     throw_input_error(ws + ".taps", "taps disagree with the polynomial " + gf2::to_hex(layout.polynomial));
-  if (s.contains("fill") && s["fill"] != fill_string(layout.order))
-    throw_input_error(ws + ".fill", "only the SPEC fill 0...01 is supported");
+  if (s.contains("fill") && !is_spec_fill(s["fill"], layout.order))
+    throw_input_error(ws + ".fill", "only the SPEC fill 0...01 (" + fill_string(layout.order) + ") is supported");
   if (!is_primitive(layout.polynomial)) throw_input_error(ws + ".polynomial", check_primitive(layout.polynomial).reason);
   layout.period = (std::uint64_t{1} << layout.order) - 1;
 
   const auto& t = json_member(j, "tape", file);
   const std::string wt = file + ": tape";
-  layout.tape.template_name = t.value("template", "eh5");
+  layout.tape.template_name = json_string_or(t, "template", "eh5", wt);
   if (layout.tape.template_name != "eh5")
     throw_input_error(wt + ".template", "template '" + layout.tape.template_name + "' is not known to this version (eh5 is)");
   layout.tape.module_mm = json_number(t, "module_mm", wt);
@@ -334,7 +364,9 @@ Layout layout_from_json(const nlohmann::json& j, const std::string& file) {
   layout.tape.band_modules = static_cast<int>(json_number_or(t, "band_modules", 9, wt));
   if (t.contains("pitch_mm") && std::abs(json_number(t, "pitch_mm", wt) - layout.tape.pitch_mm()) > 1e-6)
     throw_input_error(wt + ".pitch_mm", "disagrees with module_mm x pitch_modules");
-  layout.tape.polarity = t.value("polarity", "dark-on-light");
+  layout.tape.polarity = json_string_or(t, "polarity", "dark-on-light", wt);
+  if (layout.tape.polarity != "dark-on-light" && layout.tape.polarity != "light-on-dark")
+    throw_input_error(wt + ".polarity", "'" + layout.tape.polarity + "' is neither dark-on-light nor light-on-dark (SPEC §2)");
   layout.milestone_period = static_cast<std::uint64_t>(json_number_or(j, "milestone_period", 64, file));
   if (j.contains("page") && j["page"].is_string()) layout.page = j["page"].get<std::string>();
 
@@ -359,10 +391,16 @@ Layout layout_from_json(const nlohmann::json& j, const std::string& file) {
     if (r.first_index + r.count > layout.period)
       throw_input_error(wr, "index range ends beyond the period " + std::to_string(layout.period));
     if (rj.contains("omitted")) {
-      r.omitted = rj["omitted"].get<std::vector<std::uint64_t>>();
+      const auto& oj = rj["omitted"];
+      bool ok = oj.is_array();
+      for (const auto& e : oj) ok = ok && e.is_number_integer() && e.get<long long>() >= 0;
+      if (!ok) throw_input_error(wr + ".omitted", "expected a list of glyph indices (whole numbers 0 or more)");
+      r.omitted = oj.get<std::vector<std::uint64_t>>();
       std::sort(r.omitted.begin(), r.omitted.end());
     }
-    if (rj.contains("length_mm") && std::abs(json_number(rj, "length_mm", wr) - r.geometry.length_mm()) > 1e-3)
+    // The recorded length is redundant: a file that rounds it (to a tenth
+    // of a module of the smallest tapes) is read; a wrong one is refused.
+    if (rj.contains("length_mm") && std::abs(json_number(rj, "length_mm", wr) - r.geometry.length_mm()) > 0.05)
       throw_input_error(wr + ".length_mm", "recorded length disagrees with the path (" + fmt(r.geometry.length_mm(), 3) + " mm)");
     layout.routes.push_back(std::move(r));
   }
@@ -381,8 +419,8 @@ Layout layout_from_json(const nlohmann::json& j, const std::string& file) {
       m.frame_mm = json_number_or(ms[i], "frame_mm", 0.0, wm);
       if (!(m.width_mm > 0 && m.height_mm > 0 && m.frame_mm >= 0 && 2 * m.frame_mm < std::min(m.width_mm, m.height_mm)))
         throw_input_error(wm, "width_mm, height_mm must be positive and the frame narrower than half of each");
-      m.route = ms[i].value("route", "");
-      m.at = ms[i].value("at", "");
+      m.route = json_string_or(ms[i], "route", "", wm);
+      m.at = json_string_or(ms[i], "at", "", wm);
       layout.markers.push_back(m);
     }
   }

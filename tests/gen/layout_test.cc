@@ -152,6 +152,36 @@ TEST(Layout, JsonRoundTrip) {
   EXPECT_THROW(layout_from_json(j, "layout.json"), InputError);
 }
 
+// A layout written from SPEC §3 by another program: the fill as the SPEC's
+// example abbreviates it, the polynomial as taps alone, the length rounded.
+TEST(Layout, ReadsTheSpecsWaysOfWritingTheSequence) {
+  const Layout a = build_layout(read_path_file(source_dir() + "/examples/warehouse.json"), GenOptions{});
+  const nlohmann::json full = layout_to_json(a);
+  for (const std::string fill : {"0...01", "0\u202601", "00...001", "000000000001"}) {
+    auto j = full;
+    j["sequence"]["fill"] = fill;
+    EXPECT_EQ(layout_from_json(j, "layout.json").polynomial, a.polynomial) << fill;
+  }
+  for (const std::string fill : {"1...0", "0...11", "0... 01", "100000000000", "0000000000001", "0000...0000000001"}) {
+    auto j = full;
+    j["sequence"]["fill"] = fill;
+    try {
+      layout_from_json(j, "layout.json");
+      ADD_FAILURE() << "accepted fill " << fill;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("layout.json: sequence.fill"), std::string::npos) << e.what();
+    }
+  }
+  auto taps_only = full;
+  taps_only["sequence"].erase("polynomial");
+  EXPECT_EQ(layout_from_json(taps_only, "layout.json").polynomial, a.polynomial);
+  auto rounded = full;
+  rounded["routes"][0]["length_mm"] = std::round(a.routes[0].geometry.length_mm() * 10) / 10;
+  EXPECT_NO_THROW(layout_from_json(rounded, "layout.json"));
+  rounded["routes"][0]["length_mm"] = a.routes[0].geometry.length_mm() + 1;
+  EXPECT_THROW(layout_from_json(rounded, "layout.json"), InputError);
+}
+
 // Each refusal names the place and the reason.
 void expect_refusal(const std::string& json, const std::string& needle, GenOptions o = {}) {
   try {
