@@ -175,6 +175,37 @@ TEST(Decode, NoFixWithReasons) {
   EXPECT_EQ(own.decode(render::render_view(scene, view, ro)).status, "fix");
 }
 
+// Frames as other programs write them: 16-bit, floating point in 0..1,
+// grey with alpha, colour with alpha: the same fix as the 8-bit grey frame;
+// five channels: no_fix with the reason.
+TEST(Decode, FramesOfOtherDepthsAndChannelsReadAsTheirGrey) {
+  const Decoder decoder(loop_layout(), std::nullopt);
+  const render::Scene scene(loop_layout());
+  const render::ViewGeometry view(down_camera(), render::camera_pose_from_track(loop_layout(), {}, render::TrackPose{"loop", 700, 2, 400, 90, 90, 0}, "t"), {});
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  const cv::Mat grey = render::render_view(scene, view, ro);
+  const Fix ref = decoder.decode(grey);
+  ASSERT_EQ(ref.status, "fix") << ref.reason;
+  cv::Mat u16, f32, grey_alpha, bgra, five;
+  grey.convertTo(u16, CV_16U, 257.0);
+  grey.convertTo(f32, CV_32F, 1 / 255.0);
+  const cv::Mat alpha(grey.size(), CV_8UC1, cv::Scalar(255));
+  cv::merge(std::vector<cv::Mat>{grey, alpha}, grey_alpha);
+  cv::merge(std::vector<cv::Mat>{grey, grey, grey, alpha}, bgra);
+  for (const auto& [what, img] : {std::pair{"16-bit", u16}, {"float", f32}, {"grey and alpha", grey_alpha}, {"BGRA", bgra}}) {
+    const Fix f = decoder.decode(img);
+    ASSERT_EQ(f.status, "fix") << what << ": " << f.reason;
+    EXPECT_EQ(f.index, ref.index) << what;
+    EXPECT_NEAR(f.s_mm, ref.s_mm, 0.02) << what;
+    EXPECT_NEAR(f.lateral_mm, ref.lateral_mm, 0.02) << what;
+  }
+  cv::merge(std::vector<cv::Mat>{grey, grey, grey, grey, grey}, five);
+  const Fix f5 = decoder.decode(five);
+  EXPECT_EQ(f5.status, "no_fix");
+  EXPECT_NE(f5.reason.find("5 channels"), std::string::npos) << f5.reason;
+}
+
 TEST(Decode, AcceptanceBoundIsComputedOverThePattern) {
   const DecodeOptions o;
   const Decoder decoder(loop_layout(), std::nullopt);
