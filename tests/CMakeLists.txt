@@ -61,6 +61,14 @@ guidepath_test(thesis_test
 target_compile_definitions(thesis_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(thesis_test PRIVATE ${PROJECT_SOURCE_DIR})
 
+# Views of tapes made from the SPEC alone (own sequence, glyphs, camera and
+# layout file; nothing of gen's or render's drawing).
+guidepath_test(spec_view_test
+  SOURCES blackbox/spec_view_test.cc
+  LIBS guidepath_decode
+  LABELS blackbox)
+target_include_directories(spec_view_test PRIVATE ${PROJECT_SOURCE_DIR})
+
 # Black-box suites over rendered scenes: blackbox_test below.
 guidepath_test(blackbox_test
   SOURCES blackbox/blackbox_test.cc
