@@ -495,53 +495,51 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
             cv::Rect(0, 0, Ws * S, Hgt * S);
       if (roi.area() == 0) continue;
     }
-    // Each pixel's role, from the label of its cell at 1/S: 1 ours, 2
-    // background, 0 another component's; the ink and paper levels on the way.
+    // Each label cell's part (2 ours, 1 background, 0 another component's),
+    // once per cell, and each pixel's as its cell's; the ink and paper
+    // levels summed over the pixels (a label lookup per pixel and the
+    // branches on it were a fifth of a downward head's frame).
+    const int cx0 = roi.x / S, cy0 = roi.y / S, cw = roi.width / S, ch = roi.height / S;  // roi is whole cells
     thread_local cv::Mat role;
     role.create(roi.size(), CV_8UC1);
     const cv::Mat g = grey(roi);
-    double ink = 0, paper = 0;
+    long sum_ink = 0, sum_paper = 0;
     int ni = 0, np = 0;
-    // Each column's label column, once per component (a division per
-    // pixel was a tenth of the component loop).
-    thread_local std::vector<int> label_x;
-    label_x.resize(static_cast<std::size_t>(roi.width));
-    for (int x = 0; x < roi.width; ++x) label_x[static_cast<std::size_t>(x)] = (roi.x + x) / S;
-    for (int y = 0; y < roi.height; ++y) {
+    for (int ys = 0; ys < ch; ++ys) {
       // Labels are valid where the binary image is set.
-      const int* lr = labels.ptr<int>((roi.y + y) / S);
-      const unsigned char* br = bin.ptr<unsigned char>((roi.y + y) / S);
-      const unsigned char* gr = g.ptr<unsigned char>(y);
-      unsigned char* rr = role.ptr<unsigned char>(y);
-      int si = 0, sp = 0, ki = 0, kp = 0;  // integer sums: a row holds at most a few hundred pixels
-      for (int x = 0; x < roi.width; ++x) {
-        const int xs = label_x[static_cast<std::size_t>(x)];
-        const int l = br[xs] ? lr[xs] : 0;
-        const int v = gr[x];
-        if (l == c) {
-          rr[x] = 1;
-          si += v;
-          ++ki;
-        } else if (l == 0) {
-          rr[x] = 2;
-          sp += v;
-          ++kp;
-        } else {
-          rr[x] = 0;
-        }
+      const int* lr = labels.ptr<int>(cy0 + ys) + cx0;
+      const unsigned char* br = bin.ptr<unsigned char>(cy0 + ys) + cx0;
+      unsigned char* first = role.ptr<unsigned char>(ys * S);
+      for (int xs = 0; xs < cw; ++xs) {
+        const unsigned char part = !br[xs] ? 1 : lr[xs] == c ? 2 : 0;
+        for (int k = 0; k < S; ++k) first[xs * S + k] = part;
       }
-      ink += si;
-      paper += sp;
-      ni += ki;
-      np += kp;
+      for (int k = 1; k < S; ++k) std::memcpy(role.ptr<unsigned char>(ys * S + k), first, static_cast<std::size_t>(roi.width));
+      for (int k = 0; k < S; ++k) {
+        const unsigned char* rr = role.ptr<unsigned char>(ys * S + k);
+        const unsigned char* gr = g.ptr<unsigned char>(ys * S + k);
+        int si = 0, sp = 0, ki = 0, kp = 0;  // integer sums: a row holds at most a few hundred pixels
+        for (int x = 0; x < roi.width; ++x) {
+          const int v = gr[x];
+          const int is_ink = rr[x] == 2, is_paper = rr[x] == 1;
+          si += is_ink * v;
+          ki += is_ink;
+          sp += is_paper * v;
+          kp += is_paper;
+        }
+        sum_ink += si;
+        sum_paper += sp;
+        ni += ki;
+        np += kp;
+      }
     }
     if (ni == 0 || np == 0) continue;
-    ink /= ni;
-    paper /= np;
+    const double ink = static_cast<double>(sum_ink) / ni, paper = static_cast<double>(sum_paper) / np;
     if (paper - ink < 15) continue;
     const double mid = 0.5 * (ink + paper);
-    // Below the midpoint and ours or background (one pass; four Mat
-    // expressions here cost a tenth of the frame in allocations).
+    // Below the midpoint (for a grey level v, v < mid is v < ceil(mid)) and
+    // ours or background, in one branch-free pass per row.
+    const int below = static_cast<int>(std::ceil(mid));
     thread_local cv::Mat mask;
     mask.create(roi.size(), CV_8UC1);
     cv::Point mask_first(-1, -1);  // the first set pixel in raster order
@@ -552,8 +550,8 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       unsigned char* mr = mask.ptr<unsigned char>(y);
       int row_set = 0;
       for (int x = 0; x < roi.width; ++x) {
-        const bool on = gr[x] < mid && rr[x] != 0;
-        mr[x] = on ? 255 : 0;
+        const unsigned char on = static_cast<unsigned char>((gr[x] < below) & (rr[x] != 0));
+        mr[x] = static_cast<unsigned char>(-on);
         row_set += on;
       }
       if (row_set && mask_first.x < 0)
