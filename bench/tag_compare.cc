@@ -101,6 +101,7 @@ render::GlyphArt aruco_art(const cv::Ptr<cv::aruco::Dictionary>& dict, double pi
 }  // namespace
 
 int main(int argc, char** argv) {
+  cv::setNumThreads(1);  // one thread for every reader: ours, ArUco's (OpenCV's pool) and AprilTag's (nthreads below)
   const int frames = argc > 1 ? std::atoi(argv[1]) : 100;
   const std::string filter = argc > 2 ? argv[2] : "";
   const std::string root = GUIDEPATH_SOURCE_DIR;
