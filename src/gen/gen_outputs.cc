@@ -47,11 +47,13 @@ GenReport write_gen_outputs(const Layout& layout, const GenOutputOptions& o, con
   }
   batch.add("symbols.csv", symbols_csv(layout, glyphs));
   {
-    // The strips as cut (tape.pdf's numbers), for laying and for verify's reports.
+    // The strips as cut (tape.pdf's numbers and the PDF page each is on),
+    // for laying and for verify's reports.
+    const int sheet_pages = tape_pdf_sheet_pages(plan);
     std::string csv = "strip,route,index_from,index_to,s_from_mm,s_to_mm,page\n";
     for (const auto& st : plan.strips)
       csv += std::to_string(st.number) + "," + layout.routes[static_cast<std::size_t>(st.route)].id + "," + std::to_string(st.first) + "," +
-             std::to_string(st.last) + "," + fmt(st.s_from_mm, 3) + "," + fmt(st.s_to_mm, 3) + "," + std::to_string(st.page + 1) + "\n";
+             std::to_string(st.last) + "," + fmt(st.s_from_mm, 3) + "," + fmt(st.s_to_mm, 3) + "," + std::to_string(sheet_pages + st.page + 1) + "\n";
     batch.add("strips.csv", csv);
   }
   say("writing milestones.csv/.json/.h (every " + std::to_string(layout.milestone_period) + ")");
@@ -61,7 +63,8 @@ GenReport write_gen_outputs(const Layout& layout, const GenOutputOptions& o, con
     write_overview_svg(layout, glyphs, plan, batch.temp_path("overview.svg").string());
   }
   if (o.pdf) {
-    say("writing tape.pdf (" + std::to_string(plan.strips.size()) + " strips on " + std::to_string(plan.pages) + " " + page.name + " pages)");
+    say("writing tape.pdf (" + std::to_string(plan.strips.size()) + " strips on " + std::to_string(plan.pages) + " " + page.name + " pages" +
+        (tape_pdf_sheet_pages(plan) ? " after " + std::to_string(tape_pdf_sheet_pages(plan)) + " of installation sheet" : "") + ")");
     const TapePdfInfo info = write_tape_pdf(layout, glyphs, plan, batch.temp_path("tape.pdf").string());
     rep.pdf_pages = info.pages;
     if (!layout.markers.empty()) {

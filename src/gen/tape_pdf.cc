@@ -178,7 +178,16 @@ void check(cairo_t* cr, const std::string& path) {
     throw_input_error(path, std::string("drawing failed: ") + cairo_status_to_string(cairo_status(cr)));
 }
 
+// The strip list's rows a page (4.5 mm each under a 12 mm head).
+int strip_list_rows(const PageSpec& page) { return static_cast<int>((page.height_mm - 2 * page.margin_mm - 12) / 4.5); }
+
 }  // namespace
+
+int tape_pdf_sheet_pages(const StripPlan& plan) {
+  if (plan.page.roll) return 0;
+  const auto rows = static_cast<std::size_t>(strip_list_rows(plan.page));
+  return 1 + static_cast<int>((plan.strips.size() + rows - 1) / rows);
+}
 
 TapePdfInfo write_tape_pdf(const Layout& layout, const std::vector<Glyph>& glyphs, const StripPlan& plan, const std::string& path) {
   const PageSpec& page = plan.page;
@@ -212,8 +221,8 @@ TapePdfInfo write_tape_pdf(const Layout& layout, const std::vector<Glyph>& glyph
     cairo_show_page(cr);
     ++info.pages;
     // Strip list.
-    const int rows_per_page = static_cast<int>((H - 2 * M - 12) / 4.5);
-    const int list_pages = static_cast<int>((plan.strips.size() + static_cast<std::size_t>(rows_per_page) - 1) / static_cast<std::size_t>(rows_per_page));
+    const int rows_per_page = strip_list_rows(page);
+    const int sheet_pages = tape_pdf_sheet_pages(plan);
     for (std::size_t k = 0; k < plan.strips.size(); k += static_cast<std::size_t>(rows_per_page)) {
       cairo_select_font_face(cr, "monospace", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
       cairo_set_font_size(cr, 3.2);
@@ -226,7 +235,7 @@ TapePdfInfo write_tape_pdf(const Layout& layout, const std::vector<Glyph>& glyph
         char row[256];
         std::snprintf(row, sizeof row, "%5d   %-16.16s %9llu-%-9llu   %11.1f   %9.1f   %10.1f, %-10.1f   %4d", st.number, r.id.c_str(),
                       static_cast<unsigned long long>(st.first), static_cast<unsigned long long>(st.last), st.s_from_mm, st.s_to_mm,
-                      p.x_mm, p.y_mm, 1 + list_pages + st.page + 1);
+                      p.x_mm, p.y_mm, sheet_pages + st.page + 1);
         cairo_move_to(cr, M, M + 10 + 4.5 * static_cast<double>(j - k));
         cairo_show_text(cr, row);
       }

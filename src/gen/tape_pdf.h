@@ -14,6 +14,10 @@ struct TapePdfInfo {
   int strips = 0;
 };
 
+// The installation sheet's pages before the strips (the plant map and the
+// strip list; none on a roll): strip page k is PDF page sheet + k + 1.
+int tape_pdf_sheet_pages(const StripPlan& plan);
+
 // Writes to `path` (the caller renames it into place). Throws InputError on
 // a cairo failure.
 TapePdfInfo write_tape_pdf(const Layout& layout, const std::vector<Glyph>& glyphs, const StripPlan& plan, const std::string& path);

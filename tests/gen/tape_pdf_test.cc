@@ -117,5 +117,32 @@ TEST(TapePdf, IsOneToOneAndReadsBack) {
   std::filesystem::remove_all(dir);
 }
 
+// strips.csv's page column is the PDF page the strip is printed on (after
+// the installation sheet and the strip list), as pdftotext finds its label.
+TEST(TapePdf, StripsCsvNamesThePdfPageOfEachStrip) {
+  if (std::system("command -v pdftotext > /dev/null") != 0) GTEST_SKIP() << "pdftotext (poppler-utils) missing; scripts/setup.sh installs it";
+  const Layout layout = build_layout(read_path_file(source_dir() + "/examples/warehouse.json"), GenOptions{});
+  const auto dir = scratch("pdfpages");
+  write_gen_outputs(layout, GenOutputOptions{}, dir);
+  std::ifstream csv(dir / "strips.csv");
+  std::string line;
+  std::getline(csv, line);
+  int checked = 0;
+  for (int row = 0; std::getline(csv, line); ++row) {
+    if (row % 25) continue;  // every 25th strip
+    const std::string strip = line.substr(0, line.find(','));
+    const std::string page = line.substr(line.rfind(',') + 1);
+    const auto txt = dir / "page.txt";
+    const std::string cmd = "pdftotext -f " + page + " -l " + page + " " + (dir / "tape.pdf").string() + " " + txt.string();
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    std::ifstream in(txt);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("strip " + strip + "/"), std::string::npos) << "strip " << strip << " not on page " << page;
+    ++checked;
+  }
+  EXPECT_GE(checked, 5);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace guidepath::gen
