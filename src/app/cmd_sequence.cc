@@ -69,7 +69,9 @@ gf2::Poly resolve_poly(const SequenceFlags& f) {
 }
 
 int run_check(const SequenceFlags& f) {
-  const gf2::Poly p = gf2::parse_poly(*f.check, "--check");
+  // SPEC §4 writes `--order N [--poly MASK] --check`: without its own
+  // value the check is of the polynomial the other flags give.
+  const gf2::Poly p = f.check->empty() ? resolve_poly(f) : gf2::parse_poly(*f.check, "--check");
   const PrimitivityReport r = check_primitive(p);
   if (f.json) {
     nlohmann::json j = {{"polynomial", gf2::to_hex(p)}, {"algebraic", gf2::to_algebraic(p)},
@@ -260,7 +262,10 @@ Command add_sequence_command(CLI::App& parent) {
   sub->add_option("--index-of", flags->index_of, "Print the index of an n-bit window given as 0/1 or E/H, a(i) first")->type_name("BITS");
   sub->add_option("--method", flags->method, "With --index-of: table, milestone, serial or dlog (default dlog)");
   sub->add_option("--milestone-every", flags->milestone_every, "With --method milestone: milestone period t (default 64)");
-  sub->add_option("--check", flags->check, "Say whether POLY is primitive, and if not why: a factor, or the order of x (exit 1 if not)")->type_name("POLY");
+  sub->add_option("--check", flags->check,
+                  "Say whether POLY (without one: --poly, or --order's default) is primitive, and if not why: a factor, or the order of x (exit 1 if not)")
+      ->expected(0, 1)
+      ->type_name("[POLY]");
   sub->add_option("--profile", flags->profile, "Window distance d(k) for these k: the least Hamming distance between two positions' k-glyph windows")->delimiter(',')->type_name("K,K,...");
   sub->add_option("--best-for", flags->best_for, "With --order (<= 16): the primitive polynomial with the best d(k), d(k+2), ... for k glyphs in view")->type_name("K");
   sub->add_flag("--json", flags->json, "Machine-readable output (JSON; JSON Lines for --list)");
@@ -274,6 +279,7 @@ Command add_sequence_command(CLI::App& parent) {
       "  guidepath sequence --order 12 --index-of 000000000001   -> 0\n"
       "  guidepath sequence --order 8 --index-of HHHHHHHE --method milestone --milestone-every 16\n"
       "  guidepath sequence --check 0x12                    x^4+x is reducible: ...\n"
+      "  guidepath sequence --order 4 --poly 0x19 --check   x^4+x^3+1 is primitive ...\n"
       "  guidepath sequence --poly [16,5,3,2,0] --json\n"
       "  guidepath sequence --order 12 --profile 12,16,20,24       d(k): 1 1 3 4\n"
       "  guidepath sequence --order 12 --best-for 16                a polynomial with d(16) = 2");

@@ -14,6 +14,10 @@ expect 0 '"index":0' -- sequence --order 8 --index-of HHHHHHHE --json --method m
 expect 0 'is primitive' -- sequence --check 0x13
 expect 1 'reducible' -- sequence --check 0x12
 expect 1 'order 5' -- sequence --check 0x1f
+expect 0 'x\^4\+x\^3\+1 is primitive' -- sequence --order 4 --poly 0x19 --check
+expect 1 'order 5' -- sequence --order 4 --poly 0x1f --check
+expect 0 'x\^12\+x\^6\+x\^4\+x\+1 is primitive' -- sequence --order 12 --check
+expect 2 'give --order N or --poly MASK' -- sequence --check
 expect 0 'Examples' -- sequence --help
 
 # Round trip at every method.
