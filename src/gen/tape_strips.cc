@@ -1,6 +1,7 @@
 #include "gen/tape_strips.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -11,9 +12,12 @@
 
 namespace guidepath::gen {
 
-PageSpec parse_page(const std::string& text, const std::string& where) {
-  // Page sizes and margins are data: templates/pages.json.
+PageSpec parse_page(const std::string& given, const std::string& where) {
+  // Page sizes and margins are data: templates/pages.json. Names in any
+  // case (A4, Letter, ROLL:60x5000).
   const nlohmann::json pages = parse_json_text(template_text("pages.json"), "templates/pages.json");
+  std::string text = given;
+  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
   PageSpec p;
   p.name = text;
   if (text.rfind("roll:", 0) == 0) {
@@ -28,7 +32,7 @@ PageSpec parse_page(const std::string& text, const std::string& where) {
       l = std::stod(dims.substr(x + 1), &used);
       if (used != dims.size() - x - 1) throw std::invalid_argument("l");
     } catch (const std::exception&) {
-      throw_input_error(where, "'" + text + "' is not roll:WxL (roll width and length in mm, e.g. roll:60x5000)");
+      throw_input_error(where, "'" + given + "' is not roll:WxL (roll width and length in mm, e.g. roll:60x5000)");
     }
     if (!(w >= 20 && w <= 2000 && l >= 50 && l <= 1e6))
       throw_input_error(where, "roll " + text + " is outside 20..2000 mm wide and 50..1000000 mm long");
@@ -42,7 +46,7 @@ PageSpec parse_page(const std::string& text, const std::string& where) {
   if (!table.contains(text)) {
     std::string names;
     for (auto it = table.begin(); it != table.end(); ++it) names += it.key() + ", ";
-    throw_input_error(where, "unknown page '" + text + "'; use " + names + "or roll:WxL");
+    throw_input_error(where, "unknown page '" + given + "'; use " + names + "or roll:WxL");
   }
   const auto& pj = table.at(text);
   p.width_mm = pj.at("width_mm").get<double>();
