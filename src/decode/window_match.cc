@@ -247,6 +247,14 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
                   std::to_string(o_.max_window_erasures) + " erasures)";
     return best;
   }
+  // Orders above 22: neither the period's scan nor the distance profile
+  // (which needs the same scan) is computed, so no bound below 1 could be
+  // given (SPEC §1 allows tapes to order 32; gen warns when it makes one).
+  if (prefix_.empty()) {
+    best.reason = "order " + std::to_string(n) + ": this version bounds the wrong-fix probability for tapes of order 22 or less (it scans the period); a tape of order " +
+                  std::to_string(n) + " cannot be read";
+    return best;
+  }
   const int d = distance(span, span - k_read, longest);
   // The bound over the actual read pattern where the period allows, else the
   // distance-profile bound (looser).

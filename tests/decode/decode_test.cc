@@ -206,6 +206,24 @@ TEST(Decode, FramesOfOtherDepthsAndChannelsReadAsTheirGrey) {
   EXPECT_NE(f5.reason.find("5 channels"), std::string::npos) << f5.reason;
 }
 
+// Tapes of order 23..32 are valid (SPEC §1) but this version bounds the
+// wrong-fix probability only up to order 22: no_fix saying so, not "too few
+// glyphs" (41 were read).
+TEST(Decode, TapeOfOrderAbove22IsRefusedWithTheReason) {
+  const gen::Layout o24 = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/loop.json"), [] {
+    gen::GenOptions o;
+    o.order = 24;
+    return o;
+  }());
+  const render::Scene scene(o24);
+  const render::ViewGeometry view(forward_camera(), render::camera_pose_from_track(o24, {}, render::TrackPose{"loop", 1500, 0, 400, 0, 40, 0}, "t"), {});
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  const Fix f = Decoder(o24, std::nullopt).decode(render::render_view(scene, view, ro));
+  EXPECT_EQ(f.status, "no_fix");
+  EXPECT_NE(f.reason.find("order 24: this version bounds the wrong-fix probability for tapes of order 22 or less"), std::string::npos) << f.reason;
+}
+
 TEST(Decode, AcceptanceBoundIsComputedOverThePattern) {
   const DecodeOptions o;
   const Decoder decoder(loop_layout(), std::nullopt);
