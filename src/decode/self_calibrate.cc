@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <opencv2/calib3d.hpp>
 
@@ -79,9 +81,22 @@ void normal_equations(const Problem& pr, const double* p, int np, double fixed_f
 // The variance of log f (p[6]) per unit corner variance: (J^T J)^-1 at
 // (6, 6); infinite where J^T J is singular (f unobservable).
 double log_f_variance(const cv::Matx<double, 7, 7>& JtJ) {
-  cv::Matx<double, 7, 7> cov;
-  if (cv::invert(JtJ, cov, cv::DECOMP_SVD) == 0 || !std::isfinite(cov(6, 6))) return std::numeric_limits<double>::infinity();
-  return cov(6, 6);
+  // Inverted scaled to a unit diagonal (Jacobi): the parameters' units
+  // (radians, millimetres, log f) differ by orders, and cv::invert's SVD
+  // zeroes singular values below DBL_EPSILON of the largest. Unscaled, a
+  // downward view's flat valley in f (reciprocal condition 1e-18..1e-24)
+  // was cut off, leaving a variance of 1e-7: straight-down views were
+  // self-calibrated at f = 45,000 to 5,800,000 px "within 2 %". Scaled,
+  // the same views give 100..8,000 (unobservable) and oblique ones what
+  // they gave before (their reciprocal condition is 1e-4 scaled).
+  cv::Matx<double, 7, 7> S, Si;
+  for (int a = 0; a < 7; ++a) {
+    if (!(JtJ(a, a) > 0)) return std::numeric_limits<double>::infinity();
+    for (int b = 0; b < 7; ++b) S(a, b) = JtJ(a, b) / std::sqrt(JtJ(a, a) * JtJ(b, b));
+  }
+  const double rc = cv::invert(S, Si, cv::DECOMP_SVD);
+  if (!(rc > 1e-13) || !std::isfinite(Si(6, 6)) || !(Si(6, 6) > 0)) return std::numeric_limits<double>::infinity();
+  return Si(6, 6) / JtJ(6, 6);
 }
 
 // Levenberg-Marquardt with a forward-difference Jacobian; returns J^T J at the optimum.
