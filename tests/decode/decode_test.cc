@@ -973,7 +973,16 @@ TEST(SelfCalibration, ObliqueViewsGiveFocalAndPoseStraightDownDoesNot) {
     EXPECT_NEAR(g.camera->height_mm, t.height_mm, 0.02 * t.height_mm);
   }
   EXPECT_GE(with, 2);
-  // Straight down: the floor face on, f unobservable.
+  // Straight down: the floor face on, f unobservable. These five poses were
+  // self-calibrated at f = 25,000 to 5,800,000 px "within 2 %" while the
+  // covariance's SVD cut off the flat valley in f (log_f_variance).
+  for (const double yaw : {80.0, 85.0, 90.0, 95.0, 100.0}) {
+    const render::ViewGeometry v(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500, 3, 400, yaw, 90, 0}, "t"), {});
+    const Fix g = decoder.decode(render::render_view(scene, v, ro));
+    ASSERT_EQ(g.status, "fix") << g.reason;
+    EXPECT_FALSE(g.camera.has_value()) << "yaw " << yaw << ": f " << g.camera->focal_px << " px";
+    EXPECT_FALSE(g.self_calibration.empty());
+  }
   const render::TrackPose down{"loop", 1200.5, 2, 400, 90, 90, 0};
   const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, down, "t"), {});
   const Fix f = decoder.decode(render::render_view(scene, view, ro));
