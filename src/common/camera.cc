@@ -343,6 +343,15 @@ CameraPose pose_from_frame(const double R[3][3], const double C[3]) {
   return p;
 }
 
+CameraPose reported_pose(const double R[3][3], const double C[3]) {
+  CameraPose p = pose_from_frame(R, C);
+  if (p.pitch_deg >= 90 - kNadirConeDeg) {
+    p.heading_deg = std::atan2(-R[1][1], -R[1][0]) * 180 / std::numbers::pi;  // -y, the image's up
+    p.roll_deg = -std::asin(std::clamp(R[0][2], -1.0, 1.0)) * 180 / std::numbers::pi;
+  }
+  return p;
+}
+
 void CameraFrame::cam_from_plant(const double p[3], double out[3]) const {
   const double d[3] = {p[0] - C[0], p[1] - C[1], p[2] - C[2]};
   for (int r = 0; r < 3; ++r) out[r] = R[r][0] * d[0] + R[r][1] * d[1] + R[r][2] * d[2];

@@ -62,4 +62,15 @@ struct CameraFrame {
 // down or up (pitch +-90) the heading is taken from the x axis, roll 0.
 CameraPose pose_from_frame(const double R[3][3], const double C[3]);
 
+// The pose as SPEC §4 reports it: pose_from_frame, except within
+// kNadirConeDeg of straight down, where the optical axis's projection on
+// the floor is too short to give a direction: there the heading is the
+// image's up direction on the floor (SPEC §4's rule for a camera looking
+// straight down) and roll the image x axis's tilt from level. (An
+// estimated pose 0.1 degree off nadir otherwise splits a turn about the
+// vertical between heading and roll at random.) Not an inverse of
+// CameraFrame near nadir: for output only.
+constexpr double kNadirConeDeg = 2;
+CameraPose reported_pose(const double R[3][3], const double C[3]);
+
 }  // namespace guidepath

@@ -280,7 +280,7 @@ std::optional<Fix::CameraPoseOut> track_camera_pose(const cv::Matx33d& R, const 
   double Rp[3][3], Cp[3] = {fix.x_mm + C[0], fix.y_mm + C[1], C[2]};
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) Rp[a][b] = R(a, b);
-  const CameraPose pose = pose_from_frame(Rp, Cp);
+  const CameraPose pose = reported_pose(Rp, Cp);  // SPEC §4's angles (near nadir: by the image's up direction)
   Fix::CameraPoseOut cp;
   cp.x_mm = pose.x_mm;
   cp.y_mm = pose.y_mm;

@@ -162,7 +162,7 @@ std::optional<MarkerRead> read_marker(const cv::Mat& grey, const std::vector<gen
           double Rp[3][3], Cp[3] = {r.x_mm, r.y_mm, r.z_mm};
           for (int i = 0; i < 3; ++i)
             for (int k = 0; k < 3; ++k) Rp[i][k] = cam_from_plant(i, k);
-          const CameraPose pose = pose_from_frame(Rp, Cp);
+          const CameraPose pose = reported_pose(Rp, Cp);
           r.heading_deg = pose.heading_deg;
           r.pitch_deg = pose.pitch_deg;
           r.roll_deg = pose.roll_deg;

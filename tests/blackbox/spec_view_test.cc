@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "common/camera.h"
 #include "decode/decoder.h"
 #include "gen/layout.h"
 
@@ -239,16 +240,45 @@ void expect_reads(const Case& c) {
   const double angle = std::atan2(-(b.y - a.y), b.x - a.x) * 180 / kPi;
   const std::uint64_t index = t.first_index + static_cast<std::uint64_t>(std::floor((truth.x - t.offset_mm) / t.pitch() + 0.5));
 
-  const Decoder decoder(layout, std::nullopt, DecodeOptions{});
-  const Fix f = decoder.decode(img);
-  ASSERT_EQ(f.status, "fix") << f.reason;
-  EXPECT_EQ(f.route, "main");
-  EXPECT_EQ(f.index, index);
-  EXPECT_NEAR(f.s_mm, truth.x, c.max_s_error_mm);
-  EXPECT_NEAR(f.lateral_mm, truth.y, c.max_lateral_error_mm);
-  EXPECT_NEAR(std::remainder(f.track_angle_deg - angle, 360.0), 0, 0.5);
-  EXPECT_NEAR(f.x_mm, seen.x, 2 * std::max(c.max_s_error_mm, c.max_lateral_error_mm));
-  EXPECT_NEAR(f.y_mm, seen.y, 2 * std::max(c.max_s_error_mm, c.max_lateral_error_mm));
+  // The camera block (SPEC §4): its nadir in track coordinates, height,
+  // yaw from the direction of increasing index counter-clockwise, pitch
+  // below the horizontal, roll 0; from a camera file, and self-calibrated
+  // where the view shows perspective.
+  auto expect_camera = [&](const Fix& f, const char* how) {
+    SCOPED_TRACE(how);
+    ASSERT_TRUE(f.camera.has_value()) << f.self_calibration;
+    const cv::Point2d nadir = t.route.track(cv::Point2d(cam.x, cam.y));
+    EXPECT_NEAR(f.camera->s_mm, nadir.x, 0.01 * c.h_mm);
+    EXPECT_NEAR(f.camera->lateral_mm, nadir.y, 0.01 * c.h_mm);
+    EXPECT_NEAR(f.camera->x_mm, cam.x, 0.01 * c.h_mm);
+    EXPECT_NEAR(f.camera->y_mm, cam.y, 0.01 * c.h_mm);
+    EXPECT_NEAR(f.camera->height_mm, c.h_mm, 0.01 * c.h_mm);
+    EXPECT_NEAR(std::remainder(f.camera->yaw_deg - c.cam_yaw_from_track_deg, 360.0), 0, 0.5);
+    EXPECT_NEAR(f.camera->pitch_deg, c.pitch_deg, 0.5);
+    EXPECT_NEAR(f.camera->roll_deg, 0, 0.5);
+  };
+  guidepath::Camera file;
+  file.width = cam.width;
+  file.height = cam.height;
+  file.fx = file.fy = cam.f_px;
+  file.cx = (cam.width - 1) / 2.0;
+  file.cy = (cam.height - 1) / 2.0;
+  for (const bool with_file : {false, true}) {
+    SCOPED_TRACE(with_file ? "with a camera file" : "without a camera file");
+    const Decoder decoder(layout, with_file ? std::optional<guidepath::Camera>(file) : std::nullopt, DecodeOptions{});
+    const Fix f = decoder.decode(img);
+    ASSERT_EQ(f.status, "fix") << f.reason;
+    EXPECT_EQ(f.route, "main");
+    EXPECT_EQ(f.index, index);
+    EXPECT_NEAR(f.s_mm, truth.x, c.max_s_error_mm);
+    EXPECT_NEAR(f.lateral_mm, truth.y, c.max_lateral_error_mm);
+    EXPECT_NEAR(std::remainder(f.track_angle_deg - angle, 360.0), 0, 0.5);
+    EXPECT_NEAR(f.x_mm, seen.x, 2 * std::max(c.max_s_error_mm, c.max_lateral_error_mm));
+    EXPECT_NEAR(f.y_mm, seen.y, 2 * std::max(c.max_s_error_mm, c.max_lateral_error_mm));
+    if (with_file) expect_camera(f, "calibrated");
+    else if (c.pitch_deg < 80) expect_camera(f, "self-calibrated");
+    else EXPECT_FALSE(f.camera.has_value()) << "a camera looking straight down cannot see its focal length: " << f.to_json("x").dump();
+  }
 }
 
 // The thesis' order 8 (x^8+x^4+x^3+x^2+1) on a line starting away from the

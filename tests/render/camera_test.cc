@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
 #include <opencv2/calib3d.hpp>
 #include <random>
 
@@ -164,4 +165,42 @@ TEST(CameraPose, FromFrameInvertsTheFrame) {
       for (int b = 0; b < 3; ++b) ASSERT_NEAR(F.R[a][b], G.R[a][b], 1e-9) << t;
     EXPECT_DOUBLE_EQ(q.z_mm, p.z_mm);
   }
+}
+
+// SPEC §4's angles near straight down: a camera 0.1 degree off nadir, tilted
+// any way, reports the image's up direction as its heading and roll near 0
+// (pose_from_frame splits the turn between them at random there); farther
+// off nadir reported_pose is pose_from_frame.
+TEST(CameraFrame, ReportedPoseNearNadirTakesTheImagesUpDirection) {
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (int t = 0; t < 200; ++t) {
+    guidepath::CameraPose p;
+    p.z_mm = 100;
+    p.heading_deg = 180 * U(rng);
+    p.pitch_deg = 90;
+    const guidepath::CameraFrame F(p);
+    // Tilt by 0.1 degree about a random horizontal axis.
+    const double a = std::numbers::pi * U(rng), tilt = 0.1 * std::numbers::pi / 180;
+    cv::Matx33d Q;
+    cv::Rodrigues(cv::Vec3d(std::cos(a), std::sin(a), 0) * tilt, Q);
+    double R[3][3];
+    for (int r = 0; r < 3; ++r) {
+      const cv::Vec3d row = Q * cv::Vec3d(F.R[r][0], F.R[r][1], F.R[r][2]);
+      for (int c = 0; c < 3; ++c) R[r][c] = row[c];
+    }
+    const guidepath::CameraPose q = guidepath::reported_pose(R, F.C);
+    EXPECT_NEAR(std::remainder(q.heading_deg - p.heading_deg, 360.0), 0, 0.15) << t;
+    EXPECT_NEAR(q.roll_deg, 0, 0.15) << t;
+    EXPECT_NEAR(q.pitch_deg, 90, 0.11) << t;
+  }
+  guidepath::CameraPose p;
+  p.z_mm = 400;
+  p.heading_deg = 30;
+  p.pitch_deg = 40;
+  p.roll_deg = 3;
+  const guidepath::CameraFrame F(p);
+  const guidepath::CameraPose q = guidepath::reported_pose(F.R, F.C), r = guidepath::pose_from_frame(F.R, F.C);
+  EXPECT_DOUBLE_EQ(q.heading_deg, r.heading_deg);
+  EXPECT_DOUBLE_EQ(q.roll_deg, r.roll_deg);
 }
