@@ -7,6 +7,7 @@
 // (a mirrored glyph, the fill, the offset, a sign) fails here.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <nlohmann/json.hpp>
@@ -88,12 +89,17 @@ struct SpecRoute {
   }
 };
 
-// A pinhole camera, no distortion, principal point at the image centre
-// (SPEC §3): at height h over floor point (x, y), its forward direction at
-// heading yaw, its optical axis pitch degrees below the horizontal, roll 0.
+// A pinhole camera at height h over floor point (x, y), its forward
+// direction at heading yaw, its optical axis pitch degrees below the
+// horizontal, roll 0; principal point at the image centre (SPEC §3) unless
+// given, and OpenCV's lens model (k1, k2, p1, p2, k3) where dist is.
 struct SpecCamera {
   int width = 1280, height = 720;
   double f_px, x, y, h_mm, yaw_deg, pitch_deg;
+  double cx = -1, cy = -1;       // -1: the image centre
+  std::array<double, 5> dist{};  // k1, k2, p1, p2, k3
+  double ppx() const { return cx >= 0 ? cx : (width - 1) / 2.0; }
+  double ppy() const { return cy >= 0 ? cy : (height - 1) / 2.0; }
   cv::Vec3d right() const { return {std::sin(rad(yaw_deg)), -std::cos(rad(yaw_deg)), 0}; }
   cv::Vec3d axis() const {
     const double p = rad(pitch_deg), a = rad(yaw_deg);
@@ -101,8 +107,11 @@ struct SpecCamera {
   }
   cv::Point2d project(const cv::Point2d& floor) const {
     const cv::Vec3d d(floor.x - x, floor.y - y, -h_mm), z = axis(), xr = right(), yd = z.cross(xr);
-    const double zc = d.dot(z);
-    return {(width - 1) / 2.0 + f_px * d.dot(xr) / zc, (height - 1) / 2.0 + f_px * d.dot(yd) / zc};
+    const double zc = d.dot(z), xn = d.dot(xr) / zc, yn = d.dot(yd) / zc;
+    const double r2 = xn * xn + yn * yn, radial = 1 + dist[0] * r2 + dist[1] * r2 * r2 + dist[4] * r2 * r2 * r2;
+    const double xd = xn * radial + 2 * dist[2] * xn * yn + dist[3] * (r2 + 2 * xn * xn);
+    const double yd_ = yn * radial + dist[2] * (r2 + 2 * yn * yn) + 2 * dist[3] * xn * yn;
+    return {ppx() + f_px * xd, ppy() + f_px * yd_};
   }
   // The floor point seen at the principal point.
   cv::Point2d principal_floor() const {
@@ -162,7 +171,6 @@ cv::Mat spec_view(const SpecTape& t, const SpecCamera& cam, const Drawing& how) 
   const int kSuper = how.smooth ? 4 : 1, kShift = 4;
   const int floor_grey = how.floor_grey, paper = t.light_on_dark ? 30 : 225, ink = t.light_on_dark ? 225 : 30;
   cv::Mat big(cam.height * kSuper, cam.width * kSuper, CV_8UC1, cv::Scalar(floor_grey));
-  const cv::Point2d centre_px((cam.width - 1) / 2.0, (cam.height - 1) / 2.0);
   auto visible = [&](const cv::Point2d& floor) {
     const cv::Vec3d d(floor.x - cam.x, floor.y - cam.y, -cam.h_mm);
     if (d.dot(cam.axis()) < 1) return false;
@@ -215,6 +223,8 @@ struct Case {
   double cam_s, cam_lateral, cam_yaw_from_track_deg, h_mm, pitch_deg, f_px;
   double max_s_error_mm, max_lateral_error_mm;
   Drawing how = {};
+  double cx = -1, cy = -1;       // the camera's principal point (-1: the image centre)
+  std::array<double, 5> dist{};  // and lens; decoded without a camera file only where there is none
 };
 
 void expect_reads(const Case& c) {
@@ -226,7 +236,8 @@ void expect_reads(const Case& c) {
   // looks further along.
   double h = 0;
   const cv::Point2d foot = t.route.at(c.cam_s, &h) + c.cam_lateral * cv::Point2d(-std::sin(h), std::cos(h));
-  const SpecCamera cam{1280, 720, c.f_px, foot.x, foot.y, c.h_mm, h * 180 / kPi + c.cam_yaw_from_track_deg, c.pitch_deg};
+  const SpecCamera cam{1280, 720, c.f_px, foot.x, foot.y, c.h_mm, h * 180 / kPi + c.cam_yaw_from_track_deg, c.pitch_deg, c.cx, c.cy, c.dist};
+  const bool plain = c.cx < 0 && c.cy < 0 && c.dist == std::array<double, 5>{};
   const cv::Mat img = spec_view(t, cam, c.how);
   const cv::Point2d seen = cam.principal_floor();
   const cv::Point2d truth = t.route.track(seen);
@@ -261,9 +272,11 @@ void expect_reads(const Case& c) {
   file.width = cam.width;
   file.height = cam.height;
   file.fx = file.fy = cam.f_px;
-  file.cx = (cam.width - 1) / 2.0;
-  file.cy = (cam.height - 1) / 2.0;
+  file.cx = cam.ppx();
+  file.cy = cam.ppy();
+  file.dist = cam.dist;
   for (const bool with_file : {false, true}) {
+    if (!with_file && !plain) continue;  // the principal point and the lens are the camera file's
     SCOPED_TRACE(with_file ? "with a camera file" : "without a camera file");
     const Decoder decoder(layout, with_file ? std::optional<guidepath::Camera>(file) : std::nullopt, DecodeOptions{});
     const Fix f = decoder.decode(img);
@@ -286,6 +299,22 @@ void expect_reads(const Case& c) {
 // the track angle's signs, the offset and the index range.
 TEST(SpecViews, DownwardOrder8DarkOnLight) {
   expect_reads({"order 8, downward", {8, 0x11d, {8, 4, 3, 2, 0}, 3, false, 0, 12, {250, -120, 30, 3000, 0, 0}}, 1500, 7, 75, 400, 90, 900, 0.15, 0.15});
+}
+
+// A calibrated camera file as OpenCV writes one: a principal point off the
+// image centre and barrel distortion with tangential terms, the forward
+// camera's oblique view and a reading head's.
+TEST(SpecViews, CalibratedLensWithAnOffCentrePrincipalPoint) {
+  Case forward{"order 12, forward, lens", {12, 0x1053, {12, 6, 4, 1, 0}, 3, false, 0, 12, {100, 50, 10, 4000, 0, 0}}, 2000, -6, 3, 400, 40, 900, 1.0, 1.0};
+  forward.cx = 652.3;
+  forward.cy = 347.8;
+  forward.dist = {-0.21, 0.05, 0.0012, -0.0008, 0};
+  expect_reads(forward);
+  Case head{"order 12, head, lens", {12, 0x1053, {12, 6, 4, 1, 0}, 0.5, false, 0, 2, {0, 0, 0, 2000, 0, 0}}, 1001.3, 1, 92, 100, 90, 1065, 0.06, 0.06};
+  head.cx = 631.1;
+  head.cy = 366.4;
+  head.dist = {-0.12, 0.03, 0, 0, 0};
+  expect_reads(head);
 }
 
 // The same tape's glyphs printed straight on a white floor (no band to
