@@ -275,6 +275,7 @@ void expect_reads(const Case& c) {
   file.cx = cam.ppx();
   file.cy = cam.ppy();
   file.dist = cam.dist;
+  file.mount = guidepath::CameraMount{c.h_mm, c.pitch_deg, 0};  // the camera sits exactly on it: the flat-earth model is exact
   for (const bool with_file : {false, true}) {
     if (!with_file && !plain) continue;  // the principal point and the lens are the camera file's
     SCOPED_TRACE(with_file ? "with a camera file" : "without a camera file");
@@ -288,7 +289,14 @@ void expect_reads(const Case& c) {
     EXPECT_NEAR(std::remainder(f.track_angle_deg - angle, 360.0), 0, 0.5);
     EXPECT_NEAR(f.x_mm, seen.x, 2 * std::max(c.max_s_error_mm, c.max_lateral_error_mm));
     EXPECT_NEAR(f.y_mm, seen.y, 2 * std::max(c.max_s_error_mm, c.max_lateral_error_mm));
-    if (with_file) expect_camera(f, "calibrated");
+    if (with_file) {
+      expect_camera(f, "calibrated");
+      ASSERT_TRUE(f.flat_earth.has_value());
+      const cv::Point2d nadir = t.route.track(cv::Point2d(cam.x, cam.y));
+      EXPECT_NEAR(f.flat_earth->s_mm, nadir.x, 0.01 * c.h_mm);
+      EXPECT_NEAR(f.flat_earth->lateral_mm, nadir.y, 0.01 * c.h_mm);
+      EXPECT_NEAR(std::remainder(f.flat_earth->yaw_deg - c.cam_yaw_from_track_deg, 360.0), 0, 0.5);
+    }
     else if (c.pitch_deg < 80) expect_camera(f, "self-calibrated");
     else EXPECT_FALSE(f.camera.has_value()) << "a camera looking straight down cannot see its focal length: " << f.to_json("x").dump();
   }
