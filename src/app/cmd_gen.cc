@@ -67,10 +67,6 @@ int run_gen(const GenFlags& f) {
     std::cerr << "gen: " << layout.routes.size() << " routes, order " << layout.order << " (" << gf2::to_hex(layout.polynomial)
               << ", period " << layout.period << "), module " << layout.tape.module_mm << " mm\n";
   }
-  // Even with --quiet: the tape would print and lay, but not read.
-  if (layout.order > 22)
-    std::cerr << "gen: warning: order " << layout.order << " is a valid tape (SPEC §1: 3..32), but guidepath decode reads tapes of order 22 or less "
-              << "(its wrong-fix bound scans the period); use --order auto or 22 or less\n";
   const gen::GenReport rep = gen::write_gen_outputs(layout, oo, f.out);
   std::cout << "wrote " << f.out << ": ";
   for (std::size_t k = 0; k < rep.files.size(); ++k) std::cout << (k ? ", " : "") << rep.files[k];

@@ -396,6 +396,31 @@ class WindowMatcher {
   std::vector<double> bounds_over(const std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>>& hist, int max_e) const;
   // Whether the period is short enough to scan for a pattern of this span.
   bool scans_period(std::size_t span) const;
+  // Where it is not (orders above 22): the shifts whose weight over the
+  // read glyphs is at most W, found without the scan. Each read position p
+  // is a linear function of the state (a(j), ..., a(j + n - 1)); n of them
+  // independent (an information set) fix the state, so a shift of weight W
+  // or less has at most W ones there, and every pattern of W or fewer ones
+  // on the set, mapped back to its state, finds each such shift exactly
+  // once: the entries of weight_histogram of weight <= W, exactly. The
+  // `rest` (weight > W: the rest of the period, but no more than the
+  // layout's glyphs, since a shift matters only where it leads to a
+  // position on a route) is bounded shift by shift by misread_bound of
+  // the worst W + 1 reads (`worst`: the most error-prone classes first),
+  // which bounds any term of more weight. W: the least
+  // whose tail is at most 1 % of max_wrong_fix at target_e errors, within
+  // max_patterns patterns enumerated. W = -1: the read positions do not fix
+  // the state (some other shift reads alike; no bound below 1).
+  struct LowWeight {
+    std::vector<std::pair<std::array<int, kClasses>, std::uint64_t>> hist;
+    int W = -1;
+    std::array<int, kClasses> worst{};
+    double rest = 0;
+  };
+  LowWeight low_weight_histogram(const std::vector<int>& sym, const std::vector<int>& cls, int target_e, double max_wrong_fix,
+                                 double max_patterns = 4e6) const;
+  // B(E) from it: the enumerated shifts' terms plus the rest's.
+  double low_weight_bound(const LowWeight& lw, int E) const;
   // The chain's symbols by offset (-1: erasure) and each glyph's class.
   void read_pattern(const std::vector<GlyphRead>& glyphs, const Chain& chain, std::vector<int>& sym, std::vector<int>& cls) const;
   // P(at least |w| - E of the differing glyphs, w[c] of class c, misread) bound.

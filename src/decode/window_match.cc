@@ -31,6 +31,7 @@
 // and there glyphs read with confidence >= sure_confidence count with their
 // own, smaller eps (both measured by bench/decode_suite: docs/DECISIONS.md).
 #include <algorithm>
+#include <bit>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -184,6 +185,133 @@ double WindowMatcher::bound_over(const std::vector<std::pair<std::array<int, kCl
   return std::min(1.0, B);
 }
 
+WindowMatcher::LowWeight WindowMatcher::low_weight_histogram(const std::vector<int>& sym, const std::vector<int>& cls, int target_e, double max_wrong_fix,
+                                                             double max_patterns) const {
+  LowWeight lw;
+  const int n = layout_.order;
+  const gf2::Poly poly = seq_.polynomial();
+  // Each chain position's bit as a mask over the state (bit t: a(j + t)):
+  // a(j + p) = XOR over the polynomial's c_k = 1, k < n, of a(j + p - n + k).
+  const int span = static_cast<int>(sym.size());
+  std::vector<std::uint64_t> c(static_cast<std::size_t>(span));
+  for (int p = 0; p < span; ++p) {
+    if (p < n) {
+      c[static_cast<std::size_t>(p)] = std::uint64_t{1} << p;
+      continue;
+    }
+    std::uint64_t m = 0;
+    for (int k = 0; k < n; ++k)
+      if ((poly >> k) & 1) m ^= c[static_cast<std::size_t>(p - n + k)];
+    c[static_cast<std::size_t>(p)] = m;
+  }
+  std::vector<int> reads;  // chain positions read
+  std::array<int, kClasses> k_of{};
+  for (int p = 0; p < span; ++p)
+    if (sym[static_cast<std::size_t>(p)] >= 0) {
+      reads.push_back(p);
+      ++k_of[static_cast<std::size_t>(cls[static_cast<std::size_t>(p)])];
+    }
+  // An information set: n read positions with independent masks (Gaussian
+  // elimination, keeping each row's combination of the chosen positions).
+  std::vector<std::uint64_t> basis, combo;  // reduced masks; which chosen positions (bits) make each
+  std::vector<int> info;                    // the chosen positions
+  for (const int p : reads) {
+    if (static_cast<int>(info.size()) == n) break;
+    std::uint64_t v = c[static_cast<std::size_t>(p)], w = std::uint64_t{1} << info.size();
+    for (std::size_t b = 0; b < basis.size(); ++b)
+      if ((v >> std::countr_zero(basis[b])) & 1) {
+        v ^= basis[b];
+        w ^= combo[b];
+      }
+    if (v == 0) continue;
+    // Keep the basis reduced at its pivots.
+    for (std::size_t b = 0; b < basis.size(); ++b)
+      if ((basis[b] >> std::countr_zero(v)) & 1) {
+        basis[b] ^= v;
+        combo[b] ^= w;
+      }
+    basis.push_back(v);
+    combo.push_back(w);
+    info.push_back(p);
+  }
+  if (static_cast<int>(info.size()) < n) return lw;  // W = -1
+  // After full reduction each basis row is a single state bit: row b has
+  // pivot t_b and is the XOR of the chosen positions in combo[b], so state
+  // bit t_b = XOR of the bits read at them. The state that reads 1 at
+  // chosen position i alone: bit t_b set where combo[b] holds i.
+  std::vector<std::uint64_t> unit(static_cast<std::size_t>(n), 0);
+  for (std::size_t b = 0; b < basis.size(); ++b)
+    for (int i = 0; i < n; ++i)
+      if ((combo[b] >> i) & 1) unit[static_cast<std::size_t>(i)] |= std::uint64_t{1} << std::countr_zero(basis[b]);
+  // The worst W + 1 reads, and W.
+  std::array<int, kClasses> order_by_error{kOrdinary, kSure, kWeak, kMasked};
+  std::sort(order_by_error.begin(), order_by_error.end(), [&](int a, int b) { return class_error(a) > class_error(b); });
+  auto worst_of = [&](int count) {
+    std::array<int, kClasses> w{};
+    for (const int cl : order_by_error) {
+      const int take = std::min(count, k_of[static_cast<std::size_t>(cl)]);
+      w[static_cast<std::size_t>(cl)] = take;
+      count -= take;
+    }
+    return w;
+  };
+  // The shifts beyond W: one per other position of the sequence, but only
+  // positions on a route can be accepted (tried_positions, one direction;
+  // the other is opposite_direction_bound's), so at most the layout's
+  // glyphs of them matter whatever the true position is.
+  const double N = static_cast<double>(seq_.period()), counted = std::min(N, glyphs_);
+  const int k_read = static_cast<int>(reads.size());
+  double patterns = 0, choose = 1;  // sum and term of C(n, i), i <= W
+  int W = 0;
+  for (;; ++W) {
+    const int next = W + 1;  // the patterns of W + 1 ones, were W one more
+    if (W >= k_read) break;
+    const std::array<int, kClasses> worst = worst_of(W + 1);
+    if (weight(worst) > target_e && counted * misread_bound(worst, target_e) <= 0.01 * max_wrong_fix) break;
+    const double more = choose * (n - W) / next;
+    if (patterns + choose + more > max_patterns) break;
+    patterns += choose;
+    choose = more;
+  }
+  lw.W = W;
+  lw.worst = worst_of(W + 1);
+  // Every pattern of 1..W ones on the information set: its state, and that
+  // state's weight over all the reads, by class.
+  std::map<std::array<int, kClasses>, std::uint64_t> found;
+  std::uint64_t count = 0;
+  auto weigh = [&](std::uint64_t state) {
+    std::array<int, kClasses> w{};
+    int total = 0;
+    for (const int p : reads) {
+      if (std::popcount(c[static_cast<std::size_t>(p)] & state) & 1) {
+        ++w[static_cast<std::size_t>(cls[static_cast<std::size_t>(p)])];
+        if (++total > W) return;
+      }
+    }
+    ++found[w];
+    ++count;
+  };
+  // Depth-first over increasing chosen-position indices.
+  std::vector<int> stack;
+  auto visit = [&](auto&& self, int from, int depth, std::uint64_t state) -> void {
+    for (int i = from; i < n; ++i) {
+      const std::uint64_t s2 = state ^ unit[static_cast<std::size_t>(i)];
+      weigh(s2);
+      if (depth + 1 < W) self(self, i + 1, depth + 1, s2);
+    }
+  };
+  if (W > 0) visit(visit, 0, 0, 0);
+  for (const auto& [w, m] : found) lw.hist.push_back({w, m});
+  lw.rest = std::min(N - static_cast<double>(count), counted);
+  return lw;
+}
+
+double WindowMatcher::low_weight_bound(const LowWeight& lw, int E) const {
+  if (lw.W < 0) return 1;
+  if (weight(lw.worst) <= E) return 1;
+  return std::min(1.0, bound_over(lw.hist, E) + lw.rest * misread_bound(lw.worst, E));
+}
+
 bool WindowMatcher::scans_period(std::size_t span) const { return !prefix_.empty() && span + 1 <= prefix_.size() - seq_.period(); }
 
 void WindowMatcher::read_pattern(const std::vector<GlyphRead>& glyphs, const Chain& chain, std::vector<int>& sym, std::vector<int>& cls) const {
@@ -247,21 +375,24 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
                   std::to_string(o_.max_window_erasures) + " erasures)";
     return best;
   }
-  // Orders above 22: neither the period's scan nor the distance profile
-  // (which needs the same scan) is computed, so no bound below 1 could be
-  // given (SPEC §1 allows tapes to order 32; gen warns when it makes one).
-  if (prefix_.empty()) {
-    best.reason = "order " + std::to_string(n) + ": this version bounds the wrong-fix probability for tapes of order 22 or less (it scans the period); a tape of order " +
-                  std::to_string(n) + " cannot be read";
-    return best;
-  }
-  const int d = distance(span, span - k_read, longest);
-  // The bound over the actual read pattern where the period allows, else the
-  // distance-profile bound (looser).
+  // The bound over the actual read pattern: where the period allows, by its
+  // scan; above order 22 (no scan, no distance profile) by the low-weight
+  // shifts found from an information set; else (a chain longer than the
+  // scan's 160 cells) the distance-profile bound (looser).
   const bool exact = scans_period(sym.size());
+  const bool low = !exact && prefix_.empty();
   const auto hist = exact ? weight_histogram(sym, cls) : decltype(weight_histogram(sym, cls)){};
   const std::vector<double> Bs = exact ? bounds_over(hist, std::max(0, runs_n - 1)) : std::vector<double>{};
-  auto B = [&](int e) { return exact ? (e < static_cast<int>(Bs.size()) ? Bs[static_cast<std::size_t>(e)] : bound_over(hist, e)) : bound(d, e); };
+  const LowWeight lw = low ? low_weight_histogram(sym, cls, std::min(1, runs_n - 1), max_wrong_fix) : LowWeight{};
+  int d = distance(span, span - k_read, longest);
+  if (low) {
+    d = lw.W < 0 ? 0 : lw.W + 1;
+    for (const auto& [w, m] : lw.hist) d = std::min(d, weight(w));
+  }
+  auto B = [&](int e) {
+    if (exact) return e < static_cast<int>(Bs.size()) ? Bs[static_cast<std::size_t>(e)] : bound_over(hist, e);
+    return low ? low_weight_bound(lw, e) : bound(d, e);
+  };
   int E = -1;
   double bE = 1;
   for (int e = 0; e < runs_n; ++e) {

@@ -37,7 +37,6 @@ expect 2 "--order: 'big' is not a number" -- gen "$SRC/examples/loop.json" -o "$
 expect 2 "--page: unknown page 'b5'" -- gen "$SRC/examples/loop.json" -o "$WORK/x" --page b5
 expect 2 "--page: 'roll:abc' is not roll:WxL" -- gen "$SRC/examples/loop.json" -o "$WORK/x" --page roll:abc
 expect 0 'wrote' -- gen "$SRC/examples/loop.json" -o "$WORK/upper" -q --page A4
-expect 0 'warning: order 24 is a valid tape' -- gen "$SRC/examples/loop.json" -o "$WORK/o24" -q --order 24
 expect 2 '--module-mm: module 0.000 mm is outside' -- gen "$SRC/examples/loop.json" -o "$WORK/x" --module-mm 0
 expect 2 '--poly: .* is not primitive|--poly: .*reducible' -- gen "$SRC/examples/loop.json" -o "$WORK/x" --poly 0x215
 expect 2 'more glyphs than the sequence has left' -- gen "$SRC/examples/loop.json" -o "$WORK/x" --order 5

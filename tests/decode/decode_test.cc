@@ -206,22 +206,33 @@ TEST(Decode, FramesOfOtherDepthsAndChannelsReadAsTheirGrey) {
   EXPECT_NE(f5.reason.find("5 channels"), std::string::npos) << f5.reason;
 }
 
-// Tapes of order 23..32 are valid (SPEC §1) but this version bounds the
-// wrong-fix probability only up to order 22: no_fix saying so, not "too few
-// glyphs" (41 were read).
-TEST(Decode, TapeOfOrderAbove22IsRefusedWithTheReason) {
-  const gen::Layout o24 = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/loop.json"), [] {
-    gen::GenOptions o;
-    o.order = 24;
-    return o;
-  }());
-  const render::Scene scene(o24);
-  const render::ViewGeometry view(forward_camera(), render::camera_pose_from_track(o24, {}, render::TrackPose{"loop", 1500, 0, 400, 0, 40, 0}, "t"), {});
-  render::RenderOptions ro;
-  ro.supersample = 2;
-  const Fix f = Decoder(o24, std::nullopt).decode(render::render_view(scene, view, ro));
-  EXPECT_EQ(f.status, "no_fix");
-  EXPECT_NE(f.reason.find("order 24: this version bounds the wrong-fix probability for tapes of order 22 or less"), std::string::npos) << f.reason;
+// Tapes of order 23..32 (SPEC §1), where the period is not scanned: the
+// bound comes from the low-weight shifts (low_weight_histogram). With a
+// dense polynomial the forward view fixes right, under 1e-9; with the
+// SPEC's default for order 24 (x^24+x^4+x^3+x+1, least weight) the
+// sequence reads 0^23 1 0^19 around its zero run, so some 40-glyph windows
+// of it differ in one glyph and no view is trustworthy: no_fix, distance 1.
+TEST(Decode, TapeOfOrder24ReadWithTheLowWeightBound) {
+  auto view_of = [](gf2::Poly poly) {
+    const gen::Layout o24 = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/loop.json"), [&] {
+      gen::GenOptions o;
+      o.order = 24;
+      o.polynomial = poly;
+      return o;
+    }());
+    const render::Scene scene(o24);
+    const render::ViewGeometry view(forward_camera(), render::camera_pose_from_track(o24, {}, render::TrackPose{"loop", 1500, 0, 400, 0, 40, 0}, "t"), {});
+    render::RenderOptions ro;
+    ro.supersample = 2;
+    return std::pair{Decoder(o24, std::nullopt).decode(render::render_view(scene, view, ro)), render::view_truth(scene, view, "v")};
+  };
+  const auto [f, truth] = view_of(0x1027fff);
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 1.0);
+  EXPECT_LE(f.wrong_fix_bound, 1e-9);
+  const auto [g, t2] = view_of(0x100001b);
+  EXPECT_EQ(g.status, "no_fix");
+  EXPECT_NE(g.reason.find("(distance 1)"), std::string::npos) << g.reason;
 }
 
 TEST(Decode, AcceptanceBoundIsComputedOverThePattern) {
@@ -848,6 +859,54 @@ TEST(WindowMatcher, WeightHistogramCountsEveryClass) {
     if (WindowMatcher::weight(w) > 0) ++direct[w];
   }
   EXPECT_EQ(ours, direct);
+}
+
+// The low-weight shifts found from an information set (orders above 22,
+// where the period is not scanned) are exactly the scan's shifts of weight
+// W or less, on an order 16 layout (scanned, so both can be computed): for
+// read patterns with erasures and all four classes; and the bound from
+// them is at least the scan's.
+TEST(WindowMatcher, LowWeightShiftsAreTheScansOfThatWeight) {
+  for (const int order : {12, 16}) {
+    const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/loop.json"), [&] {
+      gen::GenOptions o;
+      o.order = order;
+      return o;
+    }());
+    const WindowMatcher m(layout, DecodeOptions{});
+    std::mt19937 rng(static_cast<unsigned>(order));
+    for (int trial = 0; trial < 6; ++trial) {
+      const int k = 24 + 6 * trial;
+      std::vector<GlyphRead> glyphs(static_cast<std::size_t>(k));
+      Chain chain;
+      std::uniform_real_distribution<double> u(0, 1);
+      for (int i = 0; i < k; ++i) {
+        GlyphRead& g = glyphs[static_cast<std::size_t>(i)];
+        g.bit = static_cast<int>(rng() % 2);
+        const double r = u(rng);
+        g.confidence = r < 0.1 ? 0.0 : r < 0.2 ? 0.3 : r < 0.4 ? 0.6 : 0.95;
+        g.masked = r > 0.97;
+        chain.glyph.push_back(i);
+        chain.offset.push_back(i);
+      }
+      std::vector<int> sym, cls;
+      m.read_pattern(glyphs, chain, sym, cls);
+      const auto lw = m.low_weight_histogram(sym, cls, 1, 1e-9, 2e5);
+      ASSERT_GE(lw.W, 2) << order << " " << k;
+      std::map<std::array<int, WindowMatcher::kClasses>, std::uint64_t> low(lw.hist.begin(), lw.hist.end()), scanned;
+      std::uint64_t above = 0;
+      for (const auto& [w, n] : m.weight_histogram(sym, cls)) {
+        if (WindowMatcher::weight(w) <= lw.W) scanned[w] = n;
+        else above += n;
+      }
+      EXPECT_EQ(low, scanned) << "order " << order << ", " << k << " cells, W " << lw.W;
+      double glyph_count = 0;
+      for (const auto& r : layout.routes) glyph_count += static_cast<double>(r.count);
+      EXPECT_DOUBLE_EQ(lw.rest, std::min(static_cast<double>(above), glyph_count));
+      const auto exact = m.weight_histogram(sym, cls);
+      for (int e = 0; e <= 2; ++e) EXPECT_GE(m.low_weight_bound(lw, e), m.bound_over(exact, e) * (1 - 1e-12)) << e;
+    }
+  }
 }
 
 // A chain whose direction is unknown: its wrong-fix bound adds the
