@@ -31,8 +31,8 @@
 // and there glyphs read with confidence >= sure_confidence count with their
 // own, smaller eps (both measured by bench/decode_suite: docs/DECISIONS.md).
 #include <algorithm>
-#include <bit>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -261,14 +261,14 @@ WindowMatcher::LowWeight WindowMatcher::low_weight_histogram(const std::vector<i
   // glyphs of them matter whatever the true position is.
   const double N = static_cast<double>(seq_.period()), counted = std::min(N, glyphs_);
   const int k_read = static_cast<int>(reads.size());
-  double patterns = 0, choose = 1;  // sum and term of C(n, i), i <= W
+  // W grows while the tail is too large and the patterns of 1..W+1 ones,
+  // sum over i of C(n, i), stay within max_patterns.
+  double patterns = 0, choose = 1;  // the sum up to C(n, W - 1), and C(n, W)
   int W = 0;
-  for (;; ++W) {
-    const int next = W + 1;  // the patterns of W + 1 ones, were W one more
-    if (W >= k_read) break;
+  for (; W < k_read; ++W) {
     const std::array<int, kClasses> worst = worst_of(W + 1);
     if (weight(worst) > target_e && counted * misread_bound(worst, target_e) <= 0.01 * max_wrong_fix) break;
-    const double more = choose * (n - W) / next;
+    const double more = choose * (n - W) / (W + 1);  // C(n, W + 1)
     if (patterns + choose + more > max_patterns) break;
     patterns += choose;
     choose = more;
@@ -292,7 +292,6 @@ WindowMatcher::LowWeight WindowMatcher::low_weight_histogram(const std::vector<i
     ++count;
   };
   // Depth-first over increasing chosen-position indices.
-  std::vector<int> stack;
   auto visit = [&](auto&& self, int from, int depth, std::uint64_t state) -> void {
     for (int i = from; i < n; ++i) {
       const std::uint64_t s2 = state ^ unit[static_cast<std::size_t>(i)];
