@@ -270,6 +270,24 @@ struct Decoder::Impl {
   thesis::ThesisContext thesis;  // --pipeline thesis
 };
 
+bool frame_grey(const cv::Mat& image, cv::Mat& grey) {
+  cv::Mat g8 = image;
+  if (image.depth() == CV_16U) image.convertTo(g8, CV_8U, 255.0 / 65535.0);
+  else if (image.depth() == CV_16S) image.convertTo(g8, CV_8U, 255.0 / 32767.0);
+  else if (image.depth() == CV_32F || image.depth() == CV_64F) {
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(image.reshape(1), &lo, &hi);
+    image.convertTo(g8, CV_8U, hi <= 1.0 ? 255.0 : 1.0);
+  } else if (image.depth() != CV_8U) image.convertTo(g8, CV_8U);
+  switch (g8.channels()) {
+    case 1: grey = g8; return true;
+    case 2: cv::extractChannel(g8, grey, 0); return true;
+    case 3: cv::cvtColor(g8, grey, cv::COLOR_BGR2GRAY); return true;
+    case 4: cv::cvtColor(g8, grey, cv::COLOR_BGRA2GRAY); return true;
+    default: return false;
+  }
+}
+
 // A camera pose (camera from floor: rotation R, translation t, the floor
 // relative to the fix) as SPEC §4's camera fields: the nadir in track
 // coordinates, the height, and yaw, pitch and roll relative to the track.
@@ -308,28 +326,6 @@ std::optional<Fix::CameraPoseOut> track_camera_pose(const cv::Matx33d& R, const 
 // error is nearly flat over module size (bench/corner_bias: 0.11-0.15 px
 // from 1.5 to 4 px modules): a small glyph's four corners err together.
 namespace {
-// The frame as 8-bit grey, whatever another program wrote: 16-bit and
-// floating-point frames scaled to 0..255 (floats in 0..1 as most tools
-// write them), colour and colour with alpha converted, grey with alpha
-// read by its grey. False for other channel counts.
-bool grey_8u(const cv::Mat& image, cv::Mat& grey) {
-  cv::Mat g8 = image;
-  if (image.depth() == CV_16U) image.convertTo(g8, CV_8U, 255.0 / 65535.0);
-  else if (image.depth() == CV_16S) image.convertTo(g8, CV_8U, 255.0 / 32767.0);
-  else if (image.depth() == CV_32F || image.depth() == CV_64F) {
-    double lo = 0, hi = 0;
-    cv::minMaxLoc(image.reshape(1), &lo, &hi);
-    image.convertTo(g8, CV_8U, hi <= 1.0 ? 255.0 : 1.0);
-  } else if (image.depth() != CV_8U) image.convertTo(g8, CV_8U);
-  switch (g8.channels()) {
-    case 1: grey = g8; return true;
-    case 2: cv::extractChannel(g8, grey, 0); return true;
-    case 3: cv::cvtColor(g8, grey, cv::COLOR_BGR2GRAY); return true;
-    case 4: cv::cvtColor(g8, grey, cv::COLOR_BGRA2GRAY); return true;
-    default: return false;
-  }
-}
-
 double corner_sigma_px(const GlyphRead& g) {
   const double r = 3.5 / std::max(g.module_px, 0.5);
   return 0.15 * std::max(1.0, r * r) * (g.fine ? 1 : 2) * (g.clipped ? 30 : 1);
@@ -476,7 +472,7 @@ void Decoder::add_marker(const cv::Mat& image, Fix& fix, std::optional<double> f
   }
   const auto t0 = std::chrono::steady_clock::now();
   cv::Mat grey;
-  if (!grey_8u(image, grey)) return;
+  if (!frame_grey(image, grey)) return;
   std::optional<double> hint = focal_hint;
   if (!hint && fix.camera && fix.camera->self_calibrated) hint = fix.camera->focal_px;
   fix.marker = read_marker(grey, impl_->layout.markers, impl_->camera, hint, o.markers);
@@ -529,7 +525,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     return done();
   }
   cv::Mat grey;
-  if (!grey_8u(image, grey)) {
+  if (!frame_grey(image, grey)) {
     fix.reason = "image with " + std::to_string(image.channels()) + " channels (grey, grey and alpha, colour or colour and alpha expected)";
     return done();
   }

@@ -173,6 +173,13 @@ struct Fix {
   nlohmann::json to_json(const std::string& image) const;
 };
 
+// The frame as 8-bit grey, whatever another program wrote: 16-bit and
+// floating-point frames scaled to 0..255 (floats in 0..1 as most tools
+// write them), colour and colour with alpha converted, grey with alpha
+// read by its grey; an 8-bit grey frame as it is (the same pixels, not a
+// copy). False for other channel counts.
+bool frame_grey(const cv::Mat& image, cv::Mat& grey);
+
 struct Chain;
 struct WindowMatch;
 

@@ -496,12 +496,13 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       if (roi.area() == 0) continue;
     }
     // Each label cell's part (2 ours, 1 background, 0 another component's),
-    // once per cell, and each pixel's as its cell's; the ink and paper
-    // levels summed over the pixels (a label lookup per pixel and the
-    // branches on it were a fifth of a downward head's frame).
+    // once per cell, a row of them per label row (its S pixel rows share
+    // it); the ink and paper levels summed over the pixels (a label lookup
+    // per pixel and the branches on it were a fifth of a downward head's
+    // frame).
     const int cx0 = roi.x / S, cy0 = roi.y / S, cw = roi.width / S, ch = roi.height / S;  // roi is whole cells
     thread_local cv::Mat role;
-    role.create(roi.size(), CV_8UC1);
+    role.create(ch, roi.width, CV_8UC1);
     const cv::Mat g = grey(roi);
     long sum_ink = 0, sum_paper = 0;
     int ni = 0, np = 0;
@@ -509,14 +510,12 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       // Labels are valid where the binary image is set.
       const int* lr = labels.ptr<int>(cy0 + ys) + cx0;
       const unsigned char* br = bin.ptr<unsigned char>(cy0 + ys) + cx0;
-      unsigned char* first = role.ptr<unsigned char>(ys * S);
+      unsigned char* rr = role.ptr<unsigned char>(ys);
       for (int xs = 0; xs < cw; ++xs) {
         const unsigned char part = !br[xs] ? 1 : lr[xs] == c ? 2 : 0;
-        for (int k = 0; k < S; ++k) first[xs * S + k] = part;
+        for (int k = 0; k < S; ++k) rr[xs * S + k] = part;
       }
-      for (int k = 1; k < S; ++k) std::memcpy(role.ptr<unsigned char>(ys * S + k), first, static_cast<std::size_t>(roi.width));
       for (int k = 0; k < S; ++k) {
-        const unsigned char* rr = role.ptr<unsigned char>(ys * S + k);
         const unsigned char* gr = g.ptr<unsigned char>(ys * S + k);
         int si = 0, sp = 0, ki = 0, kp = 0;  // integer sums: a row holds at most a few hundred pixels
         for (int x = 0; x < roi.width; ++x) {
@@ -545,7 +544,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     cv::Point mask_first(-1, -1);  // the first set pixel in raster order
     int mask_pixels = 0;
     for (int y = 0; y < roi.height; ++y) {
-      const unsigned char* rr = role.ptr<unsigned char>(y);
+      const unsigned char* rr = role.ptr<unsigned char>(y / S);
       const unsigned char* gr = g.ptr<unsigned char>(y);
       unsigned char* mr = mask.ptr<unsigned char>(y);
       int row_set = 0;

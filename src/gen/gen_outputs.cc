@@ -36,6 +36,7 @@ GenReport write_gen_outputs(const Layout& layout, const GenOutputOptions& o, con
   for (const auto& g : glyphs) rep.omitted += g.printed ? 0 : 1;
   const StripPlan plan = plan_strips(layout, page);
   rep.strips = static_cast<int>(plan.strips.size());
+  const int sheet_pages = tape_pdf_sheet_pages(plan);  // tape.pdf's pages before the strips
 
   ensure_directory(dir, "-o");
   FileBatch batch(dir);
@@ -49,7 +50,6 @@ GenReport write_gen_outputs(const Layout& layout, const GenOutputOptions& o, con
   {
     // The strips as cut (tape.pdf's numbers and the PDF page each is on),
     // for laying and for verify's reports.
-    const int sheet_pages = tape_pdf_sheet_pages(plan);
     std::string csv = "strip,route,index_from,index_to,s_from_mm,s_to_mm,page\n";
     for (const auto& st : plan.strips)
       csv += std::to_string(st.number) + "," + layout.routes[static_cast<std::size_t>(st.route)].id + "," + std::to_string(st.first) + "," +
@@ -64,7 +64,7 @@ GenReport write_gen_outputs(const Layout& layout, const GenOutputOptions& o, con
   }
   if (o.pdf) {
     say("writing tape.pdf (" + std::to_string(plan.strips.size()) + " strips on " + std::to_string(plan.pages) + " " + page.name + " pages" +
-        (tape_pdf_sheet_pages(plan) ? " after " + std::to_string(tape_pdf_sheet_pages(plan)) + " of installation sheet" : "") + ")");
+        (sheet_pages ? " after " + std::to_string(sheet_pages) + " of installation sheet" : "") + ")");
     const TapePdfInfo info = write_tape_pdf(layout, glyphs, plan, batch.temp_path("tape.pdf").string());
     rep.pdf_pages = info.pages;
     if (!layout.markers.empty()) {

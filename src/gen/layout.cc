@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include "common/error.h"
@@ -37,6 +39,14 @@ bool is_spec_fill(const nlohmann::json& fill, int n) {
     if (zeros && tail.back() == '1' && static_cast<int>(head.size() + tail.size()) <= n) return true;
   }
   return false;
+}
+
+// A JSON list of whole numbers in [lo, hi].
+bool is_int_list(const nlohmann::json& j, long long lo, long long hi) {
+  if (!j.is_array()) return false;
+  for (const auto& e : j)
+    if (!e.is_number_integer() || e.get<long long>() < lo || e.get<long long>() > hi) return false;
+  return true;
 }
 
 }  // namespace
@@ -332,20 +342,16 @@ Layout layout_from_json(const nlohmann::json& j, const std::string& file) {
   const std::string ws = file + ": sequence";
   layout.order = static_cast<int>(json_number(s, "order", ws));
   // SPEC §1 writes a polynomial both as a hex mask and as a tap list; either one will do.
-  auto taps = [&]() {
-    const auto& tj = s["taps"];
-    bool ok = tj.is_array() && !tj.empty();
-    for (const auto& e : tj) ok = ok && e.is_number_integer() && e.get<long long>() >= 0 && e.get<long long>() <= 63;
-    if (!ok) throw_input_error(ws + ".taps", "expected a list of the polynomial's exponents, whole numbers 0..63 (SPEC §1: [12, 6, 4, 1, 0])");
-    return gf2::from_taps(tj.get<std::vector<int>>());
-  };
-  if (!s.contains("polynomial") && s.contains("taps"))
-    layout.polynomial = taps();
-  else
-    layout.polynomial = gf2::parse_poly(json_string(s, "polynomial", ws), ws + ".polynomial");
+  std::optional<gf2::Poly> taps;
+  if (s.contains("taps")) {
+    if (!is_int_list(s["taps"], 0, 63) || s["taps"].empty())
+      throw_input_error(ws + ".taps", "expected a list of the polynomial's exponents, whole numbers 0..63 (SPEC §1: [12, 6, 4, 1, 0])");
+    taps = gf2::from_taps(s["taps"].get<std::vector<int>>());
+  }
+  layout.polynomial = !s.contains("polynomial") && taps ? *taps : gf2::parse_poly(json_string(s, "polynomial", ws), ws + ".polynomial");
   if (gf2::degree(layout.polynomial) != layout.order)
     throw_input_error(ws, "polynomial " + gf2::to_hex(layout.polynomial) + " does not have degree " + std::to_string(layout.order));
-  if (s.contains("taps") && taps() != layout.polynomial)
+  if (taps && *taps != layout.polynomial)
     throw_input_error(ws + ".taps", "taps disagree with the polynomial " + gf2::to_hex(layout.polynomial));
   if (s.contains("fill") && !is_spec_fill(s["fill"], layout.order))
     throw_input_error(ws + ".fill", "only the SPEC fill 0...01 (" + fill_string(layout.order) + ") is supported");
@@ -391,11 +397,9 @@ Layout layout_from_json(const nlohmann::json& j, const std::string& file) {
     if (r.first_index + r.count > layout.period)
       throw_input_error(wr, "index range ends beyond the period " + std::to_string(layout.period));
     if (rj.contains("omitted")) {
-      const auto& oj = rj["omitted"];
-      bool ok = oj.is_array();
-      for (const auto& e : oj) ok = ok && e.is_number_integer() && e.get<long long>() >= 0;
-      if (!ok) throw_input_error(wr + ".omitted", "expected a list of glyph indices (whole numbers 0 or more)");
-      r.omitted = oj.get<std::vector<std::uint64_t>>();
+      if (!is_int_list(rj["omitted"], 0, std::numeric_limits<long long>::max()))
+        throw_input_error(wr + ".omitted", "expected a list of glyph indices (whole numbers 0 or more)");
+      r.omitted = rj["omitted"].get<std::vector<std::uint64_t>>();
       std::sort(r.omitted.begin(), r.omitted.end());
     }
     // The recorded length is redundant: a file that rounds it (to a tenth

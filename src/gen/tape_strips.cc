@@ -35,7 +35,7 @@ PageSpec parse_page(const std::string& given, const std::string& where) {
       throw_input_error(where, "'" + given + "' is not roll:WxL (roll width and length in mm, e.g. roll:60x5000)");
     }
     if (!(w >= 20 && w <= 2000 && l >= 50 && l <= 1e6))
-      throw_input_error(where, "roll " + text + " is outside 20..2000 mm wide and 50..1000000 mm long");
+      throw_input_error(where, "roll " + given + " is outside 20..2000 mm wide and 50..1000000 mm long");
     p.roll = true;
     p.width_mm = l;  // strips run along the roll
     p.height_mm = w;

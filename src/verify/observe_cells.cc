@@ -191,12 +191,18 @@ FrameResult Verifier::observe(int frame, const std::string& name, const cv::Mat&
   out.from_prior = prior != nullptr;
   out.route = fix.route_index;
   out.s_mm = fix.s_mm;
+  // The frame's grey as the decoder read it; inverted into a buffer of its
+  // own (an 8-bit grey frame's grey is the caller's pixels).
   cv::Mat grey;
-  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  else if (image.channels() == 4) cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
-  else grey = image;
-  if (grey.depth() != CV_8U) grey.convertTo(grey, CV_8U);
-  if (layout.tape.polarity == "light-on-dark") cv::bitwise_not(grey, grey);
+  if (!decode::frame_grey(image, grey)) {
+    out.reason = "image with " + std::to_string(image.channels()) + " channels";
+    return out;
+  }
+  if (layout.tape.polarity == "light-on-dark") {
+    cv::Mat inverted;
+    cv::bitwise_not(grey, inverted);
+    grey = inverted;
+  }
   const double pitch = layout.tape.pitch_mm(), band = layout.tape.band_mm(), m = layout.tape.module_mm;
   auto undistort = [&](const cv::Point2d& p) {
     if (!I.camera) return p;
