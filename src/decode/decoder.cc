@@ -26,6 +26,8 @@ void DecodeOptions::check() const {
   markers.check();
   if (!(threshold_offset >= 0 && threshold_offset < 128)) throw_input_error("threshold_offset", "must be in [0, 128)");
   if (max_component_holes < 0) throw_input_error("max_component_holes", "must be 0 or more");
+  if (split_min_area < 4) throw_input_error("split_min_area", "must be 4 or more");
+  if (!(split_min_contrast >= 1 && split_min_contrast <= 255)) throw_input_error("split_min_contrast", "must be in [1, 255]");
   if (!(coarse_reject >= 0 && coarse_reject <= 1)) throw_input_error("coarse_reject", "must be in [0, 1] (0: no coarse test)");
   if (!(coarse_min_module_px >= 1)) throw_input_error("coarse_min_module_px", "must be 1 or more");
   if (!(min_confidence >= 0 && min_confidence <= 1)) throw_input_error("min_confidence", "must be in [0, 1]");
@@ -559,7 +561,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     if (invert) cv::bitwise_not(grey, g);
     else g = grey;
     lap("grey");
-    std::vector<GlyphRead> gl = detect_glyphs(g, *impl_->tmpl, o);
+    std::vector<GlyphRead> gl = detect_glyphs(g, *impl_->tmpl, o, layout.order);
     lap("detect");
     std::vector<Chain> ch = chain_glyphs(gl, *impl_->tmpl);
     lap("chain");

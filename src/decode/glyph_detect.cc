@@ -433,7 +433,94 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
   return best / cells;
 }
 
-std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o) {
+// A component that is no glyph may be a tape darker than the floor around
+// it (a white floor; a dark tape on a black one, seen inverted): its paper
+// falls below the local mean with its glyphs, and the code band thresholds
+// as one dark region. Such a region holds two grey levels far apart, ink and
+// paper, where an occluder, a shadow or one glyph's ink holds one (and its
+// blurred rim). Otsu's level over the region's own pixels (the split that
+// maximises the between-class variance) separates them: where the two
+// classes' means are at least split_min_contrast apart and each holds a
+// twentieth of the pixels, its dark parts become components of their own,
+// appended to `boxes` (their region in `region_of`) with their labels
+// written into `labels`, and its brighter pixels are labelled -c: the paper
+// around those parts, background to them alone (to every other component
+// they stay another component's pixels, as before). Measured on views drawn
+// from the SPEC alone with the floor brighter than the tape
+// (docs/DECISIONS.md).
+void split_region(const cv::Mat& det, const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentBox>& boxes, std::vector<int>& region_of, int c,
+                  const DecodeOptions& o) {
+  const ComponentBox box = boxes[static_cast<std::size_t>(c)];
+  if (box.area < o.split_min_area) return;
+  std::array<int, 256> hist{};
+  for (int y = box.top; y <= box.bottom; ++y) {
+    const int* lr = labels.ptr<int>(y);
+    const unsigned char* br = bin.ptr<unsigned char>(y);
+    const unsigned char* dr = det.ptr<unsigned char>(y);
+    for (int x = box.left; x <= box.right; ++x)
+      if (br[x] && lr[x] == c) ++hist[dr[x]];
+  }
+  double total = 0, sum = 0;
+  for (int v = 0; v < 256; ++v) {
+    total += hist[static_cast<std::size_t>(v)];
+    sum += static_cast<double>(v) * hist[static_cast<std::size_t>(v)];
+  }
+  double w0 = 0, s0 = 0, best = -1;
+  int level = -1;
+  double m0 = 0, m1 = 0, best_w0 = 0;
+  for (int v = 0; v < 255; ++v) {  // dark class: grey levels 0..v
+    w0 += hist[static_cast<std::size_t>(v)];
+    s0 += static_cast<double>(v) * hist[static_cast<std::size_t>(v)];
+    const double w1 = total - w0;
+    if (w0 == 0 || w1 == 0) continue;
+    const double a = s0 / w0, b = (sum - s0) / w1, between = w0 * w1 * (b - a) * (b - a);
+    if (between > best) {
+      best = between;
+      level = v;
+      m0 = a;
+      m1 = b;
+      best_w0 = w0;
+    }
+  }
+  if (level < 0 || m1 - m0 < o.split_min_contrast || best_w0 < 0.05 * total || total - best_w0 < 0.05 * total) return;
+  const int bw = box.right - box.left + 1, bh = box.bottom - box.top + 1;
+  thread_local cv::Mat dark, dark_labels;
+  thread_local std::vector<ComponentBox> parts;
+  dark.create(bh, bw, CV_8UC1);
+  dark.setTo(0);
+  for (int y = box.top; y <= box.bottom; ++y) {
+    int* lw = labels.ptr<int>(y);
+    const unsigned char* br = bin.ptr<unsigned char>(y);
+    const unsigned char* dr = det.ptr<unsigned char>(y);
+    unsigned char* kr = dark.ptr<unsigned char>(y - box.top);
+    for (int x = box.left; x <= box.right; ++x) {
+      if (!br[x] || lw[x] != c) continue;
+      if (dr[x] <= level) kr[x - box.left] = 255;
+      else lw[x] = -c;
+    }
+  }
+  const int np = label_components(dark, dark_labels, parts);
+  const int base = static_cast<int>(boxes.size()) - 1;  // part k becomes label base + k
+  for (int k = 1; k < np; ++k) {
+    ComponentBox p = parts[static_cast<std::size_t>(k)];
+    p.left += box.left;
+    p.right += box.left;
+    p.top += box.top;
+    p.bottom += box.top;
+    p.first_x += box.left;
+    boxes.push_back(p);
+    region_of.push_back(c);
+  }
+  for (int y = 0; y < bh; ++y) {
+    const unsigned char* kr = dark.ptr<unsigned char>(y);
+    const int* dl = dark_labels.ptr<int>(y);
+    int* lr = labels.ptr<int>(y + box.top) + box.left;
+    for (int x = 0; x < bw; ++x)
+      if (kr[x]) lr[x] = base + dl[x];
+  }
+}
+
+std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o, int split_below) {
   std::vector<GlyphRead> out;
   const int W = grey.cols, H = grey.rows;
   // Components are found at 1/S resolution (S = 2 for frames of 1280x720
@@ -455,6 +542,9 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   // where the labelling alone took 0.9 ms).
   thread_local std::vector<ComponentBox> boxes;
   const int n = label_components(bin, labels, boxes);
+  // The region each component was split from (split_region; 0: none).
+  thread_local std::vector<int> region_of;
+  region_of.assign(boxes.size(), 0);
   const int M = tmpl.modules;
   // Confidence is the score gap as a fraction of the modules where E and H
   // differ (8 of 25 for eh5): 1 when every one of them is read cleanly.
@@ -462,15 +552,18 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   for (int r = 0; r < M; ++r)
     for (int cc = 0; cc < M; ++cc) differ += tmpl.inked(0, r, cc) != tmpl.inked(1, r, cc);
   const RotatedTemplates rotated(tmpl);  // for the coarse test
-  for (int c = 1; c < n; ++c) {
+  auto read_component = [&](const int c) -> bool {
     // Box and area in full-resolution pixels.
     const ComponentBox& box = boxes[static_cast<std::size_t>(c)];
+    // The paper around a part of a split region is that region's brighter
+    // pixels, labelled minus its label (no label is 0 where bin is set).
+    const int paper_label = -region_of[static_cast<std::size_t>(c)];
     const int area = box.area * S * S;
     const int bw = (box.right - box.left + 1) * S, bh = (box.bottom - box.top + 1) * S;
     const int bx = box.left * S, by = box.top * S;
-    if (area < 20 || bw < 6 || bh < 6 || bw > W / 2 || bh > H / 2) continue;
+    if (area < 20 || bw < 6 || bh < 6 || bw > W / 2 || bh > H / 2) return false;
     const double fill = static_cast<double>(area) / (bw * bh);
-    if (fill < 0.2 || fill > 0.95) continue;
+    if (fill < 0.2 || fill > 0.95) return false;
     // A glyph is simply connected: at the local threshold noise in its ink
     // leaves a few holes at most (of 24,100 components read as glyphs on
     // 100 frames a suite, 98.9 % had none and all but seven at most 4; the
@@ -480,11 +573,11 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     // time. Dropping those over max_component_holes on 300 frames a suite
     // left every read rate as it was and took 10 confident glyph reads, 6
     // of them misread (of 8 misreads in 80,900).
-    if (box.holes > o.max_component_holes) continue;
+    if (box.holes > o.max_component_holes) return false;
     // E inks 17 modules of 25, H 13: a glyph of m px a module has about 15 m^2 px of ink.
     if (o.coarse_reject > 0 && area >= 15 * o.coarse_min_module_px * o.coarse_min_module_px &&
         coarse_mismatch(bin, labels, c, box, S, grey, rotated) > o.coarse_reject)
-      continue;
+      return false;
     // Ink and paper levels around this component; re-threshold at 50 %.
     const int pad = std::max(2, std::max(bw, bh) / 6);
     cv::Rect roi = cv::Rect(bx - pad, by - pad, bw + 2 * pad, bh + 2 * pad) & cv::Rect(0, 0, W, H);
@@ -493,7 +586,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       roi = cv::Rect(roi.x / S * S, roi.y / S * S, (roi.x + roi.width + S - 1) / S * S - roi.x / S * S,
                      (roi.y + roi.height + S - 1) / S * S - roi.y / S * S) &
             cv::Rect(0, 0, Ws * S, Hgt * S);
-      if (roi.area() == 0) continue;
+      if (roi.area() == 0) return false;
     }
     // Each label cell's part (2 ours, 1 background, 0 another component's),
     // once per cell, a row of them per label row (its S pixel rows share
@@ -512,7 +605,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       const unsigned char* br = bin.ptr<unsigned char>(cy0 + ys) + cx0;
       unsigned char* rr = role.ptr<unsigned char>(ys);
       for (int xs = 0; xs < cw; ++xs) {
-        const unsigned char part = !br[xs] ? 1 : lr[xs] == c ? 2 : 0;
+        const unsigned char part = !br[xs] || lr[xs] == paper_label ? 1 : lr[xs] == c ? 2 : 0;
         for (int k = 0; k < S; ++k) rr[xs * S + k] = part;
       }
       for (int k = 0; k < S; ++k) {
@@ -532,9 +625,9 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
         np += kp;
       }
     }
-    if (ni == 0 || np == 0) continue;
+    if (ni == 0 || np == 0) return false;
     const double ink = static_cast<double>(sum_ink) / ni, paper = static_cast<double>(sum_paper) / np;
-    if (paper - ink < 15) continue;
+    if (paper - ink < 15) return false;
     const double mid = 0.5 * (ink + paper);
     // Below the midpoint (for a grey level v, v < mid is v < ceil(mid)) and
     // ours or background, in one branch-free pass per row.
@@ -595,14 +688,14 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
           std::swap(best_border, border);
         }
       }
-      if (best_area < 0) continue;
+      if (best_area < 0) return false;
       contour_p = &best_border;
     }
     const auto& contour = *contour_p;
     thread_local std::vector<cv::Point> hull;
     hull_of(contour, hull);
     std::array<cv::Point2d, 4> q;
-    if (!quad_of(hull, q)) continue;
+    if (!quad_of(hull, q)) return false;
     // Refine each side by a line fit through the contour points near it
     // (pixel centres of the boundary sit half a pixel inside the 50 % edge):
     // the total least squares line (cv::fitLine's DIST_L2, the same formula)
@@ -683,7 +776,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     }
     const int bit = best_score[1] < best_score[0] ? 1 : 0;
     const double cells = M * M;
-    if (best_score[bit] > 0.25 * cells) continue;  // not a glyph (clutter)
+    if (best_score[bit] > 0.25 * cells) return false;  // not a glyph (clutter)
     GlyphRead gr;
     gr.clipped = bx <= S || by <= S || bx + bw >= W - S || by + bh >= H - S;
     gr.bit = bit;
@@ -698,6 +791,21 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     gr.module_px = 0.25 * (cv::norm(gr.corners[1] - gr.corners[0]) + cv::norm(gr.corners[2] - gr.corners[1]) +
                            cv::norm(gr.corners[3] - gr.corners[2]) + cv::norm(gr.corners[0] - gr.corners[3])) / M;
     out.push_back(gr);
+    return true;
+  };
+  thread_local std::vector<int> unread;
+  unread.clear();
+  for (int c = 1; c < n; ++c)
+    if (!read_component(c)) unread.push_back(c);
+  // Too few glyphs for a window: the tape's paper may have gone dark with
+  // its glyphs (split_region). Only then: in frames that found glyphs
+  // enough, splitting every region that is no glyph read fragments of
+  // glyphs merged with dirt or a shadow as glyphs of their own, and the
+  // chains past them slipped (head hard views, bench/decode_suite 300: 281
+  // -> 277 fixes).
+  if (o.split_dark_regions && static_cast<int>(out.size()) < split_below) {
+    for (const int c : unread) split_region(det, bin, labels, boxes, region_of, c, o);
+    for (int c = n; c < static_cast<int>(boxes.size()); ++c) read_component(c);
   }
   return out;
 }

@@ -225,6 +225,8 @@ struct Case {
   Drawing how = {};
   double cx = -1, cy = -1;       // the camera's principal point (-1: the image centre)
   std::array<double, 5> dist{};  // and lens; decoded without a camera file only where there is none
+  int width = 1280, height = 720;
+  DecodeOptions options = {};
 };
 
 void expect_reads(const Case& c) {
@@ -236,7 +238,7 @@ void expect_reads(const Case& c) {
   // looks further along.
   double h = 0;
   const cv::Point2d foot = t.route.at(c.cam_s, &h) + c.cam_lateral * cv::Point2d(-std::sin(h), std::cos(h));
-  const SpecCamera cam{1280, 720, c.f_px, foot.x, foot.y, c.h_mm, h * 180 / kPi + c.cam_yaw_from_track_deg, c.pitch_deg, c.cx, c.cy, c.dist};
+  const SpecCamera cam{c.width, c.height, c.f_px, foot.x, foot.y, c.h_mm, h * 180 / kPi + c.cam_yaw_from_track_deg, c.pitch_deg, c.cx, c.cy, c.dist};
   const bool plain = c.cx < 0 && c.cy < 0 && c.dist == std::array<double, 5>{};
   const cv::Mat img = spec_view(t, cam, c.how);
   const cv::Point2d seen = cam.principal_floor();
@@ -279,7 +281,7 @@ void expect_reads(const Case& c) {
   for (const bool with_file : {false, true}) {
     if (!with_file && !plain) continue;  // the principal point and the lens are the camera file's
     SCOPED_TRACE(with_file ? "with a camera file" : "without a camera file");
-    const Decoder decoder(layout, with_file ? std::optional<guidepath::Camera>(file) : std::nullopt, DecodeOptions{});
+    const Decoder decoder(layout, with_file ? std::optional<guidepath::Camera>(file) : std::nullopt, c.options);
     const Fix f = decoder.decode(img);
     ASSERT_EQ(f.status, "fix") << f.reason;
     EXPECT_EQ(f.route, "main");
@@ -329,6 +331,24 @@ TEST(SpecViews, CalibratedLensWithAnOffCentrePrincipalPoint) {
 // see), drawn without anti-aliasing or blur.
 TEST(SpecViews, GlyphsOnAWhiteFloorWithHardEdges) {
   expect_reads({"order 8, on white, sharp", {8, 0x11d, {8, 4, 3, 2, 0}, 3, false, 0, 12, {250, -120, 30, 3000, 0, 0}}, 1500, -4, 100, 400, 90, 900, 0.2, 0.2, {225, false}});
+}
+
+// A tape darker than the floor around it: dark glyphs on a light tape laid
+// on a white floor, and light glyphs on a dark tape on a black one, small
+// in a large frame (3.25 px a module at 1920x1080). The threshold's local
+// mean is then mostly the floor's, the tape's paper falls below it with its
+// glyphs, and the code band comes out as one dark region that
+// detect_glyphs splits at its own grey level (split_region): without that,
+// "no glyphs found".
+TEST(SpecViews, TapeDarkerThanTheFloorInALargeFrame) {
+  for (const bool light_on_dark : {false, true}) {
+    Case c{light_on_dark ? "light on dark, black floor" : "dark on light, white floor",
+           {12, 0x1053, {12, 6, 4, 1, 0}, 1, light_on_dark, 0, 4, {0, 0, 20, 3000, 0, 0}},
+           1500, 2, 80, 400, 90, 1300, 0.2, 0.2, {light_on_dark ? 0 : 255, true}};
+    c.width = 1920;
+    c.height = 1080;
+    expect_reads(c);
+  }
 }
 
 // Light glyphs on a dark tape laid on a floor as dark, sharp.

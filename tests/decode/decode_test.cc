@@ -1426,6 +1426,48 @@ cv::Mat draw_cell(const GlyphTemplate& t, int bit, bool turned, double px, const
   return img;
 }
 
+// A code band darker than the floor around it (a grey tape on a white
+// floor, 3 px a module in a 1920x1080 frame): the local mean is mostly the
+// floor's, the band's paper falls below it with the glyphs, and the band is
+// one dark region. Split at its own grey level (split_region) it gives the
+// glyphs, read right; detect_glyphs splits only where fewer glyphs than
+// split_below were found, and a region of one grey level (an occluder) is
+// left whole.
+TEST(Decode, ADarkCodeBandIsSplitAtItsOwnGreyLevel) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const int M = t.modules, px = 3, pitch = 8 * px;
+  cv::Mat img(1080, 1920, CV_8UC1, cv::Scalar(250));
+  const int y0 = 520, x0 = 300, count = 40;
+  img(cv::Rect(x0 - px, y0 - 2 * px, count * pitch + px, 9 * px)).setTo(190);  // the band: glyph plus two modules each side
+  std::vector<int> bits;
+  for (int k = 0; k < count; ++k) {
+    const int bit = (k * 7 / 3) % 2;
+    bits.push_back(bit);
+    for (int r = 0; r < M; ++r)
+      for (int c = 0; c < M; ++c)
+        if (t.inked(bit, r, c)) img(cv::Rect(x0 + k * pitch + c * px, y0 + r * px, px, px)).setTo(40);
+  }
+  img(cv::Rect(200, 100, 300, 200)).setTo(120);  // an occluder: one grey level
+  cv::GaussianBlur(img, img, {0, 0}, 0.6);
+  const DecodeOptions o;
+  EXPECT_LT(detect_glyphs(img, t, o).size(), 3u) << "the band is no longer one dark region: this test no longer tests the split";
+  const std::vector<GlyphRead> g = detect_glyphs(img, t, o, 12);
+  ASSERT_GE(g.size(), static_cast<std::size_t>(count - 2));
+  for (const GlyphRead& r : g) {
+    const int k = static_cast<int>(std::lround((r.centre.x - x0 - 2.5 * px) / pitch));
+    ASSERT_TRUE(k >= 0 && k < count) << r.centre;
+    EXPECT_EQ(r.bit, bits[static_cast<std::size_t>(k)]) << "glyph " << k;
+    EXPECT_NEAR(r.centre.y, y0 + 2.5 * px - 0.5, 1.0);  // pixel centres at integers: the band of rows y0 .. y0 + 5 px - 1
+    EXPECT_NEAR(r.module_px, px, 0.3);
+  }
+  DecodeOptions off = o;
+  off.split_dark_regions = false;
+  EXPECT_LT(detect_glyphs(img, t, off, 12).size(), 3u);
+  DecodeOptions bad;
+  bad.split_min_contrast = 0;
+  EXPECT_THROW(bad.check(), InputError);
+}
+
 // detect_glyphs drops a component with more holes than max_component_holes
 // (a sponge of noisy dark floor, not a glyph): the same glyph with light
 // specks in its ink, each a hole away from the module centres, is read with
