@@ -28,6 +28,7 @@ void DecodeOptions::check() const {
   if (max_component_holes < 0) throw_input_error("max_component_holes", "must be 0 or more");
   if (split_min_area < 4) throw_input_error("split_min_area", "must be 4 or more");
   if (!(split_min_contrast >= 1 && split_min_contrast <= 255)) throw_input_error("split_min_contrast", "must be in [1, 255]");
+  if (!(retry_window_scale >= 0 && retry_window_scale < 1)) throw_input_error("retry_window_scale", "must be in [0, 1) (0: no retry)");
   if (!(coarse_reject >= 0 && coarse_reject <= 1)) throw_input_error("coarse_reject", "must be in [0, 1] (0: no coarse test)");
   if (!(coarse_min_module_px >= 1)) throw_input_error("coarse_min_module_px", "must be 1 or more");
   if (!(min_confidence >= 0 && min_confidence <= 1)) throw_input_error("min_confidence", "must be in [0, 1]");

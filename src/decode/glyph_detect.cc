@@ -535,16 +535,9 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   const cv::Mat& det = S > 1 ? small : grey;
   const int Ws = det.cols, Hgt = det.rows;
   const int win = std::max(15, (std::min(W, H) / 10) | 1) / S | 1;
-  // Dark where below the local mean by more than the offset.
-  mean_threshold_inv(det, bin, win, o.threshold_offset);
-  // Components, each with its box and area (label_components: OpenCV
-  // 4.6's connectedComponentsWithStats took 7 ms on a noisy 1280x720 frame
-  // where the labelling alone took 0.9 ms).
   thread_local std::vector<ComponentBox> boxes;
-  const int n = label_components(bin, labels, boxes);
   // The region each component was split from (split_region; 0: none).
   thread_local std::vector<int> region_of;
-  region_of.assign(boxes.size(), 0);
   const int M = tmpl.modules;
   // Confidence is the score gap as a fraction of the modules where E and H
   // differ (8 of 25 for eh5): 1 when every one of them is read cleanly.
@@ -793,19 +786,43 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     out.push_back(gr);
     return true;
   };
-  thread_local std::vector<int> unread;
-  unread.clear();
-  for (int c = 1; c < n; ++c)
-    if (!read_component(c)) unread.push_back(c);
-  // Too few glyphs for a window: the tape's paper may have gone dark with
-  // its glyphs (split_region). Only then: in frames that found glyphs
-  // enough, splitting every region that is no glyph read fragments of
-  // glyphs merged with dirt or a shadow as glyphs of their own, and the
-  // chains past them slipped (head hard views, bench/decode_suite 300: 281
-  // -> 277 fixes).
-  if (o.split_dark_regions && static_cast<int>(out.size()) < split_below) {
-    for (const int c : unread) split_region(det, bin, labels, boxes, region_of, c, o);
-    for (int c = n; c < static_cast<int>(boxes.size()); ++c) read_component(c);
+  auto read_threshold = [&](const int window) {
+    // Dark where below the local mean by more than the offset.
+    mean_threshold_inv(det, bin, window, o.threshold_offset);
+    // Components, each with its box and area (label_components: OpenCV
+    // 4.6's connectedComponentsWithStats took 7 ms on a noisy 1280x720
+    // frame where the labelling alone took 0.9 ms).
+    const int n = label_components(bin, labels, boxes);
+    region_of.assign(boxes.size(), 0);
+    thread_local std::vector<int> unread;
+    unread.clear();
+    for (int c = 1; c < n; ++c)
+      if (!read_component(c)) unread.push_back(c);
+    // Too few glyphs for a window: the tape's paper may have gone dark
+    // with its glyphs (split_region). Only then: in frames that found
+    // glyphs enough, splitting every region that is no glyph read
+    // fragments of glyphs merged with dirt or a shadow as glyphs of their
+    // own, and the chains past them slipped (head hard views,
+    // bench/decode_suite 300: 281 -> 277 fixes).
+    if (o.split_dark_regions && static_cast<int>(out.size()) < split_below) {
+      for (const int c : unread) split_region(det, bin, labels, boxes, region_of, c, o);
+      for (int c = n; c < static_cast<int>(boxes.size()); ++c) read_component(c);
+    }
+  };
+  read_threshold(win);
+  // Still too few: a narrow tape on a floor far darker (or brighter) than
+  // it, where the wide window's mean is mostly floor and falls below the
+  // glyphs' ink (or above the paper, splitting aside). A window a third as
+  // wide sees mostly tape; the pass that found more glyphs is kept. Only
+  // then: a frame short of glyphs costs the second pass (an empty 1280x720
+  // floor, both polarities: 0.29 -> 0.54 ms).
+  const int small_win = static_cast<int>(std::lround(win * o.retry_window_scale)) | 1;
+  if (o.retry_window_scale > 0 && small_win >= 3 && small_win < win && static_cast<int>(out.size()) < split_below) {
+    thread_local std::vector<GlyphRead> first;
+    first.swap(out);
+    out.clear();
+    read_threshold(small_win);
+    if (out.size() <= first.size()) out.swap(first);
   }
   return out;
 }

@@ -162,6 +162,7 @@ nlohmann::json spec_layout(const SpecTape& t) {
 struct Drawing {
   int floor_grey = 110;
   bool smooth = true;
+  int ink_grey = -1;  // -1: 30 dark on light, 225 light on dark
 };
 
 // The view: the floor, the code band (glyph plus two modules each side) and
@@ -169,7 +170,7 @@ struct Drawing {
 // centre (SPEC §2).
 cv::Mat spec_view(const SpecTape& t, const SpecCamera& cam, const Drawing& how) {
   const int kSuper = how.smooth ? 4 : 1, kShift = 4;
-  const int floor_grey = how.floor_grey, paper = t.light_on_dark ? 30 : 225, ink = t.light_on_dark ? 225 : 30;
+  const int floor_grey = how.floor_grey, paper = t.light_on_dark ? 30 : 225, ink = how.ink_grey >= 0 ? how.ink_grey : t.light_on_dark ? 225 : 30;
   cv::Mat big(cam.height * kSuper, cam.width * kSuper, CV_8UC1, cv::Scalar(floor_grey));
   auto visible = [&](const cv::Point2d& floor) {
     const cv::Vec3d d(floor.x - cam.x, floor.y - cam.y, -cam.h_mm);
@@ -337,18 +338,36 @@ TEST(SpecViews, GlyphsOnAWhiteFloorWithHardEdges) {
 // on a white floor, and light glyphs on a dark tape on a black one, small
 // in a large frame (3.25 px a module at 1920x1080). The threshold's local
 // mean is then mostly the floor's, the tape's paper falls below it with its
-// glyphs, and the code band comes out as one dark region that
-// detect_glyphs splits at its own grey level (split_region): without that,
-// "no glyphs found".
+// glyphs, and the code band comes out as one dark region. detect_glyphs
+// splits it at its own grey level (split_region) and tries a window a
+// third as wide (retry_window_scale); each alone reads these views, and
+// with neither they are "no glyphs found".
 TEST(SpecViews, TapeDarkerThanTheFloorInALargeFrame) {
-  for (const bool light_on_dark : {false, true}) {
-    Case c{light_on_dark ? "light on dark, black floor" : "dark on light, white floor",
-           {12, 0x1053, {12, 6, 4, 1, 0}, 1, light_on_dark, 0, 4, {0, 0, 20, 3000, 0, 0}},
-           1500, 2, 80, 400, 90, 1300, 0.2, 0.2, {light_on_dark ? 0 : 255, true}};
-    c.width = 1920;
-    c.height = 1080;
-    expect_reads(c);
-  }
+  for (const bool light_on_dark : {false, true})
+    for (const bool split : {false, true}) {
+      Case c{light_on_dark ? "light on dark, black floor" : "dark on light, white floor",
+             {12, 0x1053, {12, 6, 4, 1, 0}, 1, light_on_dark, 0, 4, {0, 0, 20, 3000, 0, 0}},
+             1500, 2, 80, 400, 90, 1300, 0.2, 0.2, {light_on_dark ? 0 : 255, true}};
+      c.width = 1920;
+      c.height = 1080;
+      c.options.split_dark_regions = split;
+      if (split) c.options.retry_window_scale = 0;
+      SCOPED_TRACE(split ? "split, no smaller window" : "smaller window, no split");
+      expect_reads(c);
+    }
+}
+
+// The other way round: a light tape on a black floor, printed in a grey
+// ink (75), small in a large frame. The wide window's mean is mostly the
+// floor's and falls below the ink, so the glyphs threshold as paper (there
+// is nothing to split); detect_glyphs tries again with a window a third as
+// wide (DecodeOptions::retry_window_scale): without that, "no glyphs
+// found".
+TEST(SpecViews, GreyInkOnATapeOnABlackFloorInALargeFrame) {
+  Case c{"grey ink, black floor", {12, 0x1053, {12, 6, 4, 1, 0}, 1, false, 0, 4, {0, 0, 20, 3000, 0, 0}}, 1500, 2, 80, 400, 90, 1300, 0.2, 0.2, {5, true, 75}};
+  c.width = 1920;
+  c.height = 1080;
+  expect_reads(c);
 }
 
 // Light glyphs on a dark tape laid on a floor as dark, sharp.

@@ -1462,9 +1462,56 @@ TEST(Decode, ADarkCodeBandIsSplitAtItsOwnGreyLevel) {
   }
   DecodeOptions off = o;
   off.split_dark_regions = false;
+  off.retry_window_scale = 0;  // the smaller window reads 26 of the 40: the quiet zone's paper by the white floor goes dark with the glyphs
   EXPECT_LT(detect_glyphs(img, t, off, 12).size(), 3u);
   DecodeOptions bad;
   bad.split_min_contrast = 0;
+  EXPECT_THROW(bad.check(), InputError);
+}
+
+// A white tape printed in grey ink on a black floor, 3 px a module in a
+// 1920x1080 frame: the wide window's mean is mostly the floor's and falls
+// below the ink, so no glyph thresholds at all (nothing to split).
+// detect_glyphs tries again with a window a third as wide where fewer
+// glyphs than the layout's order were found, and reads them right; not
+// where retry_window_scale is 0.
+TEST(Decode, GreyInkOnABlackFloorIsReadWithASmallerWindow) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const int M = t.modules, px = 3, pitch = 8 * px;
+  struct Greys {
+    int floor, paper, ink;
+  };
+  for (const Greys& grey : {Greys{8, 225, 80}, Greys{30, 200, 90}}) {
+    SCOPED_TRACE("floor " + std::to_string(grey.floor));
+    cv::Mat img(1080, 1920, CV_8UC1, cv::Scalar(grey.floor));
+    const int y0 = 520, x0 = 300, count = 40;
+    img(cv::Rect(x0 - px, y0 - 2 * px, count * pitch + px, 9 * px)).setTo(grey.paper);  // glyph plus two modules each side
+    std::vector<int> bits;
+    for (int k = 0; k < count; ++k) {
+      const int bit = (k * 7 / 3) % 2;
+      bits.push_back(bit);
+      for (int r = 0; r < M; ++r)
+        for (int c = 0; c < M; ++c)
+          if (t.inked(bit, r, c)) img(cv::Rect(x0 + k * pitch + c * px, y0 + r * px, px, px)).setTo(grey.ink);
+    }
+    cv::GaussianBlur(img, img, {0, 0}, 0.6);
+    DecodeOptions o;
+    EXPECT_LT(detect_glyphs(img, t, o).size(), 3u) << "the wide window reads this band: the test no longer tests the retry";
+    const std::vector<GlyphRead> g = detect_glyphs(img, t, o, 12);
+    ASSERT_GE(g.size(), static_cast<std::size_t>(count - 2));
+    for (const GlyphRead& r : g) {
+      const int k = static_cast<int>(std::lround((r.centre.x - x0 - 2.5 * px) / pitch));
+      ASSERT_TRUE(k >= 0 && k < count) << r.centre;
+      EXPECT_EQ(r.bit, bits[static_cast<std::size_t>(k)]) << "glyph " << k;
+      EXPECT_NEAR(r.centre.y, y0 + 2.5 * px - 0.5, 1.0);  // pixel centres at integers: rows y0 .. y0 + 5 px - 1
+      EXPECT_NEAR(r.module_px, px, 0.3);
+    }
+    o.retry_window_scale = 0;
+    o.split_dark_regions = false;
+    EXPECT_LT(detect_glyphs(img, t, o, 12).size(), 3u);
+  }
+  DecodeOptions bad;
+  bad.retry_window_scale = 1;
   EXPECT_THROW(bad.check(), InputError);
 }
 
