@@ -1,8 +1,10 @@
 // Stage 1: glyphs in the image. Local-mean threshold (DESIGN: the thesis'
-// global valley threshold fails under uneven light), connected components,
-// the glyph square's four corners from the component's hull refined by line
-// fits at the 50 % grey level, and the 5 x 5 module grid sampled through the
-// square's homography against both templates in all four rotations.
+// global valley threshold fails under uneven light; in a frame short of
+// glyphs, dark regions split at their own grey level and a narrower window),
+// connected components, the glyph square's four corners from the
+// component's hull refined by line fits at the 50 % grey level, and the
+// 5 x 5 module grid sampled through the square's homography against both
+// templates in all four rotations.
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -448,6 +450,8 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
 // they stay another component's pixels, as before). Measured on views drawn
 // from the SPEC alone with the floor brighter than the tape
 // (docs/DECISIONS.md).
+namespace {
+
 void split_region(const cv::Mat& det, const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentBox>& boxes, std::vector<int>& region_of, int c,
                   const DecodeOptions& o) {
   const ComponentBox box = boxes[static_cast<std::size_t>(c)];
@@ -520,7 +524,9 @@ void split_region(const cv::Mat& det, const cv::Mat& bin, cv::Mat& labels, std::
   }
 }
 
-std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o, int split_below) {
+}  // namespace
+
+std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o, int min_glyphs) {
   std::vector<GlyphRead> out;
   const int W = grey.cols, H = grey.rows;
   // Components are found at 1/S resolution (S = 2 for frames of 1280x720
@@ -804,7 +810,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     // fragments of glyphs merged with dirt or a shadow as glyphs of their
     // own, and the chains past them slipped (head hard views,
     // bench/decode_suite 300: 281 -> 277 fixes).
-    if (o.split_dark_regions && static_cast<int>(out.size()) < split_below) {
+    if (o.split_dark_regions && static_cast<int>(out.size()) < min_glyphs) {
       for (const int c : unread) split_region(det, bin, labels, boxes, region_of, c, o);
       for (int c = n; c < static_cast<int>(boxes.size()); ++c) read_component(c);
     }
@@ -817,7 +823,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   // then: a frame short of glyphs costs the second pass (an empty 1280x720
   // floor, both polarities: 0.29 -> 0.54 ms).
   const int small_win = static_cast<int>(std::lround(win * o.retry_window_scale)) | 1;
-  if (o.retry_window_scale > 0 && small_win >= 3 && small_win < win && static_cast<int>(out.size()) < split_below) {
+  if (o.retry_window_scale > 0 && small_win >= 3 && small_win < win && static_cast<int>(out.size()) < min_glyphs) {
     thread_local std::vector<GlyphRead> first;
     first.swap(out);
     out.clear();

@@ -110,12 +110,12 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
                        const RotatedTemplates& rotated);
 
 // Stage 1: glyphs in a grey image (dark ink). `invert` reads light-on-dark.
-// Where fewer than split_below glyphs are found, regions that are no glyph
+// Where fewer than min_glyphs glyphs are found, regions that are no glyph
 // are split at their own grey level and read again (split_region), and if
 // still fewer, the threshold is tried again with a smaller window
 // (DecodeOptions::retry_window_scale); the decoder passes the layout's
 // order: fewer glyphs cannot make a window.
-std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o, int split_below = 0);
+std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o, int min_glyphs = 0);
 
 // After the match (corner_refine.cc; the decoder runs it on the fix's glyphs
 // where a pose is wanted): a classified glyph's corners (module square

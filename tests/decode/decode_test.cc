@@ -1426,78 +1426,26 @@ cv::Mat draw_cell(const GlyphTemplate& t, int bit, bool turned, double px, const
   return img;
 }
 
-// A code band darker than the floor around it (a grey tape on a white
-// floor, 3 px a module in a 1920x1080 frame): the local mean is mostly the
-// floor's, the band's paper falls below it with the glyphs, and the band is
-// one dark region. Split at its own grey level (split_region) it gives the
-// glyphs, read right; detect_glyphs splits only where fewer glyphs than
-// split_below were found, and a region of one grey level (an occluder) is
-// left whole.
-TEST(Decode, ADarkCodeBandIsSplitAtItsOwnGreyLevel) {
-  const GlyphTemplate& t = glyph_template("eh5");
-  const int M = t.modules, px = 3, pitch = 8 * px;
-  cv::Mat img(1080, 1920, CV_8UC1, cv::Scalar(250));
-  const int y0 = 520, x0 = 300, count = 40;
-  img(cv::Rect(x0 - px, y0 - 2 * px, count * pitch + px, 9 * px)).setTo(190);  // the band: glyph plus two modules each side
+// A straight code band of 40 glyphs, 3 px a module, across a 1920x1080
+// frame of the floor's grey: the band (glyph plus two modules each side) in
+// the paper's, the glyphs' modules in the ink's, blurred a little.
+struct NarrowBand {
+  static constexpr int px = 3, pitch = 8 * px, x0 = 300, y0 = 520, count = 40;
+  cv::Mat img;
   std::vector<int> bits;
-  for (int k = 0; k < count; ++k) {
-    const int bit = (k * 7 / 3) % 2;
-    bits.push_back(bit);
-    for (int r = 0; r < M; ++r)
-      for (int c = 0; c < M; ++c)
-        if (t.inked(bit, r, c)) img(cv::Rect(x0 + k * pitch + c * px, y0 + r * px, px, px)).setTo(40);
-  }
-  img(cv::Rect(200, 100, 300, 200)).setTo(120);  // an occluder: one grey level
-  cv::GaussianBlur(img, img, {0, 0}, 0.6);
-  const DecodeOptions o;
-  EXPECT_LT(detect_glyphs(img, t, o).size(), 3u) << "the band is no longer one dark region: this test no longer tests the split";
-  const std::vector<GlyphRead> g = detect_glyphs(img, t, o, 12);
-  ASSERT_GE(g.size(), static_cast<std::size_t>(count - 2));
-  for (const GlyphRead& r : g) {
-    const int k = static_cast<int>(std::lround((r.centre.x - x0 - 2.5 * px) / pitch));
-    ASSERT_TRUE(k >= 0 && k < count) << r.centre;
-    EXPECT_EQ(r.bit, bits[static_cast<std::size_t>(k)]) << "glyph " << k;
-    EXPECT_NEAR(r.centre.y, y0 + 2.5 * px - 0.5, 1.0);  // pixel centres at integers: the band of rows y0 .. y0 + 5 px - 1
-    EXPECT_NEAR(r.module_px, px, 0.3);
-  }
-  DecodeOptions off = o;
-  off.split_dark_regions = false;
-  off.retry_window_scale = 0;  // the smaller window reads 26 of the 40: the quiet zone's paper by the white floor goes dark with the glyphs
-  EXPECT_LT(detect_glyphs(img, t, off, 12).size(), 3u);
-  DecodeOptions bad;
-  bad.split_min_contrast = 0;
-  EXPECT_THROW(bad.check(), InputError);
-}
-
-// A white tape printed in grey ink on a black floor, 3 px a module in a
-// 1920x1080 frame: the wide window's mean is mostly the floor's and falls
-// below the ink, so no glyph thresholds at all (nothing to split).
-// detect_glyphs tries again with a window a third as wide where fewer
-// glyphs than the layout's order were found, and reads them right; not
-// where retry_window_scale is 0.
-TEST(Decode, GreyInkOnABlackFloorIsReadWithASmallerWindow) {
-  const GlyphTemplate& t = glyph_template("eh5");
-  const int M = t.modules, px = 3, pitch = 8 * px;
-  struct Greys {
-    int floor, paper, ink;
-  };
-  for (const Greys& grey : {Greys{8, 225, 80}, Greys{30, 200, 90}}) {
-    SCOPED_TRACE("floor " + std::to_string(grey.floor));
-    cv::Mat img(1080, 1920, CV_8UC1, cv::Scalar(grey.floor));
-    const int y0 = 520, x0 = 300, count = 40;
-    img(cv::Rect(x0 - px, y0 - 2 * px, count * pitch + px, 9 * px)).setTo(grey.paper);  // glyph plus two modules each side
-    std::vector<int> bits;
+  NarrowBand(const GlyphTemplate& t, int floor, int paper, int ink) : img(1080, 1920, CV_8UC1, cv::Scalar(floor)) {
+    img(cv::Rect(x0 - px, y0 - 2 * px, count * pitch + px, 9 * px)).setTo(paper);
     for (int k = 0; k < count; ++k) {
       const int bit = (k * 7 / 3) % 2;
       bits.push_back(bit);
-      for (int r = 0; r < M; ++r)
-        for (int c = 0; c < M; ++c)
-          if (t.inked(bit, r, c)) img(cv::Rect(x0 + k * pitch + c * px, y0 + r * px, px, px)).setTo(grey.ink);
+      for (int r = 0; r < t.modules; ++r)
+        for (int c = 0; c < t.modules; ++c)
+          if (t.inked(bit, r, c)) img(cv::Rect(x0 + k * pitch + c * px, y0 + r * px, px, px)).setTo(ink);
     }
-    cv::GaussianBlur(img, img, {0, 0}, 0.6);
-    DecodeOptions o;
-    EXPECT_LT(detect_glyphs(img, t, o).size(), 3u) << "the wide window reads this band: the test no longer tests the retry";
-    const std::vector<GlyphRead> g = detect_glyphs(img, t, o, 12);
+  }
+  void blur() { cv::GaussianBlur(img, img, {0, 0}, 0.6); }
+  // All but two of the glyphs found, each where it is printed, with its bit.
+  void expect_read(const std::vector<GlyphRead>& g) const {
     ASSERT_GE(g.size(), static_cast<std::size_t>(count - 2));
     for (const GlyphRead& r : g) {
       const int k = static_cast<int>(std::lround((r.centre.x - x0 - 2.5 * px) / pitch));
@@ -1506,9 +1454,55 @@ TEST(Decode, GreyInkOnABlackFloorIsReadWithASmallerWindow) {
       EXPECT_NEAR(r.centre.y, y0 + 2.5 * px - 0.5, 1.0);  // pixel centres at integers: rows y0 .. y0 + 5 px - 1
       EXPECT_NEAR(r.module_px, px, 0.3);
     }
-    o.retry_window_scale = 0;
-    o.split_dark_regions = false;
-    EXPECT_LT(detect_glyphs(img, t, o, 12).size(), 3u);
+  }
+  // Read with the default options where a window of 12 is wanted, and
+  // neither without that nor with both remedies for a frame short of
+  // glyphs off (split_dark_regions, retry_window_scale).
+  void expect_read_only_by(const GlyphTemplate& t, const char* remedy) const {
+    SCOPED_TRACE(remedy);
+    EXPECT_LT(detect_glyphs(img, t, DecodeOptions{}).size(), 3u) << "the wide window reads this band: the test no longer tests the " << remedy;
+    expect_read(detect_glyphs(img, t, DecodeOptions{}, 12));
+    DecodeOptions off;
+    off.split_dark_regions = false;
+    off.retry_window_scale = 0;
+    EXPECT_LT(detect_glyphs(img, t, off, 12).size(), 3u);
+  }
+};
+
+// A grey tape on a white floor: the local mean is mostly the floor's, the
+// band's paper falls below it with the glyphs, and the band is one dark
+// region. Split at its own grey level (split_region) it gives the glyphs,
+// read right; detect_glyphs splits only where fewer glyphs than min_glyphs
+// were found, and a region of one grey level (an occluder) is left whole.
+TEST(Decode, ADarkCodeBandIsSplitAtItsOwnGreyLevel) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  NarrowBand band(t, 250, 190, 40);
+  band.img(cv::Rect(200, 100, 300, 200)).setTo(120);  // an occluder: one grey level
+  band.blur();
+  band.expect_read_only_by(t, "split");
+  DecodeOptions split_only;  // the smaller window alone reads 26 of the 40: the quiet zone's paper by the white floor goes dark with the glyphs
+  split_only.retry_window_scale = 0;
+  band.expect_read(detect_glyphs(band.img, t, split_only, 12));
+  DecodeOptions bad;
+  bad.split_min_contrast = 0;
+  EXPECT_THROW(bad.check(), InputError);
+}
+
+// A white tape printed in grey ink on a black floor: the wide window's mean
+// is mostly the floor's and falls below the ink, so no glyph thresholds at
+// all (nothing to split). detect_glyphs tries again with a window a third
+// as wide where fewer glyphs than min_glyphs were found, and reads them
+// right; not where retry_window_scale is 0.
+TEST(Decode, GreyInkOnABlackFloorIsReadWithASmallerWindow) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  struct Greys {
+    int floor, paper, ink;
+  };
+  for (const Greys& grey : {Greys{8, 225, 80}, Greys{30, 200, 90}}) {
+    SCOPED_TRACE("floor " + std::to_string(grey.floor));
+    NarrowBand band(t, grey.floor, grey.paper, grey.ink);
+    band.blur();
+    band.expect_read_only_by(t, "smaller window");
   }
   DecodeOptions bad;
   bad.retry_window_scale = 1;
