@@ -17,6 +17,8 @@ if(TARGET guidepath_blackbox)
   foreach(suite decode_suite profile_suite rect_suite selfcal_suite marker_suite)
     guidepath_bench(${suite} guidepath_blackbox)
   endforeach()
+  # Random views drawn from the SPEC alone (tests/blackbox/spec_drawing.h).
+  guidepath_bench(spec_sweep guidepath_blackbox)
 endif()
 # AprilTag 3 and OpenCV ArUco beside our decoder (issue 5).
 find_library(APRILTAG_LIBRARY apriltag)

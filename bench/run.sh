@@ -26,6 +26,7 @@ bash bench/verify_speed.sh > "$TMP/verify.txt" 2>&1
 bash bench/run_rect.sh --section > "$TMP/rect.txt" 2>&1
 bash bench/run_tags.sh --section > "$TMP/tags.txt" 2>&1
 bash bench/run_thesis.sh --section > "$TMP/thesis.txt" 2>&1
+bash bench/run_spec.sh --section > "$TMP/spec.txt" 2>&1
 {
   echo "# Benchmark results"
   echo
@@ -87,6 +88,8 @@ bash bench/run_thesis.sh --section > "$TMP/thesis.txt" 2>&1
   cat "$TMP/thesis.txt"
   echo
   cat "$TMP/rect.txt"
+  echo
+  cat "$TMP/spec.txt"
 } > "$OUT.tmp"
 mv "$OUT.tmp" "$OUT"
 rm -rf "$TMP"

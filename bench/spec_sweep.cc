@@ -1,0 +1,265 @@
+// Random views of tapes drawn from the SPEC alone (tests/blackbox/spec_drawing.h),
+// decoded from a layout file of SPEC §3's keys: what a reader that never saw
+// gen or render would hit. Each view draws an order 5-16 tape (the SPEC
+// default polynomial or another primitive one), a line or a line and an
+// arc, a downward or an oblique pinhole camera (five frame sizes, lens and
+// camera file at random), either polarity, a floor grey 0-255, smooth or
+// aliased drawing, and then contrast, brightness, gamma, vignetting,
+// noise, blur and JPEG. Counted: fixes, the views that show enough glyphs
+// (fully in the frame at 2.5 px a module or more, at least max(2n + 6, 28))
+// and which of them fix, wrong fixes (index off by more than one or s or
+// lateral off by more than half a pitch), and glyphs misread against the
+// printed bit (all, and those read at confidence 0.75 or more).
+//
+//   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
+//              [--motion-blur M] [--no-split] [--no-retry] [--list]
+//
+// --clean: no photometric degradation; --motion-blur M: a linear blur of M
+// modules along the tape's image direction; --no-split / --no-retry: the
+// decoder without DecodeOptions::split_dark_regions / retry_window_scale;
+// --list: a line for each view that should fix and does not, each wrong or
+// inaccurate (> 0.1 pitch) fix and each view with misreads.
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <random>
+#include <string>
+
+#include "common/camera.h"
+#include "common/primitive.h"
+#include "decode/decoder.h"
+#include "gen/layout.h"
+#include "tests/blackbox/spec_drawing.h"
+
+using namespace guidepath::spec_drawing;
+
+namespace {
+
+struct Args {
+  int views = 1000;
+  unsigned seed = 1;
+  int floor = -1;
+  double module_px = -1, motion_blur = 0;
+  bool clean = false, no_split = false, no_retry = false, list = false;
+};
+
+Args parse(int argc, char** argv) {
+  Args a;
+  auto value = [&](int& i) {
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "spec_sweep: %s needs a value\n", argv[i]);
+      std::exit(2);
+    }
+    return std::string(argv[++i]);
+  };
+  for (int i = 1; i < argc; ++i) {
+    const std::string f = argv[i];
+    if (f == "--seed") a.seed = static_cast<unsigned>(std::stoul(value(i)));
+    else if (f == "--floor") a.floor = std::stoi(value(i));
+    else if (f == "--module-px") a.module_px = std::stod(value(i));
+    else if (f == "--motion-blur") a.motion_blur = std::stod(value(i));
+    else if (f == "--clean") a.clean = true;
+    else if (f == "--no-split") a.no_split = true;
+    else if (f == "--no-retry") a.no_retry = true;
+    else if (f == "--list") a.list = true;
+    else if (!f.empty() && f[0] != '-') a.views = std::stoi(f);
+    else {
+      std::fprintf(stderr, "spec_sweep: unknown option %s (see the comment at the top of bench/spec_sweep.cc)\n", f.c_str());
+      std::exit(2);
+    }
+  }
+  return a;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cv::setNumThreads(1);
+  const Args args = parse(argc, argv);
+  guidepath::decode::DecodeOptions options;
+  if (args.no_split) options.split_dark_regions = false;
+  if (args.no_retry) options.retry_window_scale = 0;
+  long fixes = 0, enough = 0, enough_fixed = 0, wrong = 0, inaccurate = 0, reads = 0, misreads = 0, sure_reads = 0, sure_misreads = 0;
+  for (int view = 0; view < args.views; ++view) {
+    std::mt19937 rng(args.seed * 100003u + static_cast<unsigned>(view));
+    auto U = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+    auto I = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
+    // The tape.
+    const int order = I(5, 16);
+    std::uint64_t mask = guidepath::default_polynomial(order);
+    if (I(0, 3) == 0) {
+      int skip = I(0, 20);
+      guidepath::for_each_primitive(order, [&](std::uint64_t p) {
+        mask = p;
+        return skip-- > 0;
+      });
+    }
+    std::vector<int> taps;
+    for (int k = order; k >= 0; --k)
+      if ((mask >> k) & 1) taps.push_back(k);
+    // The camera: its frame, downward or oblique, and the module size from
+    // the pixels a module should take at the principal point.
+    const std::array<std::pair<int, int>, 5> sizes{{{640, 480}, {1280, 720}, {1920, 1080}, {800, 600}, {1024, 768}}};
+    const auto [W, H] = sizes[static_cast<std::size_t>(I(0, 4))];
+    const bool down = I(0, 1) == 0;
+    const double f = U(0.6, 1.3) * W;
+    const double h = down ? U(60, 500) : U(200, 1200);
+    const double pitch_deg = down ? U(84, 90) : U(25, 70);
+    const double range = down ? h : h / std::sin(pitch_deg * kPi / 180);
+    double mpx = U(2.5, down ? 14 : 10);
+    if (args.module_px > 0) mpx = args.module_px;
+    const double module = std::max(0.3, std::round(mpx * range / f * 20) / 20);
+    const double pt = 8 * module;
+    const std::uint64_t period = (1ull << order) - 1;
+    const double len = std::min(std::min<double>(static_cast<double>(period - 2), 3000) * pt, U(40, 400) * pt);
+    SpecRoute route{U(-500, 500), U(-500, 500), U(0, 360), len, 0, 0};
+    if (I(0, 2) == 0) {
+      route.radius_mm = std::max(3 * pt, U(10, 80) * pt);
+      route.arc_deg = (I(0, 1) ? 1 : -1) * U(20, 180);
+      route.line_mm = len * U(0.2, 0.8);
+    }
+    SpecTape tape{order, mask, taps, module, I(0, 4) == 0, 0, pt / 2, route};
+    if (I(0, 2) == 0) tape.offset_mm = U(0.5, 3) * pt;
+    if (tape.count() + 2 > period) continue;
+    tape.first_index = static_cast<std::uint64_t>(I(0, static_cast<int>(std::min<std::uint64_t>(period - tape.count() - 1, 1u << 20))));
+    // Over the tape at s (oblique: standing back so the principal point looks there).
+    const double cs = U(0.1, 0.9) * route.length();
+    double heading;
+    const cv::Point2d at = route.at(cs, &heading);
+    const double yaw = heading + (down ? U(0, 360) : U(-20, 20)) * kPi / 180;
+    const double lateral = U(-4.5, 4.5) * module, back = down ? 0 : h / std::tan(pitch_deg * kPi / 180);
+    const cv::Point2d foot = at + lateral * cv::Point2d(-std::sin(heading), std::cos(heading)) - back * cv::Point2d(std::cos(yaw), std::sin(yaw));
+    SpecCamera cam{W, H, f, foot.x, foot.y, h, yaw * 180 / kPi, pitch_deg};
+    cam.roll_deg = down ? 0 : U(-8, 8);
+    const bool lens = I(0, 3) == 0;
+    if (lens) {
+      cam.dist = {U(-0.3, 0.1), U(0, 0.08), U(-0.002, 0.002), U(-0.002, 0.002), 0};
+      cam.cx = (W - 1) / 2.0 + U(-20, 20);
+      cam.cy = (H - 1) / 2.0 + U(-20, 20);
+    }
+    Drawing how{I(0, 255), I(0, 3) != 0};
+    if (args.floor >= 0) how.floor_grey = args.floor;
+    cv::Mat img = spec_view(tape, cam, how);
+    // The photometric chain.
+    double contrast = U(0.35, 1.0), bright = U(-40, 40), gamma = U(0.6, 1.6), noise = U(0, 7), blur = U(0, 1.3), vignette = U(0, 0.5);
+    int jpeg = I(0, 2) == 0 ? I(30, 95) : 0;
+    if (args.clean) contrast = 1, bright = 0, gamma = 1, noise = 0, blur = 0, vignette = 0, jpeg = 0;
+    cv::Mat fimg;
+    img.convertTo(fimg, CV_32F, 1 / 255.0);
+    if (blur > 0.2) cv::GaussianBlur(fimg, fimg, {0, 0}, blur);
+    if (args.motion_blur > 0) {
+      const double L = args.motion_blur * mpx;
+      double th;
+      const cv::Point2d a0 = route.at(cs, &th);
+      const cv::Point2d pa = cam.project(a0), pb = cam.project(a0 + cv::Point2d(std::cos(th), std::sin(th)));
+      const double ang = std::atan2(pb.y - pa.y, pb.x - pa.x);
+      const int K = static_cast<int>(std::ceil(L)) | 1;
+      cv::Mat k = cv::Mat::zeros(K + 2, K + 2, CV_32F);
+      const cv::Point2d c0((K + 1) / 2.0, (K + 1) / 2.0), d(std::cos(ang) * L / 2, std::sin(ang) * L / 2);
+      cv::line(k, c0 - d, c0 + d, cv::Scalar(1), 1, cv::LINE_AA);
+      k /= cv::sum(k)[0];
+      cv::filter2D(fimg, fimg, -1, k);
+    }
+    cv::pow(fimg, gamma, fimg);
+    for (int y = 0; y < H; ++y) {
+      float* p = fimg.ptr<float>(y);
+      for (int x = 0; x < W; ++x) {
+        const double r2 = (std::pow((x - W / 2.0) / (W / 2.0), 2) + std::pow((y - H / 2.0) / (H / 2.0), 2)) / 2;
+        p[x] = static_cast<float>(p[x] * (1 - vignette * r2));
+      }
+    }
+    fimg = fimg * (255 * contrast) + (128 * (1 - contrast) + bright);
+    cv::Mat nz(H, W, CV_32F);
+    cv::theRNG().state = rng();
+    cv::randn(nz, 0, noise);
+    fimg += nz;
+    fimg.convertTo(img, CV_8U);
+    if (jpeg) {
+      std::vector<uchar> buf;
+      cv::imencode(".jpg", img, buf, {cv::IMWRITE_JPEG_QUALITY, jpeg});
+      img = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
+    }
+    // Glyphs in view: all four corners in the frame, 2.5 px a module or more.
+    const std::vector<int> bits = spec_sequence(tape.order, tape.mask, tape.first_index + tape.count());
+    std::vector<cv::Point2d> centres(tape.count(), cv::Point2d(-1e9, -1e9));
+    int visible = 0;
+    for (std::uint64_t k = 0; k < tape.count(); ++k) {
+      double gh;
+      const cv::Point2d c = route.at(tape.offset_mm + static_cast<double>(k) * pt, &gh);
+      if (cv::Vec3d(c.x - cam.x, c.y - cam.y, -cam.h_mm).dot(cam.axis()) >= 1) centres[k] = cam.project(c);
+      const cv::Point2d al(std::cos(gh), std::sin(gh)), le(-std::sin(gh), std::cos(gh));
+      std::array<cv::Point2d, 4> q;
+      bool in = true;
+      for (int j = 0; j < 4 && in; ++j) {
+        const cv::Point2d fp = c + ((j == 0 || j == 3) ? -2.5 : 2.5) * module * al + (j < 2 ? 2.5 : -2.5) * module * le;
+        if (cv::Vec3d(fp.x - cam.x, fp.y - cam.y, -cam.h_mm).dot(cam.axis()) < 1) in = false;
+        q[static_cast<std::size_t>(j)] = cam.project(fp);
+        if (q[static_cast<std::size_t>(j)].x < 2 || q[static_cast<std::size_t>(j)].y < 2 || q[static_cast<std::size_t>(j)].x > W - 3 ||
+            q[static_cast<std::size_t>(j)].y > H - 3)
+          in = false;
+      }
+      double side = 1e9;
+      for (int j = 0; in && j < 4; ++j) side = std::min(side, cv::norm(q[static_cast<std::size_t>(j)] - q[static_cast<std::size_t>((j + 1) % 4)]));
+      if (in && side / 5 >= 2.5) ++visible;
+    }
+    // Decode from the SPEC-keys layout, with the camera file where the lens needs it (or at random).
+    const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(tape), "spec_layout.json");
+    guidepath::Camera file;
+    file.width = W;
+    file.height = H;
+    file.fx = file.fy = f;
+    file.cx = cam.ppx();
+    file.cy = cam.ppy();
+    file.dist = cam.dist;
+    const bool with_file = lens || I(0, 3) == 0;
+    const guidepath::decode::Decoder decoder(layout, with_file ? std::optional<guidepath::Camera>(file) : std::nullopt, options);
+    const guidepath::decode::Fix fix = decoder.decode(img);
+    int view_misreads = 0;
+    for (const auto& g : fix.glyphs) {
+      if (g.confidence < options.min_confidence) continue;
+      double best = 1e300;
+      std::size_t nearest = 0;
+      for (std::size_t k = 0; k < centres.size(); ++k) {
+        const double dd = cv::norm(centres[k] - g.centre);
+        if (dd < best) best = dd, nearest = k;
+      }
+      if (best >= 2 * g.module_px) continue;
+      const bool bad = bits[tape.first_index + nearest] != g.bit;
+      ++reads;
+      misreads += bad;
+      view_misreads += bad;
+      if (g.confidence >= options.sure_confidence) ++sure_reads, sure_misreads += bad;
+    }
+    const cv::Point2d truth = route.track(cam.principal_floor());
+    const bool should = visible >= std::max(2 * order + 6, 28) && std::abs(truth.y) < 4 * pt;
+    enough += should;
+    const long index = static_cast<long>(tape.first_index) + static_cast<long>(std::floor((truth.x - tape.offset_mm) / pt + 0.5));
+    char what[320];
+    std::snprintf(what, sizeof what, "order %d mask 0x%llx %dx%d %s h %.0f pitch %.0f f %.0f module %.2f mm (%.1f px) arc %.0f %s floor %d %s %s%s view %d",
+                  order, static_cast<unsigned long long>(mask), W, H, down ? "down" : "oblique", h, pitch_deg, f, module, mpx, route.arc_deg,
+                  tape.light_on_dark ? "light-on-dark" : "dark-on-light", how.floor_grey, how.smooth ? "smooth" : "aliased", lens ? "lens " : "",
+                  with_file ? "file" : "", view);
+    if (fix.status == "fix") {
+      ++fixes;
+      enough_fixed += should;
+      const double es = fix.s_mm - truth.x, el = fix.lateral_mm - truth.y;
+      const bool is_wrong = std::abs(static_cast<long>(fix.index) - index) > 1 || std::abs(es) > pt / 2 || std::abs(el) > pt / 2;
+      const bool is_inaccurate = !is_wrong && (std::abs(es) > 0.1 * pt || std::abs(el) > 0.1 * pt);
+      wrong += is_wrong;
+      inaccurate += is_inaccurate;
+      if (args.list && (is_wrong || is_inaccurate))
+        std::printf("%s: index %llu (truth %ld), s %+.2f mm, lateral %+.2f mm | %s\n", is_wrong ? "WRONG" : "inaccurate", static_cast<unsigned long long>(fix.index),
+                    index, es, el, what);
+    } else if (args.list && should) {
+      std::printf("no fix (%d glyphs in view): %s | %s\n", visible, fix.reason.substr(0, 120).c_str(), what);
+    }
+    if (args.list && view_misreads) std::printf("misread %d glyphs | %s\n", view_misreads, what);
+  }
+  std::printf("| views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | misread / read | at confidence >= 0.75 |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  std::printf("| %d | %ld | %ld | %ld | %ld | %ld | %ld / %ld | %ld / %ld |\n", args.views, fixes, enough, enough_fixed, wrong, inaccurate, misreads, reads, sure_misreads,
+              sure_reads);
+  return wrong > 0 ? 1 : 0;
+}
