@@ -12,13 +12,15 @@
 // printed bit (all, and those read at confidence 0.75 or more).
 //
 //   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
-//              [--motion-blur M] [--no-split] [--no-retry] [--list]
+//              [--motion-blur M] [--no-split] [--no-retry] [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
 // modules along the tape's image direction; --no-split / --no-retry: the
 // decoder without DecodeOptions::split_dark_regions / retry_window_scale;
 // --list: a line for each view that should fix and does not, each wrong or
-// inaccurate (> 0.1 pitch) fix and each view with misreads.
+// inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
+// writes each listed view there as view_K.png with its layout view_K.json
+// (decode it with `guidepath decode DIR/view_K.png --layout DIR/view_K.json`).
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -43,6 +45,7 @@ struct Args {
   int floor = -1;
   double module_px = -1, motion_blur = 0;
   bool clean = false, no_split = false, no_retry = false, list = false;
+  std::string save;
 };
 
 Args parse(int argc, char** argv) {
@@ -64,6 +67,7 @@ Args parse(int argc, char** argv) {
     else if (f == "--no-split") a.no_split = true;
     else if (f == "--no-retry") a.no_retry = true;
     else if (f == "--list") a.list = true;
+    else if (f == "--save") a.save = value(i);
     else if (!f.empty() && f[0] != '-') a.views = std::stoi(f);
     else {
       std::fprintf(stderr, "spec_sweep: unknown option %s (see the comment at the top of bench/spec_sweep.cc)\n", f.c_str());
@@ -256,6 +260,17 @@ int main(int argc, char** argv) {
       std::printf("no fix (%d glyphs in view): %s | %s\n", visible, fix.reason.substr(0, 120).c_str(), what);
     }
     if (args.list && view_misreads) std::printf("misread %d glyphs | %s\n", view_misreads, what);
+    const bool listed = view_misreads || (fix.status == "fix" ? std::abs(static_cast<long>(fix.index) - index) > 1 || std::abs(fix.s_mm - truth.x) > 0.1 * pt ||
+                                                                     std::abs(fix.lateral_mm - truth.y) > 0.1 * pt
+                                                                 : should);
+    if (args.list && listed && !args.save.empty()) {
+      const std::string stem = args.save + "/view_" + std::to_string(view);
+      cv::imwrite(stem + ".png", img);
+      if (FILE* out = std::fopen((stem + ".json").c_str(), "w")) {
+        std::fputs(spec_layout(tape).dump(2).c_str(), out);
+        std::fclose(out);
+      }
+    }
   }
   std::printf("| views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | misread / read | at confidence >= 0.75 |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
