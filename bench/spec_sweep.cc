@@ -210,15 +210,8 @@ int main(int argc, char** argv) {
     }
     // Decode from the SPEC-keys layout, with the camera file where the lens needs it (or at random).
     const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(tape), "spec_layout.json");
-    guidepath::Camera file;
-    file.width = W;
-    file.height = H;
-    file.fx = file.fy = f;
-    file.cx = cam.ppx();
-    file.cy = cam.ppy();
-    file.dist = cam.dist;
     const bool with_file = lens || I(0, 3) == 0;
-    const guidepath::decode::Decoder decoder(layout, with_file ? std::optional<guidepath::Camera>(file) : std::nullopt, options);
+    const guidepath::decode::Decoder decoder(layout, with_file ? std::optional<guidepath::Camera>(cam.file()) : std::nullopt, options);
     const guidepath::decode::Fix fix = decoder.decode(img);
     int view_misreads = 0;
     for (const auto& g : fix.glyphs) {

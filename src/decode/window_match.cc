@@ -383,11 +383,11 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   const auto hist = exact ? weight_histogram(sym, cls) : decltype(weight_histogram(sym, cls)){};
   const std::vector<double> Bs = exact ? bounds_over(hist, std::max(0, runs_n - 1)) : std::vector<double>{};
   const LowWeight lw = low ? low_weight_histogram(sym, cls, std::min(1, runs_n - 1), max_wrong_fix) : LowWeight{};
-  int d = distance(span, span - k_read, longest);
-  if (low) {
-    d = lw.W < 0 ? 0 : lw.W + 1;
+  // The distance to the nearest other shift: from the profile, or above
+  // order 22 the least weight found (none found: more than W).
+  int d = low ? (lw.W < 0 ? 0 : lw.W + 1) : distance(span, span - k_read, longest);
+  if (low)
     for (const auto& [w, m] : lw.hist) d = std::min(d, weight(w));
-  }
   auto B = [&](int e) {
     if (exact) return e < static_cast<int>(Bs.size()) ? Bs[static_cast<std::size_t>(e)] : bound_over(hist, e);
     return low ? low_weight_bound(lw, e) : bound(d, e);

@@ -14,6 +14,8 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "common/camera.h"
+
 namespace guidepath::spec_drawing {
 
 inline constexpr double kPi = std::numbers::pi;
@@ -105,6 +107,18 @@ struct SpecCamera {
     const double xd = xn * radial + 2 * dist[2] * xn * yn + dist[3] * (r2 + 2 * xn * xn);
     const double yd_ = yn * radial + dist[2] * (r2 + 2 * yn * yn) + 2 * dist[3] * xn * yn;
     return {ppx() + f_px * xd, ppy() + f_px * yd_};
+  }
+  // Its camera file, as a calibration would write it (SPEC §3): focal
+  // length, principal point and lens; no mount.
+  guidepath::Camera file() const {
+    guidepath::Camera c;
+    c.width = width;
+    c.height = height;
+    c.fx = c.fy = f_px;
+    c.cx = ppx();
+    c.cy = ppy();
+    c.dist = dist;
+    return c;
   }
   // The floor point seen at the principal point.
   cv::Point2d principal_floor() const {

@@ -82,13 +82,7 @@ void expect_reads(const Case& c) {
     EXPECT_NEAR(f.camera->pitch_deg, c.pitch_deg, 0.5);
     EXPECT_NEAR(f.camera->roll_deg, 0, 0.5);
   };
-  guidepath::Camera file;
-  file.width = cam.width;
-  file.height = cam.height;
-  file.fx = file.fy = cam.f_px;
-  file.cx = cam.ppx();
-  file.cy = cam.ppy();
-  file.dist = cam.dist;
+  guidepath::Camera file = cam.file();
   file.mount = guidepath::CameraMount{c.h_mm, c.pitch_deg, 0};  // the camera sits exactly on it: the flat-earth model is exact
   for (const bool with_file : {false, true}) {
     if (!with_file && !plain) continue;  // the principal point and the lens are the camera file's
