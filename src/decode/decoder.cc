@@ -682,6 +682,21 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   const Chain& ch = chains[static_cast<std::size_t>(best_chain)];
   const WindowMatch& wm = matches[static_cast<std::size_t>(best_chain)];
   bool refined = false;
+  auto refine_chain = [&]() {
+    for (const int gi : ch.glyph) {
+      GlyphRead& g = glyphs[static_cast<std::size_t>(gi)];
+      if (g.sampled || g.confidence < o.min_confidence) continue;
+      g.fine_corners = g.corners;
+      g.fine = refine_corners(read_grey, square_to_quad(g.corners, impl_->tmpl->modules), *impl_->tmpl, g.bit, g.ink, g.paper, g.fine_corners);
+      fix.glyphs[static_cast<std::size_t>(gi)] = g;
+    }
+    ChainGeometry fine = match_geometry(glyphs, chains, static_cast<std::size_t>(best_chain), wm);
+    if (!fine.H.empty()) {
+      geometry[static_cast<std::size_t>(best_chain)] = std::move(fine);
+      refined = true;
+    }
+    lap("refine_corners");
+  };
   if (o.refine_corners && !thesis && (impl_->camera || o.self_calibrate)) {
     double smallest = 1e300, largest = 0;
     for (const int gi : ch.glyph) {
@@ -694,33 +709,27 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       smallest = std::min(smallest, g.module_px);
       largest = std::max(largest, g.module_px);
     }
-    if (impl_->camera || largest > 1.25 * smallest) {
-      for (const int gi : ch.glyph) {
-        GlyphRead& g = glyphs[static_cast<std::size_t>(gi)];
-        if (g.sampled || g.confidence < o.min_confidence) continue;
-        g.fine_corners = g.corners;
-        g.fine = refine_corners(read_grey, square_to_quad(g.corners, impl_->tmpl->modules), *impl_->tmpl, g.bit, g.ink, g.paper, g.fine_corners);
-        fix.glyphs[static_cast<std::size_t>(gi)] = g;
-      }
-      ChainGeometry fine = match_geometry(glyphs, chains, static_cast<std::size_t>(best_chain), wm);
-      if (!fine.H.empty()) {
-        geometry[static_cast<std::size_t>(best_chain)] = std::move(fine);
-        refined = true;
-      }
-      lap("refine_corners");
-    }
+    if (impl_->camera || largest > 1.25 * smallest) refine_chain();
   }
   const double max_sigma = o.max_position_sigma * layout.tape.pitch_mm(), max_bias = o.max_position_bias * layout.tape.pitch_mm();
-  const double bias_px = refined ? o.corner_bias_refined_px : o.corner_bias_px;
+  auto bias_px = [&] { return refined ? o.corner_bias_refined_px : o.corner_bias_px; };
   // The extrapolation guard's figures (below) for a chain geometry: how far
   // a systematic corner error would move the principal point's floor
   // point, and its predicted sigma.
   auto guard_errors = [&](const ChainGeometry& g) {
     const cv::Vec3d q = cv::Matx33d(g.H) * cv::Vec3d(cx, cy, 1);
-    return floor_errors_mm(g.floor, g.image, q[0] / q[2], q[1] / q[2], g.image_from_floor, bias_px);
+    return floor_errors_mm(g.floor, g.image, q[0] / q[2], q[1] / q[2], g.image_from_floor, bias_px());
   };
   auto guarded = [&](const FloorErrors& e) { return e.bias_mm <= max_bias && e.sigma_mm <= max_sigma; };
   FloorErrors errors = guard_errors(geometry[static_cast<std::size_t>(best_chain)]);
+  // Where the outlines' corners would extrapolate the position past the
+  // guard's limits (the principal point off a straight tape: a downward
+  // camera beside it), the refined corners, whose systematic error is half
+  // the outline's, are a second chance, paid only by such frames.
+  if (o.refine_corners && o.refine_when_extrapolated && !thesis && !refined && !guarded(errors)) {
+    refine_chain();
+    if (refined) errors = guard_errors(geometry[static_cast<std::size_t>(best_chain)]);
+  }
   // The position from the detected glyphs' outlines alone; where the
   // extrapolation guard would refuse it, with the cells the chain fill read
   // too. Those cells' corners are the prediction moved by the grid's
@@ -806,7 +815,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   if (!guarded(errors)) {
     const double across_mm = across_mm_of(floor_pts, fix.x_mm, fix.y_mm);
     fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(across_mm)))) +
-                 " mm off the tape read: a corner error of " + fmt(bias_px, 2) + " px would move its position by " +
+                 " mm off the tape read: a corner error of " + fmt(bias_px(), 2) + " px would move its position by " +
                  fmt(fix.position_bias_mm, 2) + " mm (at most " + fmt(max_bias, 2) + "), its position uncertain by " + fmt(fix.position_sigma_mm, 2) + " mm (at most " +
                  fmt(max_sigma, 2) + " mm): the position would be extrapolated";
     fix.symbols = wm.symbols;

@@ -41,16 +41,20 @@ struct Case {
   DecodeOptions options = {};
 };
 
+// The camera stands over (cam_s, cam_lateral), turned cam_yaw from the
+// direction of increasing index; for an oblique view its principal point
+// looks further along.
+SpecCamera camera_of(const Case& c) {
+  double h = 0;
+  const cv::Point2d foot = c.tape.route.at(c.cam_s, &h) + c.cam_lateral * cv::Point2d(-std::sin(h), std::cos(h));
+  return SpecCamera{c.width, c.height, c.f_px, foot.x, foot.y, c.h_mm, h * 180 / kPi + c.cam_yaw_from_track_deg, c.pitch_deg, c.cx, c.cy, c.dist};
+}
+
 void expect_reads(const Case& c) {
   SCOPED_TRACE(c.what);
   const SpecTape& t = c.tape;
   const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(t), "spec_layout.json");
-  // The camera stands over (cam_s, cam_lateral), turned cam_yaw from the
-  // direction of increasing index; for an oblique view its principal point
-  // looks further along.
-  double h = 0;
-  const cv::Point2d foot = t.route.at(c.cam_s, &h) + c.cam_lateral * cv::Point2d(-std::sin(h), std::cos(h));
-  const SpecCamera cam{c.width, c.height, c.f_px, foot.x, foot.y, c.h_mm, h * 180 / kPi + c.cam_yaw_from_track_deg, c.pitch_deg, c.cx, c.cy, c.dist};
+  const SpecCamera cam = camera_of(c);
   const bool plain = c.cx < 0 && c.cy < 0 && c.dist == std::array<double, 5>{};
   const cv::Mat img = spec_view(t, cam, c.how);
   const cv::Point2d seen = cam.principal_floor();
@@ -173,6 +177,24 @@ TEST(SpecViews, GreyInkOnATapeOnABlackFloorInALargeFrame) {
   c.width = 1920;
   c.height = 1080;
   expect_reads(c);
+}
+
+// A downward camera beside the tape, not over it: its principal point 15 mm
+// off the centre line of a straight tape whose glyphs are 3 mm wide, small
+// in the frame (3 px a module). The floor point is extrapolated from one narrow strip, and the
+// outlines' corners (a systematic error of 0.5 px assumed: blur and the
+// threshold) would move it by more than the guard allows, a tenth of a
+// pitch. The refined corners (a quarter pixel) hold it within the limit:
+// with DecodeOptions::refine_when_extrapolated off the same view is no_fix,
+// "the position would be extrapolated".
+TEST(SpecViews, DownwardCameraBesideTheTape) {
+  Case c{"downward, beside the tape", {12, 0x1053, {12, 6, 4, 1, 0}, 0.6, false, 0, 4, {0, 0, 20, 3000, 0, 0}}, 1500, 15, 80, 200, 90, 1000, 0.2, 0.5};
+  expect_reads(c);
+  c.options.refine_when_extrapolated = false;
+  const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(c.tape), "spec_layout.json");
+  const Fix f = Decoder(layout, std::nullopt, c.options).decode(spec_view(c.tape, camera_of(c), c.how));
+  EXPECT_EQ(f.status, "no_fix");
+  EXPECT_NE(f.reason.find("the position would be extrapolated"), std::string::npos) << f.reason;
 }
 
 // Light glyphs on a dark tape laid on a floor as dark, sharp.

@@ -374,23 +374,39 @@ TEST(Decode, CalibratedCameraPose) {
 namespace guidepath::decode {
 namespace {
 
-// Far off the tape, one strip of glyph corners would extrapolate the
-// position: no_fix with the reason (the bench measured a 79 mm error at
-// 409 mm lateral before this rule).
-TEST(Decode, PrincipalPointFarOffTheTapeIsNoFix) {
+// Far off the tape, one strip of glyph corners extrapolates the position:
+// the bench measured a 79 mm error at 409 mm lateral before the guard. 110
+// mm to the side of a straight tape, the outlines' corners (0.5 px assumed)
+// would move the position by 3.4 mm, past a tenth of the 24 mm pitch, and
+// the glyphs' corners are refined for a second chance: at 0.25 px 1.6 mm,
+// a fix (0.8 mm off). Without that second chance, or where the refined
+// corners are assumed as poor as the outline's, no_fix with the reason.
+TEST(Decode, PrincipalPointFarOffTheTapeIsGuarded) {
   const gen::Layout& layout = loop_layout();
   const render::Scene scene(layout);
-  const Decoder decoder(layout, std::nullopt);
   render::RenderOptions ro;
   ro.supersample = 2;
   // Straight down, yaw 90 (tape along the long side): 20 mm to the side is a
   // fix; 110 mm to the side the tape is still read near the image edge.
+  const Decoder decoder(layout, std::nullopt);
   const render::ViewGeometry near(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500.3, 20, 400, 90, 90, 0}, "t"), {});
   EXPECT_EQ(decoder.decode(render::render_view(scene, near, ro)).status, "fix");
   const render::ViewGeometry far(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500.3, 110, 400, 90, 90, 0}, "t"), {});
-  const Fix f = decoder.decode(render::render_view(scene, far, ro));
-  EXPECT_EQ(f.status, "no_fix");
-  EXPECT_NE(f.reason.find("off the tape read"), std::string::npos) << f.reason;
+  const cv::Mat img = render::render_view(scene, far, ro);
+  const Fix f = decoder.decode(img);
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_NEAR(f.s_mm, 1500.3, 0.5);
+  EXPECT_NEAR(f.lateral_mm, 110, 1.5);
+  EXPECT_LE(f.position_bias_mm, DecodeOptions{}.max_position_bias * layout.tape.pitch_mm());
+  DecodeOptions outline_only;
+  outline_only.refine_when_extrapolated = false;
+  DecodeOptions poor_refinement;
+  poor_refinement.corner_bias_refined_px = poor_refinement.corner_bias_px;
+  for (const DecodeOptions& o : {outline_only, poor_refinement}) {
+    const Fix g = Decoder(layout, std::nullopt, o).decode(img);
+    EXPECT_EQ(g.status, "no_fix");
+    EXPECT_NE(g.reason.find("off the tape read"), std::string::npos) << g.reason;
+  }
 }
 
 // Off a straight strip the position's sensitivity to a systematic corner
