@@ -196,13 +196,13 @@ int main(int argc, char** argv) {
     for (std::uint64_t k = 0; k < tape.count(); ++k) {
       double gh;
       const cv::Point2d c = route.at(tape.offset_mm + static_cast<double>(k) * pt, &gh);
-      if (cv::Vec3d(c.x - cam.x, c.y - cam.y, -cam.h_mm).dot(cam.axis()) >= 1) centres[k] = cam.project(c);
+      if (cam.sees(c)) centres[k] = cam.project(c);
       const cv::Point2d al(std::cos(gh), std::sin(gh)), le(-std::sin(gh), std::cos(gh));
       std::array<cv::Point2d, 4> q;
       bool in = true;
       for (int j = 0; j < 4 && in; ++j) {
         const cv::Point2d fp = c + ((j == 0 || j == 3) ? -2.5 : 2.5) * module * al + (j < 2 ? 2.5 : -2.5) * module * le;
-        if (cv::Vec3d(fp.x - cam.x, fp.y - cam.y, -cam.h_mm).dot(cam.axis()) < 1) in = false;
+        if (!cam.sees(fp)) in = false;
         q[static_cast<std::size_t>(j)] = cam.project(fp);
         if (q[static_cast<std::size_t>(j)].x < 2 || q[static_cast<std::size_t>(j)].y < 2 || q[static_cast<std::size_t>(j)].x > W - 3 ||
             q[static_cast<std::size_t>(j)].y > H - 3)

@@ -98,6 +98,18 @@ struct SpecCamera {
     const double p = rad(pitch_deg), a = rad(yaw_deg);
     return {std::cos(p) * std::cos(a), std::cos(p) * std::sin(a), -std::sin(p)};
   }
+  // Whether the camera sees a floor point: in front of it, and inside the
+  // lens model's range, where the distorted radius still grows with the
+  // true one (d/dr r (1 + k1 r^2 + k2 r^4 + k3 r^6) > 0). A strong barrel
+  // term folds the model back past that radius, and floor far outside the
+  // field of view would be drawn into the frame, as no lens shows it.
+  bool sees(const cv::Point2d& floor) const {
+    const cv::Vec3d d(floor.x - x, floor.y - y, -h_mm), z = axis();
+    const double zc = d.dot(z);
+    if (zc < 1) return false;
+    const double r2 = (d.dot(d) - zc * zc) / (zc * zc);
+    return 1 + 3 * dist[0] * r2 + 5 * dist[1] * r2 * r2 + 7 * dist[4] * r2 * r2 * r2 > 0.05;
+  }
   cv::Point2d project(const cv::Point2d& floor) const {
     const cv::Vec3d d(floor.x - x, floor.y - y, -h_mm), z = axis(), xr0 = right(), yd0 = z.cross(xr0);
     const double cr = std::cos(rad(roll_deg)), sr = std::sin(rad(roll_deg));
@@ -180,8 +192,7 @@ inline cv::Mat spec_view(const SpecTape& t, const SpecCamera& cam, const Drawing
   const int floor_grey = how.floor_grey, paper = t.light_on_dark ? 30 : 225, ink = how.ink_grey >= 0 ? how.ink_grey : t.light_on_dark ? 225 : 30;
   cv::Mat big(cam.height * kSuper, cam.width * kSuper, CV_8UC1, cv::Scalar(floor_grey));
   auto visible = [&](const cv::Point2d& floor) {
-    const cv::Vec3d d(floor.x - cam.x, floor.y - cam.y, -cam.h_mm);
-    if (d.dot(cam.axis()) < 1) return false;
+    if (!cam.sees(floor)) return false;
     const cv::Point2d p = cam.project(floor);
     return p.x > -400 && p.y > -400 && p.x < cam.width + 400 && p.y < cam.height + 400;
   };
