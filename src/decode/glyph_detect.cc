@@ -154,6 +154,41 @@ GUIDEPATH_AVX2_CLONES void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, 
   }
 }
 
+// One row of a component's window: the grey levels summed over its ink
+// (role 2) and its paper (role 1), and their counts. Apart from the
+// lambda that calls it, with restrict pointers and the AVX2 clone, the
+// loop is vectorised (in the lambda it stayed scalar: the counts' stores
+// may alias the bytes for all the compiler knew).
+GUIDEPATH_AVX2_CLONES void sum_by_role(const unsigned char* __restrict grey, const unsigned char* __restrict role, int n, long& sum_ink, int& n_ink,
+                                       long& sum_paper, int& n_paper) {
+  int si = 0, sp = 0, ki = 0, kp = 0;  // integer sums: a row holds at most a few hundred pixels
+  for (int x = 0; x < n; ++x) {
+    const int v = grey[x];
+    const int is_ink = role[x] == 2, is_paper = role[x] == 1;
+    si += is_ink * v;
+    ki += is_ink;
+    sp += is_paper * v;
+    kp += is_paper;
+  }
+  sum_ink += si;
+  n_ink += ki;
+  sum_paper += sp;
+  n_paper += kp;
+}
+
+// One row of a component's mask: 255 where the grey level is below `below`
+// and the role is not another component's (0), else 0; the count set.
+GUIDEPATH_AVX2_CLONES int mask_below(const unsigned char* __restrict grey, const unsigned char* __restrict role, unsigned char* __restrict mask, int n,
+                                     int below) {
+  int set = 0;
+  for (int x = 0; x < n; ++x) {
+    const unsigned char on = static_cast<unsigned char>((grey[x] < below) & (role[x] != 0));
+    mask[x] = static_cast<unsigned char>(-on);
+    set += on;
+  }
+  return set;
+}
+
 // The outer border of the 8-connected blob whose first pixel in raster
 // order is p0 (so its west, north-west, north and north-east neighbours are
 // clear), by Suzuki and Abe's border following (1985, steps 3.1-3.5), the
@@ -161,17 +196,36 @@ GUIDEPATH_AVX2_CLONES void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, 
 // by `at`. findContours on a glyph's small mask cost a tenth of a downward
 // head's frame in its setup (a padded copy, memory storage); this follows
 // one border and allocates nothing.
-void outer_border(const cv::Mat& mask, cv::Point p0, cv::Point at, std::vector<cv::Point>& out) {
+void outer_border(const cv::Mat& mask_in, cv::Point p0, cv::Point at, std::vector<cv::Point>& out) {
+  // The neighbours are read without bounds checks, through a clear
+  // one-pixel frame around the mask: detect_glyphs' masks are views into a
+  // buffer that has one; any other is copied into one (the checks were a
+  // quarter of this function's time on a downward head's frame).
+  cv::Size whole;
+  cv::Point ofs;
+  mask_in.locateROI(whole, ofs);
+  const bool framed = ofs.x >= 1 && ofs.y >= 1 && ofs.x + mask_in.cols < whole.width && ofs.y + mask_in.rows < whole.height &&
+                      mask_in.type() == CV_8UC1;
+  thread_local cv::Mat framed_copy;
+  cv::Mat mask = mask_in;
+  if (!framed) {
+    cv::copyMakeBorder(mask_in, framed_copy, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    mask = framed_copy(cv::Rect(1, 1, mask_in.cols, mask_in.rows));
+  }
   // Neighbour k, counterclockwise on the screen (y down) as k grows: E, NE, N, NW, W, SW, S, SE.
   static constexpr int dx[8] = {1, 1, 0, -1, -1, -1, 0, 1}, dy[8] = {0, -1, -1, -1, 0, 1, 1, 1};
-  const int W = mask.cols, H = mask.rows;
-  auto set = [&](int x, int y) { return x >= 0 && y >= 0 && x < W && y < H && mask.ptr<unsigned char>(y)[x] != 0; };
+  const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(mask.step);
+  std::ptrdiff_t off[8];
+  for (int k = 0; k < 8; ++k) off[k] = dy[k] * step + dx[k];
+  const unsigned char* const base = mask.data;
+  auto at_px = [&](cv::Point p) { return base + p.y * step + p.x; };
   out.clear();
   // 3.1: clockwise around p0 from its west neighbour, the first set pixel: the border's last.
+  const unsigned char* q0 = at_px(p0);
   int k1 = -1;
   for (int i = 0; i < 8; ++i) {
     const int k = (4 - i + 8) % 8;
-    if (set(p0.x + dx[k], p0.y + dy[k])) {
+    if (q0[off[k]] != 0) {
       k1 = k;
       break;
     }
@@ -182,21 +236,20 @@ void outer_border(const cv::Mat& mask, cv::Point p0, cv::Point at, std::vector<c
   // 3.3-3.5: counterclockwise around the current pixel, from the one after
   // the previous, until back at p0 coming from p1.
   cv::Point cur = p0;
+  const unsigned char* q = q0;
   int back = k1;  // direction from cur to the previous pixel
   for (bool first = true;; first = false) {
     int k = back;
-    cv::Point next = cur;
     for (int i = 0; i < 8; ++i) {
-      k = (k + 1) % 8;
-      if (set(cur.x + dx[k], cur.y + dy[k])) {
-        next = cv::Point(cur.x + dx[k], cur.y + dy[k]);
-        break;
-      }
+      k = (k + 1) & 7;
+      if (q[off[k]] != 0) break;
     }
+    const cv::Point next(cur.x + dx[k], cur.y + dy[k]);
     if (!first) out.push_back(cur + at);
     if (next == p0 && cur == p1) return;
-    back = (k + 4) % 8;
+    back = (k + 4) & 7;
     cur = next;
+    q += off[k];
   }
 }
 
@@ -607,22 +660,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
         const unsigned char part = !br[xs] || lr[xs] == paper_label ? 1 : lr[xs] == c ? 2 : 0;
         for (int k = 0; k < S; ++k) rr[xs * S + k] = part;
       }
-      for (int k = 0; k < S; ++k) {
-        const unsigned char* gr = g.ptr<unsigned char>(ys * S + k);
-        int si = 0, sp = 0, ki = 0, kp = 0;  // integer sums: a row holds at most a few hundred pixels
-        for (int x = 0; x < roi.width; ++x) {
-          const int v = gr[x];
-          const int is_ink = rr[x] == 2, is_paper = rr[x] == 1;
-          si += is_ink * v;
-          ki += is_ink;
-          sp += is_paper * v;
-          kp += is_paper;
-        }
-        sum_ink += si;
-        sum_paper += sp;
-        ni += ki;
-        np += kp;
-      }
+      for (int k = 0; k < S; ++k) sum_by_role(g.ptr<unsigned char>(ys * S + k), rr, roi.width, sum_ink, ni, sum_paper, np);
     }
     if (ni == 0 || np == 0) return false;
     const double ink = static_cast<double>(sum_ink) / ni, paper = static_cast<double>(sum_paper) / np;
@@ -631,20 +669,26 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     // Below the midpoint (for a grey level v, v < mid is v < ceil(mid)) and
     // ours or background, in one branch-free pass per row.
     const int below = static_cast<int>(std::ceil(mid));
-    thread_local cv::Mat mask;
-    mask.create(roi.size(), CV_8UC1);
+    // A view into a buffer one pixel larger all round, that frame clear
+    // (outer_border reads neighbours without bounds checks), grown only,
+    // never reallocated per component.
+    thread_local cv::Mat mask_buffer;
+    if (mask_buffer.rows < roi.height + 2 || mask_buffer.cols < roi.width + 2)
+      mask_buffer.create(std::max(mask_buffer.rows, roi.height + 2), std::max(mask_buffer.cols, roi.width + 2), CV_8UC1);
+    cv::Mat mask = mask_buffer(cv::Rect(1, 1, roi.width, roi.height));
+    std::memset(mask_buffer.ptr<unsigned char>(0), 0, static_cast<std::size_t>(roi.width) + 2);
+    std::memset(mask_buffer.ptr<unsigned char>(roi.height + 1), 0, static_cast<std::size_t>(roi.width) + 2);
+    for (int y = 1; y <= roi.height; ++y) {
+      mask_buffer.ptr<unsigned char>(y)[0] = 0;
+      mask_buffer.ptr<unsigned char>(y)[roi.width + 1] = 0;
+    }
     cv::Point mask_first(-1, -1);  // the first set pixel in raster order
     int mask_pixels = 0;
     for (int y = 0; y < roi.height; ++y) {
       const unsigned char* rr = role.ptr<unsigned char>(y / S);
       const unsigned char* gr = g.ptr<unsigned char>(y);
       unsigned char* mr = mask.ptr<unsigned char>(y);
-      int row_set = 0;
-      for (int x = 0; x < roi.width; ++x) {
-        const unsigned char on = static_cast<unsigned char>((gr[x] < below) & (rr[x] != 0));
-        mr[x] = static_cast<unsigned char>(-on);
-        row_set += on;
-      }
+      const int row_set = mask_below(gr, rr, mr, roi.width, below);
       if (row_set && mask_first.x < 0)
         for (int x = 0; x < roi.width; ++x)
           if (mr[x]) {
