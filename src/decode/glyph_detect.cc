@@ -788,8 +788,12 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     }
     std::array<cv::Point2d, 4> corners;
     for (int s = 0; s < 4; ++s) corners[s] = intersect(lines[(s + 3) % 4], lines[s]);
-    // Sample the module grid through the homography for each of the four
-    // corner assignments; score against E and H.
+    // Sample the module grid through the homography and score it against E
+    // and H for each of the four corner assignments. Assignment rot maps the
+    // square through T^rot first, T(x, y) = (M - y, x) (it takes corner k
+    // to corner k + 1), so its module (r, c) is assignment 0's module at
+    // T^rot of the centre: the grid is sampled once, and read turned (four
+    // samplings were a tenth of a downward head's frame).
     double best_score[2] = {1e9, 1e9};
     int best_rot[2] = {0, 0};
     std::array<cv::Matx33d, 4> Hs;
@@ -797,26 +801,37 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       std::array<cv::Point2d, 4> img;
       for (int k = 0; k < 4; ++k) img[static_cast<std::size_t>(k)] = corners[static_cast<std::size_t>((k + rot) % 4)];
       Hs[static_cast<std::size_t>(rot)] = square_to_quad(img, M);
-      double v[8][8];
-      bool inside = true;
-      for (int r = 0; r < M && inside; ++r)
-        for (int cc = 0; cc < M && inside; ++cc) {
-          const cv::Vec3d p = Hs[rot] * cv::Vec3d(cc + 0.5, r + 0.5, 1);
-          const double s = sample_bilinear(grey, p[0] / p[2], p[1] / p[2]);
-          if (s < 0) inside = false;
-          v[r][cc] = std::clamp((paper - s) / (paper - ink), 0.0, 1.0);
-        }
-      if (!inside) break;
+    }
+    double v[8][8];
+    bool inside = true;
+    const double inv_contrast = 1 / (paper - ink);
+    for (int r = 0; r < M && inside; ++r)
+      for (int cc = 0; cc < M && inside; ++cc) {
+        const cv::Vec3d p = Hs[0] * cv::Vec3d(cc + 0.5, r + 0.5, 1);
+        const double s = sample_bilinear(grey, p[0] / p[2], p[1] / p[2]);
+        if (s < 0) inside = false;
+        v[r][cc] = std::clamp((paper - s) * inv_contrast, 0.0, 1.0);
+      }
+    for (int rot = 0; rot < 4 && inside; ++rot)
       for (int bit = 0; bit < 2; ++bit) {
         double score = 0;
         for (int r = 0; r < M; ++r)
-          for (int cc = 0; cc < M; ++cc) score += std::abs(v[r][cc] - (tmpl.inked(bit, r, cc) ? 1.0 : 0.0));
+          for (int cc = 0; cc < M; ++cc) {
+            // Module (r, cc) of assignment rot: T^rot of its centre in
+            // assignment 0's grid (T in module indices: (c, r) -> (M - 1 - r, c)).
+            int c0 = cc, r0 = r;
+            for (int t = 0; t < rot; ++t) {
+              const int c1 = M - 1 - r0;
+              r0 = c0;
+              c0 = c1;
+            }
+            score += std::abs(v[r0][c0] - (tmpl.inked(bit, r, cc) ? 1.0 : 0.0));
+          }
         if (score < best_score[bit]) {
           best_score[bit] = score;
           best_rot[bit] = rot;
         }
       }
-    }
     const int bit = best_score[1] < best_score[0] ? 1 : 0;
     const double cells = M * M;
     if (best_score[bit] > 0.25 * cells) return false;  // not a glyph (clutter)

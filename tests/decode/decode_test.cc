@@ -2314,10 +2314,12 @@ TEST(WindowMatcher, ClusteredErrorsCountsTheWorstStretch) {
 // and whose longest chain no E glyph orients: filled in the frame it was
 // given, which runs against the tape, every E read turned (an erasure) and
 // only H glyphs were left. The fill turns it round (fill_reorient) and
-// reads the E glyphs; the fix is right.
+// reads the E glyphs; the fix is right. (Which way such a chain is given
+// follows its H glyphs' corner order, a tie between two turns of the same
+// grid; the frame was found again when the grid's sampling changed.)
 TEST(Fill, UnorientedChainTurnedRoundWhereItsEGlyphsReadTurned) {
   const gen::Layout& layout = warehouse_layout();
-  const auto [img, truth] = forward_hard_frame(534170123u, 11606.801282093318, 7.2893263798456651, -0.5372389580308039);
+  const auto [img, truth] = forward_hard_frame(411091722u, 2708.4335678040929, -3.8661936292627672, -0.40751252853402953);
   const Fix f = Decoder(layout, std::nullopt).decode(img);
   ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, truth));
   EXPECT_NE(f.window.find('1'), std::string::npos);
