@@ -4,7 +4,8 @@
 // one marker per glyph cell (tag id = glyph index modulo the family size),
 // 80 % of the pitch wide with a white gap, on the same code band. Frames
 // read: ours, a correct fix; markers, at least one marker decoded at its
-// true place and none elsewhere. Time: detection on the grey frame, one thread.
+// true place and none elsewhere. Time: detection on the grey frame, one thread;
+// each suite's frames are rendered first, then each reader runs over them all.
 // Usage: tag_compare [frames=100] [filter]   (TAG_COMPARE_VIEWS=DIR saves each suite's first view of the three tapes)
 #include <algorithm>
 #include <apriltag/apriltag.h>
@@ -18,6 +19,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "common/json_file.h"
 #include "decode/decoder.h"
@@ -144,65 +146,77 @@ int main(int argc, char** argv) {
     const double L = route.geometry.length_mm();
     std::uniform_real_distribution<double> us(0.05 * L, 0.95 * L), uy(s["yaw"][0].get<double>(), s["yaw"][1].get<double>()),
         ul(s["lateral"][0].get<double>(), s["lateral"][1].get<double>());
+    // Every frame of the suite is rendered first, the three tapes' views of
+    // each pose; then each reader runs over all of them in turn, as on a
+    // vehicle: its code and tables warm from the frame before, each frame
+    // new in memory. (Rendering between the readers' calls left each of
+    // them cold: our head clean median 0.81 ms that way, 0.56 ms run twice
+    // on the same frame; AprilTag's 2.20 and 2.02 ms; docs/DECISIONS.md.)
+    struct Frame {
+      render::ViewGeometry view;
+      cv::Mat eh, tag, aruco;
+      nlohmann::json truth;
+    };
+    std::vector<Frame> suite_frames;
+    suite_frames.reserve(static_cast<std::size_t>(frames));
+    const char* save = std::getenv("TAG_COMPARE_VIEWS");  // a folder for the first view of each suite
+    std::string stem = name;
+    std::replace(stem.begin(), stem.end(), '/', '_');
     for (int k = 0; k < frames; ++k) {
       const render::TrackPose t{route.id, us(rng), ul(rng), cam.mount->height_mm, uy(rng), cam.mount->pitch_deg, 0};
       const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, t, name), ro.floor);
       render::RenderOptions o = ro;
       o.degrade.seed = rng();
-      const char* save = k == 0 ? std::getenv("TAG_COMPARE_VIEWS") : nullptr;  // a folder for the first view of each suite
-      std::string stem = name;
-      std::replace(stem.begin(), stem.end(), '/', '_');
-      // Ours.
-      {
-        const cv::Mat img = render::render_view(ours, view, o);
-        if (save) cv::imwrite(std::string(save) + "/" + stem + "_eh.png", img);
-        const auto truth = render::view_truth(ours, view, "v");
-        const auto t0 = clk::now();
-        const decode::Fix f = decoder.decode(img);
-        r_ours.ms.push_back(ms_since(t0));
-        ++r_ours.frames;
-        if (f.status == "fix") {
-          const double dxy = std::hypot(f.x_mm - truth.value("x_mm", 1e9), f.y_mm - truth.value("y_mm", 1e9));
-          if (dxy <= pitch / 2) ++r_ours.read;
-          else ++r_ours.wrong;
-        }
+      Frame f{view, render::render_view(ours, view, o), render::render_view(tags, view, o), render::render_view(arucos, view, o), render::view_truth(ours, view, "v")};
+      if (save && k == 0) {
+        cv::imwrite(std::string(save) + "/" + stem + "_eh.png", f.eh);
+        cv::imwrite(std::string(save) + "/" + stem + "_apriltag.png", f.tag);
+        cv::imwrite(std::string(save) + "/" + stem + "_aruco.png", f.aruco);
       }
-      // AprilTag, both decimations, on the same tag tape view.
-      {
-        const cv::Mat img = render::render_view(tags, view, o);
-        if (save) cv::imwrite(std::string(save) + "/" + stem + "_apriltag.png", img);
-        image_u8_t im{img.cols, img.rows, static_cast<int32_t>(img.step), img.data};
-        for (auto [td, r] : {std::pair{td2, &r_at2}, std::pair{td1, &r_at1}}) {
-          const auto t0 = clk::now();
-          zarray_t* dets = apriltag_detector_detect(td, &im);
-          r->ms.push_back(ms_since(t0));
-          std::vector<Detection> ds;
-          for (int i = 0; i < zarray_size(dets); ++i) {
-            apriltag_detection_t* d;
-            zarray_get(dets, i, &d);
-            ds.push_back({d->id, cv::Point2d(d->c[0], d->c[1])});
-          }
-          apriltag_detections_destroy(dets);
-          score(ds, static_cast<int>(fam->ncodes), tags, view, 0.8 * pitch, *r);
-        }
+      suite_frames.push_back(std::move(f));
+    }
+    // Ours.
+    for (const Frame& fr : suite_frames) {
+      const auto t0 = clk::now();
+      const decode::Fix f = decoder.decode(fr.eh);
+      r_ours.ms.push_back(ms_since(t0));
+      ++r_ours.frames;
+      if (f.status == "fix") {
+        const double dxy = std::hypot(f.x_mm - fr.truth.value("x_mm", 1e9), f.y_mm - fr.truth.value("y_mm", 1e9));
+        if (dxy <= pitch / 2) ++r_ours.read;
+        else ++r_ours.wrong;
       }
-      // ArUco.
-      {
-        const cv::Mat img = render::render_view(arucos, view, o);
-        if (save) cv::imwrite(std::string(save) + "/" + stem + "_aruco.png", img);
-        std::vector<std::vector<cv::Point2f>> corners;
-        std::vector<int> ids;
+    }
+    // AprilTag, each decimation over all frames of the tag tape.
+    for (auto [td, r] : {std::pair{td2, &r_at2}, std::pair{td1, &r_at1}})
+      for (const Frame& fr : suite_frames) {
+        image_u8_t im{fr.tag.cols, fr.tag.rows, static_cast<int32_t>(fr.tag.step), fr.tag.data};
         const auto t0 = clk::now();
-        cv::aruco::detectMarkers(img, dict, corners, ids, aruco_params);
-        r_aruco.ms.push_back(ms_since(t0));
+        zarray_t* dets = apriltag_detector_detect(td, &im);
+        r->ms.push_back(ms_since(t0));
         std::vector<Detection> ds;
-        for (std::size_t i = 0; i < ids.size(); ++i) {
-          cv::Point2d c(0, 0);
-          for (const auto& p : corners[i]) c += cv::Point2d(p) * 0.25;
-          ds.push_back({ids[i], c});
+        for (int i = 0; i < zarray_size(dets); ++i) {
+          apriltag_detection_t* d;
+          zarray_get(dets, i, &d);
+          ds.push_back({d->id, cv::Point2d(d->c[0], d->c[1])});
         }
-        score(ds, dict->bytesList.rows, arucos, view, 0.8 * pitch, r_aruco);
+        apriltag_detections_destroy(dets);
+        score(ds, static_cast<int>(fam->ncodes), tags, fr.view, 0.8 * pitch, *r);
       }
+    // ArUco.
+    for (const Frame& fr : suite_frames) {
+      std::vector<std::vector<cv::Point2f>> corners;
+      std::vector<int> ids;
+      const auto t0 = clk::now();
+      cv::aruco::detectMarkers(fr.aruco, dict, corners, ids, aruco_params);
+      r_aruco.ms.push_back(ms_since(t0));
+      std::vector<Detection> ds;
+      for (std::size_t i = 0; i < ids.size(); ++i) {
+        cv::Point2d c(0, 0);
+        for (const auto& p : corners[i]) c += cv::Point2d(p) * 0.25;
+        ds.push_back({ids[i], c});
+      }
+      score(ds, dict->bytesList.rows, arucos, fr.view, 0.8 * pitch, r_aruco);
     }
     for (Reader* r : {&r_ours, &r_at2, &r_at1, &r_aruco}) {
       std::vector<double> v = r->ms;
