@@ -2,6 +2,7 @@
 // JSON object per frame out (JSON Lines), a summary line on stderr.
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -36,7 +37,41 @@ struct DecodeFlags {
   bool profile = false;
   int profile_patch = 2;
   bool outline_corners = false;
+  std::string near;  // ROUTE,S_MM,RADIUS_MM
 };
+
+// --near ROUTE,S_MM,RADIUS_MM: the prior every frame is decoded with.
+decode::Decoder::Prior parse_near(const std::string& text, const gen::Layout& layout) {
+  const auto bad = [&](const std::string& why) { throw_input_error("--near", why + " (got '" + text + "'; give ROUTE,S_MM,RADIUS_MM, e.g. main,2400,50)"); };
+  std::vector<std::string> parts;
+  std::size_t from = 0;
+  for (std::size_t comma; (comma = text.find(',', from)) != std::string::npos; from = comma + 1) parts.push_back(text.substr(from, comma - from));
+  parts.push_back(text.substr(from));
+  if (parts.size() != 3) bad("needs three values");
+  decode::Decoder::Prior prior;
+  prior.route = parts[0];
+  const gen::RouteLayout* route = nullptr;
+  for (const auto& r : layout.routes)
+    if (r.id == prior.route) route = &r;
+  if (!route) bad("no route '" + prior.route + "' in the layout");
+  auto number = [&](const std::string& v, const char* what) {
+    std::size_t used = 0;
+    double x = 0;
+    try {
+      x = std::stod(v, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != v.size() || v.empty() || !std::isfinite(x)) bad(std::string(what) + " is not a number");
+    return x;
+  };
+  prior.s_mm = number(parts[1], "S_MM");
+  prior.radius_mm = number(parts[2], "RADIUS_MM");
+  const double length = route->geometry.length_mm();
+  if (prior.s_mm < 0 || prior.s_mm > length) bad("S_MM must be within the route's 0 .. " + std::to_string(static_cast<long>(std::lround(length))) + " mm");
+  if (!(prior.radius_mm > 0)) bad("RADIUS_MM must be positive");
+  return prior;
+}
 
 }  // namespace
 
@@ -57,6 +92,9 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_option("--profile-patch", f->profile_patch,
                   "Each profile point from the pose of its glyph and this many neighbours each side (default 2; 0: the glyph alone, as the thesis)")
       ->check(CLI::Range(0, 20));
+  sub->add_option("--near", f->near,
+                  "ROUTE,S_MM,RADIUS_MM: the position is known to lie there (odometry, the last fix): only positions within RADIUS_MM of "
+                  "S_MM are candidates, so fewer glyphs give a fix at the same wrong-fix bound");
   sub->add_flag("--outline-corners", f->outline_corners,
                 "Position and camera pose from the glyph outlines' corners, not refined to sub-pixel edges (saves 0.5 ms on a forward view of "
                 "40-odd glyphs; the calibrated forward camera's yaw is then several times worse)");
@@ -73,6 +111,7 @@ Command add_decode_command(CLI::App& parent) {
       "Examples:\n"
       "  guidepath decode out/drive --layout out/wh/layout.json\n"
       "  guidepath decode 'frames/*.png' --layout layout.json --camera cam.yaml --debug out/dbg --threads 2\n"
+      "  guidepath decode head.png --layout layout.json --near main,2400,8   (a head that sees few glyphs, its position known to 8 mm)\n"
       "Output (SPEC §4): {\"image\", \"status\": \"fix\"|\"no_fix\", \"reason\", \"route\", \"index\", \"s_mm\", \"lateral_mm\", ...}");
   return {sub, [f] {
             if (f->threads < 1 || f->threads > 64) throw_input_error("--threads", "must be 1..64");
@@ -91,6 +130,8 @@ Command add_decode_command(CLI::App& parent) {
               throw_input_error("--thesis-pose", f->thesis_pose + " needs --camera");
             if (f->thesis_pose == "flat-earth" && !camera->mount)
               throw_input_error("--thesis-pose", "flat-earth needs a camera file with a mount (height_mm, pitch_deg): " + f->camera);
+            std::optional<decode::Decoder::Prior> prior;
+            if (!f->near.empty()) prior = parse_near(f->near, layout);
             const decode::Decoder decoder(layout, camera, options);
             if (!f->debug.empty()) ensure_directory(f->debug, "--debug");
             const auto files = expand_inputs(f->inputs);
@@ -124,7 +165,7 @@ Command add_decode_command(CLI::App& parent) {
                 fix.reason = err;
                 ++unreadable;
               } else {
-                fix = decoder.decode(img);
+                fix = prior ? decoder.decode_near(img, *prior) : decoder.decode(img);
                 running_focal(stream, img, fix);
                 if (!f->debug.empty()) {
                   std::string safe = name;

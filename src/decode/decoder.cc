@@ -69,6 +69,7 @@ void DecodeOptions::check() const {
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
   if (!(corner_bias_px > 0 && corner_bias_px <= 5)) throw_input_error("corner_bias_px", "must be in (0, 5] px");
   if (!(corner_bias_refined_px > 0 && corner_bias_refined_px <= 5)) throw_input_error("corner_bias_refined_px", "must be in (0, 5] px");
+  if (!(refine_guard_ratio >= 1)) throw_input_error("refine_guard_ratio", "must be at least 1");
   if (!(max_position_bias > 0)) throw_input_error("max_position_bias", "must be positive");
   if (!(max_position_sigma > 0)) throw_input_error("max_position_sigma", "must be positive");
 }
@@ -725,10 +726,38 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // Where the outlines' corners would extrapolate the position past the
   // guard's limits (the principal point off a straight tape: a downward
   // camera beside it), the refined corners, whose systematic error is half
-  // the outline's, are a second chance, paid only by such frames.
-  if (o.refine_corners && o.refine_when_extrapolated && !thesis && !refined && !guarded(errors)) {
+  // the outline's, are a second chance, paid only by such frames. Only
+  // where they refine the same geometry: the outline's sensitivity within
+  // refine_guard_ratio times the limit (at half the corner error the
+  // refined one can then pass), and the refined position within that
+  // sensitivity of the outline's. A forward hard frame whose outlines gave
+  // a degenerate fit (sensitivity 1e9 mm) was refined into a plausible one
+  // (1.4 mm) that erred 12.7 mm: a wrong fix (bench/decode_suite 2300).
+  if (o.refine_corners && o.refine_when_extrapolated && !thesis && !refined && !guarded(errors) &&
+      errors.bias_mm <= o.refine_guard_ratio * max_bias && errors.sigma_mm <= o.refine_guard_ratio * max_sigma) {
+    ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
+    const ChainGeometry outline = g0;
+    struct Kept {
+      int gi;
+      GlyphRead read, reported;
+    };
+    std::vector<Kept> outline_glyphs;
+    for (const int gi : ch.glyph) outline_glyphs.push_back({gi, glyphs[static_cast<std::size_t>(gi)], fix.glyphs[static_cast<std::size_t>(gi)]});
     refine_chain();
-    if (refined) errors = guard_errors(geometry[static_cast<std::size_t>(best_chain)]);
+    if (refined) {
+      const cv::Vec3d a = cv::Matx33d(outline.H) * cv::Vec3d(cx, cy, 1), b = cv::Matx33d(g0.H) * cv::Vec3d(cx, cy, 1);
+      const double moved_mm = std::hypot(a[0] / a[2] - b[0] / b[2], a[1] / a[2] - b[1] / b[2]);
+      if (moved_mm <= errors.bias_mm) errors = guard_errors(g0);
+      else {
+        // Not the same geometry refined: the outline's, refused below.
+        g0 = outline;
+        for (const Kept& k : outline_glyphs) {
+          glyphs[static_cast<std::size_t>(k.gi)] = k.read;
+          fix.glyphs[static_cast<std::size_t>(k.gi)] = k.reported;
+        }
+        refined = false;
+      }
+    }
   }
   // The position from the detected glyphs' outlines alone; where the
   // extrapolation guard would refuse it, with the cells the chain fill read

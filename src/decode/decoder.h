@@ -52,7 +52,8 @@ struct DecodeOptions {
   bool position_from_fill_cells = true;  // where the detected glyphs alone would extrapolate the position past those limits, the cells the chain fill read join its fit
   bool both_polarities = true;
   bool refine_corners = true;         // the fix's glyph corners from the grey level's steepest rise across each side (corner_refine.cc), where a pose is wanted ...
-  bool refine_when_extrapolated = true;  // ... and where the outlines' corners would extrapolate the position past the guard's limits
+  bool refine_when_extrapolated = true;  // ... and where the outlines' corners would extrapolate the position past the guard's limits ...
+  double refine_guard_ratio = 2.5;       // ... by at most this factor (else the outlines' fit is no geometry to refine)
   int detect_scale = 0;               // components found at 1/scale resolution (0: 2 for frames of 1280x720 and more)
   bool nearest_route = true;           // the fix on the route nearest the principal point's floor point, where that is not the tape read (a branch, a crossing); false: the tape read
   bool fill_chains = true;             // read missed glyphs where each chain predicts them (chain_fill.cc)

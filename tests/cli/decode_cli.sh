@@ -51,6 +51,18 @@ expect 0 '"pipeline":"thesis"' -- decode "$WORK/v.png" --layout "$L" --pipeline 
 expect 2 'pipeline' -- decode "$WORK/v.png" --layout "$L" --pipeline fast
 expect 2 'thesis-pose: needs --pipeline thesis' -- decode "$WORK/v.png" --layout "$L" --thesis-pose image
 expect 2 'thesis-pose: flat-earth needs --camera' -- decode "$WORK/v.png" --layout "$L" --pipeline thesis --thesis-pose flat-earth
+# --near: the head camera 120 mm over an order-12 tape at 1 mm modules
+# reads 19 glyphs, too few for a fix alone, enough with a prior.
+"$GP" gen "$SRC/examples/loop.json" -o "$WORK/loop12" --order 12 --module-mm 1 -q > /dev/null
+L12="$WORK/loop12/layout.json"
+"$GP" render --layout "$L12" --camera "$SRC/examples/cameras/head.json" --pose route=loop,s=1500.3,yaw=90,height=120 -o "$WORK/h12.png" > /dev/null
+expect 0 '"status":"no_fix"' -- decode "$WORK/h12.png" --layout "$L12" -q
+expect 0 '"index":187,.*"status":"fix"' -- decode "$WORK/h12.png" --layout "$L12" --near loop,1496,8 -q
+expect 2 "near: no route 'nowhere' in the layout" -- decode "$WORK/h12.png" --layout "$L12" --near nowhere,1500,8
+expect 2 'near: RADIUS_MM must be positive' -- decode "$WORK/h12.png" --layout "$L12" --near loop,1500,0
+expect 2 'near: S_MM is not a number' -- decode "$WORK/h12.png" --layout "$L12" --near loop,abc,8
+expect 2 'near: needs three values' -- decode "$WORK/h12.png" --layout "$L12" --near loop,1500
+expect 2 "near: S_MM must be within the route's" -- decode "$WORK/h12.png" --layout "$L12" --near loop,-5,8
 # --profile and the flat-earth model (a camera file with a mount).
 "$GP" gen "$SRC/examples/warehouse.json" -o "$WORK/wh" -q > /dev/null
 "$GP" render --layout "$WORK/wh/layout.json" --camera "$SRC/examples/cameras/forward.json" --pose route=main,s=3000 -o "$WORK/fw.png" > /dev/null

@@ -2310,6 +2310,26 @@ TEST(WindowMatcher, ClusteredErrorsCountsTheWorstStretch) {
   EXPECT_EQ(m.clustered_errors(glyphs, chain, 0, first, false, 4), 2);
 }
 
+// A forward hard-suite frame on the bend whose outlines' fit is degenerate
+// (the guard's sensitivity 1e9 mm): refined, its corners gave a plausible
+// fit (1.4 mm) that put the position 12.7 mm off, a wrong fix at 24 mm
+// pitch. The refined corners are a second chance only for an outline fit
+// within refine_guard_ratio of the guard's limits; without that limit the
+// wrong fix comes back.
+TEST(Decode, NoSecondChanceForADegenerateOutlineFit) {
+  const gen::Layout& layout = warehouse_layout();
+  const auto [img, truth] = forward_hard_frame(3218338783u, 9976.274346, 8.955935, -0.901318);
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
+  EXPECT_EQ(f.status, "no_fix");
+  EXPECT_NE(f.reason.find("the position would be extrapolated"), std::string::npos) << f.reason;
+  DecodeOptions unlimited;
+  unlimited.refine_guard_ratio = 1e12;
+  const Fix g = Decoder(layout, std::nullopt, unlimited).decode(img);
+  ASSERT_EQ(g.status, "fix") << g.reason;
+  // Wrong as the black-box suites count it: the floor point more than half a pitch off.
+  EXPECT_GT(std::hypot(g.x_mm - truth["x_mm"].get<double>(), g.y_mm - truth["y_mm"].get<double>()), 0.5 * layout.tape.pitch_mm());
+}
+
 // A forward hard-suite frame whose detected glyphs fall into short chains
 // and whose longest chain no E glyph orients: filled in the frame it was
 // given, which runs against the tape, every E read turned (an erasure) and
