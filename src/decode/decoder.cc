@@ -744,19 +744,21 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     std::vector<Kept> outline_glyphs;
     for (const int gi : ch.glyph) outline_glyphs.push_back({gi, glyphs[static_cast<std::size_t>(gi)], fix.glyphs[static_cast<std::size_t>(gi)]});
     refine_chain();
+    double moved_mm = 1e300;
     if (refined) {
       const cv::Vec3d a = cv::Matx33d(outline.H) * cv::Vec3d(cx, cy, 1), b = cv::Matx33d(g0.H) * cv::Vec3d(cx, cy, 1);
-      const double moved_mm = std::hypot(a[0] / a[2] - b[0] / b[2], a[1] / a[2] - b[1] / b[2]);
-      if (moved_mm <= errors.bias_mm) errors = guard_errors(g0);
-      else {
-        // Not the same geometry refined: the outline's, refused below.
-        g0 = outline;
-        for (const Kept& k : outline_glyphs) {
-          glyphs[static_cast<std::size_t>(k.gi)] = k.read;
-          fix.glyphs[static_cast<std::size_t>(k.gi)] = k.reported;
-        }
-        refined = false;
+      moved_mm = std::hypot(a[0] / a[2] - b[0] / b[2], a[1] / a[2] - b[1] / b[2]);
+    }
+    if (moved_mm <= errors.bias_mm) errors = guard_errors(g0);
+    else {
+      // No refined fit, or not the same geometry refined: the outline's
+      // corners and fit, refused below.
+      g0 = outline;
+      for (const Kept& k : outline_glyphs) {
+        glyphs[static_cast<std::size_t>(k.gi)] = k.read;
+        fix.glyphs[static_cast<std::size_t>(k.gi)] = k.reported;
       }
+      refined = false;
     }
   }
   // The position from the detected glyphs' outlines alone; where the

@@ -199,17 +199,24 @@ GUIDEPATH_AVX2_CLONES int mask_below(const unsigned char* __restrict grey, const
 void outer_border(const cv::Mat& mask_in, cv::Point p0, cv::Point at, std::vector<cv::Point>& out) {
   // The neighbours are read without bounds checks, through a clear
   // one-pixel frame around the mask: detect_glyphs' masks are views into a
-  // buffer that has one; any other is copied into one (the checks were a
-  // quarter of this function's time on a downward head's frame).
+  // buffer that has one (checked here: a few hundred bytes); any other is
+  // copied into one (the checks were a quarter of this function's time on
+  // a downward head's frame).
   cv::Size whole;
   cv::Point ofs;
   mask_in.locateROI(whole, ofs);
-  const bool framed = ofs.x >= 1 && ofs.y >= 1 && ofs.x + mask_in.cols < whole.width && ofs.y + mask_in.rows < whole.height &&
-                      mask_in.type() == CV_8UC1;
+  bool framed = ofs.x >= 1 && ofs.y >= 1 && ofs.x + mask_in.cols < whole.width && ofs.y + mask_in.rows < whole.height && mask_in.type() == CV_8UC1;
+  if (framed) {
+    const std::ptrdiff_t st = static_cast<std::ptrdiff_t>(mask_in.step);
+    const unsigned char* top = mask_in.data - st - 1;
+    const unsigned char* bottom = mask_in.data + mask_in.rows * st - 1;
+    for (int x = 0; x < mask_in.cols + 2 && framed; ++x) framed = top[x] == 0 && bottom[x] == 0;
+    for (int y = 0; y < mask_in.rows && framed; ++y) framed = mask_in.data[y * st - 1] == 0 && mask_in.data[y * st + mask_in.cols] == 0;
+  }
   thread_local cv::Mat framed_copy;
   cv::Mat mask = mask_in;
   if (!framed) {
-    cv::copyMakeBorder(mask_in, framed_copy, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::copyMakeBorder(mask_in, framed_copy, 1, 1, 1, 1, cv::BORDER_CONSTANT | cv::BORDER_ISOLATED, cv::Scalar(0));  // isolated: not the parent's pixels
     mask = framed_copy(cv::Rect(1, 1, mask_in.cols, mask_in.rows));
   }
   // Neighbour k, counterclockwise on the screen (y down) as k grows: E, NE, N, NW, W, SW, S, SE.

@@ -33,7 +33,8 @@ void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset
 // The outer border of the 8-connected blob of `mask`'s set pixels whose
 // first pixel in raster order is p0, as cv::findContours (RETR_EXTERNAL,
 // CHAIN_APPROX_NONE) gives it: the same pixels in the same order, each
-// offset by `at` (glyph_detect.cc).
+// offset by `at` (glyph_detect.cc). Fastest on a view into a matrix with a
+// clear one-pixel frame around it; any other mask is copied into one.
 void outer_border(const cv::Mat& mask, cv::Point p0, cv::Point at, std::vector<cv::Point>& out);
 
 // A component's box (inclusive), pixel count, the column of its first

@@ -712,14 +712,20 @@ TEST(Decode, OuterBorderIsFindContoursBorder) {
         for (int x = 0; x < W; ++x) mask.at<unsigned char>(y, x) = static_cast<int>(rng() % 100) < density ? 255 : 0;
       std::vector<std::vector<cv::Point>> contours;
       cv::findContours(mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, cv::Point(7, -3));
-      for (const auto& c : contours) {
-        std::vector<cv::Point> ours;
-        outer_border(mask, c.front() - cv::Point(7, -3), cv::Point(7, -3), ours);
-        ASSERT_EQ(ours, c) << W << "x" << H << " density " << density << " blob at " << c.front();
-        ++compared;
-      }
+      // The mask alone, as a view framed by clear pixels (read in place),
+      // and as a view framed by set ones (copied into a clear frame).
+      cv::Mat clear_frame(H + 2, W + 2, CV_8UC1, cv::Scalar(0)), set_frame(H + 2, W + 2, CV_8UC1, cv::Scalar(255));
+      mask.copyTo(clear_frame(cv::Rect(1, 1, W, H)));
+      mask.copyTo(set_frame(cv::Rect(1, 1, W, H)));
+      for (const cv::Mat& m : {mask, clear_frame(cv::Rect(1, 1, W, H)), set_frame(cv::Rect(1, 1, W, H))})
+        for (const auto& c : contours) {
+          std::vector<cv::Point> ours;
+          outer_border(m, c.front() - cv::Point(7, -3), cv::Point(7, -3), ours);
+          ASSERT_EQ(ours, c) << W << "x" << H << " density " << density << " blob at " << c.front();
+          ++compared;
+        }
     }
-  EXPECT_GT(compared, 2000);
+  EXPECT_GT(compared, 6000);
 }
 
 TEST(Decode, ChainFillReadsGlyphsTheDetectorMissed) {
