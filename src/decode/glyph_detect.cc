@@ -224,11 +224,9 @@ void outer_border(const cv::Mat& mask_in, cv::Point p0, cv::Point at, std::vecto
   const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(mask.step);
   std::ptrdiff_t off[8];
   for (int k = 0; k < 8; ++k) off[k] = dy[k] * step + dx[k];
-  const unsigned char* const base = mask.data;
-  auto at_px = [&](cv::Point p) { return base + p.y * step + p.x; };
   out.clear();
   // 3.1: clockwise around p0 from its west neighbour, the first set pixel: the border's last.
-  const unsigned char* q0 = at_px(p0);
+  const unsigned char* const q0 = mask.data + p0.y * step + p0.x;
   int k1 = -1;
   for (int i = 0; i < 8; ++i) {
     const int k = (4 - i + 8) % 8;
@@ -819,26 +817,25 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
         if (s < 0) inside = false;
         v[r][cc] = std::clamp((paper - s) * inv_contrast, 0.0, 1.0);
       }
-    for (int rot = 0; rot < 4 && inside; ++rot)
+    // Assignment rot's grid, turned once more for the next: its module
+    // (r, cc) is the previous one's at T(r, cc) = row cc, column M - 1 - r.
+    double turned[8][8];
+    for (int rot = 0; rot < 4 && inside; ++rot) {
+      if (rot > 0) {
+        for (int r = 0; r < M; ++r)
+          for (int cc = 0; cc < M; ++cc) turned[r][cc] = v[cc][M - 1 - r];
+        std::memcpy(v, turned, sizeof v);
+      }
       for (int bit = 0; bit < 2; ++bit) {
         double score = 0;
         for (int r = 0; r < M; ++r)
-          for (int cc = 0; cc < M; ++cc) {
-            // Module (r, cc) of assignment rot: T^rot of its centre in
-            // assignment 0's grid (T in module indices: (c, r) -> (M - 1 - r, c)).
-            int c0 = cc, r0 = r;
-            for (int t = 0; t < rot; ++t) {
-              const int c1 = M - 1 - r0;
-              r0 = c0;
-              c0 = c1;
-            }
-            score += std::abs(v[r0][c0] - (tmpl.inked(bit, r, cc) ? 1.0 : 0.0));
-          }
+          for (int cc = 0; cc < M; ++cc) score += std::abs(v[r][cc] - (tmpl.inked(bit, r, cc) ? 1.0 : 0.0));
         if (score < best_score[bit]) {
           best_score[bit] = score;
           best_rot[bit] = rot;
         }
       }
+    }
     const int bit = best_score[1] < best_score[0] ? 1 : 0;
     const double cells = M * M;
     if (best_score[bit] > 0.25 * cells) return false;  // not a glyph (clutter)
