@@ -218,6 +218,77 @@ std::uint32_t scratch_mask(const double (&v)[8][8], const Roles& roles, int M) {
   return best;
 }
 
+
+// A chain's fill run on across an occluder onto the tape's far piece, a
+// chain of its own: those end cells, cut. The near piece's fill reads on
+// across the covered cells and onto the far piece, whose own fill read
+// those cells too (another chain's reading of a cell is not adopted), so
+// the two chains overlap and chain_join.cc, which joins a far piece that
+// lies beyond a chain's end, cannot join them; extrapolated across the
+// occluder the near piece's cells there are also off (a forward hard view:
+// its cells 12, 14, 15 and 19 lay on the far piece's 0, 1, 2 and 5 and
+// read three glyphs unsurely, the pieces 12 and 20 glyphs read, 28
+// together). A chain's run of sampled cells at one end is cut from the
+// first of them that lies on a longer chain's glyph (centres within half a
+// pitch, about the same size, the same column axis); the join then places
+// the far piece under the acceptance rule's budget. Only a shorter chain's
+// end is cut: where the near piece held more glyphs, the far piece is the
+// chain that overran (a forward hard view's 34-glyph chain, cut back to 22
+// where its cells lay on a 19-glyph chain reading every other cell of the
+// same stretch, lost its fix). Decided by positions alone.
+template <class Moved>
+void cut_overruns(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& t, Moved&& moved_to) {
+  const int P = t.pitch_modules;
+  // Whether glyph g of chain x lies on a glyph of a longer chain (of as
+  // many glyphs, an earlier one).
+  auto on_other = [&](std::size_t x, int g) {
+    const GlyphRead& a = glyphs[static_cast<std::size_t>(g)];
+    const cv::Point2d xa = a.corners[1] - a.corners[0];
+    for (std::size_t y = 0; y < chains.size(); ++y) {
+      if (y == x || chains[y].glyph.size() < chains[x].glyph.size() || (chains[y].glyph.size() == chains[x].glyph.size() && y > x)) continue;
+      for (const int h : chains[y].glyph) {
+        const GlyphRead& b = glyphs[static_cast<std::size_t>(h)];
+        const cv::Point2d xb = b.corners[1] - b.corners[0];
+        if (cv::norm(a.centre - b.centre) <= 0.5 * P * std::min(a.module_px, b.module_px) && std::max(a.module_px, b.module_px) <= 1.4 * std::min(a.module_px, b.module_px) &&
+            xa.dot(xb) >= 0.9 * cv::norm(xa) * cv::norm(xb))
+          return true;
+      }
+    }
+    return false;
+  };
+  // The longest first: a chain is cut against chains that are cut already.
+  std::vector<std::size_t> order(chains.size());
+  for (std::size_t x = 0; x < order.size(); ++x) order[x] = x;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return chains[a].glyph.size() > chains[b].glyph.size(); });
+  for (const std::size_t x : order) {
+    Chain& c = chains[x];
+    const int n = static_cast<int>(c.glyph.size());
+    // The sampled runs at either end: [0, lo_run) and [n - hi_run, n).
+    int lo_run = 0, hi_run = 0;
+    while (lo_run < n && glyphs[static_cast<std::size_t>(c.glyph[static_cast<std::size_t>(lo_run)])].sampled) ++lo_run;
+    while (hi_run < n - lo_run && glyphs[static_cast<std::size_t>(c.glyph[static_cast<std::size_t>(n - 1 - hi_run)])].sampled) ++hi_run;
+    if (lo_run == n) continue;  // no detected glyph: no end to cut back to
+    int keep_lo = 0, keep_hi = n;  // kept: [keep_lo, keep_hi)
+    for (int k = n - hi_run; k < n; ++k)
+      if (on_other(x, c.glyph[static_cast<std::size_t>(k)])) {
+        keep_hi = k;
+        break;
+      }
+    for (int k = lo_run - 1; k >= 0; --k)
+      if (on_other(x, c.glyph[static_cast<std::size_t>(k)])) {
+        keep_lo = k + 1;
+        break;
+      }
+    if (keep_lo == 0 && keep_hi == n) continue;
+    const int first = c.offset[static_cast<std::size_t>(keep_lo)];
+    std::vector<int> g(c.glyph.begin() + keep_lo, c.glyph.begin() + keep_hi), off;
+    for (int k = keep_lo; k < keep_hi; ++k) off.push_back(c.offset[static_cast<std::size_t>(k)] - first);
+    c.glyph = std::move(g);
+    c.offset = std::move(off);
+    if (first != 0) moved_to(c.tag, -first);
+  }
+}
+
 }  // namespace
 
 // tape_chain.cc links two glyphs across a gap by the first one's own frame,
@@ -552,6 +623,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
   struct FarPiece {
     int tag, first;
     std::vector<std::pair<int, GlyphRead>> cells;
+    int at = 0;  // its first cell's offset in its chain's final frame
   };
   std::vector<FarPiece> far_pieces;
   for (std::size_t ci = 0; ci < chains.size(); ++ci) {
@@ -907,14 +979,26 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     }
     ch = std::move(kept);
   }
-  // Each far piece a chain, placed in its chain's final frame.
+  // Each far piece's place in its chain's final frame.
+  std::vector<FarPiece> placed;
   for (FarPiece& fp : far_pieces) {
     const auto mv = moved.find(fp.tag);
     if (mv == moved.end()) continue;
     std::sort(fp.cells.begin(), fp.cells.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    fp.at = fp.cells.front().first - fp.first - mv->second;
+    placed.push_back(std::move(fp));
+  }
+  if (o.fill_cut_overruns)
+    cut_overruns(glyphs, chains, t, [&](int tag, int delta) {
+      // A chain's frame moved by delta: its far pieces with it.
+      for (FarPiece& fp : placed)
+        if (fp.tag == tag) fp.at += delta;
+    });
+  // Each far piece a chain.
+  for (FarPiece& fp : placed) {
     Chain piece;
     piece.far_piece_of = fp.tag;
-    piece.far_piece_at = fp.cells.front().first - fp.first - mv->second;
+    piece.far_piece_at = fp.at;
     for (auto& [off, g] : fp.cells) {
       piece.glyph.push_back(static_cast<int>(glyphs.size()));
       piece.offset.push_back(off - fp.cells.front().first);

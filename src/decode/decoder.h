@@ -76,6 +76,7 @@ struct DecodeOptions {
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   bool fill_far_piece = true;         // ... and where that reads too few, the tape's far piece past an occluder found by its structure (far_piece.cc) ...
   int far_piece_radius = 1;           // ... joined at the cell it was read in or this many either side (chain_join.cc)
+  bool fill_cut_overruns = true;      // a chain's sampled end cells that lie on a longer chain's glyphs cut (its fill ran across an occluder onto the far piece; chain_join.cc joins the two)
   bool fill_reorient = true;          // a chain its E glyphs did not orient is turned round where the fill reads more of them turned against it than along it
   bool fill_retry_longer_baseline = true;  // a cell right past a read one that the four nearest glyphs' prediction misses is read again where the longer baseline below predicts it
   int fill_extrapolate_glyphs = 8;    // past an empty cell, cells predicted from this many nearest glyphs (else 4)
@@ -84,6 +85,8 @@ struct DecodeOptions {
   double join_max_lateral = 1.5;      // the far piece's first glyph at most this many modules off the near piece's centre line
   int join_max_gap = 40;              // ... and at most this many cells beyond its end
   int join_uncertain_radius = 1;      // where the far piece's cell is uncertain, this many cells either side tried too
+  bool join_arc = true;               // ... where the homography of the chain's glyphs near its end puts the far piece off its line, the bent strip through them asked (a curve)
+  bool join_both_sides = true;        // ... the gap also predicted from the far piece's glyphs, the placements both estimates allow tried
   bool tape_context = true;           // a chain too short to fix alone, with another tape in view: matched where the layout has that other tape beside it (tape_context.cc)
   double context_radius_pitches = 40;  // ... the other tape's glyph at most this many pitches from the chain's nearest one
   int context_max_placements = 64;     // ... more placements than this: no context

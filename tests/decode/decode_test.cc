@@ -2058,15 +2058,24 @@ TEST(WindowMatcher, ContextPlacementsAreScoredOverBothTapes) {
 // (a frame of bench/decode_suite's head/warehouse_05mm/hard): an occluder
 // leaves 19 glyphs of main read in one piece, too few alone; the branch
 // beside it says where main is, and the frame fixes where it did not.
-TEST(TapeContext, ForkUnderHardConditionsFixesWithTheOtherTape) {
-  const gen::Layout& layout = warehouse_05mm_layout();
+// A head hard-suite frame on route main rendered again from its pose and
+// seed, and the check that a decode of it is a fix on main within 0.5 mm.
+SuiteFrame head_hard_frame(unsigned seed, double s_mm, double lateral_mm, double yaw_deg) {
   const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/head.json");
-  const auto [img, truth] = suite_frame(layout, cam, "hard", 3924834141u, {"main", 4096.1075193268152, -1.7790632289718138, 100, 90.581016162787591, 90, 0});
-  const Fix f = Decoder(layout, std::nullopt).decode(img);
+  return suite_frame(warehouse_05mm_layout(), cam, "hard", seed, {"main", s_mm, lateral_mm, 100, yaw_deg, 90, 0});
+}
+void expect_fix_on_main(const Fix& f, const nlohmann::json& truth) {
   ASSERT_EQ(f.status, "fix") << f.reason;
   EXPECT_EQ(f.route, "main");
   EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 0.5);
   EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 0.5);
+}
+
+TEST(TapeContext, ForkUnderHardConditionsFixesWithTheOtherTape) {
+  const gen::Layout& layout = warehouse_05mm_layout();
+  const auto [img, truth] = head_hard_frame(3924834141u, 4096.1075193268152, -1.7790632289718138, 90.581016162787591);
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
+  ASSERT_NO_FATAL_FAILURE(expect_fix_on_main(f, truth));
   // The branch it was read beside is placed by the same match.
   ASSERT_FALSE(f.other_routes.empty());
   EXPECT_NE(f.other_routes.front(), "main");
@@ -2074,6 +2083,25 @@ TEST(TapeContext, ForkUnderHardConditionsFixesWithTheOtherTape) {
   alone.tape_context = false;
   const Fix g = Decoder(layout, std::nullopt, alone).decode(img);
   EXPECT_EQ(g.status, "no_fix");
+}
+
+// The head under the hard suite's conditions (a frame of
+// bench/decode_suite's head/warehouse_05mm/hard): an occluder cuts main
+// into a near piece of 22 glyphs and a far piece of 5. The 22 predict the
+// gap between cells (three placements, each refused at a third of the
+// frame's budget by the foreign-tape rule); the 5 predict it at one cell.
+// With both estimates (join_both_sides) the one placement both allow is
+// tried, and the frame fixes; from the long piece's side alone, no_fix.
+TEST(Join, GapEstimatedFromBothPieces) {
+  const gen::Layout& layout = warehouse_05mm_layout();
+  const auto [img, truth] = head_hard_frame(881184959u, 6043.6584661667184, -1.526021717712589, 87.18131410201002);
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
+  ASSERT_NO_FATAL_FAILURE(expect_fix_on_main(f, truth));
+  DecodeOptions one_side;
+  one_side.join_both_sides = false;
+  const Fix g = Decoder(layout, std::nullopt, one_side).decode(img);
+  EXPECT_EQ(g.status, "no_fix");
+  EXPECT_LT(g.symbols, f.symbols);
 }
 
 // A forward hard-suite frame rendered again from its pose and seed.
@@ -2227,6 +2255,24 @@ TEST(Fill, FarPiecePastAnOccluderJoinsTheChain) {
   expect_fixed_only_by_the_step(frame, without);
   const Fix f = Decoder(warehouse_layout(), std::nullopt).decode(frame.image);
   EXPECT_TRUE(std::any_of(f.glyphs.begin(), f.glyphs.end(), [](const GlyphRead& g) { return g.far_piece && g.confidence >= 0.25; }));
+}
+
+// A forward hard-suite frame on a curve with an occluder across the tape
+// (cells 8-11 covered): the near piece's fill read on across the occluder
+// onto the far piece, its cells there a cell or two off (12, 14, 15 and 19
+// on the far piece's 0, 1, 2 and 5), so the two chains overlapped and no
+// join was tried; each alone read too few (12 and 20). With the near
+// piece's overrun cut (fill_cut_overruns) the pieces are joined, and only
+// by the bent strip through the far piece's glyphs (join_arc): their
+// homography puts the near piece 9 modules off the tape's line.
+TEST(Join, OverrunCutAndThePiecesJoinedOnTheCurve) {
+  const SuiteFrame frame = forward_hard_frame(2469741762u, 10888.205595263633, -6.2989153070457391, 2.9709517013288744);
+  DecodeOptions no_cut;
+  no_cut.fill_cut_overruns = false;
+  expect_fixed_only_by_the_step(frame, no_cut);
+  DecodeOptions no_arc;
+  no_arc.join_arc = false;
+  expect_fixed_only_by_the_step(frame, no_arc);
 }
 
 // A forward hard-suite frame on a curve whose principal point lies 80-odd
