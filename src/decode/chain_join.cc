@@ -12,15 +12,13 @@
 // A second chain B continues chain A when the homography of A's glyphs near
 // its end (tape modules -> image) puts B's glyphs beyond that end, on A's
 // centre line (within join_max_lateral modules) and aligned with A's column
-// axis, at about A's predicted glyph size (on a curve, where that
-// homography runs off the bend, by the bent strip through the same glyphs,
-// tape_arc.cc). Extrapolated over a gap the prediction of which cell B
-// starts in may be off by a cell, so the join is a set of hypotheses: B's
-// offset 0 at delta0 + r, |r| <= radius, plus A alone. B's glyphs predict
-// the gap too, from its side: the placements both estimates allow are
-// tried, or where they allow none in common, those either allows. A join
-// is taken only when exactly one hypothesis with B is accepted; else A
-// stands alone.
+// axis, at about A's predicted glyph size. Extrapolated over a gap the
+// prediction of which cell B starts in may be off by a cell, so the join is
+// a set of hypotheses: B's offset 0 at delta0 + r, |r| <= radius, plus A
+// alone. B's glyphs predict the gap too, from its side: the placements both
+// estimates allow are tried, or where they allow none in common, those
+// either allows. A join is taken only when exactly one hypothesis with B is
+// accepted; else A stands alone.
 //
 // The budget: every chain in view is a unit (a chain with a continuation is
 // one unit of several hypotheses), and the acceptance rule's limits are
@@ -96,20 +94,6 @@ class TapeFrame {
     }
     return f.ok ? &f.H : nullptr;
   }
-  // The same glyphs' bent strip (tape_arc.cc): on a curve it predicts across
-  // a gap where the homography runs off the bend.
-  const TapeArcMap* arc_end(bool high) const {
-    ArcFit& f = arcs_[high ? 1 : 0];
-    if (!f.tried) {
-      f.tried = true;
-      std::vector<cv::Point2f> src, dst;
-      const int lo_off = high ? hi - fit_pitches_ : lo, hi_off = high ? hi : lo + fit_pitches_;
-      for (std::size_t k = 0; k < a_.glyph.size(); ++k)
-        if (a_.offset[k] >= lo_off && a_.offset[k] <= hi_off) add_glyph_corners(glyphs_[static_cast<std::size_t>(a_.glyph[k])], a_.offset[k], t_, src, dst);
-      f.ok = src.size() >= 12 && fit_tape_arc(src.data(), dst.data(), src.size(), f.A);
-    }
-    return f.ok ? &f.A : nullptr;
-  }
   int lo, hi;  // a's first and last offsets
 
  private:
@@ -131,11 +115,6 @@ class TapeFrame {
   const GlyphTemplate& t_;
   int fit_pitches_;
   mutable std::array<Fit, 3> fits_;  // all glyphs (inverted), low end, high end
-  struct ArcFit {
-    bool tried = false, ok = false;
-    TapeArcMap A;
-  };
-  mutable std::array<ArcFit, 2> arcs_;  // low end, high end
 };
 
 // Where chain b lies in chain a's tape frame, if it continues a beyond one end.
@@ -167,33 +146,13 @@ std::optional<Candidate> continuation(const std::vector<GlyphRead>& glyphs, cons
   const bool b_reversed = first > last;
   const std::size_t near_k = beyond_hi != b_reversed ? 0 : b.glyph.size() - 1;
   const GlyphRead& gn = glyphs[static_cast<std::size_t>(b.glyph[near_k])];
-  cv::Point2d cell = cell_of(inv, gn.centre);
-  // Off A's line as the homography predicts it: on a curve that runs off
-  // the bend across the gap (a forward view: 7 to 9 modules across a
-  // 4-cell occluder), so the bent strip of the same glyphs is asked too,
-  // its tape point of B's glyph found by Gauss-Newton from the
-  // homography's.
-  const TapeArcMap* arc = nullptr;
-  if (o.join_arc && std::abs(cell.y) > o.join_max_lateral && (arc = fa.arc_end(beyond_hi))) {
-    double u = cell.x * P + M / 2.0, v = cell.y + M / 2.0;
-    for (int it = 0; it < 10; ++it) {
-      const cv::Point2d r = arc->image_of(u, v) - gn.centre;
-      const cv::Point2d ju = (arc->image_of(u + 0.01, v) - arc->image_of(u - 0.01, v)) / 0.02, jv = (arc->image_of(u, v + 0.01) - arc->image_of(u, v - 0.01)) / 0.02;
-      const double det = ju.x * jv.y - ju.y * jv.x;
-      if (!(std::abs(det) > 1e-12)) break;
-      u -= (jv.y * r.x - jv.x * r.y) / det;
-      v -= (-ju.y * r.x + ju.x * r.y) / det;
-    }
-    if (cv::norm(arc->image_of(u, v) - gn.centre) > 0.5 * gn.module_px) return std::nullopt;
-    cell = cv::Point2d((u - M / 2.0) / P, v - M / 2.0);
-  }
+  const cv::Point2d cell = cell_of(inv, gn.centre);
   if (std::abs(cell.y) > o.join_max_lateral) return std::nullopt;
   const double gap = beyond_hi ? cell.x - a_hi : a_lo - cell.x;
   if (gap > o.join_max_gap) return std::nullopt;
   // Aligned with A's column axis there, about the predicted size.
   const int p = static_cast<int>(std::lround(cell.x));
-  auto at = [&](double x, double y) { return arc ? arc->image_of(x, y) : apply_homography(H, x, y); };
-  const cv::Point2d q0 = at(p * P, 0), q1 = at(p * P + M, 0), q3 = at(p * P, M);
+  const cv::Point2d q0 = apply_homography(H, p * P, 0), q1 = apply_homography(H, p * P + M, 0), q3 = apply_homography(H, p * P, M);
   const cv::Point2d axis = q1 - q0, b_axis = gn.corners[1] - gn.corners[0];
   const double cosang = axis.dot(b_axis) / (cv::norm(axis) * cv::norm(b_axis) + 1e-12);
   if (std::abs(cosang) < 0.9 || (cosang < 0) != b_reversed) return std::nullopt;
@@ -207,8 +166,7 @@ std::optional<Candidate> continuation(const std::vector<GlyphRead>& glyphs, cons
   // Measured on the forward suites: over gaps up to 25 cells the predicted
   // cell was the right one in every join accepted; its neighbours are tried
   // too where the estimate falls between cells or the gap is longer.
-  // (The bent strip's prediction, never measured so, always has them.)
-  c.radius = arc || std::abs(cell.x - p) > 0.3 || gap > 25 ? o.join_uncertain_radius : 0;
+  c.radius = std::abs(cell.x - p) > 0.3 || gap > 25 ? o.join_uncertain_radius : 0;
   return c;
 }
 

@@ -85,7 +85,6 @@ struct DecodeOptions {
   double join_max_lateral = 1.5;      // the far piece's first glyph at most this many modules off the near piece's centre line
   int join_max_gap = 40;              // ... and at most this many cells beyond its end
   int join_uncertain_radius = 1;      // where the far piece's cell is uncertain, this many cells either side tried too
-  bool join_arc = true;               // ... where the homography of the chain's glyphs near its end puts the far piece off its line, the bent strip through them asked (a curve)
   bool join_both_sides = true;        // ... the gap also predicted from the far piece's glyphs, the placements both estimates allow tried
   bool tape_context = true;           // a chain too short to fix alone, with another tape in view: matched where the layout has that other tape beside it (tape_context.cc)
   double context_radius_pitches = 40;  // ... the other tape's glyph at most this many pitches from the chain's nearest one

@@ -2257,22 +2257,37 @@ TEST(Fill, FarPiecePastAnOccluderJoinsTheChain) {
   EXPECT_TRUE(std::any_of(f.glyphs.begin(), f.glyphs.end(), [](const GlyphRead& g) { return g.far_piece && g.confidence >= 0.25; }));
 }
 
-// A forward hard-suite frame on a curve with an occluder across the tape
-// (cells 8-11 covered): the near piece's fill read on across the occluder
-// onto the far piece, its cells there a cell or two off (12, 14, 15 and 19
-// on the far piece's 0, 1, 2 and 5), so the two chains overlapped and no
-// join was tried; each alone read too few (12 and 20). With the near
-// piece's overrun cut (fill_cut_overruns) the pieces are joined, and only
-// by the bent strip through the far piece's glyphs (join_arc): their
-// homography puts the near piece 9 modules off the tape's line.
-TEST(Join, OverrunCutAndThePiecesJoinedOnTheCurve) {
-  const SuiteFrame frame = forward_hard_frame(2469741762u, 10888.205595263633, -6.2989153070457391, 2.9709517013288744);
+// A downward hard-suite frame over the loop with an occluder across the
+// tape: the near piece's fill read on across it onto the far piece's cells,
+// so the two chains overlapped and were not joined, each too short alone
+// (19 glyphs read). With the shorter chain's overrun cut
+// (fill_cut_overruns) chain_join.cc joins them and the frame fixes, right.
+TEST(Fill, OverrunOntoTheFarPieceCut) {
+  const auto [img, truth] = suite_frame(loop_layout(), down_camera(), "hard", 3810279185u, {"loop", 7542.9104234159049, -3.7261351888823229, 400, 93.023037012975863, 90, 0});
+  const Fix f = Decoder(loop_layout(), std::nullopt).decode(img);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, truth));
   DecodeOptions no_cut;
   no_cut.fill_cut_overruns = false;
-  expect_fixed_only_by_the_step(frame, no_cut);
-  DecodeOptions no_arc;
-  no_arc.join_arc = false;
-  expect_fixed_only_by_the_step(frame, no_arc);
+  const Fix g = Decoder(loop_layout(), std::nullopt, no_cut).decode(img);
+  EXPECT_EQ(g.status, "no_fix");
+  EXPECT_LT(g.symbols, f.symbols);
+}
+
+// A forward moderate-suite frame on a curve: its far piece of 4 glyphs,
+// past a gap, lies 9 modules off the line the near piece's end homography
+// predicts, so no join is tried and the near piece's 31 glyphs fix it,
+// right. Predicted by the bent strip through the same glyphs instead (tried
+// on 2026-12-22), the far piece was placed at cells 37-39, one of them
+// read with one error of four (a wrong placement agrees so by chance five
+// times in 16) while the true placement lay outside them: its glyphs pulled
+// the fix 12.9 mm off, a wrong fix.
+TEST(Join, ShortFarPieceOffTheLineIsNotJoined) {
+  const Camera cam = forward_camera();
+  const auto [img, truth] =
+      suite_frame(warehouse_layout(), cam, "moderate", 3743241522u, {"main", 10441.395066, -0.472387, cam.mount->height_mm, 2.912347, cam.mount->pitch_deg, 0});
+  const Fix f = Decoder(warehouse_layout(), std::nullopt).decode(img);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, truth));
+  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 0.5);
 }
 
 // A forward hard-suite frame on a curve whose principal point lies 80-odd
