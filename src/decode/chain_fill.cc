@@ -218,7 +218,6 @@ std::uint32_t scratch_mask(const double (&v)[8][8], const Roles& roles, int M) {
   return best;
 }
 
-
 // A chain's fill run on across an occluder onto the tape's far piece, a
 // chain of its own: those end cells, cut. The near piece's fill reads on
 // across the covered cells and onto the far piece, whose own fill read
@@ -227,15 +226,17 @@ std::uint32_t scratch_mask(const double (&v)[8][8], const Roles& roles, int M) {
 // lies beyond a chain's end, cannot join them; extrapolated across the
 // occluder the near piece's cells there are also off (a forward hard view:
 // its cells 12, 14, 15 and 19 lay on the far piece's 0, 1, 2 and 5 and
-// read three glyphs unsurely, the pieces 12 and 20 glyphs read, 28
-// together). A chain's run of sampled cells at one end is cut from the
-// first of them that lies on a longer chain's glyph (centres within half a
-// pitch, about the same size, the same column axis); the join then places
-// the far piece under the acceptance rule's budget. Only a shorter chain's
-// end is cut: where the near piece held more glyphs, the far piece is the
-// chain that overran (a forward hard view's 34-glyph chain, cut back to 22
-// where its cells lay on a 19-glyph chain reading every other cell of the
-// same stretch, lost its fix). Decided by positions alone.
+// read three glyphs unsurely; a downward hard view over the loop, refused
+// at 19 glyphs read, fixes once its pieces are joined: test
+// Fill.OverrunOntoTheFarPieceCut). A chain's run of sampled cells at one
+// end is cut from the first of them that lies on a longer chain's glyph
+// (centres within half a pitch, about the same size, the same column
+// axis); the join then places the far piece under the acceptance rule's
+// budget. Only a shorter chain's end is cut: where the near piece held
+// more glyphs, the far piece is the chain that overran (a forward hard
+// view's 34-glyph chain, cut back to 22 where its cells lay on a 19-glyph
+// chain reading every other cell of the same stretch, lost its fix).
+// Decided by positions alone.
 template <class Moved>
 void cut_overruns(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& t, Moved&& moved_to) {
   const int P = t.pitch_modules;

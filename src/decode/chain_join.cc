@@ -141,8 +141,8 @@ std::optional<Candidate> continuation(const std::vector<GlyphRead>& glyphs, cons
   // B's glyph nearest A.
   // B runs against A where its offsets fall in A's frame (on either side:
   // until 2026-12-22 a B before A's start was taken the other way round,
-  // and its far glyph for the near one, so only the near piece's chain
-  // could join its far piece, never the far piece's chain the near one).
+  // and its far glyph for its near one, so a pair could be joined only
+  // from the chain beyond whose last glyph the other lies).
   const bool b_reversed = first > last;
   const std::size_t near_k = beyond_hi != b_reversed ? 0 : b.glyph.size() - 1;
   const GlyphRead& gn = glyphs[static_cast<std::size_t>(b.glyph[near_k])];
@@ -229,10 +229,14 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
         // three placements of a 5-glyph one, each refused at a third of the
         // unit's share; from the 5, one, which the three include). The
         // placements both estimates allow are tried, under the same share.
-        if (const auto back = !o.join_both_sides ? std::nullopt : continuation(glyphs, TapeFrame(glyphs, b, t, o), chains[ai], static_cast<int>(ai), t, o); back && back->b_reversed == c->b_reversed) {
-          // B-offset = A-offset + back->delta0 (or back->delta0 - A-offset, reversed).
-          c->from_b = c->b_reversed ? back->delta0 : -back->delta0;
-          c->from_b_radius = back->radius;
+        if (o.join_both_sides) {
+          const TapeFrame fb(glyphs, b, t, o);
+          const auto back = continuation(glyphs, fb, chains[ai], static_cast<int>(ai), t, o);
+          if (back && back->b_reversed == c->b_reversed) {
+            // B-offset = A-offset + back->delta0 (or back->delta0 - A-offset, reversed).
+            c->from_b = c->b_reversed ? back->delta0 : -back->delta0;
+            c->from_b_radius = back->radius;
+          }
         }
         if (chains[ai].oriented && b.oriented && c->b_reversed) continue;  // their E glyphs disagree
         if (!u.join || b.glyph.size() > chains[static_cast<std::size_t>(u.join->b)].glyph.size()) u.join = c;
