@@ -221,25 +221,25 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
         if (bi == ai || chains[bi].glyph.size() < 3) continue;
         if (paired.count({std::min(ai, bi), std::max(ai, bi)})) continue;  // joined from B's side
         const Chain& b = chains[bi];
-        auto c = continuation(glyphs, fa, b, static_cast<int>(bi), t, o);
+        const auto c = continuation(glyphs, fa, b, static_cast<int>(bi), t, o);
         if (!c) continue;
-        // The gap predicted from B's side too: across an occluder one
-        // piece's glyphs may place the other between cells where the
-        // other's place it on one (a head hard view: from a 22-glyph piece
-        // three placements of a 5-glyph one, each refused at a third of the
-        // unit's share; from the 5, one, which the three include). The
-        // placements both estimates allow are tried, under the same share.
-        if (o.join_both_sides) {
-          const TapeFrame fb(glyphs, b, t, o);
-          const auto back = continuation(glyphs, fb, chains[ai], static_cast<int>(ai), t, o);
-          if (back && back->b_reversed == c->b_reversed) {
-            // B-offset = A-offset + back->delta0 (or back->delta0 - A-offset, reversed).
-            c->from_b = c->b_reversed ? back->delta0 : -back->delta0;
-            c->from_b_radius = back->radius;
-          }
-        }
         if (chains[ai].oriented && b.oriented && c->b_reversed) continue;  // their E glyphs disagree
         if (!u.join || b.glyph.size() > chains[static_cast<std::size_t>(u.join->b)].glyph.size()) u.join = c;
+      }
+      // The gap predicted from B's side too: across an occluder one piece's
+      // glyphs may place the other between cells where the other's place
+      // it on one (a head hard view: from a 22-glyph piece three placements
+      // of a 5-glyph one, each refused at a third of the unit's share; from
+      // the 5, one, which the three include). The placements both estimates
+      // allow are tried, under the same share.
+      if (u.join && o.join_both_sides) {
+        const TapeFrame fb(glyphs, chains[static_cast<std::size_t>(u.join->b)], t, o);
+        const auto back = continuation(glyphs, fb, chains[ai], static_cast<int>(ai), t, o);
+        if (back && back->b_reversed == u.join->b_reversed) {
+          // B-offset = A-offset + back->delta0 (or back->delta0 - A-offset, reversed).
+          u.join->from_b = u.join->b_reversed ? back->delta0 : -back->delta0;
+          u.join->from_b_radius = back->radius;
+        }
       }
     }
     if (u.join) {

@@ -799,20 +799,18 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     // to corner k + 1), so its module (r, c) is assignment 0's module at
     // T^rot of the centre: the grid is sampled once, and read turned (four
     // samplings were a tenth of a downward head's frame).
+    // (Every assignment's homography maps the square's centre to the same
+    // point, where the quad's diagonals cross: assignment 0's alone is
+    // fitted.)
     double best_score[2] = {1e9, 1e9};
     int best_rot[2] = {0, 0};
-    std::array<cv::Matx33d, 4> Hs;
-    for (int rot = 0; rot < 4; ++rot) {
-      std::array<cv::Point2d, 4> img;
-      for (int k = 0; k < 4; ++k) img[static_cast<std::size_t>(k)] = corners[static_cast<std::size_t>((k + rot) % 4)];
-      Hs[static_cast<std::size_t>(rot)] = square_to_quad(img, M);
-    }
+    const cv::Matx33d H0 = square_to_quad(corners, M);
     double v[8][8];
     bool inside = true;
     const double inv_contrast = 1 / (paper - ink);
     for (int r = 0; r < M && inside; ++r)
       for (int cc = 0; cc < M && inside; ++cc) {
-        const cv::Vec3d p = Hs[0] * cv::Vec3d(cc + 0.5, r + 0.5, 1);
+        const cv::Vec3d p = H0 * cv::Vec3d(cc + 0.5, r + 0.5, 1);
         const double s = sample_bilinear(grey, p[0] / p[2], p[1] / p[2]);
         if (s < 0) inside = false;
         v[r][cc] = std::clamp((paper - s) * inv_contrast, 0.0, 1.0);
@@ -848,7 +846,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     for (int k = 0; k < 4; ++k) gr.corners[k] = corners[(k + rot) % 4];
     gr.ink = ink;
     gr.paper = paper;
-    const cv::Vec3d cen = Hs[rot] * cv::Vec3d(M / 2.0, M / 2.0, 1);
+    const cv::Vec3d cen = H0 * cv::Vec3d(M / 2.0, M / 2.0, 1);
     gr.centre = cv::Point2d(cen[0] / cen[2], cen[1] / cen[2]);
     gr.module_px = 0.25 * (cv::norm(gr.corners[1] - gr.corners[0]) + cv::norm(gr.corners[2] - gr.corners[1]) +
                            cv::norm(gr.corners[3] - gr.corners[2]) + cv::norm(gr.corners[0] - gr.corners[3])) / M;
