@@ -70,6 +70,7 @@ void DecodeOptions::check() const {
   if (!(corner_bias_px > 0 && corner_bias_px <= 5)) throw_input_error("corner_bias_px", "must be in (0, 5] px");
   if (!(corner_bias_refined_px > 0 && corner_bias_refined_px <= 5)) throw_input_error("corner_bias_refined_px", "must be in (0, 5] px");
   if (!(refine_guard_ratio >= 1)) throw_input_error("refine_guard_ratio", "must be at least 1");
+  if (!(pose_position_max_rms_ratio >= 1)) throw_input_error("pose_position_max_rms_ratio", "must be at least 1");
   if (!(max_position_bias > 0)) throw_input_error("max_position_bias", "must be positive");
   if (!(max_position_sigma > 0)) throw_input_error("max_position_sigma", "must be positive");
 }
@@ -183,6 +184,25 @@ cv::Matx<double, 2, 8> floor_point_sensitivity(const cv::Matx33d& G, double x, d
   return Dp.inv() * Dg;
 }
 
+// The three systematic displacements of corner i (four a glyph, module-
+// square order) that the guard linearises: its glyph's outline grown by
+// bias_px along the glyph's column axis, across it, or both. False where
+// the glyph is degenerate.
+bool bias_modes(const std::vector<cv::Point2f>& pts, std::size_t i, double bias_px, cv::Point2d d[3]) {
+  static const double sgn[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+  const std::size_t g = i - i % 4, k = i % 4;
+  // The glyph's column and row axes in the image.
+  const cv::Point2d col = 0.5 * (cv::Point2d(pts[g + 1] - pts[g]) + cv::Point2d(pts[g + 2] - pts[g + 3]));
+  const cv::Point2d row = 0.5 * (cv::Point2d(pts[g + 3] - pts[g]) + cv::Point2d(pts[g + 2] - pts[g + 1]));
+  const double lc = cv::norm(col), lr = cv::norm(row);
+  if (!(lc > 0 && lr > 0)) return false;
+  const cv::Point2d along = sgn[k][0] * bias_px / lc * col, across = sgn[k][1] * bias_px / lr * row;
+  d[0] = along;
+  d[1] = across;
+  d[2] = along + across;
+  return true;
+}
+
 // How well the floor point (x_mm, y_mm) that an image point maps to is
 // known, from the fit of the floor -> image homography G to the chain's
 // corners (`fitted`: chain_geometry's, floor relative to the points' mean;
@@ -215,27 +235,16 @@ FloorErrors floor_errors_mm(const std::vector<cv::Point2f>& floor, const std::ve
   bool with_bias = n >= 8 && n % 4 == 0;
   cv::Matx<double, 8, 8> JtJ = cv::Matx<double, 8, 8>::zeros();
   cv::Matx<double, 8, 3> Jtd = cv::Matx<double, 8, 3>::zeros();  // one column per bias mode
-  static const double sgn[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
-  cv::Point2d col, row;
-  double lc = 0, lr = 0, ssr = 0;
+  double ssr = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t g = i - i % 4, k = i % 4;
-    if (with_bias && k == 0) {
-      // The glyph's column and row axes in the image.
-      col = 0.5 * (cv::Point2d(image[g + 1] - image[g]) + cv::Point2d(image[g + 2] - image[g + 3]));
-      row = 0.5 * (cv::Point2d(image[g + 3] - image[g]) + cv::Point2d(image[g + 2] - image[g + 1]));
-      lc = cv::norm(col);
-      lr = cv::norm(row);
-      with_bias = lc > 0 && lr > 0;
-    }
+    cv::Point2d d[3];
+    with_bias = with_bias && bias_modes(image, i, bias_px, d);
     double pu, pv, Ju[8], Jv[8];
     homography_point_jacobian(fit.G, (floor[i].x - fit.mx) / kFitScale, (floor[i].y - fit.my) / kFitScale, pu, pv, Ju, Jv);
     ssr += std::pow(pu - image[i].x, 2) + std::pow(pv - image[i].y, 2);
     for (int r = 0; r < 8; ++r)
       for (int c = 0; c < 8; ++c) JtJ(r, c) += Ju[r] * Ju[c] + Jv[r] * Jv[c];
     if (!with_bias) continue;
-    const cv::Point2d along = sgn[k][0] * bias_px / lc * col, across = sgn[k][1] * bias_px / lr * row;
-    const cv::Point2d d[3] = {along, across, along + across};
     for (int r = 0; r < 8; ++r)
       for (int m = 0; m < 3; ++m) Jtd(r, m) += Ju[r] * d[m].x + Jv[r] * d[m].y;
   }
@@ -253,6 +262,125 @@ FloorErrors floor_errors_mm(const std::vector<cv::Point2f>& floor, const std::ve
     for (int m = 0; m < 3; ++m) worst = std::max(worst, std::hypot(shift(0, m), shift(1, m)));
     out.bias_mm = worst * kFitScale;
   }
+  return out;
+}
+
+// The principal point's floor point from the camera's pose (a camera file:
+// K and the lens known), with floor_errors_mm's two figures for it. The
+// pose has 6 parameters where the free homography has 8: the two it lacks
+// are the floor's stretch across the strip against along it and their
+// shear, which a straight strip's corners fix only by the glyphs' own width
+// and which the outline's systematic error changes. The pose takes the
+// scale across from the scale along, which the pitch fixes over the whole
+// strip whatever the outlines do: beside a straight tape the point is held
+// where the homography extrapolates (a downward camera 900 mm up, 2.7 px a
+// module, 100 mm off the tape: bias 3.34 mm at 0.25 px from the homography,
+// tests/decode Pose.*). The same linearisation: J over (rvec, tvec) from
+// cv::projectPoints, the bias modes' shift A (J^T J)^-1 J^T d, sigma from s^2
+// (J^T J)^-1; A, the floor point's derivative, by central differences.
+// `raw` are the corners as seen (distorted pixels), four a glyph in module-
+// square order; the homography returned maps undistorted pixels (K times
+// the normalised point, chain_geometry's `image`) to the floor.
+// The corners' residual RMS under a fitted floor -> image homography
+// (floor relative to floor_mean), in the image's pixels.
+double homography_rms_px(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, const cv::Matx33d& image_from_floor,
+                         const cv::Point2d& floor_mean) {
+  if (floor.empty() || floor.size() != image.size()) return 1e9;
+  double ssr = 0;
+  for (std::size_t i = 0; i < floor.size(); ++i) {
+    const cv::Vec3d q = image_from_floor * cv::Vec3d(floor[i].x - floor_mean.x, floor[i].y - floor_mean.y, 1);
+    ssr += std::pow(q[0] / q[2] - image[i].x, 2) + std::pow(q[1] / q[2] - image[i].y, 2);
+  }
+  return std::sqrt(ssr / static_cast<double>(floor.size()));
+}
+
+struct PosePosition {
+  cv::Matx33d H;  // undistorted image px -> floor
+  FloorErrors errors;
+  double rms_px = 1e9;  // the corners' residual RMS under the pose
+};
+std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& raw, const std::vector<double>& sigma_px,
+                                          const Camera& cam, double bias_px) {
+  const std::size_t n = floor.size();
+  if (n < 8 || n % 4 != 0 || raw.size() != n || sigma_px.size() != n) return std::nullopt;
+  double mx = 0, my = 0;
+  for (const auto& p : floor) {
+    mx += p.x;
+    my += p.y;
+  }
+  mx /= static_cast<double>(n);
+  my /= static_cast<double>(n);
+  std::vector<cv::Point3f> obj;
+  for (const auto& p : floor) obj.emplace_back(static_cast<float>(p.x - mx), static_cast<float>(p.y - my), 0.f);
+  const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+  const cv::Mat D(1, 5, CV_64F, const_cast<double*>(cam.dist.data()));
+  cv::Vec3d rvec, tvec;
+  if (!camera_pose_weighted(obj, raw, sigma_px, K, D, rvec, tvec)) return std::nullopt;
+  // The optical axis' floor point (relative to the mean) for a pose.
+  auto axis_point = [](const cv::Vec3d& r, const cv::Vec3d& t, cv::Point2d& out) {
+    cv::Matx33d R;
+    cv::Rodrigues(r, R);
+    const cv::Vec3d C = -(R.t() * t), d = R.t() * cv::Vec3d(0, 0, 1);
+    if (std::abs(d[2]) < 1e-9) return false;
+    const double lambda = -C[2] / d[2];
+    if (!(lambda > 0)) return false;  // the axis does not meet the floor ahead
+    out = cv::Point2d(C[0] + lambda * d[0], C[1] + lambda * d[1]);
+    return true;
+  };
+  cv::Point2d p0;
+  if (!axis_point(rvec, tvec, p0)) return std::nullopt;
+  cv::Matx<double, 2, 6> A;
+  for (int k = 0; k < 6; ++k) {
+    const double h = k < 3 ? 1e-6 : 1e-4 * std::max(1.0, cv::norm(tvec));
+    cv::Vec3d r1 = rvec, r2 = rvec, t1 = tvec, t2 = tvec;
+    if (k < 3) {
+      r1[k] += h;
+      r2[k] -= h;
+    } else {
+      t1[k - 3] += h;
+      t2[k - 3] -= h;
+    }
+    cv::Point2d a, b;
+    if (!axis_point(r1, t1, a) || !axis_point(r2, t2, b)) return std::nullopt;
+    A(0, k) = (a.x - b.x) / (2 * h);
+    A(1, k) = (a.y - b.y) / (2 * h);
+  }
+  std::vector<cv::Point3d> obj_d(obj.begin(), obj.end());
+  std::vector<cv::Point2d> proj;
+  cv::Mat J;
+  cv::projectPoints(obj_d, rvec, tvec, K, D, proj, J);
+  cv::Matx66d JtJ = cv::Matx66d::zeros();
+  cv::Matx<double, 6, 3> Jtd = cv::Matx<double, 6, 3>::zeros();
+  double ssr = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    cv::Point2d d[3];
+    if (!bias_modes(raw, i, bias_px, d)) return std::nullopt;
+    ssr += std::pow(proj[i].x - raw[i].x, 2) + std::pow(proj[i].y - raw[i].y, 2);
+    const double* ju = J.ptr<double>(static_cast<int>(2 * i));
+    const double* jv = J.ptr<double>(static_cast<int>(2 * i + 1));
+    for (int r = 0; r < 6; ++r)
+      for (int c = 0; c < 6; ++c) JtJ(r, c) += ju[r] * ju[c] + jv[r] * jv[c];
+    for (int r = 0; r < 6; ++r)
+      for (int m = 0; m < 3; ++m) Jtd(r, m) += ju[r] * d[m].x + jv[r] * d[m].y;
+  }
+  cv::Matx66d inv;
+  if (cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return std::nullopt;
+  PosePosition out;
+  out.rms_px = std::sqrt(ssr / static_cast<double>(n));
+  const double s2 = std::max(0.05 * 0.05, ssr / std::max<double>(1, 2.0 * static_cast<double>(n) - 6));
+  const cv::Matx22d Sp = A * (inv * s2) * A.t();
+  const double tr = Sp(0, 0) + Sp(1, 1), det = Sp(0, 0) * Sp(1, 1) - Sp(0, 1) * Sp(1, 0);
+  out.errors.sigma_mm = std::sqrt(std::max(0.0, 0.5 * tr + std::sqrt(std::max(0.0, 0.25 * tr * tr - det))));
+  const cv::Matx<double, 2, 3> shift = A * (inv * Jtd);
+  double worst = 0;
+  for (int m = 0; m < 3; ++m) worst = std::max(worst, std::hypot(shift(0, m), shift(1, m)));
+  out.errors.bias_mm = worst;
+  // K [r1 r2 t]: the floor (relative to the mean) -> undistorted pixels.
+  cv::Matx33d R;
+  cv::Rodrigues(rvec, R);
+  const cv::Matx33d P = K * cv::Matx33d(R(0, 0), R(0, 1), tvec[0], R(1, 0), R(1, 1), tvec[1], R(2, 0), R(2, 1), tvec[2]);
+  if (std::abs(cv::determinant(P)) < 1e-300) return std::nullopt;
+  out.H = cv::Matx33d(1, 0, mx, 0, 1, my, 0, 0, 1) * P.inv();
   return out;
 }
 
@@ -782,6 +910,21 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
         g0 = std::move(g1);
         errors = e1;
       }
+    }
+    lap("geometry");
+  }
+  // With a camera file, the camera's pose is the last chance: beside a
+  // straight tape the free homography's scale across the strip rests on the
+  // glyphs' width, the pose's on the pitch along it (pose_position). Only
+  // where the homography is refused, so every position the guard passed
+  // before stays as it was; and only where the pose fits the corners about
+  // as well as the homography does (a wrong camera file does not).
+  if (o.position_from_pose && impl_->camera && !thesis && !guarded(errors)) {
+    ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
+    const auto pp = pose_position(g0.floor, g0.raw, g0.sigma_px, *impl_->camera, bias_px());
+    if (pp && guarded(pp->errors) && pp->rms_px <= o.pose_position_max_rms_ratio * homography_rms_px(g0.floor, g0.image, g0.image_from_floor, g0.floor_mean) + 0.1) {
+      g0.H = cv::Mat(pp->H);
+      errors = pp->errors;
     }
     lap("geometry");
   }

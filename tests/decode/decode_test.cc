@@ -409,6 +409,53 @@ TEST(Decode, PrincipalPointFarOffTheTapeIsGuarded) {
   }
 }
 
+// A downward camera 900 mm up (2.7 px a module) beside the warehouse's main
+// straight: 100 and 140 mm off the tape the free homography's scale across
+// the strip rests on the glyphs' width, and the guard refuses it (0.25 px
+// on the refined corners would move the point 3.3 mm, more than 0.1 pitch).
+// With the camera file the pose holds it (position_from_pose): the scale
+// across from the pitch along, right within half a millimetre and
+// insensitive to that error. Without the file, or without the pose's
+// chance, no_fix as before; and where the homography passes (20 mm off) the
+// position is the homography's, whatever position_from_pose says.
+TEST(Decode, PoseHoldsThePrincipalPointBesideAStraightTape) {
+  const gen::Layout& layout = warehouse_layout();
+  const render::Scene scene(layout);
+  Camera cam = down_camera();
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  DecodeOptions no_pose;
+  no_pose.position_from_pose = false;
+  const Decoder with_pose(layout, cam), without_pose(layout, cam, no_pose), no_file(layout, std::nullopt);
+  for (const double lateral : {100.0, 140.0}) {
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, lateral, 900, 90, 90, 0}, "t"), {});
+    const auto truth = render::view_truth(scene, view, "v");
+    const cv::Mat img = render::render_view(scene, view, ro);
+    const Fix f = with_pose.decode(img);
+    ASSERT_EQ(f.status, "fix") << lateral << ": " << f.reason;
+    EXPECT_EQ(f.route, "main");
+    EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 0.5) << lateral;
+    EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 0.5) << lateral;
+    EXPECT_LT(f.position_bias_mm, 0.1) << lateral;
+    ASSERT_TRUE(f.camera.has_value());
+    for (const Decoder* d : {&without_pose, &no_file}) {
+      const Fix g = d->decode(img);
+      EXPECT_EQ(g.status, "no_fix") << lateral;
+      EXPECT_NE(g.reason.find("off the tape read"), std::string::npos) << g.reason;
+    }
+  }
+  const render::ViewGeometry near(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, 20, 900, 90, 90, 0}, "t"), {});
+  const cv::Mat img = render::render_view(scene, near, ro);
+  const Fix a = with_pose.decode(img), b = without_pose.decode(img);
+  ASSERT_EQ(a.status, "fix") << a.reason;
+  EXPECT_EQ(a.s_mm, b.s_mm);
+  EXPECT_EQ(a.lateral_mm, b.lateral_mm);
+  EXPECT_GT(a.position_bias_mm, 0.1);  // the homography's figure
+  DecodeOptions bad;
+  bad.pose_position_max_rms_ratio = 0.5;
+  EXPECT_THROW(bad.check(), InputError);
+}
+
 // Off a straight strip the position's sensitivity to a systematic corner
 // error grows with the distance across it (the fit holds the direction
 // across the tape only by the glyphs' width), and is what the guard limits.
