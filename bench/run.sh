@@ -16,6 +16,7 @@ TMP=$(mktemp -d)
 ./build/bench/bench_render --benchmark_counters_tabular=true \
   --benchmark_out="$TMP/render.json" --benchmark_out_format=json > "$TMP/render.txt" 2>&1
 ./build/bench/decode_suite "${DECODE_FRAMES:-300}" > "$TMP/decode.txt" 2>&1 || true
+./build/bench/decode_suite "${DECODE_FRAMES:-300}" "" default calibrated > "$TMP/decode_cal.txt" 2>&1 || true
 # Five repetitions, interleaved at random so that each benchmark's runs are
 # spread over the minute or so the whole set takes (the VM's speed drifts by
 # up to 2x within minutes); the targets read the median.
@@ -68,6 +69,12 @@ bash bench/run_spec.sh --section > "$TMP/spec.txt" 2>&1
   echo "Suites and conditions: \`tests/blackbox/conditions.json\` (random poses along the layout's first route; default pipeline, one thread, no camera file). 'Correct' = a fix within half a pitch of the truth on the nearest tape; 'on another tape' = right floor position reported on a crossing or branching tape."
   echo
   cat "$TMP/decode.txt"
+  echo
+  echo "## decode black-box suites with the camera file (\`./build/bench/decode_suite ${DECODE_FRAMES:-300} \"\" default calibrated\`)"
+  echo
+  echo "The same frames (same poses, conditions and seeds), each suite's camera given to the decoder as its camera file (the renderer's camera, the head's lens included): the corners undistorted, the position from the camera's pose where it fits the corners as well as the homography (DecodeOptions::pose_position_first; docs/DECISIONS.md, 'The camera's pose as the guard's last chance')."
+  echo
+  sed -n '1,/wrong fixes\./p' "$TMP/decode_cal.txt"
   echo
   echo "## decode speed (\`./build/bench/bench_decode --benchmark_counters_tabular=true --benchmark_repetitions=5 --benchmark_enable_random_interleaving=true --benchmark_display_aggregates_only=true\`; the targets above are the medians)"
   echo

@@ -298,6 +298,9 @@ struct PosePosition {
   cv::Matx33d H;  // undistorted image px -> floor
   FloorErrors errors;
   double rms_px = 1e9;  // the corners' residual RMS under the pose
+  cv::Matx33d R;        // the pose: camera from floor, the floor relative to `mean`
+  cv::Vec3d t;
+  cv::Point2d mean;
 };
 std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& raw, const std::vector<double>& sigma_px,
                                           const Camera& cam, double bias_px) {
@@ -381,6 +384,9 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
   const cv::Matx33d P = K * cv::Matx33d(R(0, 0), R(0, 1), tvec[0], R(1, 0), R(1, 1), tvec[1], R(2, 0), R(2, 1), tvec[2]);
   if (std::abs(cv::determinant(P)) < 1e-300) return std::nullopt;
   out.H = cv::Matx33d(1, 0, mx, 0, 1, my, 0, 0, 1) * P.inv();
+  out.R = R;
+  out.t = tvec;
+  out.mean = {mx, my};
   return out;
 }
 
@@ -919,12 +925,14 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // where the homography is refused, so every position the guard passed
   // before stays as it was; and only where the pose fits the corners about
   // as well as the homography does (a wrong camera file does not).
-  if (o.position_from_pose && impl_->camera && !thesis && !guarded(errors)) {
+  std::optional<PosePosition> position_pose;  // the pose the position was taken from (the camera's below is the same fit)
+  if (o.position_from_pose && impl_->camera && !thesis && (!guarded(errors) || o.pose_position_first)) {
     ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
     const auto pp = pose_position(g0.floor, g0.raw, g0.sigma_px, *impl_->camera, bias_px());
     if (pp && guarded(pp->errors) && pp->rms_px <= o.pose_position_max_rms_ratio * homography_rms_px(g0.floor, g0.image, g0.image_from_floor, g0.floor_mean) + 0.1) {
       g0.H = cv::Mat(pp->H);
       errors = pp->errors;
+      position_pose = pp;
     }
     lap("geometry");
   }
@@ -1024,9 +1032,19 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
     const cv::Mat D(1, 5, CV_64F, const_cast<double*>(cam.dist.data()));
     cv::Vec3d rvec, tvec;
-    if (camera_pose_weighted(obj, raw_pts, cg.sigma_px, K, D, rvec, tvec)) {
-      cv::Matx33d R;
+    cv::Matx33d R;
+    bool posed = false;
+    if (position_pose) {
+      // The same corners and weights: the position's pose, its floor moved
+      // from their mean to the fix (X_mean = X_fix + fix - mean).
+      R = position_pose->R;
+      tvec = position_pose->t + R * cv::Vec3d(fix.x_mm - position_pose->mean.x, fix.y_mm - position_pose->mean.y, 0);
+      posed = true;
+    } else if (camera_pose_weighted(obj, raw_pts, cg.sigma_px, K, D, rvec, tvec)) {
       cv::Rodrigues(rvec, R);
+      posed = true;
+    }
+    if (posed) {
       const auto cp = track_camera_pose(R, tvec, fix, route);
       if (cp) {
         fix.camera = *cp;

@@ -53,7 +53,15 @@ ProfileResult run_profile_suite(const std::string& root, const std::string& cond
     ++r.frames;
     if (f.status != "fix") continue;
     ++r.fixes;
-    const auto& fr = layout.routes[static_cast<std::size_t>(f.route_index)];
+    // The profile follows the tape read, which is not the fix's route where
+    // the principal point's floor point lies nearer another (a branch
+    // diverging ahead: SPEC §4's fix is on the nearest route): each point's
+    // index is looked up on the route that holds it.
+    auto route_of = [&](std::uint64_t index) -> const gen::RouteLayout& {
+      for (const auto& r : layout.routes)
+        if (r.holds(index)) return r;
+      return layout.routes[static_cast<std::size_t>(f.route_index)];
+    };
     // The vehicle frame: x forward (the camera's heading), y left, z up, on
     // the floor under the camera.
     const double h = pose.heading_deg * std::numbers::pi / 180, ch = std::cos(h), sh = std::sin(h);
@@ -65,6 +73,7 @@ ProfileResult run_profile_suite(const std::string& root, const std::string& cond
     bool have_last = false;
     std::vector<std::pair<double, double>> ramp_xz;
     for (const auto& p : f.profile) {
+      const gen::RouteLayout& fr = route_of(p.index);
       const gen::Pose2 g = fr.geometry.pose_at(fr.s_of(p.index, pitch));
       const cv::Point2d v = vehicle(g.x_mm, g.y_mm);
       const double z = ro.floor.height_at(g.x_mm, g.y_mm);

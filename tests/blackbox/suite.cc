@@ -72,7 +72,8 @@ void count_glyph_errors(const render::Scene& scene, const render::ViewGeometry& 
 
 }  // namespace
 
-std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed, const std::string& filter, const decode::DecodeOptions& options) {
+std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed, const std::string& filter,
+                                    const decode::DecodeOptions& options, bool calibrated) {
   const std::string file = root + "/tests/blackbox/conditions.json";
   const nlohmann::json j = read_json_file(file);
   expect_format(j, "guidepath-blackbox/1", file);
@@ -101,7 +102,7 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
     const gen::Layout& layout = *layouts.at(s["layout"]);
     const render::Scene scene(layout);
     render::RenderOptions ro = condition(j["conditions"].at(s["condition"].get<std::string>()));
-    const decode::Decoder decoder(layout, std::nullopt, options);
+    const decode::Decoder decoder(layout, calibrated ? std::optional<Camera>(cam) : std::nullopt, options);
     std::mt19937 rng(seed ^ std::hash<std::string>{}(r.name));
     const auto& route = layout.routes.front();
     const double L = route.geometry.length_mm();

@@ -37,9 +37,11 @@ struct SuiteResult {
 // Runs every suite of conditions.json (below `root`, the source tree) with
 // `frames` frames each (0: the suite's ci_frames); with `filter`, only the
 // suites whose name contains it.
-// `options` configure the decoder (e.g. the thesis' pipeline).
+// `options` configure the decoder (e.g. the thesis' pipeline); with
+// `calibrated`, each suite's camera is given to the decoder as its camera
+// file (the same frames: the renderer's camera, lens included).
 std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigned seed, const std::string& filter = "",
-                                    const decode::DecodeOptions& options = {});
+                                    const decode::DecodeOptions& options = {}, bool calibrated = false);
 
 // The camera's pose from decode (issue 6): self-calibrated (no camera file)
 // or calibrated, against the truth, at one yaw.

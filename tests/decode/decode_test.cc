@@ -409,35 +409,42 @@ TEST(Decode, PrincipalPointFarOffTheTapeIsGuarded) {
   }
 }
 
-// A downward camera 900 mm up (2.7 px a module) beside the warehouse's main
+// A downward camera 900 mm up (3 px a module) beside the warehouse's main
 // straight: 100 and 140 mm off the tape the free homography's scale across
 // the strip rests on the glyphs' width, and the guard refuses it (0.25 px
 // on the refined corners would move the point 3.3 mm, more than 0.1 pitch).
 // With the camera file the pose holds it (position_from_pose): the scale
 // across from the pitch along, right within half a millimetre and
-// insensitive to that error. Without the file, or without the pose's
-// chance, no_fix as before; and where the homography passes (20 mm off) the
-// position is the homography's, whatever position_from_pose says.
+// insensitive to that error. Without the file, or without the pose, no_fix
+// as before. 20 mm off, where the homography passes, the position is the
+// pose's (pose_position_first) and as accurate; with the pose only as the
+// last chance it is the homography's, as without the pose. A camera file
+// whose f is 11 % off fits the corners three times worse than the
+// homography on a forward view: the homography's position there, as
+// without the pose.
 TEST(Decode, PoseHoldsThePrincipalPointBesideAStraightTape) {
   const gen::Layout& layout = warehouse_layout();
   const render::Scene scene(layout);
   Camera cam = down_camera();
   render::RenderOptions ro;
   ro.supersample = 2;
-  DecodeOptions no_pose;
+  DecodeOptions no_pose, last_chance;
   no_pose.position_from_pose = false;
-  const Decoder with_pose(layout, cam), without_pose(layout, cam, no_pose), no_file(layout, std::nullopt);
+  last_chance.pose_position_first = false;
+  const Decoder with_pose(layout, cam), without_pose(layout, cam, no_pose), pose_last(layout, cam, last_chance), no_file(layout, std::nullopt);
   for (const double lateral : {100.0, 140.0}) {
     const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, lateral, 900, 90, 90, 0}, "t"), {});
     const auto truth = render::view_truth(scene, view, "v");
     const cv::Mat img = render::render_view(scene, view, ro);
-    const Fix f = with_pose.decode(img);
-    ASSERT_EQ(f.status, "fix") << lateral << ": " << f.reason;
-    EXPECT_EQ(f.route, "main");
-    EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 0.5) << lateral;
-    EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 0.5) << lateral;
-    EXPECT_LT(f.position_bias_mm, 0.1) << lateral;
-    ASSERT_TRUE(f.camera.has_value());
+    for (const Decoder* d : {&with_pose, &pose_last}) {
+      const Fix f = d->decode(img);
+      ASSERT_EQ(f.status, "fix") << lateral << ": " << f.reason;
+      EXPECT_EQ(f.route, "main");
+      EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 0.5) << lateral;
+      EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 0.5) << lateral;
+      EXPECT_LT(f.position_bias_mm, 0.1) << lateral;
+      ASSERT_TRUE(f.camera.has_value());
+    }
     for (const Decoder* d : {&without_pose, &no_file}) {
       const Fix g = d->decode(img);
       EXPECT_EQ(g.status, "no_fix") << lateral;
@@ -445,12 +452,31 @@ TEST(Decode, PoseHoldsThePrincipalPointBesideAStraightTape) {
     }
   }
   const render::ViewGeometry near(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, 20, 900, 90, 90, 0}, "t"), {});
+  const auto truth = render::view_truth(scene, near, "v");
   const cv::Mat img = render::render_view(scene, near, ro);
-  const Fix a = with_pose.decode(img), b = without_pose.decode(img);
+  const Fix a = with_pose.decode(img), b = without_pose.decode(img), c = pose_last.decode(img);
   ASSERT_EQ(a.status, "fix") << a.reason;
-  EXPECT_EQ(a.s_mm, b.s_mm);
-  EXPECT_EQ(a.lateral_mm, b.lateral_mm);
-  EXPECT_GT(a.position_bias_mm, 0.1);  // the homography's figure
+  EXPECT_NEAR(a.s_mm, truth["s_mm"].get<double>(), 0.3);
+  EXPECT_NEAR(a.lateral_mm, truth["lateral_mm"].get<double>(), 0.3);
+  EXPECT_LT(a.position_bias_mm, 0.1);  // the pose's figure
+  ASSERT_EQ(b.status, "fix") << b.reason;
+  EXPECT_GT(b.position_bias_mm, 0.1);  // the homography's
+  EXPECT_EQ(c.s_mm, b.s_mm);
+  EXPECT_EQ(c.lateral_mm, b.lateral_mm);
+  // Straight down f does not matter to the pose's point; on the forward
+  // camera's view it does, and there a wrong f fits the corners worse.
+  const Camera fwd = forward_camera();
+  const render::ViewGeometry ahead(fwd, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, 5, fwd.mount->height_mm, 1, fwd.mount->pitch_deg, 0}, "t"), {});
+  const cv::Mat fimg = render::render_view(scene, ahead, ro);
+  Camera off = fwd;
+  off.fx = off.fy = 800;
+  const Fix w = Decoder(layout, off).decode(fimg), w0 = Decoder(layout, off, no_pose).decode(fimg);
+  ASSERT_EQ(w.status, "fix") << w.reason;
+  EXPECT_EQ(w.s_mm, w0.s_mm);
+  EXPECT_EQ(w.lateral_mm, w0.lateral_mm);
+  const Fix r = Decoder(layout, fwd).decode(fimg), r0 = Decoder(layout, fwd, no_pose).decode(fimg);
+  ASSERT_EQ(r.status, "fix") << r.reason;
+  EXPECT_NE(r.lateral_mm, r0.lateral_mm);  // the right f: the pose's
   DecodeOptions bad;
   bad.pose_position_max_rms_ratio = 0.5;
   EXPECT_THROW(bad.check(), InputError);
