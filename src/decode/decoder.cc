@@ -265,22 +265,6 @@ FloorErrors floor_errors_mm(const std::vector<cv::Point2f>& floor, const std::ve
   return out;
 }
 
-// The principal point's floor point from the camera's pose (a camera file:
-// K and the lens known), with floor_errors_mm's two figures for it. The
-// pose has 6 parameters where the free homography has 8: the two it lacks
-// are the floor's stretch across the strip against along it and their
-// shear, which a straight strip's corners fix only by the glyphs' own width
-// and which the outline's systematic error changes. The pose takes the
-// scale across from the scale along, which the pitch fixes over the whole
-// strip whatever the outlines do: beside a straight tape the point is held
-// where the homography extrapolates (a downward camera 900 mm up, 2.7 px a
-// module, 100 mm off the tape: bias 3.34 mm at 0.25 px from the homography,
-// tests/decode Pose.*). The same linearisation: J over (rvec, tvec) from
-// cv::projectPoints, the bias modes' shift A (J^T J)^-1 J^T d, sigma from s^2
-// (J^T J)^-1; A, the floor point's derivative, by central differences.
-// `raw` are the corners as seen (distorted pixels), four a glyph in module-
-// square order; the homography returned maps undistorted pixels (K times
-// the normalised point, chain_geometry's `image`) to the floor.
 // The corners' residual RMS under a fitted floor -> image homography
 // (floor relative to floor_mean), in the image's pixels.
 double homography_rms_px(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, const cv::Matx33d& image_from_floor,
@@ -294,6 +278,24 @@ double homography_rms_px(const std::vector<cv::Point2f>& floor, const std::vecto
   return std::sqrt(ssr / static_cast<double>(floor.size()));
 }
 
+// The principal point's floor point from the camera's pose (a camera file:
+// K and the lens known), with floor_errors_mm's two figures for it. The
+// pose has 6 parameters where the free homography has 8: the two it lacks
+// are the floor's stretch across the strip against along it and their
+// shear, which a straight strip's corners fix only by the glyphs' own width
+// and which the outline's systematic error changes. The pose takes the
+// scale across from the scale along, which the pitch fixes over the whole
+// strip whatever the outlines do: beside a straight tape the point is held
+// where the homography extrapolates (a downward camera 900 mm up, 3 px a
+// module, 100 mm off the tape: bias 3.34 mm at 0.25 px from the homography,
+// 0.004 mm from the pose; Decode.PoseHoldsThePrincipalPointBesideAStraightTape),
+// and wherever the lens is known the point is several times more accurate
+// (docs/DECISIONS.md). The same linearisation: J over (rvec, tvec) from
+// cv::projectPoints, the bias modes' shift A (J^T J)^-1 J^T d, sigma from s^2
+// (J^T J)^-1; A, the floor point's derivative, by central differences.
+// `raw` are the corners as seen (distorted pixels), four a glyph in module-
+// square order; the homography returned maps undistorted pixels (K times
+// the normalised point, chain_geometry's `image`) to the floor.
 struct PosePosition {
   cv::Matx33d H;  // undistorted image px -> floor
   FloorErrors errors;
@@ -919,12 +921,13 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     }
     lap("geometry");
   }
-  // With a camera file, the camera's pose is the last chance: beside a
+  // With a camera file, the position from the camera's pose: beside a
   // straight tape the free homography's scale across the strip rests on the
-  // glyphs' width, the pose's on the pitch along it (pose_position). Only
-  // where the homography is refused, so every position the guard passed
-  // before stays as it was; and only where the pose fits the corners about
-  // as well as the homography does (a wrong camera file does not).
+  // glyphs' width, the pose's on the pitch along it (pose_position), and
+  // with the lens known it is the floor's exact model. Wherever the pose
+  // fits the corners about as well as the homography does (a wrong camera
+  // file does not) and passes the guard; with pose_position_first off, only
+  // where the homography is refused (the last chance).
   std::optional<PosePosition> position_pose;  // the pose the position was taken from (the camera's below is the same fit)
   if (o.position_from_pose && impl_->camera && !thesis && (!guarded(errors) || o.pose_position_first)) {
     ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
