@@ -332,8 +332,7 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
     out = cv::Point2d(C[0] + lambda * d[0], C[1] + lambda * d[1]);
     return true;
   };
-  cv::Point2d p0;
-  if (!axis_point(rvec, tvec, p0)) return std::nullopt;
+  if (cv::Point2d at; !axis_point(rvec, tvec, at)) return std::nullopt;  // the position itself comes from H below
   cv::Matx<double, 2, 6> A;
   for (int k = 0; k < 6; ++k) {
     const double h = k < 3 ? 1e-6 : 1e-4 * std::max(1.0, cv::norm(tvec));
@@ -1030,11 +1029,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // SPEC §4's track frame at the nadir.
   if (impl_->camera) {
     const Camera& cam = *impl_->camera;
-    std::vector<cv::Point3f> obj;
-    for (const auto& p : floor_pts) obj.emplace_back(p.x - static_cast<float>(fix.x_mm), p.y - static_cast<float>(fix.y_mm), 0.f);
-    const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
-    const cv::Mat D(1, 5, CV_64F, const_cast<double*>(cam.dist.data()));
-    cv::Vec3d rvec, tvec;
+    cv::Vec3d tvec;
     cv::Matx33d R;
     bool posed = false;
     if (position_pose) {
@@ -1043,9 +1038,16 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       R = position_pose->R;
       tvec = position_pose->t + R * cv::Vec3d(fix.x_mm - position_pose->mean.x, fix.y_mm - position_pose->mean.y, 0);
       posed = true;
-    } else if (camera_pose_weighted(obj, raw_pts, cg.sigma_px, K, D, rvec, tvec)) {
-      cv::Rodrigues(rvec, R);
-      posed = true;
+    } else {
+      std::vector<cv::Point3f> obj;
+      for (const auto& p : floor_pts) obj.emplace_back(p.x - static_cast<float>(fix.x_mm), p.y - static_cast<float>(fix.y_mm), 0.f);
+      const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+      const cv::Mat D(1, 5, CV_64F, const_cast<double*>(cam.dist.data()));
+      cv::Vec3d rvec;
+      if (camera_pose_weighted(obj, raw_pts, cg.sigma_px, K, D, rvec, tvec)) {
+        cv::Rodrigues(rvec, R);
+        posed = true;
+      }
     }
     if (posed) {
       const auto cp = track_camera_pose(R, tvec, fix, route);

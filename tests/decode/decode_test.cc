@@ -2193,10 +2193,10 @@ void expect_right_fix(const Fix& f, const nlohmann::json& truth) {
 
 // The default decoder fixes the frame right; with `without` (a step turned
 // off) it is no_fix, having read fewer glyphs.
-void expect_fixed_only_by_the_step(const SuiteFrame& frame, const DecodeOptions& without) {
-  const Fix f = Decoder(warehouse_layout(), std::nullopt).decode(frame.image);
+void expect_fixed_only_by_the_step(const SuiteFrame& frame, const DecodeOptions& without, const gen::Layout& layout = warehouse_layout()) {
+  const Fix f = Decoder(layout, std::nullopt).decode(frame.image);
   ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, frame.truth));
-  const Fix g = Decoder(warehouse_layout(), std::nullopt, without).decode(frame.image);
+  const Fix g = Decoder(layout, std::nullopt, without).decode(frame.image);
   EXPECT_EQ(g.status, "no_fix");
   EXPECT_LT(g.symbols, f.symbols);
 }
@@ -2336,14 +2336,10 @@ TEST(Fill, FarPiecePastAnOccluderJoinsTheChain) {
 // (19 glyphs read). With the shorter chain's overrun cut
 // (fill_cut_overruns) chain_join.cc joins them and the frame fixes, right.
 TEST(Fill, OverrunOntoTheFarPieceCut) {
-  const auto [img, truth] = suite_frame(loop_layout(), down_camera(), "hard", 3810279185u, {"loop", 7542.9104234159049, -3.7261351888823229, 400, 93.023037012975863, 90, 0});
-  const Fix f = Decoder(loop_layout(), std::nullopt).decode(img);
-  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, truth));
   DecodeOptions no_cut;
   no_cut.fill_cut_overruns = false;
-  const Fix g = Decoder(loop_layout(), std::nullopt, no_cut).decode(img);
-  EXPECT_EQ(g.status, "no_fix");
-  EXPECT_LT(g.symbols, f.symbols);
+  expect_fixed_only_by_the_step(suite_frame(loop_layout(), down_camera(), "hard", 3810279185u, {"loop", 7542.9104234159049, -3.7261351888823229, 400, 93.023037012975863, 90, 0}),
+                                no_cut, loop_layout());
 }
 
 // A forward moderate-suite frame on a curve: its far piece of 4 glyphs,
