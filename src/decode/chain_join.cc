@@ -12,13 +12,17 @@
 // A second chain B continues chain A when the homography of A's glyphs near
 // its end (tape modules -> image) puts B's glyphs beyond that end, on A's
 // centre line (within join_max_lateral modules) and aligned with A's column
-// axis, at about A's predicted glyph size. Extrapolated over a gap the
+// axis, at about A's predicted glyph size; or, where that homography runs
+// off a bend, the bent strip through A's glyphs there does
+// (join_bent_strip). Extrapolated over a gap the
 // prediction of which cell B starts in may be off by a cell, so the join is
 // a set of hypotheses: B's offset 0 at delta0 + r, |r| <= radius, plus A
 // alone. B's glyphs predict the gap too, from its side: the placements both
 // estimates allow are tried, or where they allow none in common, those
 // either allows. A join is taken only when exactly one hypothesis with B is
-// accepted; else A stands alone.
+// accepted, and B's nearest glyph lies about where the layout's floor
+// geometry, through A's glyphs, puts it (join_fits_layout); else A stands
+// alone.
 //
 // The budget: every chain in view is a unit (a chain with a continuation is
 // one unit of several hypotheses), and the acceptance rule's limits are
@@ -33,7 +37,12 @@
 // tape in view, is a unit of one hypothesis: the chain beside that tape
 // (tape_context.cc), its placements found from positions alone.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
+#include <optional>
+#include <cstdio>
+#include <cstdlib>
 #include <set>
 
 #include "common/homography.h"
@@ -94,6 +103,23 @@ class TapeFrame {
     }
     return f.ok ? &f.H : nullptr;
   }
+  // Tape -> image near the high (or low) end as a bent strip (tape_arc.cc),
+  // over the glyphs within twice join_fit_pitches of it: a curve's
+  // curvature needs a longer stretch than its tangent.
+  const TapeArcMap* arc_end(bool high) const {
+    ArcFit& f = arcs_[high ? 1 : 0];
+    if (!f.tried) {
+      f.tried = true;
+      std::vector<cv::Point2f> src, dst;
+      const int reach = 2 * fit_pitches_;
+      for (std::size_t k = 0; k < a_.glyph.size(); ++k) {
+        if (high ? a_.offset[k] < hi - reach : a_.offset[k] > lo + reach) continue;
+        add_glyph_corners(glyphs_[static_cast<std::size_t>(a_.glyph[k])], a_.offset[k], t_, src, dst);
+      }
+      f.ok = src.size() >= 16 && fit_tape_arc(src.data(), dst.data(), src.size(), f.map);
+    }
+    return f.ok ? &f.map : nullptr;
+  }
   int lo, hi;  // a's first and last offsets
 
  private:
@@ -115,7 +141,41 @@ class TapeFrame {
   const GlyphTemplate& t_;
   int fit_pitches_;
   mutable std::array<Fit, 3> fits_;  // all glyphs (inverted), low end, high end
+  struct ArcFit {
+    bool tried = false, ok = false;
+    TapeArcMap map;
+  };
+  mutable std::array<ArcFit, 2> arcs_;  // low end, high end
 };
+
+// The tape point (modules along, across) whose image under `arc` is
+// `image`, by Gauss-Newton from the nearest of the cell centres `from` ..
+// `to` (numeric Jacobian; the map is smooth and near-affine over a cell).
+std::optional<cv::Point2d> tape_point_on_arc(const TapeArcMap& arc, const cv::Point2d& image, int from, int to, const GlyphTemplate& t) {
+  const int M = t.modules, P = t.pitch_modules;
+  double best = 1e300;
+  cv::Point2d x(0, 0);
+  for (int p = std::min(from, to); p <= std::max(from, to); ++p) {
+    const cv::Point2d c = arc.image_of(p * P + M / 2.0, M / 2.0);
+    const double d = cv::norm(c - image);
+    if (std::isfinite(d) && d < best) {
+      best = d;
+      x = {p * P + M / 2.0, M / 2.0};
+    }
+  }
+  if (best >= 1e300) return std::nullopt;
+  for (int it = 0; it < 6; ++it) {
+    const cv::Point2d f = arc.image_of(x.x, x.y), fx = arc.image_of(x.x + 0.01, x.y), fy = arc.image_of(x.x, x.y + 0.01);
+    const cv::Matx22d J((fx.x - f.x) / 0.01, (fy.x - f.x) / 0.01, (fx.y - f.y) / 0.01, (fy.y - f.y) / 0.01);
+    const double det = J(0, 0) * J(1, 1) - J(0, 1) * J(1, 0);
+    if (!std::isfinite(det) || std::abs(det) < 1e-12) return std::nullopt;
+    const cv::Vec2d step = J.inv() * cv::Vec2d(image.x - f.x, image.y - f.y);
+    x += cv::Point2d(step[0], step[1]);
+    if (std::hypot(step[0], step[1]) < 1e-4) break;
+  }
+  if (cv::norm(arc.image_of(x.x, x.y) - image) > 0.5) return std::nullopt;
+  return x;
+}
 
 // Where chain b lies in chain a's tape frame, if it continues a beyond one end.
 std::optional<Candidate> continuation(const std::vector<GlyphRead>& glyphs, const TapeFrame& fa, const Chain& b, int bi, const GlyphTemplate& t,
@@ -146,18 +206,37 @@ std::optional<Candidate> continuation(const std::vector<GlyphRead>& glyphs, cons
   const bool b_reversed = first > last;
   const std::size_t near_k = beyond_hi != b_reversed ? 0 : b.glyph.size() - 1;
   const GlyphRead& gn = glyphs[static_cast<std::size_t>(b.glyph[near_k])];
-  const cv::Point2d cell = cell_of(inv, gn.centre);
-  if (std::abs(cell.y) > o.join_max_lateral) return std::nullopt;
-  const double gap = beyond_hi ? cell.x - a_hi : a_lo - cell.x;
-  if (gap > o.join_max_gap) return std::nullopt;
-  // Aligned with A's column axis there, about the predicted size.
+  // B's near glyph in A's tape frame near that end: its cell (in pitches)
+  // and how far off A's centre line (modules), and whether it lies there as
+  // a glyph of that cell would, aligned with the column axis and about the
+  // predicted size. First by A's end homography; where that fails, by the
+  // bent strip through A's glyphs there (tape_arc.cc): over a gap on a
+  // curve the homography runs off the bend (a forward hard view, 6 cells
+  // across an occluder on a 1 m bend: 9.5 modules off the centre line).
+  auto fits = [&](const cv::Point2d& cell, const auto& image_of) -> bool {
+    if (std::abs(cell.y) > o.join_max_lateral) return false;
+    const double gap = beyond_hi ? cell.x - a_hi : a_lo - cell.x;
+    if (gap > o.join_max_gap) return false;
+    const int p = static_cast<int>(std::lround(cell.x));
+    const cv::Point2d q0 = image_of(p * P, 0), q1 = image_of(p * P + M, 0), q3 = image_of(p * P, M);
+    const cv::Point2d axis = q1 - q0, b_axis = gn.corners[1] - gn.corners[0];
+    const double cosang = axis.dot(b_axis) / (cv::norm(axis) * cv::norm(b_axis) + 1e-12);
+    if (!(std::abs(cosang) >= 0.9) || (cosang < 0) != b_reversed) return false;
+    const double module_px = 0.5 * (cv::norm(axis) + cv::norm(q3 - q0)) / M;
+    return std::abs(gn.module_px - module_px) <= 0.35 * module_px;
+  };
+  cv::Point2d cell = cell_of(inv, gn.centre);
+  if (!fits(cell, [&](double x, double y) { return apply_homography(H, x, y); })) {
+    const TapeArcMap* arc = o.join_bent_strip ? fa.arc_end(beyond_hi) : nullptr;
+    if (!arc) return std::nullopt;
+    const int from = beyond_hi ? a_hi + 1 : a_lo - 1, to = beyond_hi ? a_hi + o.join_max_gap : a_lo - o.join_max_gap;
+    const auto x = tape_point_on_arc(*arc, gn.centre, from, to, t);
+    if (!x) return std::nullopt;
+    cell = cv::Point2d((x->x - M / 2.0) / P, x->y - M / 2.0);
+    if (!fits(cell, [&](double u, double v) { return arc->image_of(u, v); })) return std::nullopt;
+  }
   const int p = static_cast<int>(std::lround(cell.x));
-  const cv::Point2d q0 = apply_homography(H, p * P, 0), q1 = apply_homography(H, p * P + M, 0), q3 = apply_homography(H, p * P, M);
-  const cv::Point2d axis = q1 - q0, b_axis = gn.corners[1] - gn.corners[0];
-  const double cosang = axis.dot(b_axis) / (cv::norm(axis) * cv::norm(b_axis) + 1e-12);
-  if (std::abs(cosang) < 0.9 || (cosang < 0) != b_reversed) return std::nullopt;
-  const double module_px = 0.5 * (cv::norm(axis) + cv::norm(q3 - q0)) / M;
-  if (std::abs(gn.module_px - module_px) > 0.35 * module_px) return std::nullopt;
+  const double gap = beyond_hi ? cell.x - a_hi : a_lo - cell.x;
   Candidate c;
   c.b = bi;
   c.b_reversed = b_reversed;
@@ -184,6 +263,105 @@ Chain merged(const Chain& a, const Chain& b, bool b_reversed, int delta) {
   }
   m.oriented = a.oriented || (b.oriented && !b_reversed);
   return m;
+}
+
+// Whether the join of B into A that the bits accepted at `match` lies
+// where the layout puts it. The floor under the tape is a plane, so the
+// homography from the floor (the layout's glyph corners at the accepted
+// position, bends and all) to the image, fitted to the longer piece's
+// glyphs, holds across the gap: the shorter piece's glyph nearest the
+// longer must show within join_layout_max_pitches of a pitch (at its own
+// module size) of where the fit maps its cell, and each next glyph of it
+// within join_layout_max_step_pitches of where the one before showed, less
+// where that one was predicted (a homography of the raw image leaves the
+// lens' distortion, which grows with the distance but slowly from one cell
+// to the next; a misplaced glyph jumps by a pitch).
+// The placement comes from an extrapolation (A's end homography, or the
+// bent strip), and where that misses the true cell a short B can agree
+// with the bits by chance (4 glyphs within one error: 5 in 16) and its
+// corners, a pitch off, pull the position (a forward moderate view: 11 mm,
+// its nearest glyph 0.9 pitch off); a far piece can hold a glyph read a
+// cell off within it (another: its 2nd glyph 0.79 pitch from its 1st's
+// residual, the fix 12.5 mm off). The limits are no sharp line: a right
+// join on the distorted head, 6 cells across an occluder, shows its
+// nearest glyph 0.5 pitch off. The test only refuses, so the frame's
+// budget holds; where it cannot be made (a piece cut by the border, too
+// few corners) the join stands as the bits took it.
+bool join_fits_layout(const std::vector<GlyphRead>& glyphs, const Chain& merged_chain, const std::vector<int>& b_glyphs, const WindowMatch& match,
+                      const gen::Layout& layout, const GlyphTemplate& t, const DecodeOptions& o) {
+  if (match.route < 0) return true;
+  const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(match.route)];
+  const double m = layout.tape.module_mm, half = t.modules / 2.0, pitch = layout.tape.pitch_mm();
+  const int span = merged_chain.offset.back() + 1;
+  // Each piece's glyphs with their corners on the floor (as the position's
+  // fit takes them: Decoder::chain_geometry) and in the image.
+  struct Placed {
+    std::array<cv::Point2d, 4> floor, image;
+    double module_px;
+    int offset;
+  };
+  std::array<std::vector<Placed>, 2> piece;  // A's, B's
+  for (std::size_t k = 0; k < merged_chain.glyph.size(); ++k) {
+    const int gi = merged_chain.glyph[k];
+    const GlyphRead& g = glyphs[static_cast<std::size_t>(gi)];
+    const int p = match.reversed ? span - 1 - merged_chain.offset[k] : merged_chain.offset[k];
+    const std::uint64_t index = match.first_index + static_cast<std::uint64_t>(p);
+    // A sampled cell's corners are its prediction aligned to its grid: kept
+    // where read surely enough to count.
+    if (route.is_omitted(index) || g.clipped || (g.sampled && g.confidence < o.min_confidence)) continue;
+    const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, pitch));
+    const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
+    Placed f{};
+    f.module_px = g.module_px;
+    f.offset = merged_chain.offset[k];
+    for (int c = 0; c < 4; ++c) {
+      const int ci = match.reversed ? (c + 2) % 4 : c;
+      const double u = (kUnitSquare[c][0] * 2 * half - half) * m, v = (half - kUnitSquare[c][1] * 2 * half) * m;
+      f.floor[static_cast<std::size_t>(c)] = {pose.x_mm + u * ct - v * sn, pose.y_mm + u * sn + v * ct};
+      f.image[static_cast<std::size_t>(c)] = g.corners[static_cast<std::size_t>(ci)];
+    }
+    const bool in_b = std::find(b_glyphs.begin(), b_glyphs.end(), gi) != b_glyphs.end();
+    piece[in_b ? 1 : 0].push_back(f);
+  }
+  const bool b_longer = piece[1].size() > piece[0].size();
+  const std::vector<Placed>& ref = piece[b_longer ? 1 : 0];
+  std::vector<Placed>& test = piece[b_longer ? 0 : 1];
+  if (test.empty() || ref.size() < 2) return true;
+  std::vector<cv::Point2d> floor, image;
+  double mx = 0, my = 0;
+  for (const Placed& f : ref)
+    for (int c = 0; c < 4; ++c) {
+      floor.push_back(f.floor[static_cast<std::size_t>(c)]);
+      image.push_back(f.image[static_cast<std::size_t>(c)]);
+      mx += f.floor[static_cast<std::size_t>(c)].x / (4.0 * static_cast<double>(ref.size()));
+      my += f.floor[static_cast<std::size_t>(c)].y / (4.0 * static_cast<double>(ref.size()));
+    }
+  for (auto& q : floor) q -= cv::Point2d(mx, my);
+  cv::Matx33d G;
+  if (!fit_homography(floor.data(), image.data(), floor.size(), G)) return true;
+  // The test piece's glyphs from the reference piece outwards.
+  const int ref_lo = std::min_element(ref.begin(), ref.end(), [](const Placed& x, const Placed& y) { return x.offset < y.offset; })->offset;
+  const int ref_hi = std::max_element(ref.begin(), ref.end(), [](const Placed& x, const Placed& y) { return x.offset < y.offset; })->offset;
+  const auto cells_off = [&](const Placed& x) { return x.offset > ref_hi ? x.offset - ref_hi : ref_lo - x.offset; };
+  std::sort(test.begin(), test.end(), [&](const Placed& x, const Placed& y) { return cells_off(x) < cells_off(y); });
+  cv::Point2d before(0, 0);  // the residual (shown less predicted) of the glyph before
+  for (std::size_t i = 0; i < test.size(); ++i) {
+    const Placed& f = test[i];
+    cv::Point2d predicted(0, 0), seen(0, 0);
+    for (int c = 0; c < 4; ++c) {
+      const cv::Point2d q = f.floor[static_cast<std::size_t>(c)] - cv::Point2d(mx, my);
+      const cv::Vec3d v = G * cv::Vec3d(q.x, q.y, 1);
+      if (!(v[2] > 0)) return false;
+      predicted += 0.25 * cv::Point2d(v[0] / v[2], v[1] / v[2]);
+      seen += 0.25 * f.image[static_cast<std::size_t>(c)];
+    }
+    const cv::Point2d residual = seen - predicted;
+    const double pitch_px = t.pitch_modules * f.module_px;
+    if (i == 0 ? !(cv::norm(residual) <= o.join_layout_max_pitches * pitch_px) : !(cv::norm(residual - before) <= o.join_layout_max_step_pitches * pitch_px))
+      return false;
+    before = residual;
+  }
+  return true;
 }
 
 }  // namespace
@@ -293,6 +471,9 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
       }
     }
     const auto b = u.join ? static_cast<std::size_t>(u.join->b) : 0;
+    if (accepted == 1 && o.join_layout_max_pitches > 0 &&
+        !join_fits_layout(glyphs, u.hypotheses[static_cast<std::size_t>(chosen)], chains[b].glyph, wm[static_cast<std::size_t>(chosen)], matcher.layout(), t, o))
+      accepted = 0;  // B lies off the layout's tape there: A alone
     if (accepted == 1 && !gone[b] && !changed[b]) {
       // B's glyphs turned into the joined chain's frame (column axis along
       // increasing offsets), as chain_glyphs leaves every chain.

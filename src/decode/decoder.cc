@@ -63,6 +63,8 @@ void DecodeOptions::check() const {
   if (!(join_max_lateral > 0 && join_max_lateral <= 10)) throw_input_error("join_max_lateral", "must be in (0, 10] modules");
   if (join_max_gap < 1 || join_max_gap > 200) throw_input_error("join_max_gap", "must be in [1, 200] cells");
   if (join_uncertain_radius < 0 || join_uncertain_radius > 5) throw_input_error("join_uncertain_radius", "must be in [0, 5] cells");
+  if (!(join_layout_max_pitches >= 0 && join_layout_max_pitches <= 1)) throw_input_error("join_layout_max_pitches", "must be in [0, 1] pitches (0: no such test)");
+  if (!(join_layout_max_step_pitches > 0 && join_layout_max_step_pitches <= 1)) throw_input_error("join_layout_max_step_pitches", "must be in (0, 1] pitches");
   if (far_piece_radius < 0 || far_piece_radius > 5) throw_input_error("far_piece_radius", "must be in [0, 5] cells");
   if (!(context_radius_pitches >= 1 && context_radius_pitches <= 200)) throw_input_error("context_radius_pitches", "must be in [1, 200] pitches");
   if (context_max_placements < 1 || context_max_placements > 10000) throw_input_error("context_max_placements", "must be in [1, 10000]");

@@ -87,6 +87,9 @@ struct DecodeOptions {
   int join_fit_pitches = 12;          // the gap predicted from the glyphs this near the chain's end
   double join_max_lateral = 1.5;      // the far piece's first glyph at most this many modules off the near piece's centre line
   int join_max_gap = 40;              // ... and at most this many cells beyond its end
+  bool join_bent_strip = true;        // ... where the near piece's end homography puts the far piece off its line, the far piece placed by the bent strip through the near piece's glyphs there (tape_arc.cc: a curve)
+  double join_layout_max_pitches = 0.75;  // a join the bits accept is kept only where the shorter piece's glyph nearest the longer lies within this part of a pitch of where the longer piece's floor homography (the layout's corners at the fix) puts it (0: no such test) ...
+  double join_layout_max_step_pitches = 0.5;  // ... and each next glyph of it this near where the one before lay, less its prediction (chain_join.cc)
   int join_uncertain_radius = 1;      // where the far piece's cell is uncertain, this many cells either side tried too
   bool join_both_sides = true;        // ... the gap also predicted from the far piece's glyphs, the placements both estimates allow tried
   bool tape_context = true;           // a chain too short to fix alone, with another tape in view: matched where the layout has that other tape beside it (tape_context.cc)

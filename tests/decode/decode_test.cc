@@ -2364,7 +2364,9 @@ TEST(Join, ShortFarPieceOffTheLineIsNotJoined) {
 // camera, extrapolate the position past the guard (no_fix, "the principal
 // point is ... off the tape read"); with the cells the fill read far ahead
 // on the bend in the fit (position_from_fill_cells) it is fixed, right
-// within a few mm.
+// within a few mm. (Since the bent strip joins the tape's pieces across the
+// bend, join_bent_strip, their outlines hold it too: that join is left out
+// here.)
 TEST(Decode, PositionFarOffACurveHeldByTheFillCells) {
   const SuiteFrame frame = forward_hard_frame(94016437u, 10571.482266438925, 5.417399486380269, -2.8719974018304812);
   const Fix f = Decoder(warehouse_layout(), std::nullopt).decode(frame.image);
@@ -2372,6 +2374,7 @@ TEST(Decode, PositionFarOffACurveHeldByTheFillCells) {
   EXPECT_LE(f.position_sigma_mm, 0.1 * warehouse_layout().tape.pitch_mm());
   DecodeOptions outlines;
   outlines.position_from_fill_cells = false;
+  outlines.join_bent_strip = false;
   const Fix g = Decoder(warehouse_layout(), std::nullopt, outlines).decode(frame.image);
   EXPECT_EQ(g.status, "no_fix");
   EXPECT_NE(g.reason.find("off the tape read"), std::string::npos) << g.reason;
@@ -2486,6 +2489,66 @@ TEST(Fill, UnorientedChainTurnedRoundWhereItsEGlyphsReadTurned) {
   int e_read = 0;
   for (const auto& r : g.glyphs) e_read += r.bit == 1 && r.confidence >= as_given.min_confidence;
   EXPECT_EQ(e_read, 0);
+}
+
+// A forward hard-suite frame on a bend: 8 glyphs near the camera, an
+// occluder, then 20 glyphs on round the bend. The far piece's end
+// homography puts the near piece 9.5 modules off its centre line, so no
+// join was tried and the 20 alone are too few for the wrong-fix bound; the
+// bent strip through the far piece's glyphs there (tape_arc.cc) puts the
+// near piece on its line, and joined they fix it.
+TEST(Join, AcrossAnOccluderOnABendByTheBentStrip) {
+  const SuiteFrame frame = forward_hard_frame(2469741762u, 10888.205595263633, -6.2989153070457391, 2.9709517013288744);
+  const Fix f = Decoder(warehouse_layout(), std::nullopt).decode(frame.image);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, frame.truth));
+  DecodeOptions straight;
+  straight.join_bent_strip = false;
+  const Fix g = Decoder(warehouse_layout(), std::nullopt, straight).decode(frame.image);
+  EXPECT_EQ(g.status, "no_fix");
+  EXPECT_NE(g.reason.find("too few glyphs for a trustworthy fix"), std::string::npos) << g.reason;
+}
+
+// The frame of Join.ShortFarPieceOffTheLineIsNotJoined with the gap
+// predicted from 8 pitches of the near piece: the bent strip places the
+// 4-glyph far piece off its true cell, the bits accept it there (within
+// the one error allowed) and its corners pull the fix 11 mm off. The floor
+// homography of the near piece's glyphs puts the far piece's nearest glyph
+// 0.9 pitch from where it shows, so the join is refused and the near piece
+// alone fixes the frame, right.
+TEST(Join, MisplacedFarPieceRefusedByTheLayout) {
+  const Camera cam = forward_camera();
+  const auto [img, truth] =
+      suite_frame(warehouse_layout(), cam, "moderate", 3743241522u, {"main", 10441.395066, -0.472387, cam.mount->height_mm, 2.912347, cam.mount->pitch_deg, 0});
+  DecodeOptions o;
+  o.join_fit_pitches = 8;
+  const Fix f = Decoder(warehouse_layout(), std::nullopt, o).decode(img);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, truth));
+  EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 0.5);
+  o.join_layout_max_pitches = 0;
+  const Fix g = Decoder(warehouse_layout(), std::nullopt, o).decode(img);
+  ASSERT_EQ(g.status, "fix");
+  EXPECT_GT(std::abs(g.s_mm - truth["s_mm"].get<double>()), 5);
+}
+
+// A forward moderate-suite frame (the one wrong fix of decode_suite 2300
+// with the bent strip's joins and only the nearest glyph tested): a
+// 3-glyph far piece past a gap on a bend, placed right at its first glyph
+// (0.03 pitch from where the layout puts it) but with its 2nd and 3rd read
+// a cell off within it. Joined, the bits agree (35 glyphs, no error) and
+// the pieces' corners pull the floor point 12.5 mm off; the 2nd glyph lies
+// 0.79 pitch from where the 1st's residual says, and the join is refused.
+TEST(Join, FarPieceWithAGlyphMisplacedInItRefusedByTheLayout) {
+  const Camera cam = forward_camera();
+  const auto [img, truth] =
+      suite_frame(warehouse_layout(), cam, "moderate", 2673466149u, {"main", 10509.239520, -1.915124, cam.mount->height_mm, -2.906231, cam.mount->pitch_deg, 0});
+  const Fix f = Decoder(warehouse_layout(), std::nullopt).decode(img);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, truth));
+  EXPECT_LT(std::hypot(f.x_mm - truth["x_mm"].get<double>(), f.y_mm - truth["y_mm"].get<double>()), 2);
+  DecodeOptions unchecked;
+  unchecked.join_layout_max_pitches = 0;
+  const Fix g = Decoder(warehouse_layout(), std::nullopt, unchecked).decode(img);
+  ASSERT_EQ(g.status, "fix");
+  EXPECT_GT(std::hypot(g.x_mm - truth["x_mm"].get<double>(), g.y_mm - truth["y_mm"].get<double>()), 0.5 * warehouse_layout().tape.pitch_mm());
 }
 
 }  // namespace
