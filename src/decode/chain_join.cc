@@ -20,9 +20,9 @@
 // alone. B's glyphs predict the gap too, from its side: the placements both
 // estimates allow are tried, or where they allow none in common, those
 // either allows. A join is taken only when exactly one hypothesis with B is
-// accepted, and B's nearest glyph lies about where the layout's floor
-// geometry, through A's glyphs, puts it (join_fits_layout); else A stands
-// alone.
+// accepted, and the shorter piece lies about where the layout's floor
+// geometry, through the longer piece's corners, puts it
+// (join_fits_layout); else A stands alone.
 //
 // The budget: every chain in view is a unit (a chain with a continuation is
 // one unit of several hypotheses), and the acceptance rule's limits are
@@ -41,8 +41,6 @@
 #include <cmath>
 #include <limits>
 #include <optional>
-#include <cstdio>
-#include <cstdlib>
 #include <set>
 
 #include "common/homography.h"
@@ -287,14 +285,16 @@ Chain merged(const Chain& a, const Chain& b, bool b_reversed, int delta) {
 // nearest glyph 0.5 pitch off. The test only refuses, so the frame's
 // budget holds; where it cannot be made (a piece cut by the border, too
 // few corners) the join stands as the bits took it.
-bool join_fits_layout(const std::vector<GlyphRead>& glyphs, const Chain& merged_chain, const std::vector<int>& b_glyphs, const WindowMatch& match,
-                      const gen::Layout& layout, const GlyphTemplate& t, const DecodeOptions& o) {
+bool join_fits_layout(const std::vector<GlyphRead>& glyphs, const Chain& merged_chain, const std::vector<int>& b_glyphs, bool b_reversed,
+                      const WindowMatch& match, const gen::Layout& layout, const GlyphTemplate& t, const DecodeOptions& o) {
   if (match.route < 0) return true;
   const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(match.route)];
   const double m = layout.tape.module_mm, half = t.modules / 2.0, pitch = layout.tape.pitch_mm();
   const int span = merged_chain.offset.back() + 1;
   // Each piece's glyphs with their corners on the floor (as the position's
-  // fit takes them: Decoder::chain_geometry) and in the image.
+  // fit takes them: Decoder::chain_geometry) and in the image (a B that
+  // runs against A still has its corners in its own order, turned only
+  // once the join is taken).
   struct Placed {
     std::array<cv::Point2d, 4> floor, image;
     double module_px;
@@ -311,16 +311,16 @@ bool join_fits_layout(const std::vector<GlyphRead>& glyphs, const Chain& merged_
     if (route.is_omitted(index) || g.clipped || (g.sampled && g.confidence < o.min_confidence)) continue;
     const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, pitch));
     const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
+    const bool in_b = std::find(b_glyphs.begin(), b_glyphs.end(), gi) != b_glyphs.end();
     Placed f{};
     f.module_px = g.module_px;
     f.offset = merged_chain.offset[k];
     for (int c = 0; c < 4; ++c) {
-      const int ci = match.reversed ? (c + 2) % 4 : c;
+      const int ci = ((match.reversed ? c + 2 : c) + (in_b && b_reversed ? 2 : 0)) % 4;
       const double u = (kUnitSquare[c][0] * 2 * half - half) * m, v = (half - kUnitSquare[c][1] * 2 * half) * m;
       f.floor[static_cast<std::size_t>(c)] = {pose.x_mm + u * ct - v * sn, pose.y_mm + u * sn + v * ct};
       f.image[static_cast<std::size_t>(c)] = g.corners[static_cast<std::size_t>(ci)];
     }
-    const bool in_b = std::find(b_glyphs.begin(), b_glyphs.end(), gi) != b_glyphs.end();
     piece[in_b ? 1 : 0].push_back(f);
   }
   const bool b_longer = piece[1].size() > piece[0].size();
@@ -472,7 +472,8 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
     }
     const auto b = u.join ? static_cast<std::size_t>(u.join->b) : 0;
     if (accepted == 1 && o.join_layout_max_pitches > 0 &&
-        !join_fits_layout(glyphs, u.hypotheses[static_cast<std::size_t>(chosen)], chains[b].glyph, wm[static_cast<std::size_t>(chosen)], matcher.layout(), t, o))
+        !join_fits_layout(glyphs, u.hypotheses[static_cast<std::size_t>(chosen)], chains[b].glyph, u.join->b_reversed, wm[static_cast<std::size_t>(chosen)],
+                          matcher.layout(), t, o))
       accepted = 0;  // B lies off the layout's tape there: A alone
     if (accepted == 1 && !gone[b] && !changed[b]) {
       // B's glyphs turned into the joined chain's frame (column axis along
