@@ -289,7 +289,6 @@ bool join_fits_layout(const std::vector<GlyphRead>& glyphs, const Chain& merged_
                       const WindowMatch& match, const gen::Layout& layout, const GlyphTemplate& t, const DecodeOptions& o) {
   if (match.route < 0) return true;
   const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(match.route)];
-  const double m = layout.tape.module_mm, half = t.modules / 2.0, pitch = layout.tape.pitch_mm();
   const int span = merged_chain.offset.back() + 1;
   // Each piece's glyphs with their corners on the floor (as the position's
   // fit takes them: Decoder::chain_geometry) and in the image (a B that
@@ -309,16 +308,13 @@ bool join_fits_layout(const std::vector<GlyphRead>& glyphs, const Chain& merged_
     // A sampled cell's corners are its prediction aligned to its grid: kept
     // where read surely enough to count.
     if (route.is_omitted(index) || g.clipped || (g.sampled && g.confidence < o.min_confidence)) continue;
-    const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, pitch));
-    const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
     const bool in_b = std::find(b_glyphs.begin(), b_glyphs.end(), gi) != b_glyphs.end();
     Placed f{};
     f.module_px = g.module_px;
     f.offset = merged_chain.offset[k];
+    f.floor = glyph_floor_corners(layout, route, index, t.modules);
     for (int c = 0; c < 4; ++c) {
       const int ci = ((match.reversed ? c + 2 : c) + (in_b && b_reversed ? 2 : 0)) % 4;
-      const double u = (kUnitSquare[c][0] * 2 * half - half) * m, v = (half - kUnitSquare[c][1] * 2 * half) * m;
-      f.floor[static_cast<std::size_t>(c)] = {pose.x_mm + u * ct - v * sn, pose.y_mm + u * sn + v * ct};
       f.image[static_cast<std::size_t>(c)] = g.corners[static_cast<std::size_t>(ci)];
     }
     piece[in_b ? 1 : 0].push_back(f);

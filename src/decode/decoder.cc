@@ -480,7 +480,6 @@ double corner_sigma_px(const GlyphRead& g) {
 Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match, bool with_sampled) const {
   const gen::Layout& layout = impl_->layout;
   const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(match.route)];
-  const double m = layout.tape.module_mm, half = impl_->tmpl->modules / 2.0;
   const int span = chain.offset.back() + 1;
   ChainGeometry cg;
   for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
@@ -491,16 +490,13 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
     // alignment (to a quarter module): only where asked (with_sampled), and
     // not where the read is unsure or the image border cuts the cell.
     if (route.is_omitted(index) || (g.sampled && (!with_sampled || g.confidence < impl_->options.min_confidence || g.clipped || g.far_piece))) continue;
-    const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, layout.tape.pitch_mm()));
-    const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
-    static const double cc[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    const auto floor = glyph_floor_corners(layout, route, index, impl_->tmpl->modules);
     const double sigma_px = corner_sigma_px(g);
     for (int c = 0; c < 4; ++c) {
       const int ci = match.reversed ? (c + 2) % 4 : c;
-      const double u = (cc[c][0] * 2 * half - half) * m, v = (half - cc[c][1] * 2 * half) * m;
       if (c == 0) cg.index.push_back(index);
       cg.sigma_px.push_back(sigma_px);
-      cg.floor.emplace_back(static_cast<float>(pose.x_mm + u * ct - v * sn), static_cast<float>(pose.y_mm + u * sn + v * ct));
+      cg.floor.emplace_back(static_cast<float>(floor[static_cast<std::size_t>(c)].x), static_cast<float>(floor[static_cast<std::size_t>(c)].y));
       cv::Point2d ip = (g.fine ? g.fine_corners : g.corners)[static_cast<std::size_t>(ci)];
       cg.raw.emplace_back(ip);
       if (impl_->camera) {

@@ -240,6 +240,22 @@ struct TapeArcMap {
 // correspondences tape (modules) -> image (px); false where degenerate.
 bool fit_tape_arc(const cv::Point2f* tape, const cv::Point2f* image, std::size_t n, TapeArcMap& out, int iterations = 8);
 
+// The layout's glyph `index` of `route`: its square's four corners on the
+// floor (mm), in module-square order (kUnitSquare: the glyph's column axis
+// along the route, its first row on the left), as the position's fit and
+// the join's layout test take them.
+inline std::array<cv::Point2d, 4> glyph_floor_corners(const gen::Layout& layout, const gen::RouteLayout& route, std::uint64_t index, int modules) {
+  const double m = layout.tape.module_mm, half = modules / 2.0;
+  const gen::Pose2 pose = route.geometry.pose_at(route.s_of(index, layout.tape.pitch_mm()));
+  const double ct = std::cos(pose.heading_rad), sn = std::sin(pose.heading_rad);
+  std::array<cv::Point2d, 4> out;
+  for (int c = 0; c < 4; ++c) {
+    const double u = (kUnitSquare[c][0] * 2 * half - half) * m, v = (half - kUnitSquare[c][1] * 2 * half) * m;
+    out[static_cast<std::size_t>(c)] = {pose.x_mm + u * ct - v * sn, pose.y_mm + u * sn + v * ct};
+  }
+  return out;
+}
+
 // A chain glyph's four corners as fit correspondences: tape modules
 // (offset P + {0, M}, {0, M}, module-square order) -> its image corners.
 inline void add_glyph_corners(const GlyphRead& g, int offset, const GlyphTemplate& t, std::vector<cv::Point2f>& tape, std::vector<cv::Point2f>& image) {
