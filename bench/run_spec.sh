@@ -22,7 +22,7 @@ section() {
   echo "## Views drawn from the SPEC alone (\`./build/bench/spec_sweep\`)"
   echo
   echo "Written by \`bash bench/run_spec.sh\` on $(date -u +%Y-%m-%d) (UTC): $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores."
-  echo "Random views drawn by tests/blackbox/spec_drawing.h (no gen, no render): orders 5-16, five frame sizes, downward and oblique, curves, lens and camera file, polarity, floor grey, contrast, gamma, vignetting, noise, blur, JPEG (bench/spec_sweep.cc). 'Enough glyphs': at least max(2n + 6, 28) glyphs fully in the frame at 2.5 px a module or more. Wrong: index off by more than one or s / lateral off by more than half a pitch; inaccurate: off by more than a tenth of a pitch. Misreads: glyphs read at confidence 0.25 or more against the printed bit. The remedies: DecodeOptions::split_dark_regions and retry_window_scale (docs/DECISIONS.md, 'A narrow tape on a floor far brighter or darker than it'); refine_when_extrapolated (--no-refine without it; 'Refined corners as the guard's second chance'); position_from_pose, where the view has a camera file (--no-pose without it; 'The camera's pose as the guard's last chance')."
+  echo "Random views drawn by tests/blackbox/spec_drawing.h (no gen, no render): orders 5-16, five frame sizes, downward and oblique, curves, lens and camera file, polarity, floor grey, contrast, gamma, vignetting, noise, blur, JPEG (bench/spec_sweep.cc). 'Enough glyphs': at least max(2n + 6, 28) glyphs fully in the frame at 2.5 px a module or more. Wrong: index off by more than one or s / lateral off by more than half a pitch; inaccurate: off by more than a tenth of a pitch. Misreads: glyphs read at confidence 0.25 or more against the printed bit. The remedies: DecodeOptions::split_dark_regions and retry_window_scale (docs/DECISIONS.md, 'A narrow tape on a floor far brighter or darker than it'); refine_when_extrapolated (--no-refine without it; 'Refined corners as the guard's second chance'); position_from_pose, where the view has a camera file (--no-pose without it; 'The camera's pose as the guard's last chance'); position_from_nominal_pose, where it has none (--no-nominal without it; 'A pinhole pose without a camera file')."
   echo
   echo "| command | views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | misread / read | at confidence >= 0.75 |"
   echo "|---|---|---|---|---|---|---|---|---|"
@@ -30,11 +30,13 @@ section() {
   row "\`... --no-split --no-retry\`" 4000 --seed 4 --no-split --no-retry
   row "\`... --no-refine\`" 4000 --seed 4 --no-refine
   row "\`... --no-pose\`" 4000 --seed 4 --no-pose
+  row "\`... --no-nominal\`" 4000 --seed 4 --no-nominal
   for floor in 0 255 120; do
     row "\`spec_sweep 400 --seed 7 --clean --module-px 3 --floor $floor\`" 400 --seed 7 --clean --module-px 3 --floor "$floor"
     row "\`... --no-split --no-retry\`" 400 --seed 7 --clean --module-px 3 --floor "$floor" --no-split --no-retry
   done
   row "\`... --no-refine\`" 400 --seed 7 --clean --module-px 3 --floor 120 --no-refine
+  row "\`... --no-nominal\`" 400 --seed 7 --clean --module-px 3 --floor 120 --no-nominal
   for blur in 0 1 1.5 2; do
     row "\`spec_sweep 1000 --seed 11 --clean --motion-blur $blur\`" 1000 --seed 11 --clean --motion-blur "$blur"
   done

@@ -13,13 +13,15 @@
 //
 //   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
 //              [--motion-blur M] [--no-split] [--no-retry]
-//              [--no-refine] [--no-pose] [--list [--save DIR]]
+//              [--no-refine] [--no-pose] [--no-nominal] [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
 // modules along the tape's image direction; --no-split / --no-retry: the
 // decoder without DecodeOptions::split_dark_regions / retry_window_scale;
 // --no-refine: without DecodeOptions::refine_when_extrapolated; --no-pose:
 // without DecodeOptions::position_from_pose (views with a camera file);
+// --no-nominal: without DecodeOptions::position_from_nominal_pose (views
+// without one);
 // --list: a line for each view that should fix and does not, each wrong or
 // inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
 // writes each listed view there as view_K.png with its layout view_K.json
@@ -47,7 +49,7 @@ struct Args {
   unsigned seed = 1;
   int floor = -1;
   double module_px = -1, motion_blur = 0;
-  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, list = false;
+  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, list = false;
   std::string save;
 };
 
@@ -71,6 +73,7 @@ Args parse(int argc, char** argv) {
     else if (f == "--no-retry") a.no_retry = true;
     else if (f == "--no-refine") a.no_refine = true;
     else if (f == "--no-pose") a.no_pose = true;
+    else if (f == "--no-nominal") a.no_nominal = true;
     else if (f == "--list") a.list = true;
     else if (f == "--save") a.save = value(i);
     else if (!f.empty() && f[0] != '-') a.views = std::stoi(f);
@@ -92,6 +95,7 @@ int main(int argc, char** argv) {
   if (args.no_retry) options.retry_window_scale = 0;
   if (args.no_refine) options.refine_when_extrapolated = false;
   if (args.no_pose) options.position_from_pose = false;
+  if (args.no_nominal) options.position_from_nominal_pose = false;
   long fixes = 0, enough = 0, enough_fixed = 0, wrong = 0, inaccurate = 0, reads = 0, misreads = 0, sure_reads = 0, sure_misreads = 0;
   for (int view = 0; view < args.views; ++view) {
     std::mt19937 rng(args.seed * 100003u + static_cast<unsigned>(view));

@@ -13,6 +13,7 @@
 #include "common/homography.h"
 #include "common/error.h"
 #include "common/format.h"
+#include "decode/self_calibrate.h"
 #include "decode/stages.h"
 #include "decode/thesis.h"
 
@@ -73,6 +74,13 @@ void DecodeOptions::check() const {
   if (!(corner_bias_refined_px > 0 && corner_bias_refined_px <= 5)) throw_input_error("corner_bias_refined_px", "must be in (0, 5] px");
   if (!(refine_guard_ratio >= 1)) throw_input_error("refine_guard_ratio", "must be at least 1");
   if (!(pose_position_max_rms_ratio >= 1)) throw_input_error("pose_position_max_rms_ratio", "must be at least 1");
+  if (!(nominal_pose_min_f > 0 && nominal_pose_max_f >= nominal_pose_min_f && nominal_pose_max_f <= 100))
+    throw_input_error("nominal_pose_min_f", "must be positive and at most nominal_pose_max_f (at most 100 frame widths)");
+  if (nominal_pose_steps < 2 || nominal_pose_steps > 64) throw_input_error("nominal_pose_steps", "must be in [2, 64]");
+  for (const double d : nominal_pose_distortions)
+    if (!(std::abs(d) <= 0.5)) throw_input_error("nominal_pose_distortions", "each must be in [-0.5, 0.5] (the corner's radial shift, a fraction of its radius)");
+  if (!(nominal_pose_first_bias_ratio >= 0)) throw_input_error("nominal_pose_first_bias_ratio", "must be at least 0");
+  if (!(nominal_pose_max_tilt_deg >= 0 && nominal_pose_max_tilt_deg <= 90)) throw_input_error("nominal_pose_max_tilt_deg", "must be in [0, 90] degrees");
   if (!(max_position_bias > 0)) throw_input_error("max_position_bias", "must be positive");
   if (!(max_position_sigma > 0)) throw_input_error("max_position_sigma", "must be positive");
 }
@@ -390,6 +398,170 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
   out.R = R;
   out.t = tvec;
   out.mean = {mx, my};
+  return out;
+}
+
+
+// Without a camera file, the principal point's floor point from a pinhole
+// pose all the same: the principal point at the image centre, square
+// pixels, and f and the lens unknown, so the pose is fitted at each f of a
+// geometric sweep over [min_f, max_f] times the frame's width (a 118-degree
+// to a 19-degree lens across) and, at each, with the radial distortion
+// that moves the frame's corner by each of nominal_pose_distortions (a
+// barrel lens -8 and -4 %, none, a pincushion +4 %). Neither is
+// observable in most frames (a downward view shows no perspective to tell
+// f by), but they need not be: beside a straight strip the pose takes the
+// scale across from the pitch along at every f, where the free homography
+// has only the glyphs' width, and the position is used only where it does
+// not depend on them: the floor points of all the tries whose fit is
+// within max_rms_ratio times the best one's (+ 0.1 px) lie within
+// `spread_mm` of the best one's, and that spread joins the bias figure the
+// guard tests. The pose's tilt (the optical axis from the floor's normal,
+// at the best f without distortion) tells a downward view.
+struct NominalPose {
+  PosePosition pose;
+  cv::Point2d at;     // the principal point's floor point
+  double f_px = 0, distortion = 0, spread_mm = 0, tilt_deg = 90;
+};
+
+// One try of the sweep: the pose at a given f and k1 by Gauss-Newton on the
+// corners' reprojection, each weighted by its expected error, with the
+// Jacobian written out for this model (pinhole, radial k1 only, the floor's
+// z = 0), started from `R`, `t`; the floor relative to `mean`. Returns the
+// corners' residual RMS (px), or a negative number where the fit fails.
+// Plain least squares: a wrong model's residuals are pixels, beyond a
+// Huber weight's knee, and reweighting them converged a step in two; the
+// best try is fitted again by pose_position (Huber) for its figures. Each
+// try costs tens of microseconds where cv::solvePnP and cv::projectPoints
+// cost 0.4 ms, and the sweep makes 20 (five f, four distortions).
+double fit_planar_pose(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& raw, const std::vector<double>& sigma_px, const cv::Point2d& mean,
+                       double f, double k1, double cx, double cy, cv::Matx33d& R, cv::Vec3d& t) {
+  const std::size_t n = floor.size();
+  double rms = -1;
+  for (int it = 0; it < 12; ++it) {
+    cv::Matx66d A = cv::Matx66d::zeros();
+    cv::Vec6d b = cv::Vec6d::all(0);
+    double ssr = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const cv::Vec3d P(floor[i].x - mean.x, floor[i].y - mean.y, 0), RP = R * P, c = RP + t;
+      if (!(c[2] > 1e-9)) return -1;
+      const double x = c[0] / c[2], y = c[1] / c[2], r2 = x * x + y * y, g = 1 + k1 * r2;
+      const double eu = f * x * g + cx - raw[i].x, ev = f * y * g + cy - raw[i].y;
+      ssr += eu * eu + ev * ev;
+      // d(u, v)/d(x, y), then d(x, y)/dc, dc/d(omega) = -[RP]x, dc/dt = I.
+      const double dux = f * (g + 2 * k1 * x * x), duy = f * 2 * k1 * x * y, dvx = duy, dvy = f * (g + 2 * k1 * y * y);
+      const double iz = 1 / c[2];
+      const cv::Vec3d dxdc(iz, 0, -x * iz), dydc(0, iz, -y * iz);
+      const cv::Vec3d dudc = dux * dxdc + duy * dydc, dvdc = dvx * dxdc + dvy * dydc;
+      double ju[6], jv[6];
+      // (d/dc) . (omega x RP) = omega . (RP x d/dc)
+      const cv::Vec3d wu = RP.cross(dudc), wv = RP.cross(dvdc);
+      for (int k = 0; k < 3; ++k) {
+        ju[k] = wu[k];
+        jv[k] = wv[k];
+        ju[k + 3] = dudc[k];
+        jv[k + 3] = dvdc[k];
+      }
+      const double w = 1 / (sigma_px[i] * sigma_px[i]);
+      for (int a = 0; a < 6; ++a) {
+        b[a] += w * (ju[a] * eu + jv[a] * ev);
+        for (int k = 0; k < 6; ++k) A(a, k) += w * (ju[a] * ju[k] + jv[a] * jv[k]);
+      }
+    }
+    rms = std::sqrt(ssr / static_cast<double>(n));
+    cv::Vec6d d;
+    if (!cv::solve(A, -b, d, cv::DECOMP_CHOLESKY)) return -1;
+    cv::Matx33d dR;
+    cv::Rodrigues(cv::Vec3d(d[0], d[1], d[2]), dR);
+    R = dR * R;
+    t += cv::Vec3d(d[3], d[4], d[5]);
+    // Converged: the step moves no corner by more than some 0.01 px.
+    if (std::abs(d[0]) + std::abs(d[1]) + std::abs(d[2]) < 1e-2 / f && std::abs(d[3]) + std::abs(d[4]) + std::abs(d[5]) < 1e-2 / f * t[2]) break;
+  }
+  return std::isfinite(rms) ? rms : -1;
+}
+
+std::optional<NominalPose> nominal_pose_position(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& raw, const std::vector<double>& sigma_px,
+                                                 const cv::Matx33d& image_from_floor, const cv::Point2d& fitted_mean, int width, int height, double cx,
+                                                 double cy, double bias_px, const DecodeOptions& o) {
+  const std::size_t n = floor.size();
+  if (n < 8 || raw.size() != n || sigma_px.size() != n) return std::nullopt;
+  cv::Point2d mean(0, 0);
+  for (const auto& p : floor) mean += cv::Point2d(p.x, p.y);
+  mean *= 1.0 / static_cast<double>(n);
+  struct Try {
+    double f, d, rms;
+    cv::Matx33d R;
+    cv::Vec3d t;
+    cv::Point2d at;
+  };
+  std::vector<Try> tries;
+  const double half_diagonal_px = 0.5 * std::hypot(width, height);
+  // The optical axis' floor point (plant coordinates) of a pose.
+  auto axis_point = [&](const cv::Matx33d& R, const cv::Vec3d& t, cv::Point2d& out) {
+    const cv::Vec3d C = -(R.t() * t), d = R.t() * cv::Vec3d(0, 0, 1);
+    if (!(std::abs(d[2]) > 1e-9)) return false;
+    const double lambda = -C[2] / d[2];
+    if (!(lambda > 0)) return false;
+    out = cv::Point2d(C[0] + lambda * d[0], C[1] + lambda * d[1]) + mean;
+    return true;
+  };
+  // k1 r^2 = d at the frame's corner, r = half diagonal / f (normalised).
+  auto attempt = [&](double f, double d, cv::Matx33d R, cv::Vec3d t) {
+    const double rms = fit_planar_pose(floor, raw, sigma_px, mean, f, d / std::pow(half_diagonal_px / f, 2), cx, cy, R, t);
+    cv::Point2d at;
+    if (rms >= 0 && axis_point(R, t, at)) tries.push_back({f, d, rms, R, t, at});
+  };
+  // The chain's homography (floor relative to fitted_mean -> pixels) as
+  // floor relative to mean -> pixels relative to the principal point.
+  const cv::Matx33d from_mean = cv::Matx33d(1, 0, -cx, 0, 1, -cy, 0, 0, 1) * image_from_floor *
+                                cv::Matx33d(1, 0, mean.x - fitted_mean.x, 0, 1, mean.y - fitted_mean.y, 0, 0, 1);
+  const int steps = o.nominal_pose_steps;
+  std::vector<double> fs;
+  for (int k = 0; k < steps; ++k) fs.push_back(width * o.nominal_pose_min_f * std::pow(o.nominal_pose_max_f / o.nominal_pose_min_f, k / (steps - 1.0)));
+  for (const double f : fs) {
+    cv::Matx33d R;
+    cv::Vec3d t;
+    if (pose_from_homography(from_mean, f, R, t)) attempt(f, 0, R, t);
+  }
+  if (tries.empty()) return std::nullopt;
+  auto best = [&] {
+    std::size_t b = 0;
+    for (std::size_t i = 1; i < tries.size(); ++i)
+      if (tries[i].rms < tries[b].rms) b = i;
+    return b;
+  };
+  NominalPose out;
+  {
+    // R: camera from floor; the optical axis (camera z) in the floor's frame.
+    const cv::Vec3d axis = tries[best()].R.t() * cv::Vec3d(0, 0, 1);
+    out.tilt_deg = std::acos(std::min(1.0, std::abs(axis[2]))) * 180 / CV_PI;
+    if (out.tilt_deg > o.nominal_pose_max_tilt_deg) return out;  // not a downward view: the caller keeps the homography's
+  }
+  const std::size_t undistorted = tries.size();
+  for (const double d : o.nominal_pose_distortions)
+    if (d != 0)
+      for (std::size_t i = 0; i < undistorted; ++i) attempt(tries[i].f, d, tries[i].R, tries[i].t);  // started from the same f's undistorted pose
+  const std::size_t b = best();
+  for (const Try& t : tries)
+    if (t.rms <= o.pose_position_max_rms_ratio * tries[b].rms + 0.1) out.spread_mm = std::max(out.spread_mm, cv::norm(t.at - tries[b].at));
+  // The best try's figures (sigma, bias) by pose_position's linearisation.
+  Camera cam;
+  cam.width = width;
+  cam.height = height;
+  cam.fx = cam.fy = tries[b].f;
+  cam.cx = cx;
+  cam.cy = cy;
+  cam.dist[0] = tries[b].d / std::pow(half_diagonal_px / tries[b].f, 2);
+  const auto pp = pose_position(floor, raw, sigma_px, cam, bias_px);
+  if (!pp) return std::nullopt;
+  out.pose = *pp;
+  const cv::Vec3d q = pp->H * cv::Vec3d(cx, cy, 1);
+  out.at = cv::Point2d(q[0] / q[2], q[1] / q[2]);
+  out.spread_mm = std::max(out.spread_mm, cv::norm(out.at - tries[b].at));  // the two fits of one model agree
+  out.f_px = tries[b].f;
+  out.distortion = tries[b].d;
+  out.pose.errors.bias_mm = std::max(out.pose.errors.bias_mm, out.spread_mm);
   return out;
 }
 
@@ -935,6 +1107,26 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       position_pose = pp;
     }
     lap("geometry");
+  }
+  // Without one, a pinhole pose at an f that does not matter
+  // (nominal_pose_position): where the homography's position would be
+  // refused as extrapolated, and on a downward view where its sensitivity
+  // to the outlines' corner error is a sizeable part of the limit and the
+  // pose's is smaller (a principal point beside a straight tape: the
+  // homography takes the scale across from the glyphs' width alone).
+  if (o.position_from_nominal_pose && !impl_->camera && !thesis) {
+    ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
+    const bool refused = !guarded(errors), sizeable = errors.bias_mm > o.nominal_pose_first_bias_ratio * max_bias;
+    if (refused || sizeable) {
+      const auto np = nominal_pose_position(g0.floor, g0.raw, g0.sigma_px, g0.image_from_floor, g0.floor_mean, grey.cols, grey.rows, cx, cy, bias_px(), o);
+      if (np && guarded(np->pose.errors) &&
+          np->pose.rms_px <= o.pose_position_max_rms_ratio * homography_rms_px(g0.floor, g0.image, g0.image_from_floor, g0.floor_mean) + 0.1 &&
+          np->tilt_deg <= o.nominal_pose_max_tilt_deg && (refused || np->pose.errors.bias_mm < errors.bias_mm)) {
+        g0.H = cv::Mat(np->pose.H);
+        errors = np->pose.errors;
+      }
+      lap("geometry");
+    }
   }
   // Position: the chosen chain's image -> floor homography.
   const ChainGeometry& cg = geometry[static_cast<std::size_t>(best_chain)];

@@ -139,7 +139,8 @@ cv::Matx<double, 7, 7> refine(const Problem& pr, double* p, int np, double fixed
   return JtJ;
 }
 
-// Pose from the floor -> image homography for focal f (normalised units).
+}  // namespace
+
 bool pose_from_homography(const cv::Matx33d& H, double f, cv::Matx33d& R, cv::Vec3d& t) {
   const cv::Matx33d Kinv(1 / f, 0, 0, 0, 1 / f, 0, 0, 0, 1);
   const cv::Matx33d B = Kinv * H;
@@ -155,8 +156,6 @@ bool pose_from_homography(const cv::Matx33d& H, double f, cv::Matx33d& R, cv::Ve
   t = b3 * lambda;
   return t[2] > 0;
 }
-
-}  // namespace
 
 SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const std::vector<cv::Point2d>& image_px, const cv::Vec2d& pp,
                                const SelfCalibrationOptions& o, std::optional<double> known_f, std::optional<cv::Matx33d> image_from_floor) {

@@ -51,6 +51,13 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
                                const SelfCalibrationOptions& o, std::optional<double> known_f = std::nullopt,
                                std::optional<cv::Matx33d> image_from_floor = std::nullopt);
 
+// The camera's pose (camera from floor: R, t) for focal length f from a
+// floor -> image homography H whose image coordinates are relative to the
+// principal point: K^-1 H = s [r1 r2 t], r1 and r2 scaled to unit length on
+// average and R made orthonormal (SVD). False where no proper rotation
+// comes out or the floor would lie behind the camera.
+bool pose_from_homography(const cv::Matx33d& H, double f, cv::Matx33d& R, cv::Vec3d& t);
+
 // The running estimate of f over a video: frames' estimates combined by
 // their variances, those more than 4 combined sigmas away rejected; its
 // sigma never below floor_fraction of f (the frames' errors are correlated).

@@ -184,13 +184,17 @@ TEST(SpecViews, GreyInkOnATapeOnABlackFloorInALargeFrame) {
 // in the frame (3 px a module). The floor point is extrapolated from one narrow strip, and the
 // outlines' corners (a systematic error of 0.5 px assumed: blur and the
 // threshold) would move it by more than the guard allows, a tenth of a
-// pitch. The refined corners (a quarter pixel) hold it within the limit:
-// with DecodeOptions::refine_when_extrapolated off the same view is no_fix,
-// "the position would be extrapolated".
+// pitch. The refined corners (a quarter pixel) hold it within the limit,
+// and so, without them, does the nominal pose (a pinhole fitted over a
+// sweep of f and distortion: DecodeOptions::position_from_nominal_pose);
+// with both off the same view is no_fix, "the position would be
+// extrapolated".
 TEST(SpecViews, DownwardCameraBesideTheTape) {
   Case c{"downward, beside the tape", {12, 0x1053, {12, 6, 4, 1, 0}, 0.6, false, 0, 4, {0, 0, 20, 3000, 0, 0}}, 1500, 15, 80, 200, 90, 1000, 0.2, 0.5};
   expect_reads(c);
   c.options.refine_when_extrapolated = false;
+  expect_reads(c);
+  c.options.position_from_nominal_pose = false;
   const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(c.tape), "spec_layout.json");
   const Fix f = Decoder(layout, std::nullopt, c.options).decode(spec_view(c.tape, camera_of(c), c.how));
   EXPECT_EQ(f.status, "no_fix");

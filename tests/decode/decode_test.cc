@@ -387,8 +387,12 @@ TEST(Decode, PrincipalPointFarOffTheTapeIsGuarded) {
   render::RenderOptions ro;
   ro.supersample = 2;
   // Straight down, yaw 90 (tape along the long side): 20 mm to the side is a
-  // fix; 110 mm to the side the tape is still read near the image edge.
-  const Decoder decoder(layout, std::nullopt);
+  // fix; 110 mm to the side the tape is still read near the image edge. The
+  // homography's path (the nominal pose would hold this point too:
+  // Decode.NominalPoseHoldsThePrincipalPointWithoutACameraFile).
+  DecodeOptions homography;
+  homography.position_from_nominal_pose = false;
+  const Decoder decoder(layout, std::nullopt, homography);
   const render::ViewGeometry near(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500.3, 20, 400, 90, 90, 0}, "t"), {});
   EXPECT_EQ(decoder.decode(render::render_view(scene, near, ro)).status, "fix");
   const render::ViewGeometry far(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500.3, 110, 400, 90, 90, 0}, "t"), {});
@@ -398,9 +402,9 @@ TEST(Decode, PrincipalPointFarOffTheTapeIsGuarded) {
   EXPECT_NEAR(f.s_mm, 1500.3, 0.5);
   EXPECT_NEAR(f.lateral_mm, 110, 1.5);
   EXPECT_LE(f.position_bias_mm, DecodeOptions{}.max_position_bias * layout.tape.pitch_mm());
-  DecodeOptions outline_only;
+  DecodeOptions outline_only = homography;
   outline_only.refine_when_extrapolated = false;
-  DecodeOptions poor_refinement;
+  DecodeOptions poor_refinement = homography;
   poor_refinement.corner_bias_refined_px = poor_refinement.corner_bias_px;
   for (const DecodeOptions& o : {outline_only, poor_refinement}) {
     const Fix g = Decoder(layout, std::nullopt, o).decode(img);
@@ -421,17 +425,20 @@ TEST(Decode, PrincipalPointFarOffTheTapeIsGuarded) {
 // last chance it is the homography's, as without the pose. A camera file
 // whose f is 11 % off fits the corners three times worse than the
 // homography on a forward view: the homography's position there, as
-// without the pose.
+// without the pose. (Without the file the nominal pose holds these views
+// too: Decode.NominalPoseHoldsThePrincipalPointWithoutACameraFile; here
+// "without the file" is the homography alone.)
 TEST(Decode, PoseHoldsThePrincipalPointBesideAStraightTape) {
   const gen::Layout& layout = warehouse_layout();
   const render::Scene scene(layout);
   Camera cam = down_camera();
   render::RenderOptions ro;
   ro.supersample = 2;
-  DecodeOptions no_pose, last_chance;
+  DecodeOptions no_pose, last_chance, homography;
   no_pose.position_from_pose = false;
   last_chance.pose_position_first = false;
-  const Decoder with_pose(layout, cam), without_pose(layout, cam, no_pose), pose_last(layout, cam, last_chance), no_file(layout, std::nullopt);
+  homography.position_from_nominal_pose = false;
+  const Decoder with_pose(layout, cam), without_pose(layout, cam, no_pose), pose_last(layout, cam, last_chance), no_file(layout, std::nullopt, homography);
   for (const double lateral : {100.0, 140.0}) {
     const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000, lateral, 900, 90, 90, 0}, "t"), {});
     const auto truth = render::view_truth(scene, view, "v");
@@ -488,7 +495,9 @@ TEST(Decode, PoseHoldsThePrincipalPointBesideAStraightTape) {
 TEST(Decode, PositionBiasGrowsOffAStraightStrip) {
   const gen::Layout& layout = loop_layout();
   const render::Scene scene(layout);
-  const Decoder decoder(layout, std::nullopt);
+  DecodeOptions homography;  // the homography's figure (the nominal pose's is flat: it takes the scale across from the pitch)
+  homography.position_from_nominal_pose = false;
+  const Decoder decoder(layout, std::nullopt, homography);
   render::RenderOptions ro;
   ro.supersample = 2;
   double last = -1;
@@ -2549,6 +2558,78 @@ TEST(Join, FarPieceWithAGlyphMisplacedInItRefusedByTheLayout) {
   const Fix g = Decoder(warehouse_layout(), std::nullopt, unchecked).decode(img);
   ASSERT_EQ(g.status, "fix");
   EXPECT_GT(std::hypot(g.x_mm - truth["x_mm"].get<double>(), g.y_mm - truth["y_mm"].get<double>()), 0.5 * warehouse_layout().tape.pitch_mm());
+}
+
+
+// Without a camera file, a downward camera beside a straight tape: the
+// free homography takes the scale across the strip from the glyphs' width
+// alone, and 100-140 mm off the warehouse's main straight (900 mm up) the
+// guard refuses it; 60-140 mm off the loop (400 mm up) it passes but errs
+// 0.1-1 mm across. The nominal pose (a pinhole at the image centre, fitted
+// over a sweep of f and radial distortion, used where the point does not
+// depend on them) takes the scale across from the pitch along: right within
+// 0.2 mm along and 0.05 mm across at every one. On the head's distorted
+// lens (k1 -0.12, no camera file) 10-30 mm off the tape it is right within
+// 0.1 mm, where the homography errs 0.1-0.2 mm or is refused. A view tilted
+// 15 degrees (pitch 75) is no downward view: the homography's answer, here
+// no_fix, as without the nominal pose.
+TEST(Decode, NominalPoseHoldsThePrincipalPointWithoutACameraFile) {
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  DecodeOptions homography;
+  homography.position_from_nominal_pose = false;
+  struct Case {
+    const gen::Layout* layout;
+    const char* route;
+    double s, lateral, height, pitch;
+    bool homography_fixes;
+  };
+  for (const Case& c : {Case{&warehouse_layout(), "main", 3000, 100, 900, 90, false}, Case{&warehouse_layout(), "main", 3000, 140, 900, 90, false},
+                        Case{&loop_layout(), "loop", 1500.3, 60, 400, 90, true}, Case{&loop_layout(), "loop", 1500.3, 140, 400, 90, true}}) {
+    const render::Scene scene(*c.layout);
+    const render::ViewGeometry view(down_camera(), render::camera_pose_from_track(*c.layout, {}, render::TrackPose{c.route, c.s, c.lateral, c.height, 90, c.pitch, 0}, "t"), {});
+    const auto truth = render::view_truth(scene, view, "v");
+    const cv::Mat img = render::render_view(scene, view, ro);
+    const Fix a = Decoder(*c.layout, std::nullopt).decode(img), b = Decoder(*c.layout, std::nullopt, homography).decode(img);
+    ASSERT_EQ(a.status, "fix") << c.lateral << ": " << a.reason;
+    EXPECT_NEAR(a.s_mm, truth["s_mm"].get<double>(), 0.2) << c.lateral;
+    EXPECT_NEAR(a.lateral_mm, truth["lateral_mm"].get<double>(), 0.05) << c.lateral;
+    EXPECT_LE(a.position_bias_mm, DecodeOptions{}.max_position_bias * c.layout->tape.pitch_mm());
+    if (!c.homography_fixes) {
+      EXPECT_EQ(b.status, "no_fix") << c.lateral;
+      EXPECT_NE(b.reason.find("off the tape read"), std::string::npos) << b.reason;
+    } else {
+      ASSERT_EQ(b.status, "fix") << c.lateral << ": " << b.reason;
+      EXPECT_GT(std::abs(b.lateral_mm - truth["lateral_mm"].get<double>()), 0.1) << c.lateral;  // what the pose mends
+      EXPECT_GT(b.position_bias_mm, a.position_bias_mm) << c.lateral;
+    }
+  }
+  const Camera head = read_camera(gen::testing::source_dir() + "/examples/cameras/head.json");
+  const gen::Layout& layout = warehouse_05mm_layout();
+  const render::Scene scene(layout);
+  for (const double lateral : {10.0, 20.0, 30.0}) {
+    const render::ViewGeometry view(head, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000.2, lateral, 100, 90, 90, 0}, "t"), {});
+    const auto truth = render::view_truth(scene, view, "v");
+    const cv::Mat img = render::render_view(scene, view, ro);
+    const Fix a = Decoder(layout, std::nullopt).decode(img), b = Decoder(layout, std::nullopt, homography).decode(img);
+    ASSERT_EQ(a.status, "fix") << lateral << ": " << a.reason;
+    EXPECT_NEAR(a.s_mm, truth["s_mm"].get<double>(), 0.1) << lateral;
+    EXPECT_NEAR(a.lateral_mm, truth["lateral_mm"].get<double>(), 0.1) << lateral;
+    if (b.status == "fix") {
+      EXPECT_GT(std::abs(b.lateral_mm - truth["lateral_mm"].get<double>()), 0.1) << lateral;
+    }
+  }
+  const render::ViewGeometry tilted(down_camera(), render::camera_pose_from_track(warehouse_layout(), {}, render::TrackPose{"main", 3000, 100, 900, 90, 75, 0}, "t"), {});
+  const cv::Mat img = render::render_view(render::Scene(warehouse_layout()), tilted, ro);
+  const Fix a = Decoder(warehouse_layout(), std::nullopt).decode(img), b = Decoder(warehouse_layout(), std::nullopt, homography).decode(img);
+  EXPECT_EQ(a.status, "no_fix");
+  EXPECT_EQ(a.reason, b.reason);
+  DecodeOptions bad;
+  bad.nominal_pose_distortions = {0.7};
+  EXPECT_THROW(bad.check(), InputError);
+  bad = DecodeOptions{};
+  bad.nominal_pose_max_f = 0.1;
+  EXPECT_THROW(bad.check(), InputError);
 }
 
 }  // namespace
