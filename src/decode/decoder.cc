@@ -401,7 +401,6 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
   return out;
 }
 
-
 // Without a camera file, the principal point's floor point from a pinhole
 // pose all the same: the principal point at the image centre, square
 // pixels, and f and the lens unknown, so the pose is fitted at each f of a
@@ -414,7 +413,8 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
 // scale across from the pitch along at every f, where the free homography
 // has only the glyphs' width, and the position is used only where it does
 // not depend on them: the floor points of all the tries whose fit is
-// within max_rms_ratio times the best one's (+ 0.1 px) lie within
+// within pose_position_max_rms_ratio times the best one's (+ 0.1 px), and
+// of the best one's Huber refit by pose_position, lie within
 // `spread_mm` of the best one's, and that spread joins the bias figure the
 // guard tests. The pose's tilt (the optical axis from the floor's normal,
 // at the best f without distortion) tells a downward view.
