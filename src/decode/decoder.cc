@@ -306,6 +306,18 @@ double homography_rms_px(const std::vector<cv::Point2f>& floor, const std::vecto
 // `raw` are the corners as seen (distorted pixels), four a glyph in module-
 // square order; the homography returned maps undistorted pixels (K times
 // the normalised point, chain_geometry's `image`) to the floor.
+// Where a pose's optical axis meets the floor (z = 0), in the floor
+// coordinates the pose is relative to; R, t: camera from floor. False where
+// the axis runs parallel to the floor or meets it behind the camera.
+bool optical_axis_floor_point(const cv::Matx33d& R, const cv::Vec3d& t, cv::Point2d& out) {
+  const cv::Vec3d C = -(R.t() * t), d = R.t() * cv::Vec3d(0, 0, 1);
+  if (std::abs(d[2]) < 1e-9) return false;
+  const double lambda = -C[2] / d[2];
+  if (!(lambda > 0)) return false;  // the axis does not meet the floor ahead
+  out = cv::Point2d(C[0] + lambda * d[0], C[1] + lambda * d[1]);
+  return true;
+}
+
 struct PosePosition {
   cv::Matx33d H;  // undistorted image px -> floor
   FloorErrors errors;
@@ -335,12 +347,7 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
   auto axis_point = [](const cv::Vec3d& r, const cv::Vec3d& t, cv::Point2d& out) {
     cv::Matx33d R;
     cv::Rodrigues(r, R);
-    const cv::Vec3d C = -(R.t() * t), d = R.t() * cv::Vec3d(0, 0, 1);
-    if (std::abs(d[2]) < 1e-9) return false;
-    const double lambda = -C[2] / d[2];
-    if (!(lambda > 0)) return false;  // the axis does not meet the floor ahead
-    out = cv::Point2d(C[0] + lambda * d[0], C[1] + lambda * d[1]);
-    return true;
+    return optical_axis_floor_point(R, t, out);
   };
   if (cv::Point2d at; !axis_point(rvec, tvec, at)) return std::nullopt;  // the position itself comes from H below
   cv::Matx<double, 2, 6> A;
@@ -414,15 +421,11 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
 // has only the glyphs' width, and the position is used only where it does
 // not depend on them: the floor points of all the tries whose fit is
 // within pose_position_max_rms_ratio times the best one's (+ 0.1 px), and
-// of the best one's Huber refit by pose_position, lie within
-// `spread_mm` of the best one's, and that spread joins the bias figure the
-// guard tests. The pose's tilt (the optical axis from the floor's normal,
-// at the best f without distortion) tells a downward view.
-struct NominalPose {
-  PosePosition pose;
-  cv::Point2d at;     // the principal point's floor point
-  double f_px = 0, distortion = 0, spread_mm = 0, tilt_deg = 90;
-};
+// of the best one's Huber refit by pose_position, lie within a spread of
+// the best one's, and that spread joins the refit's bias figure, which the
+// guard tests. Nothing where the pose's tilt (the optical axis from the
+// floor's normal, at the best f without distortion) is over
+// nominal_pose_max_tilt_deg: no downward view.
 
 // One try of the sweep: the pose at a given f and k1 by Gauss-Newton on the
 // corners' reprojection, each weighted by its expected error, with the
@@ -481,7 +484,7 @@ double fit_planar_pose(const std::vector<cv::Point2f>& floor, const std::vector<
   return std::isfinite(rms) ? rms : -1;
 }
 
-std::optional<NominalPose> nominal_pose_position(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& raw, const std::vector<double>& sigma_px,
+std::optional<PosePosition> nominal_pose_position(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& raw, const std::vector<double>& sigma_px,
                                                  const cv::Matx33d& image_from_floor, const cv::Point2d& fitted_mean, int width, int height, double cx,
                                                  double cy, double bias_px, const DecodeOptions& o) {
   const std::size_t n = floor.size();
@@ -496,21 +499,13 @@ std::optional<NominalPose> nominal_pose_position(const std::vector<cv::Point2f>&
     cv::Point2d at;
   };
   std::vector<Try> tries;
-  const double half_diagonal_px = 0.5 * std::hypot(width, height);
-  // The optical axis' floor point (plant coordinates) of a pose.
-  auto axis_point = [&](const cv::Matx33d& R, const cv::Vec3d& t, cv::Point2d& out) {
-    const cv::Vec3d C = -(R.t() * t), d = R.t() * cv::Vec3d(0, 0, 1);
-    if (!(std::abs(d[2]) > 1e-9)) return false;
-    const double lambda = -C[2] / d[2];
-    if (!(lambda > 0)) return false;
-    out = cv::Point2d(C[0] + lambda * d[0], C[1] + lambda * d[1]) + mean;
-    return true;
-  };
   // k1 r^2 = d at the frame's corner, r = half diagonal / f (normalised).
+  const double half_diagonal_px = 0.5 * std::hypot(width, height);
+  auto k1_of = [&](double f, double d) { return d / std::pow(half_diagonal_px / f, 2); };
   auto attempt = [&](double f, double d, cv::Matx33d R, cv::Vec3d t) {
-    const double rms = fit_planar_pose(floor, raw, sigma_px, mean, f, d / std::pow(half_diagonal_px / f, 2), cx, cy, R, t);
+    const double rms = fit_planar_pose(floor, raw, sigma_px, mean, f, k1_of(f, d), cx, cy, R, t);
     cv::Point2d at;
-    if (rms >= 0 && axis_point(R, t, at)) tries.push_back({f, d, rms, R, t, at});
+    if (rms >= 0 && optical_axis_floor_point(R, t, at)) tries.push_back({f, d, rms, R, t, at + mean});
   };
   // The chain's homography (floor relative to fitted_mean -> pixels) as
   // floor relative to mean -> pixels relative to the principal point.
@@ -531,20 +526,19 @@ std::optional<NominalPose> nominal_pose_position(const std::vector<cv::Point2f>&
       if (tries[i].rms < tries[b].rms) b = i;
     return b;
   };
-  NominalPose out;
   {
     // R: camera from floor; the optical axis (camera z) in the floor's frame.
     const cv::Vec3d axis = tries[best()].R.t() * cv::Vec3d(0, 0, 1);
-    out.tilt_deg = std::acos(std::min(1.0, std::abs(axis[2]))) * 180 / CV_PI;
-    if (out.tilt_deg > o.nominal_pose_max_tilt_deg) return out;  // not a downward view: the caller keeps the homography's
+    if (std::acos(std::min(1.0, std::abs(axis[2]))) * 180 / CV_PI > o.nominal_pose_max_tilt_deg) return std::nullopt;  // not a downward view
   }
   const std::size_t undistorted = tries.size();
   for (const double d : o.nominal_pose_distortions)
     if (d != 0)
       for (std::size_t i = 0; i < undistorted; ++i) attempt(tries[i].f, d, tries[i].R, tries[i].t);  // started from the same f's undistorted pose
   const std::size_t b = best();
+  double spread_mm = 0;
   for (const Try& t : tries)
-    if (t.rms <= o.pose_position_max_rms_ratio * tries[b].rms + 0.1) out.spread_mm = std::max(out.spread_mm, cv::norm(t.at - tries[b].at));
+    if (t.rms <= o.pose_position_max_rms_ratio * tries[b].rms + 0.1) spread_mm = std::max(spread_mm, cv::norm(t.at - tries[b].at));
   // The best try's figures (sigma, bias) by pose_position's linearisation.
   Camera cam;
   cam.width = width;
@@ -552,16 +546,12 @@ std::optional<NominalPose> nominal_pose_position(const std::vector<cv::Point2f>&
   cam.fx = cam.fy = tries[b].f;
   cam.cx = cx;
   cam.cy = cy;
-  cam.dist[0] = tries[b].d / std::pow(half_diagonal_px / tries[b].f, 2);
-  const auto pp = pose_position(floor, raw, sigma_px, cam, bias_px);
-  if (!pp) return std::nullopt;
-  out.pose = *pp;
-  const cv::Vec3d q = pp->H * cv::Vec3d(cx, cy, 1);
-  out.at = cv::Point2d(q[0] / q[2], q[1] / q[2]);
-  out.spread_mm = std::max(out.spread_mm, cv::norm(out.at - tries[b].at));  // the two fits of one model agree
-  out.f_px = tries[b].f;
-  out.distortion = tries[b].d;
-  out.pose.errors.bias_mm = std::max(out.pose.errors.bias_mm, out.spread_mm);
+  cam.dist[0] = k1_of(tries[b].f, tries[b].d);
+  auto out = pose_position(floor, raw, sigma_px, cam, bias_px);
+  if (!out) return std::nullopt;
+  const cv::Vec3d q = out->H * cv::Vec3d(cx, cy, 1);
+  spread_mm = std::max(spread_mm, cv::norm(cv::Point2d(q[0] / q[2], q[1] / q[2]) - tries[b].at));  // the two fits of one model agree
+  out->errors.bias_mm = std::max(out->errors.bias_mm, spread_mm);
   return out;
 }
 
@@ -1119,11 +1109,11 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     const bool refused = !guarded(errors), sizeable = errors.bias_mm > o.nominal_pose_first_bias_ratio * max_bias;
     if (refused || sizeable) {
       const auto np = nominal_pose_position(g0.floor, g0.raw, g0.sigma_px, g0.image_from_floor, g0.floor_mean, grey.cols, grey.rows, cx, cy, bias_px(), o);
-      if (np && guarded(np->pose.errors) &&
-          np->pose.rms_px <= o.pose_position_max_rms_ratio * homography_rms_px(g0.floor, g0.image, g0.image_from_floor, g0.floor_mean) + 0.1 &&
-          np->tilt_deg <= o.nominal_pose_max_tilt_deg && (refused || np->pose.errors.bias_mm < errors.bias_mm)) {
-        g0.H = cv::Mat(np->pose.H);
-        errors = np->pose.errors;
+      if (np && guarded(np->errors) &&
+          np->rms_px <= o.pose_position_max_rms_ratio * homography_rms_px(g0.floor, g0.image, g0.image_from_floor, g0.floor_mean) + 0.1 &&
+          (refused || np->errors.bias_mm < errors.bias_mm)) {
+        g0.H = cv::Mat(np->H);
+        errors = np->errors;
       }
       lap("geometry");
     }
