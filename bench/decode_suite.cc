@@ -1,7 +1,8 @@
 // The black-box decode suites of tests/blackbox/conditions.json with many
 // frames each: read rate, wrong fixes, accuracy and time per frame.
-//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis] [calibrated]
-// calibrated: each suite's camera given to the decoder as its camera file.
+//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis] [calibrated] [no-dilation]
+// calibrated: each suite's camera given to the decoder as its camera file;
+// no-dilation: without DecodeOptions::correct_outline_dilation.
 // With GUIDEPATH_SUITE_DUMP=DIR every no_fix frame is written to DIR as a PNG
 // and listed on stderr with its pose and reason (tests/blackbox/suite.cc);
 // with GUIDEPATH_SUITE_STAGES=1 each stage's median time per suite.
@@ -18,10 +19,15 @@ int main(int argc, char** argv) {
   const int frames = argc > 1 ? std::atoi(argv[1]) : 300;
   guidepath::decode::DecodeOptions options;
   if (argc > 3) options.pipeline = argv[3];
-  const bool calibrated = argc > 4 && std::string(argv[4]) == "calibrated";
-  if (argc > 4 && !calibrated) {
-    std::fprintf(stderr, "decode_suite: the fourth argument is 'calibrated' or nothing, not '%s'\n", argv[4]);
-    return 2;
+  bool calibrated = false;
+  for (int i = 4; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "calibrated") calibrated = true;
+    else if (a == "no-dilation") options.correct_outline_dilation = false;
+    else {
+      std::fprintf(stderr, "decode_suite: argument %d is 'calibrated' or 'no-dilation', not '%s'\n", i, argv[i]);
+      return 2;
+    }
   }
   options.check();
   const auto results = guidepath::blackbox::run_suites(GUIDEPATH_SOURCE_DIR, frames, 7, argc > 2 ? argv[2] : "", options, calibrated);

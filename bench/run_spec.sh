@@ -22,23 +22,26 @@ section() {
   echo "## Views drawn from the SPEC alone (\`./build/bench/spec_sweep\`)"
   echo
   echo "Written by \`bash bench/run_spec.sh\` on $(date -u +%Y-%m-%d) (UTC): $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores."
-  echo "Random views drawn by tests/blackbox/spec_drawing.h (no gen, no render): orders 5-16, five frame sizes, downward and oblique, curves, lens and camera file, polarity, floor grey, contrast, gamma, vignetting, noise, blur, JPEG (bench/spec_sweep.cc). 'Enough glyphs': at least max(2n + 6, 28) glyphs fully in the frame at 2.5 px a module or more. Wrong: index off by more than one or s / lateral off by more than half a pitch; inaccurate: off by more than a tenth of a pitch. Misreads: glyphs read at confidence 0.25 or more against the printed bit. The remedies: DecodeOptions::split_dark_regions and retry_window_scale (docs/DECISIONS.md, 'A narrow tape on a floor far brighter or darker than it'); refine_when_extrapolated (--no-refine without it; 'Refined corners as the guard's second chance'); position_from_pose, where the view has a camera file (--no-pose without it; 'The camera's pose as the guard's last chance'); position_from_nominal_pose, where it has none (--no-nominal without it; 'A pinhole pose without a camera file')."
+  echo "Random views drawn by tests/blackbox/spec_drawing.h (no gen, no render): orders 5-16, five frame sizes, downward and oblique, curves, lens and camera file, polarity, floor grey, contrast, gamma, vignetting, noise, blur, JPEG (bench/spec_sweep.cc). 'Enough glyphs': at least max(2n + 6, 28) glyphs fully in the frame at 2.5 px a module or more. Wrong: index off by more than one or s / lateral off by more than half a pitch; inaccurate: off by more than a tenth of a pitch. Misreads: glyphs read at confidence 0.25 or more against the printed bit. The remedies: DecodeOptions::split_dark_regions and retry_window_scale (docs/DECISIONS.md, 'A narrow tape on a floor far brighter or darker than it'); refine_when_extrapolated (--no-refine without it; 'Refined corners as the guard's second chance'); position_from_pose, where the view has a camera file (--no-pose without it; 'The camera's pose as the guard's last chance'); position_from_nominal_pose, where it has none (--no-nominal without it; 'A pinhole pose without a camera file'); correct_outline_dilation (--no-dilation without it; 'Ink spread taken off the glyph corners'). RMS s, lateral: of the fixes not wrong, in pitches."
   echo
-  echo "| command | views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | misread / read | at confidence >= 0.75 |"
-  echo "|---|---|---|---|---|---|---|---|---|"
+  echo "| command | views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | RMS s, lateral (pitch) | misread / read | at confidence >= 0.75 |"
+  echo "|---|---|---|---|---|---|---|---|---|---|"
   row "\`spec_sweep 4000 --seed 4\`" 4000 --seed 4
   row "\`... --no-split --no-retry\`" 4000 --seed 4 --no-split --no-retry
   row "\`... --no-refine\`" 4000 --seed 4 --no-refine
   row "\`... --no-pose\`" 4000 --seed 4 --no-pose
   row "\`... --no-nominal\`" 4000 --seed 4 --no-nominal
+  row "\`... --no-dilation\`" 4000 --seed 4 --no-dilation
   for floor in 0 255 120; do
     row "\`spec_sweep 400 --seed 7 --clean --module-px 3 --floor $floor\`" 400 --seed 7 --clean --module-px 3 --floor "$floor"
     row "\`... --no-split --no-retry\`" 400 --seed 7 --clean --module-px 3 --floor "$floor" --no-split --no-retry
   done
   row "\`... --no-refine\`" 400 --seed 7 --clean --module-px 3 --floor 120 --no-refine
   row "\`... --no-nominal\`" 400 --seed 7 --clean --module-px 3 --floor 120 --no-nominal
+  row "\`... --no-dilation\`" 400 --seed 7 --clean --module-px 3 --floor 120 --no-dilation
   for blur in 0 1 1.5 2; do
     row "\`spec_sweep 1000 --seed 11 --clean --motion-blur $blur\`" 1000 --seed 11 --clean --motion-blur "$blur"
+    row "\`... --no-dilation\`" 1000 --seed 11 --clean --motion-blur "$blur" --no-dilation
   done
   echo "<!-- spec:end -->"
 }

@@ -13,7 +13,8 @@
 //
 //   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
 //              [--motion-blur M] [--no-split] [--no-retry]
-//              [--no-refine] [--no-pose] [--no-nominal] [--list [--save DIR]]
+//              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation]
+//              [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
 // modules along the tape's image direction; --no-split / --no-retry: the
@@ -21,11 +22,14 @@
 // --no-refine: without DecodeOptions::refine_when_extrapolated; --no-pose:
 // without DecodeOptions::position_from_pose (views with a camera file);
 // --no-nominal: without DecodeOptions::position_from_nominal_pose (views
-// without one);
+// without one); --no-dilation: without
+// DecodeOptions::correct_outline_dilation;
 // --list: a line for each view that should fix and does not, each wrong or
 // inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
 // writes each listed view there as view_K.png with its layout view_K.json
 // (decode it with `guidepath decode DIR/view_K.png --layout DIR/view_K.json`).
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -49,7 +53,7 @@ struct Args {
   unsigned seed = 1;
   int floor = -1;
   double module_px = -1, motion_blur = 0;
-  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, list = false;
+  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, list = false;
   std::string save;
 };
 
@@ -74,6 +78,7 @@ Args parse(int argc, char** argv) {
     else if (f == "--no-refine") a.no_refine = true;
     else if (f == "--no-pose") a.no_pose = true;
     else if (f == "--no-nominal") a.no_nominal = true;
+    else if (f == "--no-dilation") a.no_dilation = true;
     else if (f == "--list") a.list = true;
     else if (f == "--save") a.save = value(i);
     else if (!f.empty() && f[0] != '-') a.views = std::stoi(f);
@@ -96,7 +101,10 @@ int main(int argc, char** argv) {
   if (args.no_refine) options.refine_when_extrapolated = false;
   if (args.no_pose) options.position_from_pose = false;
   if (args.no_nominal) options.position_from_nominal_pose = false;
+  if (args.no_dilation) options.correct_outline_dilation = false;
   long fixes = 0, enough = 0, enough_fixed = 0, wrong = 0, inaccurate = 0, reads = 0, misreads = 0, sure_reads = 0, sure_misreads = 0;
+  double sum_es2 = 0, sum_el2 = 0;  // squared s and lateral errors of the fixes not wrong, in pitches
+  long accurate_n = 0;
   for (int view = 0; view < args.views; ++view) {
     std::mt19937 rng(args.seed * 100003u + static_cast<unsigned>(view));
     auto U = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
@@ -257,6 +265,11 @@ int main(int argc, char** argv) {
       const bool is_inaccurate = !is_wrong && (std::abs(es) > 0.1 * pt || std::abs(el) > 0.1 * pt);
       wrong += is_wrong;
       inaccurate += is_inaccurate;
+      if (!is_wrong) {
+        sum_es2 += (es / pt) * (es / pt);
+        sum_el2 += (el / pt) * (el / pt);
+        ++accurate_n;
+      }
       if (args.list && (is_wrong || is_inaccurate))
         std::printf("%s: index %llu (truth %ld), s %+.2f mm, lateral %+.2f mm | %s\n", is_wrong ? "WRONG" : "inaccurate", static_cast<unsigned long long>(fix.index),
                     index, es, el, what);
@@ -276,9 +289,10 @@ int main(int argc, char** argv) {
       }
     }
   }
-  std::printf("| views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | misread / read | at confidence >= 0.75 |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
-  std::printf("| %d | %ld | %ld | %ld | %ld | %ld | %ld / %ld | %ld / %ld |\n", args.views, fixes, enough, enough_fixed, wrong, inaccurate, misreads, reads, sure_misreads,
-              sure_reads);
+  std::printf("| views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | RMS s, lateral (pitch) | misread / read | at confidence >= 0.75 |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  const double n_acc = static_cast<double>(std::max(1L, accurate_n));
+  std::printf("| %d | %ld | %ld | %ld | %ld | %ld | %.4f, %.4f | %ld / %ld | %ld / %ld |\n", args.views, fixes, enough, enough_fixed, wrong, inaccurate,
+              std::sqrt(sum_es2 / n_acc), std::sqrt(sum_el2 / n_acc), misreads, reads, sure_misreads, sure_reads);
   return wrong > 0 ? 1 : 0;
 }

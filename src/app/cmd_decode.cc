@@ -37,6 +37,7 @@ struct DecodeFlags {
   bool profile = false;
   int profile_patch = 2;
   bool outline_corners = false;
+  bool outlines_as_seen = false;
   std::string near;  // ROUTE,S_MM,RADIUS_MM
 };
 
@@ -98,6 +99,9 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_flag("--outline-corners", f->outline_corners,
                 "Position and camera pose from the glyph outlines' corners, not refined to sub-pixel edges (saves 0.5 ms on a forward view of "
                 "40-odd glyphs; the calibrated forward camera's yaw is then several times worse)");
+  sub->add_flag("--outlines-as-seen", f->outlines_as_seen,
+                "Glyph outlines as seen: no common growth (ink spread in print, a sharp drawing's half pixel) estimated along the tape and "
+                "taken off their corners; beside a straight tape such growth moves the position across");
   sub->add_option("--pipeline", f->pipeline,
                   "default, or thesis: the thesis' nine steps (histogram-valley threshold, chain codes, split-and-merge, trusion parser, "
                   "tree search, geometric hashing, per-glyph 3D, neighbour ordering, Algorithm V.2) for comparison; its window has no "
@@ -122,6 +126,7 @@ Command add_decode_command(CLI::App& parent) {
             options.pipeline = f->pipeline;
             options.thesis.pose = f->thesis_pose;
             options.refine_corners = !f->outline_corners;
+            options.correct_outline_dilation = !f->outlines_as_seen;
             options.profile = f->profile;
             options.profile_patch_glyphs = f->profile_patch;
             if (f->profile && !camera) throw_input_error("--profile", "needs --camera (the profile is metric 3D)");

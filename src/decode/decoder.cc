@@ -82,6 +82,9 @@ void DecodeOptions::check() const {
   if (!(nominal_pose_first_bias_ratio >= 0)) throw_input_error("nominal_pose_first_bias_ratio", "must be at least 0");
   if (!(nominal_pose_max_tilt_deg >= 0 && nominal_pose_max_tilt_deg <= 90)) throw_input_error("nominal_pose_max_tilt_deg", "must be in [0, 90] degrees");
   if (!(max_position_bias > 0)) throw_input_error("max_position_bias", "must be positive");
+  if (!(max_outline_dilation_px >= 0 && max_outline_dilation_px <= 10)) throw_input_error("max_outline_dilation_px", "must be in [0, 10] px");
+  if (!(max_dilation_sigma_px > 0)) throw_input_error("max_dilation_sigma_px", "must be positive");
+  if (!(dilation_deadband_px >= 0 && dilation_deadband_px <= 5)) throw_input_error("dilation_deadband_px", "must be in [0, 5] px");
   if (!(max_position_sigma > 0)) throw_input_error("max_position_sigma", "must be positive");
 }
 
@@ -98,6 +101,7 @@ nlohmann::json Fix::to_json(const std::string& image) const {
     j["wrong_fix_bound"] = wrong_fix_bound;
     j["position_sigma_mm"] = position_sigma_mm;
     j["position_bias_mm"] = position_bias_mm;
+    j["outline_growth_px"] = outline_growth_px;
     if (!other_routes.empty()) j["other_routes"] = other_routes;
     if (camera)
       j["camera"] = {{"s_mm", camera->s_mm},         {"lateral_mm", camera->lateral_mm}, {"x_mm", camera->x_mm},
@@ -273,6 +277,97 @@ FloorErrors floor_errors_mm(const std::vector<cv::Point2f>& floor, const std::ve
     out.bias_mm = worst * kFitScale;
   }
   return out;
+}
+
+// The glyph outlines' common growth, in pixels: ink spread in print, blur
+// and the threshold grow (or shrink) every glyph's outline alike, each
+// corner outwards along its glyph's column and row axes (bias_modes' third
+// mode, per pixel of growth). Across a straight strip a homography takes
+// such a growth for a wider strip: the floor point beside it moves by the
+// guard's bias figure (SPEC-drawn views with cv::fillConvexPoly's half-pixel
+// growth, 2.7-3.9 px modules, the principal point 9-42 mm off the tape:
+// 0.4-2.1 mm, twice their figure at corner_bias_refined_px, bench/spec_sweep).
+// Along the strip it is seen: the glyphs' centres are a pitch apart
+// whatever their outlines do, their length is not. So the growth is the
+// part of the residual along that mode that no homography explains: the
+// linearised fit of G's 8 entries and the growth together (Jacobian J of
+// the fit, mode d), delta = d_perp^T r / |d_perp|^2 with d_perp = d - J
+// (J^T J)^-1 J^T d, its sigma s / |d_perp| (s the residual RMS after it).
+// `px` is the estimate less deadband_px towards 0 (0 within it), what is
+// taken off; `sigma_px` the whole estimate's.
+// `moved`: the fit after px is taken off the corners (one Gauss-
+// Newton step from `fitted`; the same frame as fitted: floor relative to
+// the points' mean). Corners with outline 0 (sampled cells' grid corners,
+// glyphs cut by the border) do not grow.
+struct Dilation {
+  bool ok = false;
+  double px = 0, sigma_px = 1e9;
+  cv::Matx33d moved;
+};
+Dilation outline_dilation(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, const std::vector<unsigned char>& outline,
+                          const cv::Matx33d& fitted, double deadband_px) {
+  Dilation out;
+  const std::size_t n = floor.size();
+  if (n < 12 || n % 4 != 0 || image.size() != n || outline.size() != n) return out;
+  const ScaledFit fit = scaled_fit(floor, fitted);
+  if (!fit.ok) return out;
+  cv::Matx<double, 8, 8> JtJ = cv::Matx<double, 8, 8>::zeros();
+  cv::Matx<double, 8, 1> Jtd = cv::Matx<double, 8, 1>::zeros(), Jtr = cv::Matx<double, 8, 1>::zeros();
+  double dtd = 0, dtr = 0, rtr = 0;
+  int grown = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double pu, pv, Ju[8], Jv[8];
+    homography_point_jacobian(fit.G, (floor[i].x - fit.mx) / kFitScale, (floor[i].y - fit.my) / kFitScale, pu, pv, Ju, Jv);
+    const double ru = image[i].x - pu, rv = image[i].y - pv;
+    cv::Point2d d[3];
+    cv::Point2d di(0, 0);
+    if (outline[i] && bias_modes(image, i, 1.0, d)) {
+      di = d[2];
+      ++grown;
+    }
+    for (int r = 0; r < 8; ++r) {
+      for (int c = 0; c < 8; ++c) JtJ(r, c) += Ju[r] * Ju[c] + Jv[r] * Jv[c];
+      Jtd(r) += Ju[r] * di.x + Jv[r] * di.y;
+      Jtr(r) += Ju[r] * ru + Jv[r] * rv;
+    }
+    dtd += di.dot(di);
+    dtr += di.x * ru + di.y * rv;
+    rtr += ru * ru + rv * rv;
+  }
+  // Three whole glyphs at least.
+  if (grown < 12) return out;
+  cv::Matx<double, 8, 8> inv;
+  if (cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return out;
+  const cv::Matx<double, 8, 1> iJtd = inv * Jtd, iJtr = inv * Jtr;
+  const double perp2 = dtd - (Jtd.t() * iJtd)(0), num = dtr - (Jtd.t() * iJtr)(0);
+  // Unseen where the fit explains the mode (under a thousandth of its size).
+  if (!(perp2 > 1e-3 * dtd) || !(dtd > 0)) return out;
+  out.px = num / perp2;
+  // The residual after both: r^T r - r^T J (J^T J)^-1 J^T r - delta num.
+  const double ssr = std::max(0.0, rtr - (Jtr.t() * iJtr)(0) - out.px * num);
+  const double s = std::sqrt(std::max(0.05 * 0.05, ssr / std::max(1.0, 2.0 * static_cast<double>(n) - 9)));
+  out.sigma_px = s / std::sqrt(perp2);
+  // The part over the deadband is taken off; the fit's step for the
+  // corners moved by -delta d: (J^T J)^-1 J^T (r - delta d).
+  out.px = std::copysign(std::max(0.0, std::abs(out.px) - deadband_px), out.px);
+  const cv::Matx<double, 8, 1> dg = iJtr - out.px * iJtd;
+  cv::Matx33d G = fit.G;
+  for (int k = 0; k < 8; ++k) G(k / 3, k % 3) += dg(k);
+  out.moved = G * cv::Matx33d(1 / kFitScale, 0, 0, 0, 1 / kFitScale, 0, 0, 0, 1);
+  out.ok = true;
+  return out;
+}
+
+// The corners with outline set moved inwards by px along their glyph's
+// growth mode (outline_dilation), four a glyph.
+void take_off_dilation(std::vector<cv::Point2f>& pts, const std::vector<unsigned char>& outline, double px) {
+  if (pts.size() != outline.size() || pts.size() % 4 != 0) return;
+  std::vector<cv::Point2f> moved = pts;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    cv::Point2d d[3];
+    if (outline[i] && bias_modes(pts, i, px, d)) moved[i] = cv::Point2f(static_cast<float>(pts[i].x - d[2].x), static_cast<float>(pts[i].y - d[2].y));
+  }
+  pts = std::move(moved);
 }
 
 // The corners' residual RMS under a fitted floor -> image homography
@@ -639,7 +734,8 @@ double corner_sigma_px(const GlyphRead& g) {
 // PnP), the floor (plant) coordinates of the same corners, and the
 // image -> floor homography through all of them. Glyphs at omitted indices
 // are left out.
-Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match, bool with_sampled) const {
+Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match, bool with_sampled,
+                                               bool fit) const {
   const gen::Layout& layout = impl_->layout;
   const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(match.route)];
   const int span = chain.offset.back() + 1;
@@ -658,6 +754,7 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
       const int ci = match.reversed ? (c + 2) % 4 : c;
       if (c == 0) cg.index.push_back(index);
       cg.sigma_px.push_back(sigma_px);
+      cg.outline.push_back(!g.sampled && !g.clipped);
       cg.floor.emplace_back(static_cast<float>(floor[static_cast<std::size_t>(c)].x), static_cast<float>(floor[static_cast<std::size_t>(c)].y));
       cv::Point2d ip = (g.fine ? g.fine_corners : g.corners)[static_cast<std::size_t>(ci)];
       cg.raw.emplace_back(ip);
@@ -670,7 +767,7 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
     }
   }
   cg.own_glyphs = cg.index.size();
-  fit_geometry(cg);
+  if (fit) fit_geometry(cg, impl_->options);
   return cg;
 }
 
@@ -679,8 +776,14 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
 // floor would let the far glyphs pull the fit), then inverted.
 // Floor points relative to their mean (plant coordinates reach tens of
 // metres; float precision and conditioning).
-void Decoder::fit_geometry(ChainGeometry& cg) {
+// With correct_outline_dilation, the outlines' common growth
+// (outline_dilation) is then taken off the corners and the fit moved with
+// them.
+void Decoder::fit_geometry(ChainGeometry& cg, const DecodeOptions& o) {
   cg.H = cv::Mat();
+  cg.dilation_px = 0;
+  cg.image_seen.clear();
+  cg.H_seen = cv::Mat();
   if (cg.image.size() >= 4) {
     double mx = 0, my = 0;
     for (const auto& p : cg.floor) {
@@ -694,6 +797,19 @@ void Decoder::fit_geometry(ChainGeometry& cg) {
     for (const auto& p : cg.image) im.emplace_back(p.x, p.y);
     cv::Matx33d G;
     if (fit_homography(f.data(), im.data(), f.size(), G) && std::abs(cv::determinant(G)) > 1e-300) {
+      if (o.correct_outline_dilation && cg.outline.size() == cg.image.size()) {
+        const Dilation dl = outline_dilation(cg.floor, cg.image, cg.outline, G, o.dilation_deadband_px);
+        if (dl.ok && std::abs(dl.px) <= o.max_outline_dilation_px && dl.sigma_px <= o.max_dilation_sigma_px &&
+            std::abs(cv::determinant(dl.moved)) > 1e-300) {
+          cg.image_seen = cg.image;
+          cg.image_from_floor_seen = G;
+          cg.H_seen = cv::Mat(cv::Matx33d(1, 0, mx, 0, 1, my, 0, 0, 1) * G.inv());
+          take_off_dilation(cg.image, cg.outline, dl.px);
+          take_off_dilation(cg.raw, cg.outline, dl.px);
+          G = dl.moved;
+          cg.dilation_px = dl.px;
+        }
+      }
       cg.H = cv::Mat(cv::Matx33d(1, 0, mx, 0, 1, my, 0, 0, 1) * G.inv());
       cg.image_from_floor = G;
       cg.floor_mean = {mx, my};
@@ -707,19 +823,23 @@ void Decoder::fit_geometry(ChainGeometry& cg) {
 // extrapolation across one narrow strip.
 Decoder::ChainGeometry Decoder::match_geometry(const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, std::size_t c,
                                                const WindowMatch& match, bool with_sampled) const {
-  ChainGeometry cg = chain_geometry(glyphs, chains[c], match, with_sampled);
-  if (match.beside_chain < 0 || static_cast<std::size_t>(match.beside_chain) >= chains.size()) return cg;
+  ChainGeometry cg = chain_geometry(glyphs, chains[c], match, with_sampled, false);
+  if (match.beside_chain < 0 || static_cast<std::size_t>(match.beside_chain) >= chains.size()) {
+    fit_geometry(cg, impl_->options);
+    return cg;
+  }
   WindowMatch mb;
   mb.route = match.beside_route;
   mb.first_index = match.beside_first;
   mb.reversed = match.beside_reversed;
-  const ChainGeometry b = chain_geometry(glyphs, chains[static_cast<std::size_t>(match.beside_chain)], mb, with_sampled);
+  const ChainGeometry b = chain_geometry(glyphs, chains[static_cast<std::size_t>(match.beside_chain)], mb, with_sampled, false);
   cg.image.insert(cg.image.end(), b.image.begin(), b.image.end());
   cg.floor.insert(cg.floor.end(), b.floor.begin(), b.floor.end());
   cg.raw.insert(cg.raw.end(), b.raw.begin(), b.raw.end());
   cg.index.insert(cg.index.end(), b.index.begin(), b.index.end());
   cg.sigma_px.insert(cg.sigma_px.end(), b.sigma_px.begin(), b.sigma_px.end());
-  fit_geometry(cg);
+  cg.outline.insert(cg.outline.end(), b.outline.begin(), b.outline.end());
+  fit_geometry(cg, impl_->options);
   return cg;
 }
 
@@ -1016,6 +1136,13 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     const cv::Vec3d q = cv::Matx33d(g.H) * cv::Vec3d(cx, cy, 1);
     return floor_errors_mm(g.floor, g.image, q[0] / q[2], q[1] / q[2], g.image_from_floor, bias_px());
   };
+  // The same for the corners as seen, before the outlines' growth was
+  // taken off (the geometry itself where none was).
+  auto seen_errors = [&](const ChainGeometry& g) {
+    if (g.image_seen.empty() || g.H_seen.empty()) return guard_errors(g);
+    const cv::Vec3d q = cv::Matx33d(g.H_seen) * cv::Vec3d(cx, cy, 1);
+    return floor_errors_mm(g.floor, g.image_seen, q[0] / q[2], q[1] / q[2], g.image_from_floor_seen, bias_px());
+  };
   auto guarded = [&](const FloorErrors& e) { return e.bias_mm <= max_bias && e.sigma_mm <= max_sigma; };
   FloorErrors errors = guard_errors(geometry[static_cast<std::size_t>(best_chain)]);
   // Where the outlines' corners would extrapolate the position past the
@@ -1028,8 +1155,16 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // sensitivity of the outline's. A forward hard frame whose outlines gave
   // a degenerate fit (sensitivity 1e9 mm) was refined into a plausible one
   // (1.4 mm) that erred 12.7 mm: a wrong fix (bench/decode_suite 2300).
+  // The outline's sensitivity is the lesser of the corners' as seen and
+  // with their growth taken off (outline_dilation: the glyphs shrunk, their
+  // width holds the scale across a little less), so that taking it off
+  // does not keep a view from its refinement.
+  const FloorErrors gate = [&] {
+    const FloorErrors seen = seen_errors(geometry[static_cast<std::size_t>(best_chain)]);
+    return FloorErrors{std::min(seen.sigma_mm, errors.sigma_mm), std::min(seen.bias_mm, errors.bias_mm)};
+  }();
   if (o.refine_corners && o.refine_when_extrapolated && !thesis && !refined && !guarded(errors) &&
-      errors.bias_mm <= o.refine_guard_ratio * max_bias && errors.sigma_mm <= o.refine_guard_ratio * max_sigma) {
+      gate.bias_mm <= o.refine_guard_ratio * max_bias && gate.sigma_mm <= o.refine_guard_ratio * max_sigma) {
     ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
     const ChainGeometry outline = g0;
     struct Kept {
@@ -1176,6 +1311,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // wrong, lateral RMS 0.20 -> 0.16 mm (docs/DECISIONS.md).
   fix.position_sigma_mm = errors.sigma_mm;
   fix.position_bias_mm = errors.bias_mm;
+  fix.outline_growth_px = cg.dilation_px;
   if (!guarded(errors)) {
     const double across_mm = across_mm_of(floor_pts, fix.x_mm, fix.y_mm);
     fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(across_mm)))) +

@@ -48,6 +48,10 @@ struct DecodeOptions {
   double corner_bias_px = 0.5;        // systematic error assumed of the outline's glyph corners (blur, threshold) ...
   double corner_bias_refined_px = 0.25;  // ... and of refined ones (refine_corners); the position's sensitivity to it:
   double max_position_bias = 0.1;     // at most this many pitches, else no_fix (the position would be extrapolated)
+  bool correct_outline_dilation = true;  // the glyph outlines' common growth (ink spread, blur, the threshold) estimated from the glyphs' size against their pitch and taken off the corners ...
+  double max_outline_dilation_px = 0.5;   // ... where what is taken off is at most this (more is no ink spread: motion blur lengthens glyphs along the tape only) ...
+  double max_dilation_sigma_px = 0.2;     // ... and known to this standard deviation or better; ...
+  double dilation_deadband_px = 0.1;      // ... the part over this taken off (below it the refined corners' own errors differ by glyph type and side: bench/corner_bias)
   double max_position_sigma = 0.1;    // predicted sigma of the position at most this many pitches (else no_fix)
   bool position_from_fill_cells = true;  // where the detected glyphs alone would extrapolate the position past those limits, the cells the chain fill read join its fit
   bool position_from_pose = true;      // with a camera file: the principal point's floor point from the camera's pose (6 parameters, the scale across the strip from the pitch along it) ...
@@ -157,6 +161,7 @@ struct Fix {
   double wrong_fix_bound = 1;      // bound on P(wrong) under the acceptance rule
   double position_sigma_mm = 0;    // predicted standard deviation of (x_mm, y_mm), largest axis
   double position_bias_mm = 0;     // how far a systematic corner error of corner_bias(_refined)_px would move (x_mm, y_mm)
+  double outline_growth_px = 0;    // the glyph outlines' common growth taken off their corners (DecodeOptions::correct_outline_dilation; 0: none)
   double time_ms = 0;
   std::vector<std::pair<std::string, double>> stage_ms;  // wall time per stage, in order
   struct CameraPoseOut {
@@ -242,6 +247,11 @@ class Decoder {
     std::vector<cv::Point2f> image, floor, raw;
     std::vector<std::uint64_t> index;  // per glyph (four corners each)
     std::vector<double> sigma_px;      // per corner: its expected error (corner_sigma_px)
+    std::vector<unsigned char> outline;  // per corner: a detected glyph's outline corner (not a sampled cell's, not cut by the border)
+    double dilation_px = 0;            // the outlines' common growth taken off image and raw (outline_dilation) ...
+    std::vector<cv::Point2f> image_seen;  // ... and, where it was, image and the fit as they were before (empty otherwise)
+    cv::Matx33d image_from_floor_seen;
+    cv::Mat H_seen;
     cv::Mat H;  // image -> floor; empty when degenerate
     cv::Matx33d image_from_floor;  // the fit H inverts: floor relative to floor_mean -> image
     cv::Point2d floor_mean;
@@ -251,10 +261,11 @@ class Decoder {
   void add_marker(const cv::Mat& image, Fix& fix, std::optional<double> focal_hint) const;
   // with_sampled: the cells the chain fill read count too (their grid's
   // corners), not only the detected glyphs' outlines.
-  ChainGeometry chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match, bool with_sampled = false) const;
+  // fit: the homography fitted (fit_geometry), else the points alone.
+  ChainGeometry chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match, bool with_sampled = false, bool fit = true) const;
   ChainGeometry match_geometry(const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, std::size_t c, const WindowMatch& match,
                                bool with_sampled = false) const;
-  static void fit_geometry(ChainGeometry& cg);
+  static void fit_geometry(ChainGeometry& cg, const DecodeOptions& o);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

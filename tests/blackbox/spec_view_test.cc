@@ -201,6 +201,49 @@ TEST(SpecViews, DownwardCameraBesideTheTape) {
   EXPECT_NE(f.reason.find("the position would be extrapolated"), std::string::npos) << f.reason;
 }
 
+// cv::fillConvexPoly, as another program would draw the glyphs sharp,
+// fills every pixel its polygon's edges touch: each glyph's ink grows by
+// half a pixel all round, as ink spreads in print. 400 mm over a straight
+// tape at 2.8 px a module with the principal point 40-45 mm beside it, the
+// free homography takes that growth across the strip for a wider strip:
+// the point moves by 2.5-2.8 mm and the guard refuses the view. The
+// outlines' growth is seen along the strip (the glyphs' centres are a pitch
+// apart whatever their outlines do), and taken off every corner
+// (DecodeOptions::correct_outline_dilation) the view is read right within
+// 0.1 mm; drawn smooth (4 x 4 samples a pixel: an eighth of a pixel of
+// growth) hardly any is taken off.
+TEST(SpecViews, SharpGlyphsGrownHalfAPixelBesideTheTape) {
+  for (const double lateral : {15.0, 20.0})
+    for (const bool smooth : {false, true}) {
+      Case c{"sharp, beside the tape", {12, 0x1053, {12, 6, 4, 1, 0}, 1.5, false, 0, 6, {0, 0, 20, 3000, 0, 0}}, 1500, lateral, 70, 400, 86, 752, 0.15, 0.15, {239, smooth}};
+      c.width = 1024;
+      c.height = 768;
+      SCOPED_TRACE(std::string(smooth ? "smooth" : "sharp") + ", camera " + std::to_string(lateral) + " mm off the tape");
+      const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(c.tape), "spec_layout.json");
+      const SpecCamera cam = camera_of(c);
+      const cv::Mat img = spec_view(c.tape, cam, c.how);
+      const cv::Point2d truth = c.tape.route.track(cam.principal_floor());
+      const Fix f = Decoder(layout, std::nullopt).decode(img);
+      ASSERT_EQ(f.status, "fix") << f.reason;
+      EXPECT_EQ(f.index, static_cast<std::uint64_t>(std::floor((truth.x - c.tape.offset_mm) / c.tape.pitch() + 0.5)));
+      EXPECT_NEAR(f.s_mm, truth.x, c.max_s_error_mm);
+      EXPECT_NEAR(f.lateral_mm, truth.y, c.max_lateral_error_mm);
+      if (smooth) {
+        EXPECT_GE(f.outline_growth_px, 0);
+        EXPECT_LT(f.outline_growth_px, 0.15);
+        continue;
+      }
+      // Half a pixel less the deadband (DecodeOptions::dilation_deadband_px).
+      EXPECT_GT(f.outline_growth_px, 0.25);
+      EXPECT_LT(f.outline_growth_px, 0.5);
+      DecodeOptions as_seen;
+      as_seen.correct_outline_dilation = false;
+      const Fix g = Decoder(layout, std::nullopt, as_seen).decode(img);
+      EXPECT_EQ(g.status, "no_fix");
+      EXPECT_NE(g.reason.find("the position would be extrapolated"), std::string::npos) << g.reason;
+    }
+}
+
 // Light glyphs on a dark tape laid on a floor as dark, sharp.
 TEST(SpecViews, LightOnDarkOnADarkFloorWithHardEdges) {
   expect_reads({"order 12, light on dark, sharp", {12, 0x1053, {12, 6, 4, 1, 0}, 0.5, true, 200, 1, {0, 0, -90, 2000, 0, 0}}, 900, 1, 85, 100, 90, 1065, 0.06, 0.06, {30, false}});

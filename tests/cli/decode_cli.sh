@@ -11,6 +11,9 @@ L="$WORK/loop/layout.json"
 "$GP" render --layout "$L" --camera "$WORK/down.json" --pose route=loop,s=1500.3,yaw=90 -o "$WORK/v.png" > /dev/null
 expect 0 '"route":"loop".*"status":"fix"' -- decode "$WORK/v.png" --layout "$L" -q
 expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" -q
+# The outlines' growth taken off (reported), or not with --outlines-as-seen.
+expect 0 '"outline_growth_px":[0-9.]' -- decode "$WORK/v.png" --layout "$L" -q
+expect 0 '"outline_growth_px":0(\.0)?[,}].*"status":"fix"' -- decode "$WORK/v.png" --layout "$L" --outlines-as-seen -q
 
 # A batch with broken files: each reported, the rest decoded.
 mkdir -p "$WORK/batch"

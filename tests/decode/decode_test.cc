@@ -2572,12 +2572,17 @@ TEST(Join, FarPieceWithAGlyphMisplacedInItRefusedByTheLayout) {
 // lens (k1 -0.12, no camera file) 10-30 mm off the tape it is right within
 // 0.1 mm, where the homography errs 0.1-0.2 mm or is refused. A view tilted
 // 15 degrees (pitch 75) is no downward view: the homography's answer, here
-// no_fix, as without the nominal pose.
+// no_fix, as without the nominal pose. (On the warehouse's 3 px modules the
+// outlines read 0.4 px of growth that our renderer does not draw:
+// taking it off (DecodeOptions::correct_outline_dilation, the default)
+// moves the point across by 0.1-0.15 mm, a two-hundredth of the pitch;
+// the figures above are with the outlines as seen.)
 TEST(Decode, NominalPoseHoldsThePrincipalPointWithoutACameraFile) {
   render::RenderOptions ro;
   ro.supersample = 2;
-  DecodeOptions homography;
+  DecodeOptions homography, as_grown;
   homography.position_from_nominal_pose = false;
+  homography.correct_outline_dilation = as_grown.correct_outline_dilation = false;
   struct Case {
     const gen::Layout* layout;
     const char* route;
@@ -2590,11 +2595,14 @@ TEST(Decode, NominalPoseHoldsThePrincipalPointWithoutACameraFile) {
     const render::ViewGeometry view(down_camera(), render::camera_pose_from_track(*c.layout, {}, render::TrackPose{c.route, c.s, c.lateral, c.height, 90, c.pitch, 0}, "t"), {});
     const auto truth = render::view_truth(scene, view, "v");
     const cv::Mat img = render::render_view(scene, view, ro);
-    const Fix a = Decoder(*c.layout, std::nullopt).decode(img), b = Decoder(*c.layout, std::nullopt, homography).decode(img);
+    const Fix a = Decoder(*c.layout, std::nullopt, as_grown).decode(img), b = Decoder(*c.layout, std::nullopt, homography).decode(img);
     ASSERT_EQ(a.status, "fix") << c.lateral << ": " << a.reason;
     EXPECT_NEAR(a.s_mm, truth["s_mm"].get<double>(), 0.2) << c.lateral;
     EXPECT_NEAR(a.lateral_mm, truth["lateral_mm"].get<double>(), 0.05) << c.lateral;
     EXPECT_LE(a.position_bias_mm, DecodeOptions{}.max_position_bias * c.layout->tape.pitch_mm());
+    const Fix d = Decoder(*c.layout, std::nullopt).decode(img);
+    ASSERT_EQ(d.status, "fix") << c.lateral << ": " << d.reason;
+    EXPECT_NEAR(d.lateral_mm, truth["lateral_mm"].get<double>(), 0.2) << c.lateral;
     if (!c.homography_fixes) {
       EXPECT_EQ(b.status, "no_fix") << c.lateral;
       EXPECT_NE(b.reason.find("off the tape read"), std::string::npos) << b.reason;
@@ -2630,6 +2638,24 @@ TEST(Decode, NominalPoseHoldsThePrincipalPointWithoutACameraFile) {
   bad = DecodeOptions{};
   bad.nominal_pose_max_f = 0.1;
   EXPECT_THROW(bad.check(), InputError);
+}
+
+// The outlines' growth taken off (decoder.cc's outline_dilation, on views
+// drawn from the SPEC: tests/blackbox/spec_view_test.cc): its options are
+// checked.
+TEST(Decode, OutlineGrowthOptionsAreChecked) {
+  DecodeOptions bad;
+  bad.max_outline_dilation_px = -0.1;
+  EXPECT_THROW(bad.check(), InputError);
+  bad = DecodeOptions{};
+  bad.max_dilation_sigma_px = 0;
+  EXPECT_THROW(bad.check(), InputError);
+  bad = DecodeOptions{};
+  bad.dilation_deadband_px = -1;
+  EXPECT_THROW(bad.check(), InputError);
+  bad = DecodeOptions{};
+  bad.correct_outline_dilation = false;
+  EXPECT_NO_THROW(bad.check());
 }
 
 }  // namespace
