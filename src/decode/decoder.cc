@@ -731,11 +731,11 @@ double corner_sigma_px(const GlyphRead& g) {
 }  // namespace
 
 // Image corners of a chain's glyphs (undistorted with a camera; as read, for
-// PnP), the floor (plant) coordinates of the same corners, and the
-// image -> floor homography through all of them. Glyphs at omitted indices
-// are left out.
-Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match, bool with_sampled,
-                                               bool fit) const {
+// PnP) and the floor (plant) coordinates of the same corners, unfitted
+// (match_geometry fits the image -> floor homography through all of them,
+// with the other tape's where there is one). Glyphs at omitted indices are
+// left out.
+Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match, bool with_sampled) const {
   const gen::Layout& layout = impl_->layout;
   const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(match.route)];
   const int span = chain.offset.back() + 1;
@@ -767,7 +767,6 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
     }
   }
   cg.own_glyphs = cg.index.size();
-  if (fit) fit_geometry(cg, impl_->options);
   return cg;
 }
 
@@ -820,10 +819,11 @@ void Decoder::fit_geometry(ChainGeometry& cg, const DecodeOptions& o) {
 // A chain's geometry, with the glyphs of the other tape it was read beside
 // (match_context) where there is one: two tapes span the floor across as
 // well as along, so the principal point's floor point is no longer an
-// extrapolation across one narrow strip.
+// extrapolation across one narrow strip. Fitted once, over both tapes'
+// corners (their outlines' growth is one estimate).
 Decoder::ChainGeometry Decoder::match_geometry(const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, std::size_t c,
                                                const WindowMatch& match, bool with_sampled) const {
-  ChainGeometry cg = chain_geometry(glyphs, chains[c], match, with_sampled, false);
+  ChainGeometry cg = chain_geometry(glyphs, chains[c], match, with_sampled);
   if (match.beside_chain < 0 || static_cast<std::size_t>(match.beside_chain) >= chains.size()) {
     fit_geometry(cg, impl_->options);
     return cg;
@@ -832,7 +832,7 @@ Decoder::ChainGeometry Decoder::match_geometry(const std::vector<GlyphRead>& gly
   mb.route = match.beside_route;
   mb.first_index = match.beside_first;
   mb.reversed = match.beside_reversed;
-  const ChainGeometry b = chain_geometry(glyphs, chains[static_cast<std::size_t>(match.beside_chain)], mb, with_sampled, false);
+  const ChainGeometry b = chain_geometry(glyphs, chains[static_cast<std::size_t>(match.beside_chain)], mb, with_sampled);
   cg.image.insert(cg.image.end(), b.image.begin(), b.image.end());
   cg.floor.insert(cg.floor.end(), b.floor.begin(), b.floor.end());
   cg.raw.insert(cg.raw.end(), b.raw.begin(), b.raw.end());

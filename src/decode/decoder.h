@@ -261,8 +261,8 @@ class Decoder {
   void add_marker(const cv::Mat& image, Fix& fix, std::optional<double> focal_hint) const;
   // with_sampled: the cells the chain fill read count too (their grid's
   // corners), not only the detected glyphs' outlines.
-  // fit: the homography fitted (fit_geometry), else the points alone.
-  ChainGeometry chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match, bool with_sampled = false, bool fit = true) const;
+  // The points alone; match_geometry fits them (fit_geometry).
+  ChainGeometry chain_geometry(const std::vector<GlyphRead>& glyphs, const Chain& chain, const WindowMatch& match, bool with_sampled = false) const;
   ChainGeometry match_geometry(const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, std::size_t c, const WindowMatch& match,
                                bool with_sampled = false) const;
   static void fit_geometry(ChainGeometry& cg, const DecodeOptions& o);
