@@ -782,7 +782,6 @@ void Decoder::fit_geometry(ChainGeometry& cg, const DecodeOptions& o) {
   cg.H = cv::Mat();
   cg.dilation_px = 0;
   cg.image_seen.clear();
-  cg.H_seen = cv::Mat();
   if (cg.image.size() >= 4) {
     double mx = 0, my = 0;
     for (const auto& p : cg.floor) {
@@ -796,13 +795,12 @@ void Decoder::fit_geometry(ChainGeometry& cg, const DecodeOptions& o) {
     for (const auto& p : cg.image) im.emplace_back(p.x, p.y);
     cv::Matx33d G;
     if (fit_homography(f.data(), im.data(), f.size(), G) && std::abs(cv::determinant(G)) > 1e-300) {
-      if (o.correct_outline_dilation && cg.outline.size() == cg.image.size()) {
+      if (o.correct_outline_dilation) {
         const Dilation dl = outline_dilation(cg.floor, cg.image, cg.outline, G, o.dilation_deadband_px);
         if (dl.ok && std::abs(dl.px) <= o.max_outline_dilation_px && dl.sigma_px <= o.max_dilation_sigma_px &&
             std::abs(cv::determinant(dl.moved)) > 1e-300) {
           cg.image_seen = cg.image;
           cg.image_from_floor_seen = G;
-          cg.H_seen = cv::Mat(cv::Matx33d(1, 0, mx, 0, 1, my, 0, 0, 1) * G.inv());
           take_off_dilation(cg.image, cg.outline, dl.px);
           take_off_dilation(cg.raw, cg.outline, dl.px);
           G = dl.moved;
@@ -1139,8 +1137,9 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // The same for the corners as seen, before the outlines' growth was
   // taken off (the geometry itself where none was).
   auto seen_errors = [&](const ChainGeometry& g) {
-    if (g.image_seen.empty() || g.H_seen.empty()) return guard_errors(g);
-    const cv::Vec3d q = cv::Matx33d(g.H_seen) * cv::Vec3d(cx, cy, 1);
+    if (g.image_seen.empty()) return guard_errors(g);
+    const cv::Matx33d H_seen = cv::Matx33d(1, 0, g.floor_mean.x, 0, 1, g.floor_mean.y, 0, 0, 1) * g.image_from_floor_seen.inv();
+    const cv::Vec3d q = H_seen * cv::Vec3d(cx, cy, 1);
     return floor_errors_mm(g.floor, g.image_seen, q[0] / q[2], q[1] / q[2], g.image_from_floor_seen, bias_px());
   };
   auto guarded = [&](const FloorErrors& e) { return e.bias_mm <= max_bias && e.sigma_mm <= max_sigma; };
@@ -1159,12 +1158,13 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // with their growth taken off (outline_dilation: the glyphs shrunk, their
   // width holds the scale across a little less), so that taking it off
   // does not keep a view from its refinement.
-  const FloorErrors gate = [&] {
+  // Only asked of a frame the guard refuses (a second fit's figures).
+  auto near_enough_to_refine = [&] {
     const FloorErrors seen = seen_errors(geometry[static_cast<std::size_t>(best_chain)]);
-    return FloorErrors{std::min(seen.sigma_mm, errors.sigma_mm), std::min(seen.bias_mm, errors.bias_mm)};
-  }();
-  if (o.refine_corners && o.refine_when_extrapolated && !thesis && !refined && !guarded(errors) &&
-      gate.bias_mm <= o.refine_guard_ratio * max_bias && gate.sigma_mm <= o.refine_guard_ratio * max_sigma) {
+    return std::min(seen.bias_mm, errors.bias_mm) <= o.refine_guard_ratio * max_bias &&
+           std::min(seen.sigma_mm, errors.sigma_mm) <= o.refine_guard_ratio * max_sigma;
+  };
+  if (o.refine_corners && o.refine_when_extrapolated && !thesis && !refined && !guarded(errors) && near_enough_to_refine()) {
     ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
     const ChainGeometry outline = g0;
     struct Kept {

@@ -249,9 +249,8 @@ class Decoder {
     std::vector<double> sigma_px;      // per corner: its expected error (corner_sigma_px)
     std::vector<unsigned char> outline;  // per corner: a detected glyph's outline corner (not a sampled cell's, not cut by the border)
     double dilation_px = 0;            // the outlines' common growth taken off image and raw (outline_dilation) ...
-    std::vector<cv::Point2f> image_seen;  // ... and, where it was, image and the fit as they were before (empty otherwise)
+    std::vector<cv::Point2f> image_seen;  // ... and, where it was, image and image_from_floor as they were before (empty otherwise)
     cv::Matx33d image_from_floor_seen;
-    cv::Mat H_seen;
     cv::Mat H;  // image -> floor; empty when degenerate
     cv::Matx33d image_from_floor;  // the fit H inverts: floor relative to floor_mean -> image
     cv::Point2d floor_mean;
