@@ -4,18 +4,26 @@
 # without its two remedies for a frame short of glyphs, and without the
 # refined corners as the extrapolation guard's second chance; clean views
 # at 3 px a module on a black, white and mid-grey floor; motion blur along
-# the tape. Usage:
-#   bash bench/run_spec.sh            builds, runs, replaces its section of bench/RESULTS.md (about 7 minutes)
+# the tape; the misreads by the acceptance rule's class against the rates
+# it assumes, with and without DecodeOptions::cell_max_shared_wrong. Usage:
+#   bash bench/run_spec.sh            builds, runs, replaces its section of bench/RESULTS.md (about 11 minutes)
 #   bash bench/run_spec.sh --section  prints the section only (bench/run.sh uses this)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 . bench/section.sh
 build_unless_section "$@"
 S=./build/bench/spec_sweep
-row() {  # label, then spec_sweep's arguments: the table's last line with the label in front
+row() {  # label, then spec_sweep's arguments: the first table's row with the label in front
   local label=$1
   shift
-  echo "| $label $("$S" "$@" | tail -1)"
+  echo "| $label $("$S" "$@" | grep -m1 '^| [0-9]')"
+}
+classes() {  # label, then spec_sweep's arguments: its table by acceptance class
+  echo
+  echo "$1:"
+  echo
+  shift
+  "$S" "$@" | sed -n '/^| acceptance class/,$p'
 }
 section() {
   echo "<!-- spec:begin (bash bench/run_spec.sh) -->"
@@ -32,6 +40,7 @@ section() {
   row "\`... --no-pose\`" 4000 --seed 4 --no-pose
   row "\`... --no-nominal\`" 4000 --seed 4 --no-nominal
   row "\`... --no-dilation\`" 4000 --seed 4 --no-dilation
+  row "\`... --cell-max-shared-wrong 1\`" 4000 --seed 4 --cell-max-shared-wrong 1
   for floor in 0 255 120; do
     row "\`spec_sweep 400 --seed 7 --clean --module-px 3 --floor $floor\`" 400 --seed 7 --clean --module-px 3 --floor "$floor"
     row "\`... --no-split --no-retry\`" 400 --seed 7 --clean --module-px 3 --floor "$floor" --no-split --no-retry
@@ -43,6 +52,12 @@ section() {
     row "\`spec_sweep 1000 --seed 11 --clean --motion-blur $blur\`" 1000 --seed 11 --clean --motion-blur "$blur"
     row "\`... --no-dilation\`" 1000 --seed 11 --clean --motion-blur "$blur" --no-dilation
   done
+  echo
+  echo "### Misreads by the acceptance rule's class"
+  echo
+  echo "Each glyph read at confidence 0.25 or more, by its class in the acceptance rule (decode::acceptance_class; in brackets the misread rate the wrong-fix bound assumes of it) and by how it was read: detected, read at a cell its chain predicts by its samples (chain_fill.cc), or by its pixels (cell_match.cc). The bound holds where each class's rate stays under its assumption. With \`--cell-max-shared-wrong 1\` (DecodeOptions::cell_max_shared_wrong, off by default) a cell read by its samples whose grid leaves 2 or more of the modules both bits share on the wrong side of the middle counts as weak, and under 0.5 confidence as an erasure (docs/DECISIONS.md, 'Misreads by class on views drawn from the SPEC')."
+  classes "\`spec_sweep 4000 --seed 4\`" 4000 --seed 4
+  classes "\`spec_sweep 4000 --seed 4 --cell-max-shared-wrong 1\`" 4000 --seed 4 --cell-max-shared-wrong 1
   echo "<!-- spec:end -->"
 }
 print_or_splice spec "$@"

@@ -9,12 +9,14 @@
 // (fully in the frame at 2.5 px a module or more, at least max(2n + 6, 28))
 // and which of them fix, wrong fixes (index off by more than one or s or
 // lateral off by more than half a pitch), and glyphs misread against the
-// printed bit (all, and those read at confidence 0.75 or more).
+// printed bit (all, and those read at confidence 0.75 or more), and then
+// by the acceptance rule's class (acceptance_class) against the misread
+// rate the rule assumes of that class, split by how the glyph was read.
 //
 //   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
 //              [--motion-blur M] [--no-split] [--no-retry]
 //              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation]
-//              [--list [--save DIR]]
+//              [--cell-max-shared-wrong K] [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
 // modules along the tape's image direction; --no-split / --no-retry: the
@@ -23,7 +25,8 @@
 // without DecodeOptions::position_from_pose (views with a camera file);
 // --no-nominal: without DecodeOptions::position_from_nominal_pose (views
 // without one); --no-dilation: without
-// DecodeOptions::correct_outline_dilation;
+// DecodeOptions::correct_outline_dilation; --cell-max-shared-wrong K:
+// DecodeOptions::cell_max_shared_wrong (-1: no such rule);
 // --list: a line for each view that should fix and does not, each wrong or
 // inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
 // writes each listed view there as view_K.png with its layout view_K.json
@@ -41,6 +44,7 @@
 #include "common/camera.h"
 #include "common/primitive.h"
 #include "decode/decoder.h"
+#include "decode/stages.h"
 #include "gen/layout.h"
 #include "tests/blackbox/spec_drawing.h"
 
@@ -53,6 +57,7 @@ struct Args {
   unsigned seed = 1;
   int floor = -1;
   double module_px = -1, motion_blur = 0;
+  int cell_max_shared_wrong = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong;
   bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, list = false;
   std::string save;
 };
@@ -79,6 +84,7 @@ Args parse(int argc, char** argv) {
     else if (f == "--no-pose") a.no_pose = true;
     else if (f == "--no-nominal") a.no_nominal = true;
     else if (f == "--no-dilation") a.no_dilation = true;
+    else if (f == "--cell-max-shared-wrong") a.cell_max_shared_wrong = std::stoi(value(i));
     else if (f == "--list") a.list = true;
     else if (f == "--save") a.save = value(i);
     else if (!f.empty() && f[0] != '-') a.views = std::stoi(f);
@@ -102,6 +108,15 @@ int main(int argc, char** argv) {
   if (args.no_pose) options.position_from_pose = false;
   if (args.no_nominal) options.position_from_nominal_pose = false;
   if (args.no_dilation) options.correct_outline_dilation = false;
+  options.cell_max_shared_wrong = args.cell_max_shared_wrong;
+  try {
+    options.check();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "spec_sweep: %s\n", e.what());
+    return 2;
+  }
+  // [acceptance class][detected, read at a cell by its samples, by its pixels]
+  long class_reads[4][3] = {}, class_misreads[4][3] = {};
   long fixes = 0, enough = 0, enough_fixed = 0, wrong = 0, inaccurate = 0, reads = 0, misreads = 0, sure_reads = 0, sure_misreads = 0;
   double sum_es2 = 0, sum_el2 = 0;  // squared s and lateral errors of the fixes not wrong, in pitches
   long accurate_n = 0;
@@ -247,6 +262,11 @@ int main(int argc, char** argv) {
       misreads += bad;
       view_misreads += bad;
       if (g.confidence >= options.sure_confidence) ++sure_reads, sure_misreads += bad;
+      // By the acceptance rule's class and how the glyph was read.
+      const int cls = guidepath::decode::acceptance_class(g, options);
+      const int how_read = g.matched ? 2 : g.sampled ? 1 : 0;
+      ++class_reads[cls][how_read];
+      class_misreads[cls][how_read] += bad;
     }
     const cv::Point2d truth = route.track(cam.principal_floor());
     const bool should = visible >= std::max(2 * order + 6, 28) && std::abs(truth.y) < 4 * pt;
@@ -294,5 +314,22 @@ int main(int argc, char** argv) {
   const double n_acc = static_cast<double>(std::max(1L, accurate_n));
   std::printf("| %d | %ld | %ld | %ld | %ld | %ld | %.4f, %.4f | %ld / %ld | %ld / %ld |\n", args.views, fixes, enough, enough_fixed, wrong, inaccurate,
               std::sqrt(sum_es2 / n_acc), std::sqrt(sum_el2 / n_acc), misreads, reads, sure_misreads, sure_reads);
+  // Each class's misreads against the rate the acceptance rule assumes of
+  // it (its wrong-fix bound holds only where they stay under it).
+  std::printf("\n| acceptance class (assumed misread rate) | detected | at a cell, by its samples | at a cell, by its pixels | all |\n|---|---|---|---|---|\n");
+  const char* names[4] = {"ordinary", "sure", "weak", "past a scratch or cut"};
+  const double assumed[4] = {options.assumed_glyph_error, options.assumed_sure_glyph_error, options.assumed_weak_glyph_error, options.assumed_masked_glyph_error};
+  for (const int c : {1, 0, 2, 3}) {
+    std::printf("| %s (%.0e) |", names[c], assumed[c]);
+    long all = 0, all_bad = 0;
+    for (int h = 0; h < 3; ++h) {
+      all += class_reads[c][h];
+      all_bad += class_misreads[c][h];
+      if (class_reads[c][h] == 0) std::printf(" - |");
+      else std::printf(" %ld / %ld (%.1e) |", class_misreads[c][h], class_reads[c][h], static_cast<double>(class_misreads[c][h]) / class_reads[c][h]);
+    }
+    if (all == 0) std::printf(" - |\n");
+    else std::printf(" %ld / %ld (%.1e) |\n", all_bad, all, static_cast<double>(all_bad) / all);
+  }
   return wrong > 0 ? 1 : 0;
 }

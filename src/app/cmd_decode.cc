@@ -38,6 +38,7 @@ struct DecodeFlags {
   int profile_patch = 2;
   bool outline_corners = false;
   bool outlines_as_seen = false;
+  bool check_cell_grids = false;
   std::string near;  // ROUTE,S_MM,RADIUS_MM
 };
 
@@ -102,6 +103,10 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_flag("--outlines-as-seen", f->outlines_as_seen,
                 "Glyph outlines as seen: no common growth (ink spread in print, a sharp drawing's half pixel) estimated along the tape and "
                 "taken off their corners; beside a straight tape such growth moves the position across");
+  sub->add_flag("--check-cell-grids", f->check_cell_grids,
+                "Glyphs read at cells their chain predicts count as weak, and under 0.5 confidence as erasures, where the grid leaves 2 or "
+                "more of the modules both bits share on the wrong side of the middle: the acceptance rule's misread rates then hold on "
+                "oblique far fields drawn from the SPEC alone, at some hard views' fixes (docs/DECISIONS.md)");
   sub->add_option("--pipeline", f->pipeline,
                   "default, or thesis: the thesis' nine steps (histogram-valley threshold, chain codes, split-and-merge, trusion parser, "
                   "tree search, geometric hashing, per-glyph 3D, neighbour ordering, Algorithm V.2) for comparison; its window has no "
@@ -127,6 +132,7 @@ Command add_decode_command(CLI::App& parent) {
             options.thesis.pose = f->thesis_pose;
             options.refine_corners = !f->outline_corners;
             options.correct_outline_dilation = !f->outlines_as_seen;
+            if (f->check_cell_grids) options.cell_max_shared_wrong = 1;
             options.profile = f->profile;
             options.profile_patch_glyphs = f->profile_patch;
             if (f->profile && !camera) throw_input_error("--profile", "needs --camera (the profile is metric 3D)");

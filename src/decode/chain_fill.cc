@@ -133,6 +133,7 @@ struct Classified {
   bool present = false, turned = false;
   int bit = 0;
   double confidence = 0, contrast = 0;
+  int shared_wrong = 0;  // shared modules left on the wrong side of the middle
 };
 
 Classified classify(const double (&v)[8][8], const Roles& roles, int M, std::uint32_t mask, double min_contrast, bool bit_gap) {
@@ -146,6 +147,7 @@ Classified classify(const double (&v)[8][8], const Roles& roles, int M, std::uin
   // The shared modules on their side of the middle, but for a few (damaged
   // modules, a scratch): the bits are told apart on the other modules.
   if (sl.wrong > (mask ? 1 : 3)) return out;
+  out.shared_wrong = sl.wrong;
   double score[8] = {};
   const std::size_t np_ = roles.patterns.size();
   int n_on = 0, differ_on = 0;
@@ -598,6 +600,14 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   g.clipped = hidden != 0;
   g.bit = cl.bit;
   g.confidence = cl.confidence;
+  g.shared_wrong = cl.shared_wrong;
+  // With max_shared_wrong: a grid that leaves more shared modules on the
+  // wrong side of the middle sits off the glyph or reads it through heavy
+  // blur. On views drawn from the SPEC alone such reads under
+  // rescue_min_confidence were misread 70 times in 688 (bench/spec_sweep,
+  // docs/DECISIONS.md): an erasure; acceptance_class counts the surer ones
+  // as weak.
+  if (co.max_shared_wrong >= 0 && !masked && cl.shared_wrong > co.max_shared_wrong && cl.confidence < co.rescue_min_confidence) g.confidence = 0;
   out.turned = cl.turned;
   g.directed = false;
   place(g, bu, bv);
@@ -741,7 +751,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     // How a predicted cell is read, in this pass.
     auto cell_options = [&](int clipped_min_differ, int occluded_side) {
       return CellReadOptions{min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side,
-                             match_below_px, o.fill_match_min_statistic, o.fill_match_min_explained};
+                             match_below_px, o.fill_match_min_statistic, o.fill_match_min_explained, o.cell_max_shared_wrong};
     };
     auto visit = [&](int p, int clipped_min_differ = 0, int occluded_side = 0) -> int {
       std::array<cv::Point2d, 4> q;
@@ -781,12 +791,15 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         std::array<cv::Point2d, 4> turned;
         for (int k = 0; k < 4; ++k) turned[static_cast<std::size_t>(k)] = g.corners[static_cast<std::size_t>((k + rot) % 4)];
         // Read it again in the chain's frame (an E turned against it is an erasure).
-        const CellRead s = read_cell_at(grey, turned, t, {0, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side});
+        CellReadOptions co{0, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side};
+        co.max_shared_wrong = o.cell_max_shared_wrong;
+        const CellRead s = read_cell_at(grey, turned, t, co);
         g.corners = turned;
         turned_reads += s.turned;
         if (s.present) {
           g.bit = s.glyph.bit;
           g.confidence = s.glyph.confidence;
+          g.shared_wrong = s.glyph.shared_wrong;
         } else {
           g.confidence = 0;
         }

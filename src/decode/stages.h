@@ -184,6 +184,10 @@ struct CellReadOptions {
   double match_below_px = 0;
   double match_min_statistic = 128;
   double match_min_explained = 0.5;
+  // >= 0: a read whose grid leaves more than this many of the shared
+  // modules on the wrong side of the middle is an erasure under
+  // rescue_min_confidence (DecodeOptions::cell_max_shared_wrong).
+  int max_shared_wrong = -1;
 };
 CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellReadOptions& co);
 
@@ -342,6 +346,23 @@ struct WindowMatch {
   bool beside_reversed = false;
 };
 
+// A glyph read's class in the acceptance rule (WindowMatcher::kOrdinary,
+// kSure, kWeak, kMasked; the misread probability each is assumed to have:
+// DecodeOptions::assumed_glyph_error, assumed_sure_, assumed_weak_,
+// assumed_masked_glyph_error). bench/spec_sweep measures each class's
+// misreads against those (bench/decode_suite by confidence and source).
+inline int acceptance_class(const GlyphRead& g, const DecodeOptions& o) {
+  if (g.masked) return 3;
+  // Read by its pixels (cell_match.cc): by the fit's statistic, whatever
+  // the confidence it was given.
+  if (g.matched) return g.statistic >= o.matched_ordinary_statistic ? 0 : 2;
+  if (g.confidence < o.weak_confidence) return 2;
+  if (g.confidence >= o.sure_confidence) return 1;
+  // Read at a cell whose grid leaves more shared modules on the wrong side
+  // of the middle than cell_max_shared_wrong (chain_fill.cc): weak.
+  return o.cell_max_shared_wrong >= 0 && g.shared_wrong > o.cell_max_shared_wrong ? 2 : 0;
+}
+
 class WindowMatcher {
  public:
   WindowMatcher(const gen::Layout& layout, const DecodeOptions& o);
@@ -399,15 +420,8 @@ class WindowMatcher {
   //   B(E) = sum_j misread_bound(w_j, E)  (a term with |w_j| <= E makes B = 1).
   // The w_j come from the pattern's windows over the whole period
   // (shift-and-add: the difference of two shifts is a third shift).
-  static constexpr int kOrdinary = 0, kSure = 1, kWeak = 2, kMasked = 3, kClasses = 4;
-  int glyph_class(const GlyphRead& g) const {
-    if (g.masked) return kMasked;
-    // Read by its pixels (cell_match.cc): by the fit's statistic, whatever
-    // the confidence it was given.
-    if (g.matched) return g.statistic >= o_.matched_ordinary_statistic ? kOrdinary : kWeak;
-    if (g.confidence < o_.weak_confidence) return kWeak;
-    return g.confidence >= o_.sure_confidence ? kSure : kOrdinary;
-  }
+  static constexpr int kOrdinary = 0, kSure = 1, kWeak = 2, kMasked = 3, kClasses = 4;  // acceptance_class's numbers
+  int glyph_class(const GlyphRead& g) const { return acceptance_class(g, o_); }
   double class_error(int cls) const;
   // The (w_j by class, number of shifts) pairs of a pattern (empty where the
   // period is too long to scan), and B(E) over them.

@@ -1692,6 +1692,69 @@ TEST(ChainFill, ReadsACellPastAScratchAcrossTheTape) {
   }
 }
 
+// CellReadOptions::max_shared_wrong (DecodeOptions::cell_max_shared_wrong):
+// a cell whose grid leaves two of the modules both bits share on the wrong
+// side of the middle (here the ink at (0, 4) and (4, 4) lifted to paper, as
+// a grid off the glyph or heavy blur leaves them) and reads an E under
+// weak_confidence (its top arm lifted too) is an erasure with the check and
+// keeps its confidence without; a surer such read counts as weak in the
+// acceptance rule, ordinary without the check. A clean cell is neither.
+TEST(ChainFill, AnUnsureCellWithSharedModulesWrongIsAnErasureWithTheGridCheck) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const double px = 6;
+  // An E with the shared ink at (0, 4) and (4, 4) lifted to paper, and
+  // arm modules lifted fully or half-way.
+  auto lifted = [&](const std::vector<std::pair<int, int>>& full, const std::vector<std::pair<int, int>>& half, std::array<cv::Point2d, 4>& q) {
+    cv::Mat img = draw_cell(t, 1, false, px, {}, q);
+    auto lift = [&](int r, int c, int grey) { img(cv::Rect(static_cast<int>(16 + c * px), static_cast<int>(16 + r * px), static_cast<int>(px), static_cast<int>(px))).setTo(grey); };
+    for (const auto& [r, c] : full) lift(r, c, 200);
+    for (const auto& [r, c] : half) lift(r, c, 125);
+    lift(0, 4, 200);
+    lift(4, 4, 200);
+    return img;
+  };
+  CellReadOptions off{20, 3, true, -1, 0.5};
+  CellReadOptions on = off;
+  on.max_shared_wrong = 1;
+  DecodeOptions o;
+  o.cell_max_shared_wrong = 1;
+  DecodeOptions no_check;
+  no_check.cell_max_shared_wrong = -1;
+  std::array<cv::Point2d, 4> q;
+  // Read with `co`: an E, its two shared modules wrong.
+  auto read_e = [&](const cv::Mat& img, const CellReadOptions& co) {
+    const CellRead r = read_cell_at(img, q, t, co);
+    EXPECT_TRUE(r.present);
+    EXPECT_EQ(r.glyph.bit, 1);
+    EXPECT_EQ(r.glyph.shared_wrong, 2);
+    return r.glyph;
+  };
+  // Unsure: the top arm lifted, most of it fully (the score gap 3 of 8).
+  const cv::Mat unsure = lifted({{0, 1}, {0, 2}}, {{0, 3}}, q);
+  const GlyphRead a = read_e(unsure, off);
+  EXPECT_GT(a.confidence, o.min_confidence);
+  EXPECT_LT(a.confidence, o.weak_confidence);
+  EXPECT_EQ(read_e(unsure, on).confidence, 0.0);
+  // Surer: less of the arm lifted (the gap 5 of 8).
+  const GlyphRead c = read_e(lifted({{0, 1}}, {{0, 2}}, q), on);
+  EXPECT_GE(c.confidence, o.weak_confidence);
+  EXPECT_LT(c.confidence, o.sure_confidence);
+  EXPECT_EQ(acceptance_class(c, o), WindowMatcher::kWeak);
+  EXPECT_EQ(acceptance_class(c, no_check), WindowMatcher::kOrdinary);
+  // Clean: no module wrong, sure either way.
+  const cv::Mat clean = draw_cell(t, 1, false, px, {}, q);
+  const CellRead d = read_cell_at(clean, q, t, on);
+  ASSERT_TRUE(d.present);
+  EXPECT_EQ(d.glyph.shared_wrong, 0);
+  EXPECT_EQ(d.glyph.confidence, read_cell_at(clean, q, t, off).glyph.confidence);
+  EXPECT_EQ(acceptance_class(d.glyph, o), WindowMatcher::kSure);
+  DecodeOptions bad;
+  bad.cell_max_shared_wrong = 4;
+  EXPECT_THROW(bad.check(), InputError);
+  bad.cell_max_shared_wrong = -2;
+  EXPECT_THROW(bad.check(), InputError);
+}
+
 // CellReadOptions::bit_gap: an E whose module (3, 0) is lifted reads
 // nearly as well turned; as the gap to the other bit it is a sure E, as
 // the gap to every other pattern (verify) an unsure one. A turned E still
