@@ -16,7 +16,7 @@
 //   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
 //              [--motion-blur M] [--no-split] [--no-retry]
 //              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation]
-//              [--cell-max-shared-wrong K] [--list [--save DIR]]
+//              [--cell-max-shared-wrong K] [--cross-check] [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
 // modules along the tape's image direction; --no-split / --no-retry: the
@@ -26,7 +26,8 @@
 // --no-nominal: without DecodeOptions::position_from_nominal_pose (views
 // without one); --no-dilation: without
 // DecodeOptions::correct_outline_dilation; --cell-max-shared-wrong K:
-// DecodeOptions::cell_max_shared_wrong (-1: no such rule);
+// DecodeOptions::cell_max_shared_wrong (-1: no such rule); --cross-check:
+// DecodeOptions::fill_cross_check;
 // --list: a line for each view that should fix and does not, each wrong or
 // inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
 // writes each listed view there as view_K.png with its layout view_K.json
@@ -58,7 +59,7 @@ struct Args {
   int floor = -1;
   double module_px = -1, motion_blur = 0;
   int cell_max_shared_wrong = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong;
-  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, list = false;
+  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, cross_check = false, list = false;
   std::string save;
 };
 
@@ -85,6 +86,7 @@ Args parse(int argc, char** argv) {
     else if (f == "--no-nominal") a.no_nominal = true;
     else if (f == "--no-dilation") a.no_dilation = true;
     else if (f == "--cell-max-shared-wrong") a.cell_max_shared_wrong = std::stoi(value(i));
+    else if (f == "--cross-check") a.cross_check = true;
     else if (f == "--list") a.list = true;
     else if (f == "--save") a.save = value(i);
     else if (!f.empty() && f[0] != '-') a.views = std::stoi(f);
@@ -109,6 +111,7 @@ int main(int argc, char** argv) {
   if (args.no_nominal) options.position_from_nominal_pose = false;
   if (args.no_dilation) options.correct_outline_dilation = false;
   options.cell_max_shared_wrong = args.cell_max_shared_wrong;
+  if (args.cross_check) options.fill_cross_check = true;
   try {
     options.check();
   } catch (const std::exception& e) {

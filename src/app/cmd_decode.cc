@@ -39,6 +39,7 @@ struct DecodeFlags {
   bool outline_corners = false;
   bool outlines_as_seen = false;
   bool check_cell_grids = false;
+  bool cross_check_far_cells = false;
   std::string near;  // ROUTE,S_MM,RADIUS_MM
 };
 
@@ -107,6 +108,10 @@ Command add_decode_command(CLI::App& parent) {
                 "Glyphs read at cells their chain predicts count as weak, and under 0.5 confidence as erasures, where the grid leaves 2 or "
                 "more of the modules both bits share on the wrong side of the middle: the acceptance rule's misread rates then hold on "
                 "oblique far fields drawn from the SPEC alone, at some hard views' fixes (docs/DECISIONS.md)");
+  sub->add_flag("--cross-check-far-cells", f->cross_check_far_cells,
+                "Each glyph under 4 px a module read unsurely at a cell its chain predicts is read again where the bent strip through the "
+                "chain's 40 nearest glyphs puts it: the surer read kept, neither where they differ (fewer misreads in oblique far fields; "
+                "docs/DECISIONS.md)");
   sub->add_option("--pipeline", f->pipeline,
                   "default, or thesis: the thesis' nine steps (histogram-valley threshold, chain codes, split-and-merge, trusion parser, "
                   "tree search, geometric hashing, per-glyph 3D, neighbour ordering, Algorithm V.2) for comparison; its window has no "
@@ -133,6 +138,7 @@ Command add_decode_command(CLI::App& parent) {
             options.refine_corners = !f->outline_corners;
             options.correct_outline_dilation = !f->outlines_as_seen;
             if (f->check_cell_grids) options.cell_max_shared_wrong = 1;
+            options.fill_cross_check = f->cross_check_far_cells;
             options.profile = f->profile;
             options.profile_patch_glyphs = f->profile_patch;
             if (f->profile && !camera) throw_input_error("--profile", "needs --camera (the profile is metric 3D)");

@@ -816,11 +816,35 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         return 1;
       }
       if (module_px < (clipped_min_differ > 0 ? 2.5 : match_below_px > 0 ? o.fill_match_min_px : 1.5)) return 0;
-      const CellRead s = read_cell_at(grey, q, t, cell_options(clipped_min_differ, occluded_side));
+      CellRead s = read_cell_at(grey, q, t, cell_options(clipped_min_differ, occluded_side));
       turned_reads += s.turned;
       if (!s.present) {
         if (s.sampled && clipped_min_differ == 0) empty[p] = std::abs(s.contrast);
         return 0;
+      }
+      // A small cell read unsurely, checked against a second prediction:
+      // the bent strip through the chain's fill_match_extrapolate_glyphs
+      // nearest glyphs (the four nearest, sampled cells among them, drift
+      // off a far field). The surer of the two reads is kept; where they
+      // read different bits, neither (docs/DECISIONS.md, "Misreads by
+      // class on views drawn from the SPEC").
+      if (o.fill_cross_check && !s.turned && s.glyph.confidence >= o.min_confidence && s.glyph.confidence < o.sure_confidence &&
+          module_px < o.fill_match_below_px && !s.glyph.matched && !s.glyph.masked) {
+        const int fit_before = fit_glyphs;
+        const bool arc_before = use_arc;
+        fit_glyphs = o.fill_match_extrapolate_glyphs;
+        use_arc = o.fill_match_arc;
+        std::array<cv::Point2d, 4> q2;
+        const bool second = predict(p, q2);
+        fit_glyphs = fit_before;
+        use_arc = arc_before;
+        if (second) {
+          const CellRead s2 = read_cell_at(grey, q2, t, cell_options(clipped_min_differ, occluded_side));
+          if (s2.present && !s2.turned && s2.glyph.confidence >= o.min_confidence) {
+            if (s2.glyph.bit != s.glyph.bit) s.glyph.confidence = 0;
+            else if (s2.glyph.confidence > s.glyph.confidence) s = s2;
+          }
+        }
       }
       empty.erase(p);
       glyphs.push_back(s.glyph);

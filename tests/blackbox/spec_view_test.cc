@@ -261,4 +261,52 @@ TEST(SpecViews, ForwardViewOfACurveWithAnotherPolynomial) {
   expect_reads({"order 10, forward", {10, 0x481, {10, 7, 0}, 3, false, 40, 12, {0, 0, 0, 1000, 1500, 60}}, 1200, 5, -4, 400, 40, 900, 1.5, 1.5});
 }
 
+// DecodeOptions::fill_cross_check: an oblique view 45 degrees down, blurred
+// (1.6 px), its far cells under 3 px a module. Predicted from the four
+// nearest glyphs, sampled cells among them, two far cells read wrong and
+// the frame is refused; each small cell read unsurely, read again where the
+// bent strip through the chain's 40 nearest glyphs puts it (the surer read
+// kept, neither where they differ), leaves none misread and the view fixes.
+TEST(SpecViews, FarCellsCheckedAgainstTheBentStrip) {
+  Case c{"oblique, blurred far field", {9, 0x2a5, {9, 7, 5, 2, 0}, 3.05, false, 0, 12, {0, 0, 0, 4000, 0, 0}}, 1500, 0, 0, 900, 45, 2379, 5, 5, {60, true}};
+  c.width = 1920;
+  c.height = 1080;
+  const SpecTape& t = c.tape;
+  const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(t), "spec_layout.json");
+  const SpecCamera cam = camera_of(c);
+  cv::Mat img = spec_view(t, cam, c.how);
+  cv::GaussianBlur(img, img, cv::Size(), 1.6);
+  const std::vector<int> bits = spec_sequence(t.order, t.mask, t.first_index + t.count());
+  const cv::Point2d truth = t.route.track(cam.principal_floor());
+  const std::uint64_t index = t.first_index + static_cast<std::uint64_t>(std::floor((truth.x - t.offset_mm) / t.pitch() + 0.5));
+  // Reads (at min_confidence or more) misread against the printed bit of
+  // the glyph whose centre is nearest in the image.
+  auto misread = [&](const Fix& f, const DecodeOptions& o) {
+    int bad = 0;
+    for (const auto& g : f.glyphs) {
+      if (g.confidence < o.min_confidence) continue;
+      double best = 1e300;
+      std::uint64_t k = 0;
+      for (std::uint64_t i = 0; i < t.count(); ++i) {
+        double h;
+        const double d = cv::norm(cam.project(t.route.at(t.offset_mm + static_cast<double>(i) * t.pitch(), &h)) - g.centre);
+        if (d < best) best = d, k = i;
+      }
+      if (best <= 2 * g.module_px) bad += bits[t.first_index + k] != g.bit;
+    }
+    return bad;
+  };
+  DecodeOptions plain, checked;
+  checked.fill_cross_check = true;
+  const Fix before = Decoder(layout, std::nullopt, plain).decode(img);
+  EXPECT_EQ(before.status, "no_fix");
+  EXPECT_GE(misread(before, plain), 1);
+  const Fix after = Decoder(layout, std::nullopt, checked).decode(img);
+  ASSERT_EQ(after.status, "fix") << after.reason;
+  EXPECT_EQ(after.index, index);
+  EXPECT_NEAR(after.s_mm, truth.x, 0.1 * t.pitch());
+  EXPECT_NEAR(after.lateral_mm, truth.y, 0.1 * t.pitch());
+  EXPECT_EQ(misread(after, checked), 0);
+}
+
 }  // namespace
