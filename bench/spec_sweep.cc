@@ -224,12 +224,11 @@ int main(int argc, char** argv) {
     }
     // Glyphs in view: all four corners in the frame, 2.5 px a module or more.
     const std::vector<int> bits = spec_sequence(tape.order, tape.mask, tape.first_index + tape.count());
-    std::vector<cv::Point2d> centres(tape.count(), cv::Point2d(-1e9, -1e9));
+    const std::vector<cv::Point2d> centres = glyph_centres_in_image(tape, cam);
     int visible = 0;
     for (std::uint64_t k = 0; k < tape.count(); ++k) {
       double gh;
       const cv::Point2d c = route.at(tape.offset_mm + static_cast<double>(k) * pt, &gh);
-      if (cam.sees(c)) centres[k] = cam.project(c);
       const cv::Point2d al(std::cos(gh), std::sin(gh)), le(-std::sin(gh), std::cos(gh));
       std::array<cv::Point2d, 4> q;
       bool in = true;
@@ -253,12 +252,8 @@ int main(int argc, char** argv) {
     int view_misreads = 0;
     for (const auto& g : fix.glyphs) {
       if (g.confidence < options.min_confidence) continue;
-      double best = 1e300;
-      std::size_t nearest = 0;
-      for (std::size_t k = 0; k < centres.size(); ++k) {
-        const double dd = cv::norm(centres[k] - g.centre);
-        if (dd < best) best = dd, nearest = k;
-      }
+      double best;
+      const std::size_t nearest = nearest_glyph(centres, g.centre, &best);
       if (best >= 2 * g.module_px) continue;
       const bool bad = bits[tape.first_index + nearest] != g.bit;
       ++reads;

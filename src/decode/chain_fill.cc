@@ -791,8 +791,9 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         std::array<cv::Point2d, 4> turned;
         for (int k = 0; k < 4; ++k) turned[static_cast<std::size_t>(k)] = g.corners[static_cast<std::size_t>((k + rot) % 4)];
         // Read it again in the chain's frame (an E turned against it is an erasure).
-        CellReadOptions co{0, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side};
-        co.max_shared_wrong = o.cell_max_shared_wrong;
+        CellReadOptions co = cell_options(clipped_min_differ, occluded_side);  // no contrast floor, not by its pixels
+        co.min_contrast = 0;
+        co.match_below_px = 0;
         const CellRead s = read_cell_at(grey, turned, t, co);
         g.corners = turned;
         turned_reads += s.turned;

@@ -153,6 +153,29 @@ struct SpecTape {
   std::uint64_t count() const { return static_cast<std::uint64_t>(std::floor((route.length() - offset_mm) / pitch())) + 1; }
 };
 
+// Each glyph's centre as the camera sees it (index k from first_index;
+// far off the frame where the camera does not see it), and the glyph whose
+// centre is nearest an image point, with its distance.
+inline std::vector<cv::Point2d> glyph_centres_in_image(const SpecTape& t, const SpecCamera& cam) {
+  std::vector<cv::Point2d> out(t.count(), cv::Point2d(-1e9, -1e9));
+  for (std::uint64_t k = 0; k < t.count(); ++k) {
+    double h;
+    const cv::Point2d c = t.route.at(t.offset_mm + static_cast<double>(k) * t.pitch(), &h);
+    if (cam.sees(c)) out[k] = cam.project(c);
+  }
+  return out;
+}
+inline std::size_t nearest_glyph(const std::vector<cv::Point2d>& centres, const cv::Point2d& p, double* distance) {
+  double best = 1e300;
+  std::size_t nearest = 0;
+  for (std::size_t k = 0; k < centres.size(); ++k) {
+    const double d = cv::norm(centres[k] - p);
+    if (d < best) best = d, nearest = k;
+  }
+  *distance = best;
+  return nearest;
+}
+
 // The layout file with SPEC §3's keys only.
 inline nlohmann::json spec_layout(const SpecTape& t) {
   nlohmann::json segments = nlohmann::json::array({{{"line", t.route.line_mm}}});

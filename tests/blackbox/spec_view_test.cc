@@ -281,17 +281,13 @@ TEST(SpecViews, FarCellsCheckedAgainstTheBentStrip) {
   const std::uint64_t index = t.first_index + static_cast<std::uint64_t>(std::floor((truth.x - t.offset_mm) / t.pitch() + 0.5));
   // Reads (at min_confidence or more) misread against the printed bit of
   // the glyph whose centre is nearest in the image.
+  const std::vector<cv::Point2d> centres = glyph_centres_in_image(t, cam);
   auto misread = [&](const Fix& f, const DecodeOptions& o) {
     int bad = 0;
     for (const auto& g : f.glyphs) {
       if (g.confidence < o.min_confidence) continue;
-      double best = 1e300;
-      std::uint64_t k = 0;
-      for (std::uint64_t i = 0; i < t.count(); ++i) {
-        double h;
-        const double d = cv::norm(cam.project(t.route.at(t.offset_mm + static_cast<double>(i) * t.pitch(), &h)) - g.centre);
-        if (d < best) best = d, k = i;
-      }
+      double best;
+      const std::size_t k = nearest_glyph(centres, g.centre, &best);
       if (best <= 2 * g.module_px) bad += bits[t.first_index + k] != g.bit;
     }
     return bad;
