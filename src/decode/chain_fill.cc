@@ -652,6 +652,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     // ... and bent-strip fits (tape_arc.cc) where the fill extrapolates far
     // small cells (use_arc).
     std::map<std::vector<int>, std::optional<TapeArcMap>> arcs;
+    std::optional<TapeArcMap> last_arc;  // the last of them: the next one's start
     bool use_arc = false;
     std::vector<std::pair<int, int>> near;  // |offset - p|, offset
     std::vector<int> key;
@@ -674,7 +675,9 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         if (ia == arcs.end()) {
           gather();
           TapeArcMap A;
-          ia = arcs.emplace(key, fit_tape_arc(src.data(), dst.data(), src.size(), A) ? std::optional<TapeArcMap>(A) : std::nullopt).first;
+          const bool fitted = fit_tape_arc(src.data(), dst.data(), src.size(), A, 8, last_arc ? &*last_arc : nullptr);
+          if (fitted) last_arc = A;
+          ia = arcs.emplace(key, fitted ? std::optional<TapeArcMap>(A) : std::nullopt).first;
         }
         if (ia->second) {
           for (int c = 0; c < 4; ++c) {

@@ -242,7 +242,9 @@ struct TapeArcMap {
 };
 // Least squares (Levenberg-Marquardt from the homography, kappa = 0) over n
 // correspondences tape (modules) -> image (px); false where degenerate.
-bool fit_tape_arc(const cv::Point2f* tape, const cv::Point2f* image, std::size_t n, TapeArcMap& out, int iterations = 8);
+// start: a fit of a neighbouring stretch to begin from (kept only where it
+// fits these points within max(1 px, twice its own residual)).
+bool fit_tape_arc(const cv::Point2f* tape, const cv::Point2f* image, std::size_t n, TapeArcMap& out, int iterations = 8, const TapeArcMap* start = nullptr);
 
 // The layout's glyph `index` of `route`: its square's four corners on the
 // floor (mm), in module-square order (kUnitSquare: the glyph's column axis

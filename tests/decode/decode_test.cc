@@ -1843,6 +1843,54 @@ TEST(TapeArc, BentStripPredictsFarGlyphsOnACurve) {
   }
 }
 
+// fit_tape_arc from a neighbouring stretch's fit (chain_fill.cc starts each
+// bent strip from the last): on a floor arc the strip through glyphs 1-16,
+// begun from the fit through glyphs 0-15, predicts glyph 40 as the fit
+// begun from the homography does; a start that fits these points badly
+// (a bend of two modules' radius) is left for the homography.
+TEST(TapeArc, BeginsFromANeighbouringStretchsFit) {
+  const double module_mm = 3, h = 400, pitch = 40 * std::numbers::pi / 180, fx = 900, cx = 639.5, cy = 359.5, radius_mm = 1500;
+  auto image_of = [&](double x, double y) {
+    const double s = x * module_mm, l = (y - 2.5) * module_mm, th = s / radius_mm;
+    const double X = 200 + (radius_mm - l) * std::sin(th), Y = radius_mm - (radius_mm - l) * std::cos(th);
+    const double f = std::cos(pitch) * X + std::sin(pitch) * h, r = -Y, d = -std::sin(pitch) * X + std::cos(pitch) * h;
+    return cv::Point2d(cx + fx * r / f, cy + fx * d / f);
+  };
+  auto corners = [&](int first, std::vector<cv::Point2f>& tape, std::vector<cv::Point2f>& image) {
+    tape.clear();
+    image.clear();
+    for (int g = first; g < first + 16; ++g)
+      for (int c = 0; c < 4; ++c) {
+        const double x = g * 8 + kUnitSquare[c][0] * 5, y = kUnitSquare[c][1] * 5;
+        tape.emplace_back(static_cast<float>(x), static_cast<float>(y));
+        image.emplace_back(image_of(x, y));
+      }
+  };
+  auto far_error = [&](const TapeArcMap& arc) {
+    double e = 0;
+    for (int c = 0; c < 4; ++c) {
+      const double x = 40 * 8 + kUnitSquare[c][0] * 5, y = kUnitSquare[c][1] * 5;
+      e = std::max(e, cv::norm(arc.image_of(x, y) - image_of(x, y)));
+    }
+    return e;
+  };
+  std::vector<cv::Point2f> tape, image;
+  corners(0, tape, image);
+  TapeArcMap first;
+  ASSERT_TRUE(fit_tape_arc(tape.data(), image.data(), tape.size(), first));
+  corners(1, tape, image);
+  TapeArcMap cold, warm, bad_start = first, from_bad;
+  ASSERT_TRUE(fit_tape_arc(tape.data(), image.data(), tape.size(), cold));
+  ASSERT_TRUE(fit_tape_arc(tape.data(), image.data(), tape.size(), warm, 8, &first));
+  EXPECT_LT(warm.rms_px, 0.01);
+  EXPECT_LT(far_error(cold), 0.01);
+  EXPECT_LT(far_error(warm), 0.01);
+  bad_start.params[8] = 0.5;
+  ASSERT_TRUE(fit_tape_arc(tape.data(), image.data(), tape.size(), from_bad, 8, &bad_start));
+  EXPECT_LT(from_bad.rms_px, 0.01);
+  EXPECT_LT(far_error(from_bad), 0.01);
+}
+
 // match_cell (cell_match.cc) on far cells of 1-2.5 px a module along: the
 // fit of all pixels reads most of them, never a bit wrong where it passes
 // the decoder's thresholds, finds no glyph in a blank or covered cell, and
