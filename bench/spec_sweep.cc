@@ -16,7 +16,7 @@
 //   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
 //              [--motion-blur M] [--no-split] [--no-retry]
 //              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation]
-//              [--cell-max-shared-wrong K] [--cross-check] [--list [--save DIR]]
+//              [--cell-max-shared-wrong K] [--cross-check|--no-cross-check] [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
 // modules along the tape's image direction; --no-split / --no-retry: the
@@ -26,8 +26,8 @@
 // --no-nominal: without DecodeOptions::position_from_nominal_pose (views
 // without one); --no-dilation: without
 // DecodeOptions::correct_outline_dilation; --cell-max-shared-wrong K:
-// DecodeOptions::cell_max_shared_wrong (-1: no such rule); --cross-check:
-// DecodeOptions::fill_cross_check;
+// DecodeOptions::cell_max_shared_wrong (-1: no such rule); --cross-check /
+// --no-cross-check: DecodeOptions::fill_cross_check on (the default) / off;
 // --list: a line for each view that should fix and does not, each wrong or
 // inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
 // writes each listed view there as view_K.png with its layout view_K.json
@@ -59,7 +59,8 @@ struct Args {
   int floor = -1;
   double module_px = -1, motion_blur = 0;
   int cell_max_shared_wrong = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong;
-  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, cross_check = false, list = false;
+  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, list = false;
+  bool cross_check = guidepath::decode::DecodeOptions{}.fill_cross_check;
   std::string save;
 };
 
@@ -87,6 +88,7 @@ Args parse(int argc, char** argv) {
     else if (f == "--no-dilation") a.no_dilation = true;
     else if (f == "--cell-max-shared-wrong") a.cell_max_shared_wrong = std::stoi(value(i));
     else if (f == "--cross-check") a.cross_check = true;
+    else if (f == "--no-cross-check") a.cross_check = false;
     else if (f == "--list") a.list = true;
     else if (f == "--save") a.save = value(i);
     else if (!f.empty() && f[0] != '-') a.views = std::stoi(f);
@@ -111,15 +113,16 @@ int main(int argc, char** argv) {
   if (args.no_nominal) options.position_from_nominal_pose = false;
   if (args.no_dilation) options.correct_outline_dilation = false;
   options.cell_max_shared_wrong = args.cell_max_shared_wrong;
-  if (args.cross_check) options.fill_cross_check = true;
+  options.fill_cross_check = args.cross_check;
   try {
     options.check();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "spec_sweep: %s\n", e.what());
     return 2;
   }
-  // [acceptance class][detected, read at a cell by its samples, by its pixels]
-  long class_reads[4][3] = {}, class_misreads[4][3] = {};
+  // [acceptance class][detected, read at a cell by its samples at
+  // fill_match_below_px a module or more, under it, by its pixels]
+  long class_reads[4][4] = {}, class_misreads[4][4] = {};
   long fixes = 0, enough = 0, enough_fixed = 0, wrong = 0, inaccurate = 0, reads = 0, misreads = 0, sure_reads = 0, sure_misreads = 0;
   double sum_es2 = 0, sum_el2 = 0;  // squared s and lateral errors of the fixes not wrong, in pitches
   long accurate_n = 0;
@@ -262,7 +265,7 @@ int main(int argc, char** argv) {
       if (g.confidence >= options.sure_confidence) ++sure_reads, sure_misreads += bad;
       // By the acceptance rule's class and how the glyph was read.
       const int cls = guidepath::decode::acceptance_class(g, options);
-      const int how_read = g.matched ? 2 : g.sampled ? 1 : 0;
+      const int how_read = g.matched ? 3 : g.sampled ? (g.module_px < options.fill_match_below_px ? 2 : 1) : 0;
       ++class_reads[cls][how_read];
       class_misreads[cls][how_read] += bad;
     }
@@ -314,13 +317,14 @@ int main(int argc, char** argv) {
               std::sqrt(sum_es2 / n_acc), std::sqrt(sum_el2 / n_acc), misreads, reads, sure_misreads, sure_reads);
   // Each class's misreads against the rate the acceptance rule assumes of
   // it (its wrong-fix bound holds only where they stay under it).
-  std::printf("\n| acceptance class (assumed misread rate) | detected | at a cell, by its samples | at a cell, by its pixels | all |\n|---|---|---|---|---|\n");
+  std::printf("\n| acceptance class (assumed misread rate) | detected | at a cell, by its samples, %g px a module or more | by its samples, under %g px | at a cell, by its pixels | all |\n|---|---|---|---|---|---|\n",
+              options.fill_match_below_px, options.fill_match_below_px);
   const char* names[4] = {"ordinary", "sure", "weak", "past a scratch or cut"};
   const double assumed[4] = {options.assumed_glyph_error, options.assumed_sure_glyph_error, options.assumed_weak_glyph_error, options.assumed_masked_glyph_error};
   for (const int c : {1, 0, 2, 3}) {
     std::printf("| %s (%.0e) |", names[c], assumed[c]);
     long all = 0, all_bad = 0;
-    for (int h = 0; h < 3; ++h) {
+    for (int h = 0; h < 4; ++h) {
       all += class_reads[c][h];
       all_bad += class_misreads[c][h];
       if (class_reads[c][h] == 0) std::printf(" - |");

@@ -39,7 +39,7 @@ struct DecodeFlags {
   bool outline_corners = false;
   bool outlines_as_seen = false;
   bool check_cell_grids = false;
-  bool cross_check_far_cells = false;
+  bool cross_check_far_cells = true;
   std::string near;  // ROUTE,S_MM,RADIUS_MM
 };
 
@@ -108,8 +108,8 @@ Command add_decode_command(CLI::App& parent) {
                 "Glyphs read at cells their chain predicts count as weak, and under 0.5 confidence as erasures, where the grid leaves 2 or "
                 "more of the modules both bits share on the wrong side of the middle: the acceptance rule's misread rates then hold on "
                 "oblique far fields drawn from the SPEC alone, at some hard views' fixes (docs/DECISIONS.md)");
-  sub->add_flag("--cross-check-far-cells", f->cross_check_far_cells,
-                "Each glyph under 4 px a module read unsurely at a cell its chain predicts is read again where the bent strip through the "
+  sub->add_flag("--cross-check-far-cells,!--no-cross-check-far-cells", f->cross_check_far_cells,
+                "On by default; --no-cross-check-far-cells turns it off. Each glyph under 4 px a module read unsurely at a cell its chain predicts is read again where the bent strip through the "
                 "chain's 40 nearest glyphs puts it: the surer read kept, neither where they differ (fewer misreads in oblique far fields; "
                 "docs/DECISIONS.md)");
   sub->add_option("--pipeline", f->pipeline,

@@ -86,7 +86,7 @@ struct DecodeOptions {
   int fill_match_margin_reads = 4;   // ... in chains that read fewer glyphs than a foreign tape needs (WindowMatcher::foreign_min_reads) plus this many
   int fill_match_max_misses = 20;     // ... and extends a chain across this many empty cells in a row of them (else fill_max_misses)
   int fill_match_extrapolate_glyphs = 40;  // ... predicting such cells past an empty one from this many nearest glyphs (else fill_extrapolate_glyphs)
-  bool fill_cross_check = false;     // a cell under fill_match_below_px read below sure_confidence is read again where the bent strip through the chain's fill_match_extrapolate_glyphs nearest glyphs puts it: the surer read kept, neither where they differ (docs/DECISIONS.md)
+  bool fill_cross_check = true;      // a cell under fill_match_below_px read below sure_confidence is read again where the bent strip through the chain's fill_match_extrapolate_glyphs nearest glyphs puts it: the surer read kept, neither where they differ (docs/DECISIONS.md)
   bool fill_match_arc = true;         // ... by the bent strip through them (tape_arc.cc: a line or an arc on the floor), not their homography
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
   bool fill_far_piece = true;         // ... and where that reads too few, the tape's far piece past an occluder found by its structure (far_piece.cc) ...

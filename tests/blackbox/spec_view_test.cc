@@ -293,6 +293,7 @@ TEST(SpecViews, FarCellsCheckedAgainstTheBentStrip) {
     return bad;
   };
   DecodeOptions plain, checked;
+  plain.fill_cross_check = false;
   checked.fill_cross_check = true;
   const Fix before = Decoder(layout, std::nullopt, plain).decode(img);
   EXPECT_EQ(before.status, "no_fix");
