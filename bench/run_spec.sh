@@ -6,8 +6,8 @@
 # at 3 px a module on a black, white and mid-grey floor; motion blur along
 # the tape; the misreads by the acceptance rule's class against the rates
 # it assumes, with and without DecodeOptions::cell_max_shared_wrong and
-# fill_cross_check. Usage:
-#   bash bench/run_spec.sh            builds, runs, replaces its section of bench/RESULTS.md (about 11 minutes)
+# fill_cross_check, and with the former for small cells only. Usage:
+#   bash bench/run_spec.sh            builds, runs, replaces its section of bench/RESULTS.md (about 15 minutes)
 #   bash bench/run_spec.sh --section  prints the section only (bench/run.sh uses this)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -43,6 +43,7 @@ section() {
   row "\`... --no-dilation\`" 4000 --seed 4 --no-dilation
   row "\`... --no-cross-check\`" 4000 --seed 4 --no-cross-check
   row "\`... --cell-max-shared-wrong 1\`" 4000 --seed 4 --cell-max-shared-wrong 1
+  row "\`... --cell-max-shared-wrong 1 --cell-check-below-px 4\`" 4000 --seed 4 --cell-max-shared-wrong 1 --cell-check-below-px 4
   for floor in 0 255 120; do
     row "\`spec_sweep 400 --seed 7 --clean --module-px 3 --floor $floor\`" 400 --seed 7 --clean --module-px 3 --floor "$floor"
     row "\`... --no-split --no-retry\`" 400 --seed 7 --clean --module-px 3 --floor "$floor" --no-split --no-retry
@@ -57,10 +58,11 @@ section() {
   echo
   echo "### Misreads by the acceptance rule's class"
   echo
-  echo "Each glyph read at confidence 0.25 or more, by its class in the acceptance rule (decode::acceptance_class; in brackets the misread rate the wrong-fix bound assumes of it) and by how it was read: detected, read at a cell its chain predicts by its samples (chain_fill.cc), or by its pixels (cell_match.cc). The bound holds where each class's rate stays under its assumption. With \`--cell-max-shared-wrong 1\` (DecodeOptions::cell_max_shared_wrong, off by default) a cell read by its samples whose grid leaves 2 or more of the modules both bits share on the wrong side of the middle counts as weak, and under 0.5 confidence as an erasure. With \`--no-cross-check\` (DecodeOptions::fill_cross_check, on by default) a cell under 4 px a module read unsurely by its samples is not read again where the bent strip through its chain's 40 nearest glyphs puts it (docs/DECISIONS.md, 'Misreads by class on views drawn from the SPEC')."
+  echo "Each glyph read at confidence 0.25 or more, by its class in the acceptance rule (decode::acceptance_class; in brackets the misread rate the wrong-fix bound assumes of it) and by how it was read: detected, read at a cell its chain predicts by its samples (chain_fill.cc; at 4 px a module or more, and under), or by its pixels (cell_match.cc). The bound holds where each class's rate stays under its assumption. With \`--cell-max-shared-wrong 1\` (DecodeOptions::cell_max_shared_wrong, off by default) a cell read by its samples whose grid leaves 2 or more of the modules both bits share on the wrong side of the middle counts as weak, and under 0.5 confidence as an erasure; with \`--cell-check-below-px 4\` (DecodeOptions::cell_max_shared_wrong_below_px) only cells under 4 px a module are so checked. With \`--no-cross-check\` (DecodeOptions::fill_cross_check, on by default) a cell under 4 px a module read unsurely by its samples is not read again where the bent strip through its chain's 40 nearest glyphs puts it (docs/DECISIONS.md, 'Misreads by class on views drawn from the SPEC')."
   classes "\`spec_sweep 4000 --seed 4\`" 4000 --seed 4
   classes "\`spec_sweep 4000 --seed 4 --no-cross-check\`" 4000 --seed 4 --no-cross-check
   classes "\`spec_sweep 4000 --seed 4 --cell-max-shared-wrong 1\`" 4000 --seed 4 --cell-max-shared-wrong 1
+  classes "\`spec_sweep 4000 --seed 4 --cell-max-shared-wrong 1 --cell-check-below-px 4\`" 4000 --seed 4 --cell-max-shared-wrong 1 --cell-check-below-px 4
   echo "<!-- spec:end -->"
 }
 print_or_splice spec "$@"

@@ -16,7 +16,7 @@
 //   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
 //              [--motion-blur M] [--no-split] [--no-retry]
 //              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation]
-//              [--cell-max-shared-wrong K] [--cross-check|--no-cross-check] [--list [--save DIR]]
+//              [--cell-max-shared-wrong K [--cell-check-below-px PX]] [--cross-check|--no-cross-check] [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
 // modules along the tape's image direction; --no-split / --no-retry: the
@@ -26,7 +26,8 @@
 // --no-nominal: without DecodeOptions::position_from_nominal_pose (views
 // without one); --no-dilation: without
 // DecodeOptions::correct_outline_dilation; --cell-max-shared-wrong K:
-// DecodeOptions::cell_max_shared_wrong (-1: no such rule); --cross-check /
+// DecodeOptions::cell_max_shared_wrong (-1: no such rule); --cell-check-below-px
+// PX: DecodeOptions::cell_max_shared_wrong_below_px; --cross-check /
 // --no-cross-check: DecodeOptions::fill_cross_check on (the default) / off;
 // --list: a line for each view that should fix and does not, each wrong or
 // inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
@@ -59,6 +60,7 @@ struct Args {
   int floor = -1;
   double module_px = -1, motion_blur = 0;
   int cell_max_shared_wrong = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong;
+  double cell_check_below_px = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong_below_px;
   bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, list = false;
   bool cross_check = guidepath::decode::DecodeOptions{}.fill_cross_check;
   std::string save;
@@ -87,6 +89,7 @@ Args parse(int argc, char** argv) {
     else if (f == "--no-nominal") a.no_nominal = true;
     else if (f == "--no-dilation") a.no_dilation = true;
     else if (f == "--cell-max-shared-wrong") a.cell_max_shared_wrong = std::stoi(value(i));
+    else if (f == "--cell-check-below-px") a.cell_check_below_px = std::stod(value(i));
     else if (f == "--cross-check") a.cross_check = true;
     else if (f == "--no-cross-check") a.cross_check = false;
     else if (f == "--list") a.list = true;
@@ -113,6 +116,7 @@ int main(int argc, char** argv) {
   if (args.no_nominal) options.position_from_nominal_pose = false;
   if (args.no_dilation) options.correct_outline_dilation = false;
   options.cell_max_shared_wrong = args.cell_max_shared_wrong;
+  options.cell_max_shared_wrong_below_px = args.cell_check_below_px;
   options.fill_cross_check = args.cross_check;
   try {
     options.check();

@@ -820,7 +820,9 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         return 1;
       }
       if (module_px < (clipped_min_differ > 0 ? 2.5 : match_below_px > 0 ? o.fill_match_min_px : 1.5)) return 0;
-      CellRead s = read_cell_at(grey, q, t, cell_options(clipped_min_differ, occluded_side));
+      CellReadOptions co = cell_options(clipped_min_differ, occluded_side);
+      if (module_px >= o.cell_max_shared_wrong_below_px) co.max_shared_wrong = -1;
+      CellRead s = read_cell_at(grey, q, t, co);
       turned_reads += s.turned;
       if (!s.present) {
         if (s.sampled && clipped_min_differ == 0) empty[p] = std::abs(s.contrast);
@@ -843,7 +845,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         fit_glyphs = fit_before;
         use_arc = arc_before;
         if (second) {
-          const CellRead s2 = read_cell_at(grey, q2, t, cell_options(clipped_min_differ, occluded_side));
+          const CellRead s2 = read_cell_at(grey, q2, t, co);
           if (s2.present && !s2.turned && s2.glyph.confidence >= o.min_confidence) {
             if (s2.glyph.bit != s.glyph.bit) s.glyph.confidence = 0;
             else if (s2.glyph.confidence > s.glyph.confidence) s = s2;

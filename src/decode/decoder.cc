@@ -56,6 +56,7 @@ void DecodeOptions::check() const {
   if (cluster_reads < 0 || cluster_reads > 64) throw_input_error("cluster_reads", "must be in [0, 64]");
   if (cluster_reads > 0 && (max_clustered_errors < 0 || max_clustered_errors >= cluster_reads)) throw_input_error("max_clustered_errors", "must be in [0, cluster_reads)");
   if (fill_match_min_explained < 0 || fill_match_min_explained > 1) throw_input_error("fill_match_min_explained", "must be in [0, 1]");
+  if (!(cell_max_shared_wrong_below_px > 0)) throw_input_error("cell_max_shared_wrong_below_px", "must be > 0 (px a module)");
   if (cell_max_shared_wrong < -1 || cell_max_shared_wrong > 3) throw_input_error("cell_max_shared_wrong", "must be in [-1, 3] (-1: no such rule; a cell read with more than 3 is no glyph)");
   if (fill_match_margin_reads < 0 || fill_match_margin_reads > 100) throw_input_error("fill_match_margin_reads", "must be in [0, 100]");
   if (max_window_erasures < 0 || max_window_erasures > 4) throw_input_error("max_window_erasures", "must be in [0, 4]");

@@ -83,6 +83,7 @@ struct DecodeOptions {
   double fill_match_min_statistic = 128;      // CellReadOptions::match_min_statistic
   double fill_match_min_explained = 0.5;      // CellReadOptions::match_min_explained
   int cell_max_shared_wrong = -1;      // a cell read by its samples whose grid leaves more of the shared modules than this on the wrong side of the middle counts as weak, and under weak_confidence as an erasure (-1: no such rule; docs/DECISIONS.md)
+  double cell_max_shared_wrong_below_px = 1e9;  // ... for cells under this many px a module only
   int fill_match_margin_reads = 4;   // ... in chains that read fewer glyphs than a foreign tape needs (WindowMatcher::foreign_min_reads) plus this many
   int fill_match_max_misses = 20;     // ... and extends a chain across this many empty cells in a row of them (else fill_max_misses)
   int fill_match_extrapolate_glyphs = 40;  // ... predicting such cells past an empty one from this many nearest glyphs (else fill_extrapolate_glyphs)

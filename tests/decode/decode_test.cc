@@ -1698,7 +1698,8 @@ TEST(ChainFill, ReadsACellPastAScratchAcrossTheTape) {
 // a grid off the glyph or heavy blur leaves them) and reads an E under
 // weak_confidence (its top arm lifted too) is an erasure with the check and
 // keeps its confidence without; a surer such read counts as weak in the
-// acceptance rule, ordinary without the check. A clean cell is neither.
+// acceptance rule, ordinary without the check, and ordinary with the check
+// limited to smaller cells. A clean cell is neither.
 TEST(ChainFill, AnUnsureCellWithSharedModulesWrongIsAnErasureWithTheGridCheck) {
   const GlyphTemplate& t = glyph_template("eh5");
   const double px = 6;
@@ -1741,6 +1742,15 @@ TEST(ChainFill, AnUnsureCellWithSharedModulesWrongIsAnErasureWithTheGridCheck) {
   EXPECT_LT(c.confidence, o.sure_confidence);
   EXPECT_EQ(acceptance_class(c, o), WindowMatcher::kWeak);
   EXPECT_EQ(acceptance_class(c, no_check), WindowMatcher::kOrdinary);
+  // With the check for cells under some px a module only
+  // (cell_max_shared_wrong_below_px): this 6 px cell is weak under 8, not
+  // under 4.
+  EXPECT_NEAR(c.module_px, px, 0.1);
+  DecodeOptions small_only = o;
+  small_only.cell_max_shared_wrong_below_px = 4;
+  EXPECT_EQ(acceptance_class(c, small_only), WindowMatcher::kOrdinary);
+  small_only.cell_max_shared_wrong_below_px = 8;
+  EXPECT_EQ(acceptance_class(c, small_only), WindowMatcher::kWeak);
   // Clean: no module wrong, sure either way.
   const cv::Mat clean = draw_cell(t, 1, false, px, {}, q);
   const CellRead d = read_cell_at(clean, q, t, on);
@@ -1752,6 +1762,9 @@ TEST(ChainFill, AnUnsureCellWithSharedModulesWrongIsAnErasureWithTheGridCheck) {
   bad.cell_max_shared_wrong = 4;
   EXPECT_THROW(bad.check(), InputError);
   bad.cell_max_shared_wrong = -2;
+  EXPECT_THROW(bad.check(), InputError);
+  bad = DecodeOptions{};
+  bad.cell_max_shared_wrong_below_px = 0;
   EXPECT_THROW(bad.check(), InputError);
 }
 
