@@ -361,7 +361,8 @@ inline int acceptance_class(const GlyphRead& g, const DecodeOptions& o) {
   if (g.confidence < o.weak_confidence) return 2;
   if (g.confidence >= o.sure_confidence) return 1;
   // Read at a cell whose grid leaves more shared modules on the wrong side
-  // of the middle than cell_max_shared_wrong (chain_fill.cc): weak.
+  // of the middle than cell_max_shared_wrong (chain_fill.cc), under
+  // cell_max_shared_wrong_below_px a module: weak.
   return o.cell_max_shared_wrong >= 0 && g.shared_wrong > o.cell_max_shared_wrong && g.module_px < o.cell_max_shared_wrong_below_px ? 2 : 0;
 }
 

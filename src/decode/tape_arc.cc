@@ -17,11 +17,8 @@ namespace guidepath::decode {
 
 namespace {
 
-// The floor point (module units, origin at the arc's centre point (x0, y0)
-// of the tape, x along the tangent there) of tape point (x, y), x and y
-// relative to (x0, y0).
-// sh, ch: the sine and cosine of half the angle kappa x (sin th = 2 sh ch,
-// cos th = 1 - 2 sh^2: one sine and cosine a point).
+// bend() from sh, ch: the sine and cosine of half the angle kappa x
+// (sin th = 2 sh ch, cos th = 1 - 2 sh^2: one sine and cosine a point).
 cv::Point2d bend_at(double kappa, double sh, double ch, double y) {
   const double s = 2 * sh * ch, c = 1 - 2 * sh * sh;
   // Centre of the arc at (0, 1 / kappa): a point y to the left of the
@@ -29,6 +26,9 @@ cv::Point2d bend_at(double kappa, double sh, double ch, double y) {
   return {s / kappa - y * s, 2 * sh * sh / kappa + y * c};
 }
 
+// The floor point (module units, origin at the arc's centre point (x0, y0)
+// of the tape, x along the tangent there) of tape point (x, y), x and y
+// relative to (x0, y0).
 cv::Point2d bend(double kappa, double x, double y) {
   if (std::abs(kappa * x) < 1e-9) return {x, y};
   return bend_at(kappa, std::sin(kappa * x / 2), std::cos(kappa * x / 2), y);
