@@ -353,17 +353,18 @@ struct WindowMatch {
 // DecodeOptions::assumed_glyph_error, assumed_sure_, assumed_weak_,
 // assumed_masked_glyph_error). bench/spec_sweep measures each class's
 // misreads against those (bench/decode_suite by confidence and source).
+inline constexpr int kOrdinaryRead = 0, kSureRead = 1, kWeakRead = 2, kMaskedRead = 3;
 inline int acceptance_class(const GlyphRead& g, const DecodeOptions& o) {
-  if (g.masked) return 3;
+  if (g.masked) return kMaskedRead;
   // Read by its pixels (cell_match.cc): by the fit's statistic, whatever
   // the confidence it was given.
-  if (g.matched) return g.statistic >= o.matched_ordinary_statistic ? 0 : 2;
-  if (g.confidence < o.weak_confidence) return 2;
-  if (g.confidence >= o.sure_confidence) return 1;
+  if (g.matched) return g.statistic >= o.matched_ordinary_statistic ? kOrdinaryRead : kWeakRead;
+  if (g.confidence < o.weak_confidence) return kWeakRead;
+  if (g.confidence >= o.sure_confidence) return kSureRead;
   // Read at a cell whose grid leaves more shared modules on the wrong side
   // of the middle than cell_max_shared_wrong (chain_fill.cc), under
   // cell_max_shared_wrong_below_px a module: weak.
-  return o.cell_max_shared_wrong >= 0 && g.shared_wrong > o.cell_max_shared_wrong && g.module_px < o.cell_max_shared_wrong_below_px ? 2 : 0;
+  return o.cell_max_shared_wrong >= 0 && g.shared_wrong > o.cell_max_shared_wrong && g.module_px < o.cell_max_shared_wrong_below_px ? kWeakRead : kOrdinaryRead;
 }
 
 class WindowMatcher {
@@ -423,7 +424,7 @@ class WindowMatcher {
   //   B(E) = sum_j misread_bound(w_j, E)  (a term with |w_j| <= E makes B = 1).
   // The w_j come from the pattern's windows over the whole period
   // (shift-and-add: the difference of two shifts is a third shift).
-  static constexpr int kOrdinary = 0, kSure = 1, kWeak = 2, kMasked = 3, kClasses = 4;  // acceptance_class's numbers
+  static constexpr int kOrdinary = kOrdinaryRead, kSure = kSureRead, kWeak = kWeakRead, kMasked = kMaskedRead, kClasses = 4;  // acceptance_class's
   int glyph_class(const GlyphRead& g) const { return acceptance_class(g, o_); }
   double class_error(int cls) const;
   // The (w_j by class, number of shifts) pairs of a pattern (empty where the

@@ -57,36 +57,6 @@ bool fit_tape_arc(const cv::Point2f* tape, const cv::Point2f* image, std::size_t
     out.y0 = y0;
     for (std::size_t i = 0; i < n; ++i) centred[i] = {static_cast<float>(tape[i].x - x0), static_cast<float>(tape[i].y - y0)};
   };
-  std::array<double, 9> p{};
-  // From a neighbouring stretch's fit where it fits these points nearly as
-  // well: a shift of the centre point along the tape is a motion of the
-  // floor, which the homography takes up, so the model is the same and
-  // the minimum is reached in a step or two.
-  bool warm = false;
-  if (start) {
-    centre_on(start->x0, start->y0);
-    double c = 0;
-    for (std::size_t i = 0; i < n && std::isfinite(c); ++i) {
-      const cv::Point2d m = guidepath::decode::image_of(start->params, centred[i].x, centred[i].y);
-      c += (m.x - image[i].x) * (m.x - image[i].x) + (m.y - image[i].y) * (m.y - image[i].y);
-    }
-    const double rms = std::sqrt(c / static_cast<double>(n));
-    warm = std::isfinite(rms) && rms <= std::max(1.0, 2 * start->rms_px);
-    if (warm) p = start->params;
-  }
-  if (!warm) {
-    // The arc's centre point at the points' mean: kappa then bends both
-    // ends alike, and the homography's start (kappa = 0) is centred.
-    double mx = 0, my = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      mx += tape[i].x;
-      my += tape[i].y;
-    }
-    centre_on(mx / static_cast<double>(n), my / static_cast<double>(n));
-    cv::Matx33d H;
-    if (!fit_homography(centred.data(), image, n, H, 2)) return false;
-    p = {H(0, 0), H(0, 1), H(0, 2), H(1, 0), H(1, 1), H(1, 2), H(2, 0), H(2, 1), 0.0};
-  }
   // The floor points of the tape points under curvature kappa: the
   // homography's entries do not bend the strip, so eight of the nine
   // Jacobian columns reuse the current kappa's (the sines are most of a
@@ -127,9 +97,34 @@ bool fit_tape_arc(const cv::Point2f* tape, const cv::Point2f* image, std::size_t
     }
     return c;
   };
+  std::array<double, 9> p{};
+  // From a neighbouring stretch's fit where it fits these points nearly as
+  // well: a shift of the centre point along the tape is a motion of the
+  // floor, which the homography takes up, so the model is the same and
+  // the minimum is reached in a step or two.
+  bool warm = false;
+  if (start) {
+    centre_on(start->x0, start->y0);
+    bend_all(start->params[8], floor_now);
+    warm = std::sqrt(cost_of(start->params, floor_now, nullptr) / static_cast<double>(n)) <= std::max(1.0, 2 * start->rms_px);
+    if (warm) p = start->params;
+  }
+  if (!warm) {
+    // The arc's centre point at the points' mean: kappa then bends both
+    // ends alike, and the homography's start (kappa = 0) is centred.
+    double mx = 0, my = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      mx += tape[i].x;
+      my += tape[i].y;
+    }
+    centre_on(mx / static_cast<double>(n), my / static_cast<double>(n));
+    cv::Matx33d H;
+    if (!fit_homography(centred.data(), image, n, H, 2)) return false;
+    p = {H(0, 0), H(0, 1), H(0, 2), H(1, 0), H(1, 1), H(1, 2), H(2, 0), H(2, 1), 0.0};
+    bend_all(p[8], floor_now);
+  }
   // Levenberg-Marquardt from the homography (kappa = 0) or the start.
   thread_local std::vector<double> r, r2;
-  bend_all(p[8], floor_now);
   double cost = cost_of(p, floor_now, &r);
   double lambda = 1e-3;
   cv::Matx<double, 9, 9> A;
