@@ -1,11 +1,12 @@
 // The black-box decode suites of tests/blackbox/conditions.json with many
 // frames each: read rate, wrong fixes, accuracy and time per frame.
-//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis] [calibrated] [no-dilation] [cell-grid-check|small-cell-grid-check] [cross-check|no-cross-check]
+//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis] [calibrated] [no-dilation] [small-cell-grid-check|cell-grid-check|no-cell-grid-check] [cross-check|no-cross-check]
 // calibrated: each suite's camera given to the decoder as its camera file;
 // no-dilation: without DecodeOptions::correct_outline_dilation;
-// cell-grid-check: DecodeOptions::cell_max_shared_wrong = 1;
-// small-cell-grid-check: the same for cells under fill_match_below_px a
-// module only (cell_max_shared_wrong_below_px); cross-check /
+// small-cell-grid-check: DecodeOptions::cell_max_shared_wrong = 1 for cells
+// under fill_match_below_px a module (cell_max_shared_wrong_below_px; the
+// default); cell-grid-check: the same for cells of every size;
+// no-cell-grid-check: cell_max_shared_wrong = -1; cross-check /
 // no-cross-check: DecodeOptions::fill_cross_check on (the default) / off.
 // With GUIDEPATH_SUITE_DUMP=DIR every no_fix frame is written to DIR as a PNG
 // and listed on stderr with its pose and reason (tests/blackbox/suite.cc);
@@ -28,12 +29,13 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "calibrated") calibrated = true;
     else if (a == "no-dilation") options.correct_outline_dilation = false;
-    else if (a == "cell-grid-check") options.cell_max_shared_wrong = 1;
+    else if (a == "cell-grid-check") options.cell_max_shared_wrong = 1, options.cell_max_shared_wrong_below_px = 1e9;
     else if (a == "small-cell-grid-check") options.cell_max_shared_wrong = 1, options.cell_max_shared_wrong_below_px = options.fill_match_below_px;
+    else if (a == "no-cell-grid-check") options.cell_max_shared_wrong = -1;
     else if (a == "cross-check") options.fill_cross_check = true;
     else if (a == "no-cross-check") options.fill_cross_check = false;
     else {
-      std::fprintf(stderr, "decode_suite: argument %d is 'calibrated', 'no-dilation', 'cell-grid-check', 'small-cell-grid-check', 'cross-check' or 'no-cross-check', not '%s'\n", i, argv[i]);
+      std::fprintf(stderr, "decode_suite: argument %d is 'calibrated', 'no-dilation', 'small-cell-grid-check', 'cell-grid-check', 'no-cell-grid-check', 'cross-check' or 'no-cross-check', not '%s'\n", i, argv[i]);
       return 2;
     }
   }

@@ -5,8 +5,9 @@
 # refined corners as the extrapolation guard's second chance; clean views
 # at 3 px a module on a black, white and mid-grey floor; motion blur along
 # the tape; the misreads by the acceptance rule's class against the rates
-# it assumes, with and without DecodeOptions::cell_max_shared_wrong and
-# fill_cross_check, and with the former for small cells only. Usage:
+# it assumes, with DecodeOptions::cell_max_shared_wrong for small cells
+# only (the default), for every cell and not at all, and without
+# fill_cross_check. Usage:
 #   bash bench/run_spec.sh            builds, runs, replaces its section of bench/RESULTS.md (about 15 minutes)
 #   bash bench/run_spec.sh --section  prints the section only (bench/run.sh uses this)
 set -euo pipefail
@@ -31,7 +32,7 @@ section() {
   echo "## Views drawn from the SPEC alone (\`./build/bench/spec_sweep\`)"
   echo
   echo "Written by \`bash bench/run_spec.sh\` on $(date -u +%Y-%m-%d) (UTC): $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores."
-  echo "Random views drawn by tests/blackbox/spec_drawing.h (no gen, no render): orders 5-16, five frame sizes, downward and oblique, curves, lens and camera file, polarity, floor grey, contrast, gamma, vignetting, noise, blur, JPEG (bench/spec_sweep.cc). 'Enough glyphs': at least max(2n + 6, 28) glyphs fully in the frame at 2.5 px a module or more. Wrong: index off by more than one or s / lateral off by more than half a pitch; inaccurate: off by more than a tenth of a pitch. Misreads: glyphs read at confidence 0.25 or more against the printed bit. The remedies: DecodeOptions::split_dark_regions and retry_window_scale (docs/DECISIONS.md, 'A narrow tape on a floor far brighter or darker than it'); refine_when_extrapolated (--no-refine without it; 'Refined corners as the guard's second chance'); position_from_pose, where the view has a camera file (--no-pose without it; 'The camera's pose as the guard's last chance'); position_from_nominal_pose, where it has none (--no-nominal without it; 'A pinhole pose without a camera file'); correct_outline_dilation (--no-dilation without it; 'Ink spread taken off the glyph corners'); fill_cross_check (--no-cross-check without it; 'Misreads by class on views drawn from the SPEC'). RMS s, lateral: of the fixes not wrong, in pitches."
+  echo "Random views drawn by tests/blackbox/spec_drawing.h (no gen, no render): orders 5-16, five frame sizes, downward and oblique, curves, lens and camera file, polarity, floor grey, contrast, gamma, vignetting, noise, blur, JPEG (bench/spec_sweep.cc). 'Enough glyphs': at least max(2n + 6, 28) glyphs fully in the frame at 2.5 px a module or more. Wrong: index off by more than one or s / lateral off by more than half a pitch; inaccurate: off by more than a tenth of a pitch. Misreads: glyphs read at confidence 0.25 or more against the printed bit. The remedies: DecodeOptions::split_dark_regions and retry_window_scale (docs/DECISIONS.md, 'A narrow tape on a floor far brighter or darker than it'); refine_when_extrapolated (--no-refine without it; 'Refined corners as the guard's second chance'); position_from_pose, where the view has a camera file (--no-pose without it; 'The camera's pose as the guard's last chance'); position_from_nominal_pose, where it has none (--no-nominal without it; 'A pinhole pose without a camera file'); correct_outline_dilation (--no-dilation without it; 'Ink spread taken off the glyph corners'); fill_cross_check (--no-cross-check without it) and cell_max_shared_wrong for cells under 4 px a module (--cell-max-shared-wrong -1 without it; --cell-check-below-px 1e9 for every cell; 'Misreads by class on views drawn from the SPEC'). RMS s, lateral: of the fixes not wrong, in pitches."
   echo
   echo "| command | views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | RMS s, lateral (pitch) | misread / read | at confidence >= 0.75 |"
   echo "|---|---|---|---|---|---|---|---|---|---|"
@@ -42,8 +43,8 @@ section() {
   row "\`... --no-nominal\`" 4000 --seed 4 --no-nominal
   row "\`... --no-dilation\`" 4000 --seed 4 --no-dilation
   row "\`... --no-cross-check\`" 4000 --seed 4 --no-cross-check
-  row "\`... --cell-max-shared-wrong 1\`" 4000 --seed 4 --cell-max-shared-wrong 1
-  row "\`... --cell-max-shared-wrong 1 --cell-check-below-px 4\`" 4000 --seed 4 --cell-max-shared-wrong 1 --cell-check-below-px 4
+  row "\`... --cell-max-shared-wrong -1\`" 4000 --seed 4 --cell-max-shared-wrong -1
+  row "\`... --cell-check-below-px 1e9\`" 4000 --seed 4 --cell-check-below-px 1e9
   for floor in 0 255 120; do
     row "\`spec_sweep 400 --seed 7 --clean --module-px 3 --floor $floor\`" 400 --seed 7 --clean --module-px 3 --floor "$floor"
     row "\`... --no-split --no-retry\`" 400 --seed 7 --clean --module-px 3 --floor "$floor" --no-split --no-retry
@@ -58,11 +59,11 @@ section() {
   echo
   echo "### Misreads by the acceptance rule's class"
   echo
-  echo "Each glyph read at confidence 0.25 or more, by its class in the acceptance rule (decode::acceptance_class; in brackets the misread rate the wrong-fix bound assumes of it) and by how it was read: detected, read at a cell its chain predicts by its samples (chain_fill.cc; at 4 px a module or more, and under), or by its pixels (cell_match.cc). The bound holds where each class's rate stays under its assumption. With \`--cell-max-shared-wrong 1\` (DecodeOptions::cell_max_shared_wrong, off by default) a cell read by its samples whose grid leaves 2 or more of the modules both bits share on the wrong side of the middle counts as weak, and under 0.5 confidence as an erasure; with \`--cell-check-below-px 4\` (DecodeOptions::cell_max_shared_wrong_below_px) only cells under 4 px a module are so checked. With \`--no-cross-check\` (DecodeOptions::fill_cross_check, on by default) a cell under 4 px a module read unsurely by its samples is not read again where the bent strip through its chain's 40 nearest glyphs puts it (docs/DECISIONS.md, 'Misreads by class on views drawn from the SPEC')."
+  echo "Each glyph read at confidence 0.25 or more, by its class in the acceptance rule (decode::acceptance_class; in brackets the misread rate the wrong-fix bound assumes of it) and by how it was read: detected, read at a cell its chain predicts by its samples (chain_fill.cc; at 4 px a module or more, and under), or by its pixels (cell_match.cc). The bound holds where each class's rate stays under its assumption. By default (DecodeOptions::cell_max_shared_wrong = 1, cell_max_shared_wrong_below_px = 4) a cell under 4 px a module read by its samples whose grid leaves 2 or more of the modules both bits share on the wrong side of the middle counts as weak, and under 0.5 confidence as an erasure; \`--cell-check-below-px 1e9\` checks cells of every size so, \`--cell-max-shared-wrong -1\` none. With \`--no-cross-check\` (DecodeOptions::fill_cross_check, on by default) a cell under 4 px a module read unsurely by its samples is not read again where the bent strip through its chain's 40 nearest glyphs puts it (docs/DECISIONS.md, 'Misreads by class on views drawn from the SPEC')."
   classes "\`spec_sweep 4000 --seed 4\`" 4000 --seed 4
   classes "\`spec_sweep 4000 --seed 4 --no-cross-check\`" 4000 --seed 4 --no-cross-check
-  classes "\`spec_sweep 4000 --seed 4 --cell-max-shared-wrong 1\`" 4000 --seed 4 --cell-max-shared-wrong 1
-  classes "\`spec_sweep 4000 --seed 4 --cell-max-shared-wrong 1 --cell-check-below-px 4\`" 4000 --seed 4 --cell-max-shared-wrong 1 --cell-check-below-px 4
+  classes "\`spec_sweep 4000 --seed 4 --cell-max-shared-wrong -1\`" 4000 --seed 4 --cell-max-shared-wrong -1
+  classes "\`spec_sweep 4000 --seed 4 --cell-check-below-px 1e9\`" 4000 --seed 4 --cell-check-below-px 1e9
   echo "<!-- spec:end -->"
 }
 print_or_splice spec "$@"

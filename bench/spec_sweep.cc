@@ -16,7 +16,7 @@
 //   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
 //              [--motion-blur M] [--no-split] [--no-retry]
 //              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation]
-//              [--cell-max-shared-wrong K [--cell-check-below-px PX]] [--cross-check|--no-cross-check] [--list [--save DIR]]
+//              [--cell-max-shared-wrong K] [--cell-check-below-px PX] [--cross-check|--no-cross-check] [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
 // modules along the tape's image direction; --no-split / --no-retry: the
@@ -26,8 +26,9 @@
 // --no-nominal: without DecodeOptions::position_from_nominal_pose (views
 // without one); --no-dilation: without
 // DecodeOptions::correct_outline_dilation; --cell-max-shared-wrong K:
-// DecodeOptions::cell_max_shared_wrong (-1: no such rule); --cell-check-below-px
-// PX: DecodeOptions::cell_max_shared_wrong_below_px; --cross-check /
+// DecodeOptions::cell_max_shared_wrong (-1: no such rule; default 1);
+// --cell-check-below-px PX: DecodeOptions::cell_max_shared_wrong_below_px
+// (default 4; 1e9: every cell); --cross-check /
 // --no-cross-check: DecodeOptions::fill_cross_check on (the default) / off;
 // --list: a line for each view that should fix and does not, each wrong or
 // inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR

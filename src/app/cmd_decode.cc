@@ -38,7 +38,7 @@ struct DecodeFlags {
   int profile_patch = 2;
   bool outline_corners = false;
   bool outlines_as_seen = false;
-  bool check_cell_grids = false, check_small_cell_grids = false;
+  bool check_cell_grids = false, check_small_cell_grids = true;
   bool cross_check_far_cells = true;
   std::string near;  // ROUTE,S_MM,RADIUS_MM
 };
@@ -105,12 +105,12 @@ Command add_decode_command(CLI::App& parent) {
                 "Glyph outlines as seen: no common growth (ink spread in print, a sharp drawing's half pixel) estimated along the tape and "
                 "taken off their corners; beside a straight tape such growth moves the position across");
   sub->add_flag("--check-cell-grids", f->check_cell_grids,
-                "Glyphs read at cells their chain predicts count as weak, and under 0.5 confidence as erasures, where the grid leaves 2 or "
-                "more of the modules both bits share on the wrong side of the middle: the acceptance rule's misread rates then hold on "
-                "oblique far fields drawn from the SPEC alone, at some hard views' fixes (docs/DECISIONS.md)");
-  sub->add_flag("--check-small-cell-grids", f->check_small_cell_grids,
-                "As --check-cell-grids, for cells under 4 px a module only (the far cells where views drawn from the SPEC misread; "
-                "docs/DECISIONS.md)");
+                "The grid check below for cells of every size, not only those under 4 px a module (the acceptance rule's misread rates "
+                "then hold on every oblique far field drawn from the SPEC alone, at some hard views' fixes; docs/DECISIONS.md)");
+  sub->add_flag("--check-small-cell-grids,!--no-check-small-cell-grids", f->check_small_cell_grids,
+                "On by default; --no-check-small-cell-grids turns it off. A glyph under 4 px a module read at a cell its chain predicts "
+                "counts as weak, and under 0.5 confidence as an erasure, where the grid leaves 2 or more of the modules both bits share on "
+                "the wrong side of the middle (the far cells where views drawn from the SPEC misread; docs/DECISIONS.md)");
   sub->add_flag("--cross-check-far-cells,!--no-cross-check-far-cells", f->cross_check_far_cells,
                 "On by default; --no-cross-check-far-cells turns it off. Each glyph under 4 px a module read unsurely at a cell its chain predicts is read again where the bent strip through the "
                 "chain's 40 nearest glyphs puts it: the surer read kept, neither where they differ (fewer misreads in oblique far fields; "
@@ -140,8 +140,8 @@ Command add_decode_command(CLI::App& parent) {
             options.thesis.pose = f->thesis_pose;
             options.refine_corners = !f->outline_corners;
             options.correct_outline_dilation = !f->outlines_as_seen;
-            if (f->check_cell_grids || f->check_small_cell_grids) options.cell_max_shared_wrong = 1;
-            if (f->check_small_cell_grids && !f->check_cell_grids) options.cell_max_shared_wrong_below_px = options.fill_match_below_px;
+            if (f->check_cell_grids) options.cell_max_shared_wrong_below_px = 1e9;  // every cell
+            else if (!f->check_small_cell_grids) options.cell_max_shared_wrong = -1;
             options.fill_cross_check = f->cross_check_far_cells;
             options.profile = f->profile;
             options.profile_patch_glyphs = f->profile_patch;

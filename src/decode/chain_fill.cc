@@ -607,7 +607,9 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   // rescue_min_confidence were misread 70 times in 688 (bench/spec_sweep,
   // docs/DECISIONS.md): an erasure; acceptance_class counts the surer ones
   // as weak.
-  if (co.max_shared_wrong >= 0 && !masked && cl.shared_wrong > co.max_shared_wrong && cl.confidence < co.rescue_min_confidence) g.confidence = 0;
+  if (co.max_shared_wrong >= 0 && !masked && cell_module_px < co.max_shared_wrong_below_px && cl.shared_wrong > co.max_shared_wrong &&
+      cl.confidence < co.rescue_min_confidence)
+    g.confidence = 0;
   out.turned = cl.turned;
   g.directed = false;
   place(g, bu, bv);
@@ -754,7 +756,8 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     // How a predicted cell is read, in this pass.
     auto cell_options = [&](int clipped_min_differ, int occluded_side) {
       return CellReadOptions{min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side,
-                             match_below_px, o.fill_match_min_statistic, o.fill_match_min_explained, o.cell_max_shared_wrong};
+                             match_below_px, o.fill_match_min_statistic, o.fill_match_min_explained, o.cell_max_shared_wrong,
+                             o.cell_max_shared_wrong_below_px};
     };
     auto visit = [&](int p, int clipped_min_differ = 0, int occluded_side = 0) -> int {
       std::array<cv::Point2d, 4> q;
@@ -820,8 +823,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
         return 1;
       }
       if (module_px < (clipped_min_differ > 0 ? 2.5 : match_below_px > 0 ? o.fill_match_min_px : 1.5)) return 0;
-      CellReadOptions co = cell_options(clipped_min_differ, occluded_side);
-      if (module_px >= o.cell_max_shared_wrong_below_px) co.max_shared_wrong = -1;
+      const CellReadOptions co = cell_options(clipped_min_differ, occluded_side);
       CellRead s = read_cell_at(grey, q, t, co);
       turned_reads += s.turned;
       if (!s.present) {

@@ -82,8 +82,8 @@ struct DecodeOptions {
   double fill_match_min_px = 0.8;     // ... down to this many (the samples read from 1.5)
   double fill_match_min_statistic = 128;      // CellReadOptions::match_min_statistic
   double fill_match_min_explained = 0.5;      // CellReadOptions::match_min_explained
-  int cell_max_shared_wrong = -1;      // a cell read by its samples whose grid leaves more of the shared modules than this on the wrong side of the middle counts as weak, and under weak_confidence as an erasure (-1: no such rule; docs/DECISIONS.md)
-  double cell_max_shared_wrong_below_px = 1e9;  // ... for cells under this many px a module only
+  int cell_max_shared_wrong = 1;       // a cell read by its samples whose grid leaves more of the shared modules than this on the wrong side of the middle counts as weak, and under weak_confidence as an erasure (-1: no such rule; docs/DECISIONS.md) ...
+  double cell_max_shared_wrong_below_px = 4;  // ... for cells under this many px a module only (fill_match_below_px: the far cells where views drawn from the SPEC misread; 1e9: every cell)
   int fill_match_margin_reads = 4;   // ... in chains that read fewer glyphs than a foreign tape needs (WindowMatcher::foreign_min_reads) plus this many
   int fill_match_max_misses = 20;     // ... and extends a chain across this many empty cells in a row of them (else fill_max_misses)
   int fill_match_extrapolate_glyphs = 40;  // ... predicting such cells past an empty one from this many nearest glyphs (else fill_extrapolate_glyphs)

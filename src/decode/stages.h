@@ -186,8 +186,11 @@ struct CellReadOptions {
   double match_min_explained = 0.5;
   // >= 0: a read whose grid leaves more than this many of the shared
   // modules on the wrong side of the middle is an erasure under
-  // rescue_min_confidence (DecodeOptions::cell_max_shared_wrong).
+  // rescue_min_confidence (DecodeOptions::cell_max_shared_wrong), in a
+  // cell under max_shared_wrong_below_px a module only
+  // (DecodeOptions::cell_max_shared_wrong_below_px).
   int max_shared_wrong = -1;
+  double max_shared_wrong_below_px = 1e9;
 };
 CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellReadOptions& co);
 

@@ -266,7 +266,9 @@ TEST(SpecViews, ForwardViewOfACurveWithAnotherPolynomial) {
 // nearest glyphs, sampled cells among them, two far cells read wrong and
 // the frame is refused; each small cell read unsurely, read again where the
 // bent strip through the chain's 40 nearest glyphs puts it (the surer read
-// kept, neither where they differ), leaves none misread and the view fixes.
+// kept, neither where they differ), leaves none misread and the view fixes;
+// so does the grid check for small cells (DecodeOptions::cell_max_shared_wrong
+// under cell_max_shared_wrong_below_px), alone or with it.
 TEST(SpecViews, FarCellsCheckedAgainstTheBentStrip) {
   Case c{"oblique, blurred far field", {9, 0x2a5, {9, 7, 5, 2, 0}, 3.05, false, 0, 12, {0, 0, 0, 4000, 0, 0}}, 1500, 0, 0, 900, 45, 2379, 5, 5, {60, true}};
   c.width = 1920;
@@ -292,18 +294,25 @@ TEST(SpecViews, FarCellsCheckedAgainstTheBentStrip) {
     }
     return bad;
   };
-  DecodeOptions plain, checked;
+  // Neither the cross-check nor the small cells' grid check
+  // (cell_max_shared_wrong): misreads, no fix. Either alone, and both (the
+  // default): the right fix, nothing misread.
+  DecodeOptions plain, cross_checked, grid_checked, both;
   plain.fill_cross_check = false;
-  checked.fill_cross_check = true;
+  plain.cell_max_shared_wrong = -1;
+  cross_checked.cell_max_shared_wrong = -1;
+  grid_checked.fill_cross_check = false;
   const Fix before = Decoder(layout, std::nullopt, plain).decode(img);
   EXPECT_EQ(before.status, "no_fix");
   EXPECT_GE(misread(before, plain), 1);
-  const Fix after = Decoder(layout, std::nullopt, checked).decode(img);
-  ASSERT_EQ(after.status, "fix") << after.reason;
-  EXPECT_EQ(after.index, index);
-  EXPECT_NEAR(after.s_mm, truth.x, 0.1 * t.pitch());
-  EXPECT_NEAR(after.lateral_mm, truth.y, 0.1 * t.pitch());
-  EXPECT_EQ(misread(after, checked), 0);
+  for (const DecodeOptions& o : {cross_checked, grid_checked, both}) {
+    const Fix after = Decoder(layout, std::nullopt, o).decode(img);
+    ASSERT_EQ(after.status, "fix") << after.reason;
+    EXPECT_EQ(after.index, index);
+    EXPECT_NEAR(after.s_mm, truth.x, 0.1 * t.pitch());
+    EXPECT_NEAR(after.lateral_mm, truth.y, 0.1 * t.pitch());
+    EXPECT_EQ(misread(after, o), 0);
+  }
 }
 
 }  // namespace

@@ -17,6 +17,7 @@ expect 0 '"outline_growth_px":0(\.0)?[,}].*"status":"fix"' -- decode "$WORK/v.pn
 # The stricter classes for cells read at predicted places (a clean view still fixes).
 expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --check-cell-grids -q
 expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --check-small-cell-grids -q
+expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --no-check-small-cell-grids -q
 expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --cross-check-far-cells -q
 expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --no-cross-check-far-cells -q
 

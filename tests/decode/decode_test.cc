@@ -1699,7 +1699,7 @@ TEST(ChainFill, ReadsACellPastAScratchAcrossTheTape) {
 // weak_confidence (its top arm lifted too) is an erasure with the check and
 // keeps its confidence without; a surer such read counts as weak in the
 // acceptance rule, ordinary without the check, and ordinary with the check
-// limited to smaller cells. A clean cell is neither.
+// limited to smaller cells (the erasure too). A clean cell is neither.
 TEST(ChainFill, AnUnsureCellWithSharedModulesWrongIsAnErasureWithTheGridCheck) {
   const GlyphTemplate& t = glyph_template("eh5");
   const double px = 6;
@@ -1717,8 +1717,9 @@ TEST(ChainFill, AnUnsureCellWithSharedModulesWrongIsAnErasureWithTheGridCheck) {
   CellReadOptions off{20, 3, true, -1, 0.5};
   CellReadOptions on = off;
   on.max_shared_wrong = 1;
-  DecodeOptions o;
+  DecodeOptions o;  // the check for cells of every size
   o.cell_max_shared_wrong = 1;
+  o.cell_max_shared_wrong_below_px = 1e9;
   DecodeOptions no_check;
   no_check.cell_max_shared_wrong = -1;
   std::array<cv::Point2d, 4> q;
@@ -1736,6 +1737,14 @@ TEST(ChainFill, AnUnsureCellWithSharedModulesWrongIsAnErasureWithTheGridCheck) {
   EXPECT_GT(a.confidence, o.min_confidence);
   EXPECT_LT(a.confidence, o.weak_confidence);
   EXPECT_EQ(read_e(unsure, on).confidence, 0.0);
+  // The erasure follows the same size limit as the class (every cell
+  // reader, the re-read of another chain's glyph included, takes it from
+  // CellReadOptions): this 6 px cell is erased under 8, not under 4.
+  CellReadOptions on_small = on;
+  on_small.max_shared_wrong_below_px = 4;
+  EXPECT_EQ(read_e(unsure, on_small).confidence, a.confidence);
+  on_small.max_shared_wrong_below_px = 8;
+  EXPECT_EQ(read_e(unsure, on_small).confidence, 0.0);
   // Surer: less of the arm lifted (the gap 5 of 8).
   const GlyphRead c = read_e(lifted({{0, 1}}, {{0, 2}}, q), on);
   EXPECT_GE(c.confidence, o.weak_confidence);
@@ -2657,7 +2666,15 @@ TEST(Join, MisplacedFarPieceRefusedByTheLayout) {
   const Fix f = Decoder(warehouse_layout(), std::nullopt, o).decode(img);
   ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, truth));
   EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 0.5);
+  // Without the layout's check, and without the grid check for small
+  // cells (DecodeOptions::cell_max_shared_wrong; it came later, and it
+  // erases enough of the far piece's cells that the join no longer pulls
+  // the fix off): 11 mm off.
   o.join_layout_max_pitches = 0;
+  const Fix h = Decoder(warehouse_layout(), std::nullopt, o).decode(img);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(h, truth));
+  EXPECT_NEAR(h.s_mm, truth["s_mm"].get<double>(), 0.5);
+  o.cell_max_shared_wrong = -1;
   const Fix g = Decoder(warehouse_layout(), std::nullopt, o).decode(img);
   ASSERT_EQ(g.status, "fix");
   EXPECT_GT(std::abs(g.s_mm - truth["s_mm"].get<double>()), 5);
