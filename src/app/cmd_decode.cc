@@ -38,8 +38,8 @@ struct DecodeFlags {
   int profile_patch = 2;
   bool outline_corners = false;
   bool outlines_as_seen = false;
-  bool check_cell_grids = false, check_small_cell_grids = true;
-  bool cross_check_far_cells = true;
+  bool check_cell_grids = false, check_small_cell_grids = false, no_check_small_cell_grids = false;
+  bool cross_check_far_cells = false, no_cross_check_far_cells = false;
   std::string near;  // ROUTE,S_MM,RADIUS_MM
 };
 
@@ -104,17 +104,24 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_flag("--outlines-as-seen", f->outlines_as_seen,
                 "Glyph outlines as seen: no common growth (ink spread in print, a sharp drawing's half pixel) estimated along the tape and "
                 "taken off their corners; beside a straight tape such growth moves the position across");
-  sub->add_flag("--check-cell-grids", f->check_cell_grids,
-                "The grid check below for cells of every size, not only those under 4 px a module (the acceptance rule's misread rates "
-                "then hold on every oblique far field drawn from the SPEC alone, at some hard views' fixes; docs/DECISIONS.md)");
-  sub->add_flag("--check-small-cell-grids,!--no-check-small-cell-grids", f->check_small_cell_grids,
-                "On by default; --no-check-small-cell-grids turns it off. A glyph under 4 px a module read at a cell its chain predicts "
-                "counts as weak, and under 0.5 confidence as an erasure, where the grid leaves 2 or more of the modules both bits share on "
-                "the wrong side of the middle (the far cells where views drawn from the SPEC misread; docs/DECISIONS.md)");
-  sub->add_flag("--cross-check-far-cells,!--no-cross-check-far-cells", f->cross_check_far_cells,
-                "On by default; --no-cross-check-far-cells turns it off. Each glyph under 4 px a module read unsurely at a cell its chain predicts is read again where the bent strip through the "
-                "chain's 40 nearest glyphs puts it: the surer read kept, neither where they differ (fewer misreads in oblique far fields; "
-                "docs/DECISIONS.md)");
+  auto* every_cell = sub->add_flag("--check-cell-grids", f->check_cell_grids,
+                                   "The grid check of --no-check-small-cell-grids for cells of every size, not only those under 4 px a "
+                                   "module (the acceptance rule's misread rates then hold on every oblique far field drawn from the SPEC "
+                                   "alone, at some hard views' fixes; docs/DECISIONS.md)");
+  // Each default-on check as two plain flags (CLI11's "--x,!--no-x" prints
+  // the negation's value in the help, "{false}", as if it were the default).
+  auto* no_small = sub->add_flag("--no-check-small-cell-grids", f->no_check_small_cell_grids,
+                                 "Turns off the default grid check for small cells: a glyph under 4 px a module read at a cell its chain "
+                                 "predicts counts as weak, and under 0.5 confidence as an erasure, where the grid leaves 2 or more of the "
+                                 "modules both bits share on the wrong side of the middle (the far cells where views drawn from the SPEC "
+                                 "misread; docs/DECISIONS.md)")
+                       ->excludes(every_cell);
+  sub->add_flag("--check-small-cell-grids", f->check_small_cell_grids, "That check, on by default (for scripts that name it)")->excludes(no_small);
+  auto* no_cross = sub->add_flag("--no-cross-check-far-cells", f->no_cross_check_far_cells,
+                                 "Turns off the default cross-check: each glyph under 4 px a module read unsurely at a cell its chain "
+                                 "predicts is read again where the bent strip through the chain's 40 nearest glyphs puts it, the surer "
+                                 "read kept, neither where they differ (fewer misreads in oblique far fields; docs/DECISIONS.md)");
+  sub->add_flag("--cross-check-far-cells", f->cross_check_far_cells, "That cross-check, on by default (for scripts that name it)")->excludes(no_cross);
   sub->add_option("--pipeline", f->pipeline,
                   "default, or thesis: the thesis' nine steps (histogram-valley threshold, chain codes, split-and-merge, trusion parser, "
                   "tree search, geometric hashing, per-glyph 3D, neighbour ordering, Algorithm V.2) for comparison; its window has no "
@@ -141,8 +148,8 @@ Command add_decode_command(CLI::App& parent) {
             options.refine_corners = !f->outline_corners;
             options.correct_outline_dilation = !f->outlines_as_seen;
             if (f->check_cell_grids) options.cell_max_shared_wrong_below_px = 1e9;  // every cell
-            else if (!f->check_small_cell_grids) options.cell_max_shared_wrong = -1;
-            options.fill_cross_check = f->cross_check_far_cells;
+            else if (f->no_check_small_cell_grids) options.cell_max_shared_wrong = -1;
+            options.fill_cross_check = !f->no_cross_check_far_cells;
             options.profile = f->profile;
             options.profile_patch_glyphs = f->profile_patch;
             if (f->profile && !camera) throw_input_error("--profile", "needs --camera (the profile is metric 3D)");

@@ -606,7 +606,9 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   // blur. On views drawn from the SPEC alone such reads under
   // rescue_min_confidence were misread 70 times in 688 (bench/spec_sweep,
   // docs/DECISIONS.md): an erasure; acceptance_class counts the surer ones
-  // as weak.
+  // as weak. In small cells only (max_shared_wrong_below_px): the sweep's
+  // misreads are there, and in larger ones on our suites such grids were
+  // mostly dirt, wear and scratches on cells read right.
   if (co.max_shared_wrong >= 0 && !masked && cell_module_px < co.max_shared_wrong_below_px && cl.shared_wrong > co.max_shared_wrong &&
       cl.confidence < co.rescue_min_confidence)
     g.confidence = 0;

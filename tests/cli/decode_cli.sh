@@ -20,6 +20,9 @@ expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --check-small-cell-g
 expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --no-check-small-cell-grids -q
 expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --cross-check-far-cells -q
 expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --no-cross-check-far-cells -q
+expect 2 'excludes' -- decode "$WORK/v.png" --layout "$L" --cross-check-far-cells --no-cross-check-far-cells
+expect 2 'excludes' -- decode "$WORK/v.png" --layout "$L" --check-small-cell-grids --no-check-small-cell-grids
+expect 2 'excludes' -- decode "$WORK/v.png" --layout "$L" --check-cell-grids --no-check-small-cell-grids
 
 # A batch with broken files: each reported, the rest decoded.
 mkdir -p "$WORK/batch"
