@@ -154,6 +154,30 @@ GUIDEPATH_AVX2_CLONES void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, 
   }
 }
 
+// cv::resize(src, dst, Size(W / 2, H / 2), 0, 0, INTER_AREA) for even W
+// and H, the same pixels ((a + b + c + d + 2) / 4 for each 2 x 2 block;
+// tested equal): each output row from its two input rows read one after
+// the other, in memory order. OpenCV's pass reads them side by side, which
+// on a 1280 x 720 frame not in the core's cache (200 frames of random
+// pixels read in turn, median, one thread) took 0.13 ms, this 0.03 ms (both
+// 0.025 ms on a frame in cache). bench/tag_compare, whose frames are each
+// new to the decoder: the head's clean frames 0.62 -> 0.54 ms a frame, the
+// forward camera's 1.30 -> 1.21 ms.
+GUIDEPATH_AVX2_CLONES void half_by_area(const cv::Mat& src, cv::Mat& dst) {
+  const int w = src.cols / 2, h = src.rows / 2;
+  dst.create(h, w, CV_8UC1);
+  thread_local std::vector<std::uint16_t> pairs;
+  pairs.resize(static_cast<std::size_t>(w));
+  std::uint16_t* __restrict p = pairs.data();
+  for (int y = 0; y < h; ++y) {
+    const unsigned char* __restrict a = src.ptr<unsigned char>(2 * y);
+    const unsigned char* __restrict b = src.ptr<unsigned char>(2 * y + 1);
+    unsigned char* __restrict d = dst.ptr<unsigned char>(y);
+    for (int x = 0; x < w; ++x) p[x] = static_cast<std::uint16_t>(a[2 * x] + a[2 * x + 1]);
+    for (int x = 0; x < w; ++x) d[x] = static_cast<unsigned char>((p[x] + b[2 * x] + b[2 * x + 1] + 2) >> 2);
+  }
+}
+
 // One row of a component's window: the grey levels summed over its ink
 // (role 2) and its paper (role 1), and their counts. Apart from the
 // lambda that calls it, with restrict pointers and the AVX2 clone, the
@@ -595,7 +619,8 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   // Per-thread buffers, reused from frame to frame (fresh megabytes cost a
   // page fault per 4 KiB).
   thread_local cv::Mat small, bin, labels;
-  if (S > 1) cv::resize(grey, small, cv::Size(W / S, H / S), 0, 0, cv::INTER_AREA);
+  if (S == 2 && W % 2 == 0 && H % 2 == 0) half_by_area(grey, small);
+  else if (S > 1) cv::resize(grey, small, cv::Size(W / S, H / S), 0, 0, cv::INTER_AREA);
   const cv::Mat& det = S > 1 ? small : grey;
   const int Ws = det.cols, Hgt = det.rows;
   const int win = std::max(15, (std::min(W, H) / 10) | 1) / S | 1;

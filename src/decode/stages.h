@@ -30,6 +30,11 @@ namespace guidepath::decode {
 // (glyph_detect.cc); win odd.
 void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset);
 
+// cv::resize(src, dst, Size(W / 2, H / 2), 0, 0, INTER_AREA) for even W
+// and H, pixel for pixel, at a quarter of its cost on a frame new in memory
+// (glyph_detect.cc).
+void half_by_area(const cv::Mat& src, cv::Mat& dst);
+
 // The outer border of the 8-connected blob of `mask`'s set pixels whose
 // first pixel in raster order is p0, as cv::findContours (RETR_EXTERNAL,
 // CHAIN_APPROX_NONE) gives it: the same pixels in the same order, each

@@ -621,14 +621,11 @@ TEST(Decode, JoinsTheTapeAcrossAGap) {
   EXPECT_GE(joined, 2);
 }
 
-// Glyphs broken into pieces (a paper-coloured scratch through each of eight
-// consecutive glyphs) are no components the detector accepts; the chain fill
-// reads them where the chain predicts them, so the window is whole and the
-// fix is right. Without the fill, the same frame has no 9-glyph run.
 // The detector's local-mean threshold is OpenCV's adaptive threshold pixel
 // for pixel (it replaced it for speed): random frames, a rendered one with
 // shadows and noise, odd windows small and large, whole and fractional
 // offsets, and frames narrower than the window (the replicated border).
+// Its half-resolution image (half_by_area) is OpenCV's area average.
 TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
   cv::RNG rng(3);
   std::vector<cv::Mat> frames;
@@ -656,6 +653,21 @@ TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
         cv::adaptiveThreshold(f, ref, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, win, offset);
         EXPECT_EQ(cv::countNonZero(ours != ref), 0) << f.cols << "x" << f.rows << " win " << win << " offset " << offset;
       }
+  // The detector's half-resolution image, the same as OpenCV's area
+  // average: on the frames above of even size, and on a view into one (its
+  // rows not contiguous).
+  for (const cv::Mat& f : frames) {
+    const cv::Mat even = f(cv::Rect(0, 0, f.cols / 2 * 2, f.rows / 2 * 2));
+    std::vector<cv::Mat> srcs{even};
+    if (even.cols >= 8 && even.rows >= 12) srcs.emplace_back(even, cv::Rect(2, 4, even.cols - 6, even.rows - 8));
+    for (const cv::Mat& src : srcs) {
+      cv::Mat ours, ref;
+      half_by_area(src, ours);
+      cv::resize(src, ref, cv::Size(src.cols / 2, src.rows / 2), 0, 0, cv::INTER_AREA);
+      ASSERT_EQ(ours.size(), ref.size());
+      EXPECT_EQ(cv::countNonZero(ours != ref), 0) << src.cols << "x" << src.rows;
+    }
+  }
 }
 
 // The detector's cheap test (coarse_mismatch, DecodeOptions::coarse_reject)
@@ -810,6 +822,10 @@ TEST(Decode, OuterBorderIsFindContoursBorder) {
   EXPECT_GT(compared, 6000);
 }
 
+// Glyphs broken into pieces (a paper-coloured scratch through each of eight
+// consecutive glyphs) are no components the detector accepts; the chain fill
+// reads them where the chain predicts them, so the window is whole and the
+// fix is right. Without the fill, the same frame has no 9-glyph run.
 TEST(Decode, ChainFillReadsGlyphsTheDetectorMissed) {
   const gen::Layout& layout = loop_layout();
   const render::Scene scene(layout);
