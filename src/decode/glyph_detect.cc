@@ -161,7 +161,7 @@ GUIDEPATH_AVX2_CLONES void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, 
 // on a 1280 x 720 frame not in the core's cache (200 frames of random
 // pixels read in turn, median, one thread) took 0.13 ms, this 0.03 ms (both
 // 0.025 ms on a frame in cache). bench/tag_compare, whose frames are each
-// new to the decoder: the head's clean frames 0.62 -> 0.54 ms a frame, the
+// new to the decoder: the head's clean frames 0.61-0.63 -> 0.54 ms a frame, the
 // forward camera's 1.30 -> 1.21 ms.
 GUIDEPATH_AVX2_CLONES void half_by_area(const cv::Mat& src, cv::Mat& dst) {
   const int w = src.cols / 2, h = src.rows / 2;
