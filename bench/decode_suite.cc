@@ -4,8 +4,7 @@
 // calibrated: each suite's camera given to the decoder as its camera file;
 // no-dilation: without DecodeOptions::correct_outline_dilation;
 // small-cell-grid-check: DecodeOptions::cell_max_shared_wrong = 1 for cells
-// under fill_match_below_px a module (cell_max_shared_wrong_below_px; the
-// default); cell-grid-check: the same for cells of every size;
+// under cell_max_shared_wrong_below_px (4) px a module (the default); cell-grid-check: the same for cells of every size;
 // no-cell-grid-check: cell_max_shared_wrong = -1; cross-check /
 // no-cross-check: DecodeOptions::fill_cross_check on (the default) / off.
 // With GUIDEPATH_SUITE_DUMP=DIR every no_fix frame is written to DIR as a PNG
@@ -30,7 +29,7 @@ int main(int argc, char** argv) {
     if (a == "calibrated") calibrated = true;
     else if (a == "no-dilation") options.correct_outline_dilation = false;
     else if (a == "cell-grid-check") options.cell_max_shared_wrong = 1, options.cell_max_shared_wrong_below_px = 1e9;
-    else if (a == "small-cell-grid-check") options.cell_max_shared_wrong = 1, options.cell_max_shared_wrong_below_px = options.fill_match_below_px;
+    else if (a == "small-cell-grid-check") options.cell_max_shared_wrong = 1, options.cell_max_shared_wrong_below_px = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong_below_px;
     else if (a == "no-cell-grid-check") options.cell_max_shared_wrong = -1;
     else if (a == "cross-check") options.fill_cross_check = true;
     else if (a == "no-cross-check") options.fill_cross_check = false;

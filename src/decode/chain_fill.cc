@@ -609,8 +609,7 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   // as weak. In small cells only (max_shared_wrong_below_px): the sweep's
   // misreads are there, and in larger ones on our suites such grids were
   // mostly dirt, wear and scratches on cells read right.
-  if (co.max_shared_wrong >= 0 && !masked && cell_module_px < co.max_shared_wrong_below_px && cl.shared_wrong > co.max_shared_wrong &&
-      cl.confidence < co.rescue_min_confidence)
+  if (!masked && grid_suspect(cl.shared_wrong, cell_module_px, co.max_shared_wrong, co.max_shared_wrong_below_px) && cl.confidence < co.rescue_min_confidence)
     g.confidence = 0;
   out.turned = cl.turned;
   g.directed = false;

@@ -152,6 +152,15 @@ struct Chain {
 };
 std::vector<Chain> chain_glyphs(std::vector<GlyphRead>& glyphs, const GlyphTemplate& tmpl);
 
+// The grid check (DecodeOptions::cell_max_shared_wrong): a cell under
+// below_px a module whose grid leaves more than max_wrong of the modules
+// both bits share on the wrong side of the middle (max_wrong -1: no check).
+// read_cell_at erases such unsure reads, acceptance_class counts the rest
+// as weak.
+inline bool grid_suspect(int shared_wrong, double module_px, int max_wrong, double below_px) {
+  return max_wrong >= 0 && shared_wrong > max_wrong && module_px < below_px;
+}
+
 // One glyph cell read where its corners are predicted (q: corners in the
 // chain's frame, column axis towards higher indices): present when the
 // modules shared by all glyphs show at least min_contrast grey levels.
@@ -372,7 +381,7 @@ inline int acceptance_class(const GlyphRead& g, const DecodeOptions& o) {
   // Read at a cell whose grid leaves more shared modules on the wrong side
   // of the middle than cell_max_shared_wrong (chain_fill.cc), under
   // cell_max_shared_wrong_below_px a module: weak.
-  return o.cell_max_shared_wrong >= 0 && g.shared_wrong > o.cell_max_shared_wrong && g.module_px < o.cell_max_shared_wrong_below_px ? kWeakRead : kOrdinaryRead;
+  return grid_suspect(g.shared_wrong, g.module_px, o.cell_max_shared_wrong, o.cell_max_shared_wrong_below_px) ? kWeakRead : kOrdinaryRead;
 }
 
 class WindowMatcher {

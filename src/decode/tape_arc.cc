@@ -102,11 +102,14 @@ bool fit_tape_arc(const cv::Point2f* tape, const cv::Point2f* image, std::size_t
   // well: a shift of the centre point along the tape is a motion of the
   // floor, which the homography takes up, so the model is the same and
   // the minimum is reached in a step or two.
+  thread_local std::vector<double> r, r2;
+  double cost = 0;
   bool warm = false;
   if (start) {
     centre_on(start->x0, start->y0);
     bend_all(start->params[8], floor_now);
-    warm = std::sqrt(cost_of(start->params, floor_now, nullptr) / static_cast<double>(n)) <= std::max(1.0, 2 * start->rms_px);
+    cost = cost_of(start->params, floor_now, &r);
+    warm = std::sqrt(cost / static_cast<double>(n)) <= std::max(1.0, 2 * start->rms_px);
     if (warm) p = start->params;
   }
   if (!warm) {
@@ -122,10 +125,9 @@ bool fit_tape_arc(const cv::Point2f* tape, const cv::Point2f* image, std::size_t
     if (!fit_homography(centred.data(), image, n, H, 2)) return false;
     p = {H(0, 0), H(0, 1), H(0, 2), H(1, 0), H(1, 1), H(1, 2), H(2, 0), H(2, 1), 0.0};
     bend_all(p[8], floor_now);
+    cost = cost_of(p, floor_now, &r);
   }
   // Levenberg-Marquardt from the homography (kappa = 0) or the start.
-  thread_local std::vector<double> r, r2;
-  double cost = cost_of(p, floor_now, &r);
   double lambda = 1e-3;
   cv::Matx<double, 9, 9> A;
   cv::Matx<double, 9, 1> g;
@@ -203,4 +205,3 @@ bool fit_tape_arc(const cv::Point2f* tape, const cv::Point2f* image, std::size_t
 }
 
 }  // namespace guidepath::decode
-
