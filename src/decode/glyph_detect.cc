@@ -75,38 +75,6 @@ bool quad_of(const std::vector<cv::Point>& hull, std::array<cv::Point2d, 4>& q) 
   return true;
 }
 
-// Convex hull of a contour's pixels: cv::convexHull of the points that are
-// their row's leftmost or rightmost, in the contour's order. The same hull,
-// in the same order (quad_of's ties follow it; checked equal over the
-// decode tests and the black-box suites), from a third of the points:
-// over the whole contour the hull cost a seventh of a downward head's frame
-// (perf, BM_DecodeHead).
-void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull) {
-  hull.clear();
-  if (contour.empty()) return;
-  int y0 = contour[0].y, y1 = contour[0].y;
-  for (const auto& p : contour) {
-    y0 = std::min(y0, p.y);
-    y1 = std::max(y1, p.y);
-  }
-  thread_local std::vector<int> lo, hi;
-  thread_local std::vector<cv::Point> pts;
-  const std::size_t rows = static_cast<std::size_t>(y1 - y0 + 1);
-  lo.assign(rows, std::numeric_limits<int>::max());
-  hi.assign(rows, std::numeric_limits<int>::min());
-  for (const auto& p : contour) {
-    const auto r = static_cast<std::size_t>(p.y - y0);
-    lo[r] = std::min(lo[r], p.x);
-    hi[r] = std::max(hi[r], p.x);
-  }
-  pts.clear();
-  for (const auto& p : contour) {
-    const auto r = static_cast<std::size_t>(p.y - y0);
-    if (p.x == lo[r] || p.x == hi[r]) pts.push_back(p);
-  }
-  cv::convexHull(pts, hull);
-}
-
 // Twice the signed area of a closed polygon (the shoelace sum).
 double twice_area(const std::vector<cv::Point>& c) {
   double a = 0;
@@ -123,6 +91,94 @@ cv::Point2d intersect(const cv::Vec4f& l1, const cv::Vec4f& l2) {
 }
 
 }  // namespace
+
+// Convex hull of a contour's pixels, as cv::convexHull gives it: the same
+// vertices (no three collinear) in the same order, which quad_of's ties
+// follow. Only each row's leftmost and rightmost pixel can be a vertex, and
+// listed row after row they come sorted by (y, x), so Andrew's monotone
+// chain runs over them without a sort. OpenCV turns the hull of a contour
+// so that the vertices' places in its input run down to the first (or up
+// from it, where the contour runs the other way); so does this, from each
+// vertex's first place among the row extremes in the contour's order.
+// Equal to cv::convexHull over every contour that passes no pixel twice
+// (tested); where one does (a one-pixel spur), OpenCV's own order depends
+// on which copy its sort keeps. cv::convexHull on the row extremes cost a
+// seventh of a downward head's frame before (perf, BM_DecodeHead), 2.2 us
+// a glyph on the head's clean frames (bench/tag_compare); this 0.3 us.
+void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull) {
+  hull.clear();
+  if (contour.empty()) return;
+  int y0 = contour[0].y, y1 = contour[0].y;
+  for (const auto& p : contour) {
+    y0 = std::min(y0, p.y);
+    y1 = std::max(y1, p.y);
+  }
+  thread_local std::vector<int> lo, hi, first_lo, first_hi, place;
+  thread_local std::vector<cv::Point> pts;
+  const std::size_t rows = static_cast<std::size_t>(y1 - y0 + 1);
+  lo.assign(rows, std::numeric_limits<int>::max());
+  hi.assign(rows, std::numeric_limits<int>::min());
+  for (const auto& p : contour) {
+    const auto r = static_cast<std::size_t>(p.y - y0);
+    lo[r] = std::min(lo[r], p.x);
+    hi[r] = std::max(hi[r], p.x);
+  }
+  // Each row extreme's first place among the row extremes, in the contour's order.
+  first_lo.assign(rows, -1);
+  first_hi.assign(rows, -1);
+  int at = 0;
+  for (const auto& p : contour) {
+    const auto r = static_cast<std::size_t>(p.y - y0);
+    if (p.x != lo[r] && p.x != hi[r]) continue;
+    if (p.x == lo[r] && first_lo[r] < 0) first_lo[r] = at;
+    if (p.x == hi[r] && first_hi[r] < 0) first_hi[r] = at;
+    ++at;
+  }
+  pts.clear();
+  for (std::size_t r = 0; r < rows; ++r) {
+    if (lo[r] > hi[r]) continue;
+    const int y = y0 + static_cast<int>(r);
+    pts.emplace_back(lo[r], y);
+    if (hi[r] != lo[r]) pts.emplace_back(hi[r], y);
+  }
+  const std::size_t n = pts.size();
+  if (n < 2) {
+    hull = pts;
+    return;
+  }
+  const auto turn = [](const cv::Point& o, const cv::Point& a, const cv::Point& b) {
+    return static_cast<long long>(a.x - o.x) * (b.y - o.y) - static_cast<long long>(a.y - o.y) * (b.x - o.x);
+  };
+  // Down the rows, then back up; a vertex that does not turn is dropped.
+  hull.resize(2 * n);
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    while (k >= 2 && turn(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  for (std::size_t i = n - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && turn(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  hull.resize(k - 1);
+  const std::size_t h = hull.size();
+  std::size_t start = 0;
+  if (h == 2) {
+    // Two points (a contour on one line): the larger in (x, y) first, as OpenCV.
+    if (hull[0].x < hull[1].x || (hull[0].x == hull[1].x && hull[0].y < hull[1].y)) start = 1;
+  } else if (h >= 3) {
+    place.resize(h);
+    std::size_t lowest = 0;
+    for (std::size_t i = 0; i < h; ++i) {
+      const auto r = static_cast<std::size_t>(hull[i].y - y0);
+      place[i] = hull[i].x == lo[r] ? first_lo[r] : first_hi[r];
+      if (place[i] < place[lowest]) lowest = i;
+    }
+    // Places falling towards the lowest: begin after it, at the highest.
+    start = place[(lowest + 1) % h] > place[(lowest + h - 1) % h] ? (lowest + 1) % h : lowest;
+  }
+  std::rotate(hull.begin(), hull.begin() + static_cast<std::ptrdiff_t>(start), hull.end());
+}
 
 // cv::adaptiveThreshold(src, bin, 255, ADAPTIVE_THRESH_MEAN_C,
 // THRESH_BINARY_INV, win, offset), the same pixels, from an integral image

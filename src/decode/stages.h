@@ -35,6 +35,11 @@ void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset
 // (glyph_detect.cc).
 void half_by_area(const cv::Mat& src, cv::Mat& dst);
 
+// The convex hull of a contour's pixels as cv::convexHull gives it (the
+// same vertices in the same order) wherever the contour passes no pixel
+// twice, from each row's extremes (glyph_detect.cc).
+void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull);
+
 // The outer border of the 8-connected blob of `mask`'s set pixels whose
 // first pixel in raster order is p0, as cv::findContours (RETR_EXTERNAL,
 // CHAIN_APPROX_NONE) gives it: the same pixels in the same order, each

@@ -822,6 +822,51 @@ TEST(Decode, OuterBorderIsFindContoursBorder) {
   EXPECT_GT(compared, 6000);
 }
 
+TEST(Decode, HullOfIsConvexHullOfTheContour) {
+  // Random blobs (turned rectangles, as glyphs' outlines are, and random
+  // masks) and every outer border cv::findContours gives: where the border
+  // passes no pixel twice, the hull from the row extremes is cv::convexHull's,
+  // vertex for vertex in the same order; where it does, the same vertices.
+  std::mt19937 rng(11);
+  int compared = 0, revisiting = 0;
+  for (int it = 0; it < 3000; ++it) {
+    const int W = 8 + static_cast<int>(rng() % 60), H = 8 + static_cast<int>(rng() % 60);
+    cv::Mat mask(H, W, CV_8UC1, cv::Scalar(0));
+    if (it % 2 == 0) {
+      const cv::RotatedRect rr(cv::Point2f(W / 2.f, H / 2.f), cv::Size2f(2.f + static_cast<float>(rng() % W), 2.f + static_cast<float>(rng() % H)),
+                               static_cast<float>(rng() % 360));
+      cv::Point2f v[4];
+      rr.points(v);
+      std::vector<cv::Point> poly;
+      for (const auto& q : v) poly.emplace_back(cvRound(q.x), cvRound(q.y));
+      cv::fillConvexPoly(mask, poly, 255);
+    } else {
+      for (int k = 0; k < W * H / 3; ++k) mask.at<unsigned char>(static_cast<int>(rng() % H), static_cast<int>(rng() % W)) = 255;
+    }
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    for (const auto& c : contours) {
+      std::vector<cv::Point> ours, ref;
+      hull_of(c, ours);
+      cv::convexHull(c, ref);
+      auto sorted = c;
+      std::sort(sorted.begin(), sorted.end(), [](const cv::Point& a, const cv::Point& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+      if (std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end()) {
+        ASSERT_EQ(ours, ref) << "contour of " << c.size() << " at " << c.front();
+        ++compared;
+      } else {
+        const auto less = [](const cv::Point& a, const cv::Point& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); };
+        std::sort(ours.begin(), ours.end(), less);
+        std::sort(ref.begin(), ref.end(), less);
+        ASSERT_EQ(ours, ref) << "contour of " << c.size() << " at " << c.front();
+        ++revisiting;
+      }
+    }
+  }
+  EXPECT_GT(compared, 20000);
+  EXPECT_GT(revisiting, 1000);
+}
+
 // Glyphs broken into pieces (a paper-coloured scratch through each of eight
 // consecutive glyphs) are no components the detector accepts; the chain fill
 // reads them where the chain predicts them, so the window is whole and the
