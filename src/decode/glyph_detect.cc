@@ -98,13 +98,13 @@ cv::Point2d intersect(const cv::Vec4f& l1, const cv::Vec4f& l2) {
 // listed row after row they come sorted by (y, x), so Andrew's monotone
 // chain runs over them without a sort. OpenCV turns the hull of a contour
 // so that the vertices' places in its input run down to the first (or up
-// from it, where the contour runs the other way); so does this, from each
-// vertex's first place among the row extremes in the contour's order.
-// Equal to cv::convexHull over every contour that passes no pixel twice
-// (tested); where one does (a one-pixel spur), OpenCV's own order depends
-// on which copy its sort keeps. cv::convexHull on the row extremes cost a
-// seventh of a downward head's frame before (perf, BM_DecodeHead), 2.2 us
-// a glyph on the head's clean frames (bench/tag_compare); this 0.3 us.
+// from it, where the contour runs the other way); so does this, from the
+// vertex the contour reaches first and which of its two neighbours it
+// reaches next. Equal to cv::convexHull over every contour that passes no
+// pixel twice (tested); where one does (a one-pixel spur), OpenCV's own
+// order depends on which copy its sort keeps. cv::convexHull on the row
+// extremes took 2.2 us a glyph on the head's clean frames (timed inside
+// bench/tag_compare, 6,442 outlines of 155 points), this 0.9 us.
 void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull) {
   hull.clear();
   if (contour.empty()) return;
@@ -113,7 +113,7 @@ void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull
     y0 = std::min(y0, p.y);
     y1 = std::max(y1, p.y);
   }
-  thread_local std::vector<int> lo, hi, first_lo, first_hi, place;
+  thread_local std::vector<int> lo, hi, vertex;
   thread_local std::vector<cv::Point> pts;
   const std::size_t rows = static_cast<std::size_t>(y1 - y0 + 1);
   lo.assign(rows, std::numeric_limits<int>::max());
@@ -122,17 +122,6 @@ void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull
     const auto r = static_cast<std::size_t>(p.y - y0);
     lo[r] = std::min(lo[r], p.x);
     hi[r] = std::max(hi[r], p.x);
-  }
-  // Each row extreme's first place among the row extremes, in the contour's order.
-  first_lo.assign(rows, -1);
-  first_hi.assign(rows, -1);
-  int at = 0;
-  for (const auto& p : contour) {
-    const auto r = static_cast<std::size_t>(p.y - y0);
-    if (p.x != lo[r] && p.x != hi[r]) continue;
-    if (p.x == lo[r] && first_lo[r] < 0) first_lo[r] = at;
-    if (p.x == hi[r] && first_hi[r] < 0) first_hi[r] = at;
-    ++at;
   }
   pts.clear();
   for (std::size_t r = 0; r < rows; ++r) {
@@ -167,15 +156,27 @@ void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull
     // Two points (a contour on one line): the larger in (x, y) first, as OpenCV.
     if (hull[0].x < hull[1].x || (hull[0].x == hull[1].x && hull[0].y < hull[1].y)) start = 1;
   } else if (h >= 3) {
-    place.resize(h);
-    std::size_t lowest = 0;
+    // The vertex the contour reaches first, then which of its two
+    // neighbours on the hull it reaches first (each vertex flagged in its
+    // row: the left or the right extreme). Places falling towards the first
+    // vertex: begin after it, at the highest.
+    vertex.assign(2 * rows, -1);
     for (std::size_t i = 0; i < h; ++i) {
       const auto r = static_cast<std::size_t>(hull[i].y - y0);
-      place[i] = hull[i].x == lo[r] ? first_lo[r] : first_hi[r];
-      if (place[i] < place[lowest]) lowest = i;
+      vertex[2 * r + (hull[i].x == lo[r] ? 0 : 1)] = static_cast<int>(i);
     }
-    // Places falling towards the lowest: begin after it, at the highest.
-    start = place[(lowest + 1) % h] > place[(lowest + h - 1) % h] ? (lowest + 1) % h : lowest;
+    const auto vertex_at = [&](const cv::Point& p) {
+      const auto r = static_cast<std::size_t>(p.y - y0);
+      return p.x == lo[r] ? vertex[2 * r] : p.x == hi[r] ? vertex[2 * r + 1] : -1;
+    };
+    std::size_t at = 0;
+    int first = -1;
+    for (; at < contour.size() && first < 0; ++at) first = vertex_at(contour[at]);
+    const auto f = static_cast<std::size_t>(first);
+    const int after = static_cast<int>((f + 1) % h), before = static_cast<int>((f + h - 1) % h);
+    int next = -1;
+    for (; at < contour.size() && next != after && next != before; ++at) next = vertex_at(contour[at]);
+    start = next == before ? (f + 1) % h : f;
   }
   std::rotate(hull.begin(), hull.begin() + static_cast<std::ptrdiff_t>(start), hull.end());
 }
@@ -232,6 +233,43 @@ GUIDEPATH_AVX2_CLONES void half_by_area(const cv::Mat& src, cv::Mat& dst) {
     for (int x = 0; x < w; ++x) p[x] = static_cast<std::uint16_t>(a[2 * x] + a[2 * x + 1]);
     for (int x = 0; x < w; ++x) d[x] = static_cast<unsigned char>((p[x] + b[2 * x] + b[2 * x + 1] + 2) >> 2);
   }
+}
+
+// The moments of the outline points near each side of a glyph's quad
+// (side s from q[s], direction d[s], length len[s]): the points more than
+// 1.5 px from both its ends along it and within 1.2 px of it across. Each
+// point is tested against the four sides at once, in a vector of four
+// doubles (one AVX2 register where the core has it, two SSE2 ones where
+// not), and every sum is added to in the order one side at a time would
+// (a point off a side adds zero), so the sums are the same to the last bit.
+// One side after the other, with branches, it was 1.1 us of the 5 us a
+// glyph of a downward head's clean frame costs (bench/tag_compare).
+static GUIDEPATH_AVX2_CLONES void side_moments(const std::vector<cv::Point>& contour, const std::array<cv::Point2d, 4>& q, const std::array<cv::Point2d, 4>& d,
+                                               const std::array<double, 4>& len, std::array<std::array<double, 6>, 4>& mom) {
+  typedef double v4d __attribute__((vector_size(32)));
+  typedef long long v4i __attribute__((vector_size(32)));
+  const v4d qx = {q[0].x, q[1].x, q[2].x, q[3].x}, qy = {q[0].y, q[1].y, q[2].y, q[3].y};
+  const v4d dx = {d[0].x, d[1].x, d[2].x, d[3].x}, dy = {d[0].y, d[1].y, d[2].y, d[3].y};
+  const v4d hi = {len[0] - 1.5, len[1] - 1.5, len[2] - 1.5, len[3] - 1.5};
+  const v4d lo = {1.5, 1.5, 1.5, 1.5}, near = {1.2, 1.2, 1.2, 1.2}, one = {1, 1, 1, 1};
+  const v4i no_sign = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
+  v4d m0 = {}, m1 = {}, m2 = {}, m3 = {}, m4 = {}, m5 = {};
+  for (const auto& p : contour) {
+    const double px = p.x, py = p.y;
+    const v4d vx = px - qx, vy = py - qy;
+    const v4d along = vx * dx + vy * dy, across = dx * vy - dy * vx;
+    const v4d across_abs = reinterpret_cast<v4d>(reinterpret_cast<v4i>(across) & no_sign);
+    const v4i in = (along > lo) & (along < hi) & (across_abs < near);
+    const v4d w = reinterpret_cast<v4d>(in & reinterpret_cast<v4i>(one));
+    const v4d wx = w * vx, wy = w * vy;
+    m0 += w;
+    m1 += wx;
+    m2 += wy;
+    m3 += wx * vx;
+    m4 += wy * vy;
+    m5 += wx * vy;
+  }
+  for (int s = 0; s < 4; ++s) mom[s] = {m0[s], m1[s], m2[s], m3[s], m4[s], m5[s]};
 }
 
 // One row of a component's window: the grey levels summed over its ink
@@ -833,26 +871,12 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     // Side s runs from q[s] to q[s + 1].
     std::array<cv::Point2d, 4> side_d;
     std::array<double, 4> side_len;
-    std::array<std::array<double, 6>, 4> mom{};  // n, sx, sy, sxx, syy, sxy about q[s]
+    std::array<std::array<double, 6>, 4> mom;  // n, sx, sy, sxx, syy, sxy about q[s]
     for (int s = 0; s < 4; ++s) {
       side_len[s] = cv::norm(q[(s + 1) % 4] - q[s]);
       side_d[s] = (q[(s + 1) % 4] - q[s]) / side_len[s];
     }
-    for (const auto& p : contour) {
-      for (int s = 0; s < 4; ++s) {
-        const double vx = p.x - q[s].x, vy = p.y - q[s].y;
-        const double along = vx * side_d[s].x + vy * side_d[s].y, across = side_d[s].x * vy - side_d[s].y * vx;
-        if (along > 1.5 && along < side_len[s] - 1.5 && std::abs(across) < 1.2) {
-          auto& m = mom[s];
-          m[0] += 1;
-          m[1] += vx;
-          m[2] += vy;
-          m[3] += vx * vx;
-          m[4] += vy * vy;
-          m[5] += vx * vy;
-        }
-      }
-    }
+    side_moments(contour, q, side_d, side_len, mom);
     std::array<cv::Vec4f, 4> lines;
     for (int s = 0; s < 4; ++s) {
       const cv::Point2d a = q[s], d = side_d[s];
