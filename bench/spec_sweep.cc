@@ -15,7 +15,7 @@
 //
 //   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
 //              [--motion-blur M] [--no-split] [--no-retry]
-//              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation]
+//              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation] [--no-full-res-retry]
 //              [--cell-max-shared-wrong K] [--cell-check-below-px PX] [--cross-check|--no-cross-check] [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
@@ -25,7 +25,8 @@
 // without DecodeOptions::position_from_pose (views with a camera file);
 // --no-nominal: without DecodeOptions::position_from_nominal_pose (views
 // without one); --no-dilation: without
-// DecodeOptions::correct_outline_dilation; --cell-max-shared-wrong K:
+// DecodeOptions::correct_outline_dilation; --no-full-res-retry: without
+// DecodeOptions::full_resolution_retry; --cell-max-shared-wrong K:
 // DecodeOptions::cell_max_shared_wrong (-1: no such rule; default 1);
 // --cell-check-below-px PX: DecodeOptions::cell_max_shared_wrong_below_px
 // (default 4; 1e9: every cell); --cross-check /
@@ -62,7 +63,7 @@ struct Args {
   double module_px = -1, motion_blur = 0;
   int cell_max_shared_wrong = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong;
   double cell_check_below_px = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong_below_px;
-  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, list = false;
+  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, no_full_res_retry = false, list = false;
   bool cross_check = guidepath::decode::DecodeOptions{}.fill_cross_check;
   std::string save;
 };
@@ -89,6 +90,7 @@ Args parse(int argc, char** argv) {
     else if (f == "--no-pose") a.no_pose = true;
     else if (f == "--no-nominal") a.no_nominal = true;
     else if (f == "--no-dilation") a.no_dilation = true;
+    else if (f == "--no-full-res-retry") a.no_full_res_retry = true;
     else if (f == "--cell-max-shared-wrong") a.cell_max_shared_wrong = std::stoi(value(i));
     else if (f == "--cell-check-below-px") a.cell_check_below_px = std::stod(value(i));
     else if (f == "--cross-check") a.cross_check = true;
@@ -116,6 +118,7 @@ int main(int argc, char** argv) {
   if (args.no_pose) options.position_from_pose = false;
   if (args.no_nominal) options.position_from_nominal_pose = false;
   if (args.no_dilation) options.correct_outline_dilation = false;
+  if (args.no_full_res_retry) options.full_resolution_retry = false;
   options.cell_max_shared_wrong = args.cell_max_shared_wrong;
   options.cell_max_shared_wrong_below_px = args.cell_check_below_px;
   options.fill_cross_check = args.cross_check;

@@ -38,6 +38,7 @@ struct DecodeFlags {
   int profile_patch = 2;
   bool outline_corners = false;
   bool outlines_as_seen = false;
+  bool full_resolution = false, no_full_resolution_retry = false;
   bool check_cell_grids = false, check_small_cell_grids = false, no_check_small_cell_grids = false;
   bool cross_check_far_cells = false, no_cross_check_far_cells = false;
   std::string near;  // ROUTE,S_MM,RADIUS_MM
@@ -104,6 +105,14 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_flag("--outlines-as-seen", f->outlines_as_seen,
                 "Glyph outlines as seen: no common growth (ink spread in print, a sharp drawing's half pixel) estimated along the tape and "
                 "taken off their corners; beside a straight tape such growth moves the position across");
+  auto* full_res = sub->add_flag("--full-resolution", f->full_resolution,
+                                 "Glyphs found at full resolution in every frame (by default frames of 1280x720 and more are searched at half "
+                                 "resolution, and again at full where they show blobs of a small glyph's size but too few glyphs): for glyphs "
+                                 "of under 3 px a module, at about four times the search's cost");
+  sub->add_flag("--no-full-resolution-retry", f->no_full_resolution_retry,
+                "No second search at full resolution in frames of 1280x720 and more that the half-resolution search leaves short of "
+                "glyphs (a floor's noise at full resolution costs several ms a frame where the retry runs)")
+      ->excludes(full_res);
   auto* every_cell = sub->add_flag("--check-cell-grids", f->check_cell_grids,
                                    "The grid check of --no-check-small-cell-grids for cells of every size, not only those under 4 px a "
                                    "module (the acceptance rule's misread rates then hold on every oblique far field drawn from the SPEC "
@@ -147,6 +156,8 @@ Command add_decode_command(CLI::App& parent) {
             options.thesis.pose = f->thesis_pose;
             options.refine_corners = !f->outline_corners;
             options.correct_outline_dilation = !f->outlines_as_seen;
+            if (f->full_resolution) options.detect_scale = 1;
+            options.full_resolution_retry = !f->no_full_resolution_retry;
             if (f->check_cell_grids) options.cell_max_shared_wrong_below_px = 1e9;  // every cell
             else if (f->no_check_small_cell_grids) options.cell_max_shared_wrong = -1;
             options.fill_cross_check = !f->no_cross_check_far_cells;

@@ -708,16 +708,25 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   // Components are found at 1/S resolution (S = 2 for frames of 1280x720
   // and more: the threshold and the labelling cost a quarter, and averaging
   // 2x2 pixels removes most noise specks), corners and modules at full
-  // resolution. Glyphs too small for that are left to the chain fill.
-  const int S = o.detect_scale > 0 ? o.detect_scale : (static_cast<long>(W) * H >= 1280L * 700 ? 2 : 1);
+  // resolution. Glyphs too small for that are left to the chain fill, or,
+  // in a frame short of glyphs, found again at full resolution (below).
+  const bool auto_scale = o.detect_scale <= 0;
+  int S = auto_scale ? (static_cast<long>(W) * H >= 1280L * 700 ? 2 : 1) : o.detect_scale;
   // Per-thread buffers, reused from frame to frame (fresh megabytes cost a
   // page fault per 4 KiB).
   thread_local cv::Mat small, bin, labels;
-  if (S == 2 && W % 2 == 0 && H % 2 == 0) half_by_area(grey, small);
-  else if (S > 1) cv::resize(grey, small, cv::Size(W / S, H / S), 0, 0, cv::INTER_AREA);
-  const cv::Mat& det = S > 1 ? small : grey;
-  const int Ws = det.cols, Hgt = det.rows;
-  const int win = std::max(15, (std::min(W, H) / 10) | 1) / S | 1;
+  const cv::Mat* det_p = &grey;
+  int Ws = W, Hgt = H, win = 0;
+  const auto set_scale = [&](int scale) {
+    S = scale;
+    if (S == 2 && W % 2 == 0 && H % 2 == 0) half_by_area(grey, small);
+    else if (S > 1) cv::resize(grey, small, cv::Size(W / S, H / S), 0, 0, cv::INTER_AREA);
+    det_p = S > 1 ? &small : &grey;
+    Ws = det_p->cols;
+    Hgt = det_p->rows;
+    win = std::max(15, (std::min(W, H) / 10) | 1) / S | 1;
+  };
+  set_scale(S);
   thread_local std::vector<ComponentBox> boxes;
   // The region each component was split from (split_region; 0: none).
   thread_local std::vector<int> region_of;
@@ -958,13 +967,27 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     out.push_back(gr);
     return true;
   };
+  int small_glyph_blobs = 0;  // the most seen in one pass at half resolution
   auto read_threshold = [&](const int window) {
     // Dark where below the local mean by more than the offset.
+    const cv::Mat& det = *det_p;
     mean_threshold_inv(det, bin, window, o.threshold_offset);
     // Components, each with its box and area (label_components: OpenCV
     // 4.6's connectedComponentsWithStats took 7 ms on a noisy 1280x720
     // frame where the labelling alone took 0.9 ms).
     const int n = label_components(bin, labels, boxes);
+    if (S == 2) {
+      // Blobs of a small glyph's size at half resolution (5 modules of 1 to
+      // 2.4 px: a glyph of 2 to 4.8 px a module at full resolution), mostly
+      // filled: what the full-resolution retry below looks for.
+      int blobs = 0;
+      for (int c = 1; c < n; ++c) {
+        const ComponentBox& b = boxes[static_cast<std::size_t>(c)];
+        const int bw = b.right - b.left + 1, bh = b.bottom - b.top + 1;
+        blobs += bw >= 4 && bw <= 12 && bh >= 4 && bh <= 12 && b.area * 20 >= bw * bh * 7;
+      }
+      small_glyph_blobs = std::max(small_glyph_blobs, blobs);
+    }
     region_of.assign(boxes.size(), 0);
     thread_local std::vector<int> unread;
     unread.clear();
@@ -981,20 +1004,40 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       for (int c = n; c < static_cast<int>(boxes.size()); ++c) read_component(c);
     }
   };
-  read_threshold(win);
-  // Still too few: a narrow tape on a floor far darker (or brighter) than
-  // it, where the wide window's mean is mostly floor and falls below the
-  // glyphs' ink (or above the paper, splitting aside). A window a third as
-  // wide sees mostly tape; the pass that found more glyphs is kept. Only
-  // then: a frame short of glyphs costs the second pass (an empty 1280x720
-  // floor, both polarities: 0.29 -> 0.54 ms).
-  const int small_win = static_cast<int>(std::lround(win * o.retry_window_scale)) | 1;
-  if (o.retry_window_scale > 0 && small_win >= 3 && small_win < win && static_cast<int>(out.size()) < min_glyphs) {
-    thread_local std::vector<GlyphRead> first;
-    first.swap(out);
+  const auto read_at_scale = [&]() {
+    read_threshold(win);
+    // Still too few: a narrow tape on a floor far darker (or brighter) than
+    // it, where the wide window's mean is mostly floor and falls below the
+    // glyphs' ink (or above the paper, splitting aside). A window a third as
+    // wide sees mostly tape; the pass that found more glyphs is kept. Only
+    // then: a frame short of glyphs costs the second pass (an empty 1280x720
+    // floor, both polarities: 0.29 -> 0.54 ms).
+    const int small_win = static_cast<int>(std::lround(win * o.retry_window_scale)) | 1;
+    if (o.retry_window_scale > 0 && small_win >= 3 && small_win < win && static_cast<int>(out.size()) < min_glyphs) {
+      thread_local std::vector<GlyphRead> first;
+      first.swap(out);
+      out.clear();
+      read_threshold(small_win);
+      if (out.size() <= first.size()) out.swap(first);
+    }
+  };
+  read_at_scale();
+  // Still too few at half resolution: glyphs of under about 3 px a module
+  // there have gaps of a pixel and a half, which the 2 x 2 average and the
+  // threshold close, so they are blobs and no glyphs. Found again at full
+  // resolution, both windows; the pass that found more glyphs is kept. Only
+  // in frames short of glyphs that show at least as many blobs of a small
+  // glyph's size (DecodeOptions::full_resolution_retry): at full resolution
+  // a floor's sensor noise thresholds to specks by the ten thousand (a
+  // 1280 x 720 frame of grey 150 with noise of sigma 4: 0.45 ms with no
+  // retry, 10 ms with it, both polarities).
+  if (o.full_resolution_retry && auto_scale && S > 1 && static_cast<int>(out.size()) < min_glyphs && small_glyph_blobs >= min_glyphs) {
+    thread_local std::vector<GlyphRead> coarse;
+    coarse.swap(out);
     out.clear();
-    read_threshold(small_win);
-    if (out.size() <= first.size()) out.swap(first);
+    set_scale(1);
+    read_at_scale();
+    if (out.size() <= coarse.size()) out.swap(coarse);
   }
   return out;
 }

@@ -124,7 +124,10 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
 // Where fewer than min_glyphs glyphs are found, regions that are no glyph
 // are split at their own grey level and read again (split_region), and if
 // still fewer, the threshold is tried again with a smaller window
-// (DecodeOptions::retry_window_scale); the decoder passes the layout's
+// (DecodeOptions::retry_window_scale), and a frame searched at half
+// resolution that still has fewer but shows as many blobs of a small
+// glyph's size is searched again at full resolution
+// (DecodeOptions::full_resolution_retry); the decoder passes the layout's
 // order: fewer glyphs cannot make a window.
 std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o, int min_glyphs = 0);
 

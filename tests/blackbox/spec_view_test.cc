@@ -315,4 +315,49 @@ TEST(SpecViews, FarCellsCheckedAgainstTheBentStrip) {
   }
 }
 
+// Glyphs of 2.6 px a module in a 1280 x 720 frame, blurred by 1.1 px, at
+// low contrast with noise (spec_sweep's view 1883 of seed 4): at half
+// resolution the glyphs' one-module gaps close and each glyph is a blob,
+// so the detector finds almost none and the chain fill has nothing to
+// start from. The frame is found again at full resolution, where it shows
+// blobs of a small glyph's size (DecodeOptions::full_resolution_retry):
+// the right fix; without the retry, no fix; with detect_scale 1 (every
+// frame at full resolution) the same fix.
+TEST(SpecViews, SmallBlurredGlyphsAreFoundAgainAtFullResolution) {
+  const SpecTape t{8, 0x11d, {8, 4, 3, 2, 0}, 0.8, false, 1, 12.172, {478.77, 477.70, 207.51, 1619.20, 0, 0}};
+  const SpecCamera cam{1280, 720, 1508.434, -480.378, -22.495, 469.439, 545.301, 86.358};
+  const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(t), "spec_layout.json");
+  cv::Mat img = spec_view(t, cam, {207, false});
+  // spec_sweep's photometric chain: blur, gamma, vignetting, contrast about
+  // mid-grey, brightness, noise.
+  cv::Mat f;
+  img.convertTo(f, CV_32F, 1 / 255.0);
+  cv::GaussianBlur(f, f, {0, 0}, 1.141);
+  cv::pow(f, 1.496, f);
+  for (int y = 0; y < f.rows; ++y)
+    for (int x = 0; x < f.cols; ++x) {
+      const double r2 = (std::pow((x - f.cols / 2.0) / (f.cols / 2.0), 2) + std::pow((y - f.rows / 2.0) / (f.rows / 2.0), 2)) / 2;
+      f.at<float>(y, x) = static_cast<float>(f.at<float>(y, x) * (1 - 0.243 * r2));
+    }
+  f = f * (255 * 0.693) + (128 * (1 - 0.693) + 25.5);
+  cv::Mat noise(f.size(), CV_32F);
+  cv::RNG rng(1883);
+  rng.fill(noise, cv::RNG::NORMAL, 0, 4.8);
+  f += noise;
+  f.convertTo(img, CV_8U);
+  const cv::Point2d truth = t.route.track(cam.principal_floor());
+  const std::uint64_t index = t.first_index + static_cast<std::uint64_t>(std::floor((truth.x - t.offset_mm) / t.pitch() + 0.5));
+  DecodeOptions no_retry, full;
+  no_retry.full_resolution_retry = false;
+  full.detect_scale = 1;
+  EXPECT_EQ(Decoder(layout, std::nullopt, no_retry).decode(img).status, "no_fix");
+  for (const DecodeOptions& o : {DecodeOptions{}, full}) {
+    const Fix fix = Decoder(layout, std::nullopt, o).decode(img);
+    ASSERT_EQ(fix.status, "fix") << fix.reason;
+    EXPECT_EQ(fix.index, index);
+    EXPECT_NEAR(fix.s_mm, truth.x, 0.1 * t.pitch());
+    EXPECT_NEAR(fix.lateral_mm, truth.y, 0.1 * t.pitch());
+  }
+}
+
 }  // namespace

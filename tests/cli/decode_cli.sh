@@ -23,6 +23,10 @@ expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --no-cross-check-far
 expect 2 'excludes' -- decode "$WORK/v.png" --layout "$L" --cross-check-far-cells --no-cross-check-far-cells
 expect 2 'excludes' -- decode "$WORK/v.png" --layout "$L" --check-small-cell-grids --no-check-small-cell-grids
 expect 2 'excludes' -- decode "$WORK/v.png" --layout "$L" --check-cell-grids --no-check-small-cell-grids
+# Every frame searched at full resolution, or never a second time there.
+expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --full-resolution -q
+expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --no-full-resolution-retry -q
+expect 2 'excludes' -- decode "$WORK/v.png" --layout "$L" --full-resolution --no-full-resolution-retry
 
 # A batch with broken files: each reported, the rest decoded.
 mkdir -p "$WORK/batch"
