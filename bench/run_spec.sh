@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Views of tapes drawn from the SPEC alone (bench/spec_sweep.cc), decoded
 # from a layout of SPEC §3's keys: all conditions with the default decoder,
-# without its two remedies for a frame short of glyphs, and without the
+# without its remedies for a frame short of glyphs, and without the
 # refined corners as the extrapolation guard's second chance; clean views
 # at 3 px a module on a black, white and mid-grey floor; motion blur along
 # the tape; the misreads by the acceptance rule's class against the rates
@@ -32,12 +32,13 @@ section() {
   echo "## Views drawn from the SPEC alone (\`./build/bench/spec_sweep\`)"
   echo
   echo "Written by \`bash bench/run_spec.sh\` on $(date -u +%Y-%m-%d) (UTC): $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores."
-  echo "Random views drawn by tests/blackbox/spec_drawing.h (no gen, no render): orders 5-16, five frame sizes, downward and oblique, curves, lens and camera file, polarity, floor grey, contrast, gamma, vignetting, noise, blur, JPEG (bench/spec_sweep.cc). 'Enough glyphs': at least max(2n + 6, 28) glyphs fully in the frame at 2.5 px a module or more. Wrong: index off by more than one or s / lateral off by more than half a pitch; inaccurate: off by more than a tenth of a pitch. Misreads: glyphs read at confidence 0.25 or more against the printed bit. The remedies: DecodeOptions::split_dark_regions and retry_window_scale (docs/DECISIONS.md, 'A narrow tape on a floor far brighter or darker than it'); refine_when_extrapolated (--no-refine without it; 'Refined corners as the guard's second chance'); position_from_pose, where the view has a camera file (--no-pose without it; 'The camera's pose as the guard's last chance'); position_from_nominal_pose, where it has none (--no-nominal without it; 'A pinhole pose without a camera file'); correct_outline_dilation (--no-dilation without it; 'Ink spread taken off the glyph corners'); fill_cross_check (--no-cross-check without it) and cell_max_shared_wrong for cells under 4 px a module (--cell-max-shared-wrong -1 without it; --cell-check-below-px 1e9 for every cell; 'Misreads by class on views drawn from the SPEC'). RMS s, lateral: of the fixes not wrong, in pitches."
+  echo "Random views drawn by tests/blackbox/spec_drawing.h (no gen, no render): orders 5-16, five frame sizes, downward and oblique, curves, lens and camera file, polarity, floor grey, contrast, gamma, vignetting, noise, blur, JPEG (bench/spec_sweep.cc). 'Enough glyphs': at least max(2n + 6, 28) glyphs fully in the frame at 2.5 px a module or more. Wrong: index off by more than one or s / lateral off by more than half a pitch; inaccurate: off by more than a tenth of a pitch. Misreads: glyphs read at confidence 0.25 or more against the printed bit. The remedies: DecodeOptions::split_dark_regions and retry_window_scale (docs/DECISIONS.md, 'A narrow tape on a floor far brighter or darker than it'); full_resolution_retry (--no-full-res-retry without it; 'Small glyphs found again at full resolution'); refine_when_extrapolated (--no-refine without it; 'Refined corners as the guard's second chance'); position_from_pose, where the view has a camera file (--no-pose without it; 'The camera's pose as the guard's last chance'); position_from_nominal_pose, where it has none (--no-nominal without it; 'A pinhole pose without a camera file'); correct_outline_dilation (--no-dilation without it; 'Ink spread taken off the glyph corners'); fill_cross_check (--no-cross-check without it) and cell_max_shared_wrong for cells under 4 px a module (--cell-max-shared-wrong -1 without it; --cell-check-below-px 1e9 for every cell; 'Misreads by class on views drawn from the SPEC'). RMS s, lateral: of the fixes not wrong, in pitches."
   echo
   echo "| command | views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | RMS s, lateral (pitch) | misread / read | at confidence >= 0.75 |"
   echo "|---|---|---|---|---|---|---|---|---|---|"
   row "\`spec_sweep 4000 --seed 4\`" 4000 --seed 4
   row "\`... --no-split --no-retry\`" 4000 --seed 4 --no-split --no-retry
+  row "\`... --no-full-res-retry\`" 4000 --seed 4 --no-full-res-retry
   row "\`... --no-refine\`" 4000 --seed 4 --no-refine
   row "\`... --no-pose\`" 4000 --seed 4 --no-pose
   row "\`... --no-nominal\`" 4000 --seed 4 --no-nominal
