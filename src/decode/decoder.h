@@ -29,7 +29,7 @@ struct DecodeOptions {
   int split_min_area = 64;            // ... where it has this many pixels or more (at the detection scale)
   double split_min_contrast = 40;     // ... the two levels' means this far apart
   double retry_window_scale = 1.0 / 3;  // in a frame still short of glyphs, the threshold is tried again with its window this much smaller (a narrow tape on a floor far darker or brighter than it; 0: no retry)
-  bool full_resolution_retry = true;   // in a frame found at half resolution (detect_scale 0, 1280x720 and more) and still short of glyphs, the components are found again at full resolution (glyphs of under about 3 px a module)
+  bool full_resolution_retry = true;   // in a frame searched at half resolution (detect_scale 0, 1280x720 and more), still short of glyphs and showing as many blobs of a small glyph's size, the components are found again at full resolution (glyphs of under about 3 px a module)
   double coarse_reject = 0.4;         // a component whose outline, sampled as a glyph, mismatches both templates in more than this fraction of the modules is no glyph (coarse_mismatch; 0: no such test) ...
   double coarse_min_module_px = 4;    // ... tested where its area says this many pixels a module or more (area / 15 modules of ink; smaller glyphs' outlines at 1/detect_scale are too coarse)
   double min_confidence = 0.25;       // glyphs classified less surely are erasures

@@ -242,8 +242,10 @@ GUIDEPATH_AVX2_CLONES void half_by_area(const cv::Mat& src, cv::Mat& dst) {
 // doubles (one AVX2 register where the core has it, two SSE2 ones where
 // not), and every sum is added to in the order one side at a time would
 // (a point off a side adds zero), so the sums are the same to the last bit.
-// One side after the other, with branches, it was 1.1 us of the 5 us a
-// glyph of a downward head's clean frame costs (bench/tag_compare).
+// One side after the other, with branches, it took 1.1-1.6 us of the 7 us
+// a glyph of the head's clean frames cost, this 0.5 us (timed inside
+// bench/tag_compare; docs/DECISIONS.md, 'The glyph's outline hull and side
+// moments').
 static GUIDEPATH_AVX2_CLONES void side_moments(const std::vector<cv::Point>& contour, const std::array<cv::Point2d, 4>& q, const std::array<cv::Point2d, 4>& d,
                                                const std::array<double, 4>& len, std::array<std::array<double, 6>, 4>& mom) {
   typedef double v4d __attribute__((vector_size(32)));
@@ -1029,15 +1031,16 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   // in frames short of glyphs that show at least as many blobs of a small
   // glyph's size (DecodeOptions::full_resolution_retry): at full resolution
   // a floor's sensor noise thresholds to specks by the ten thousand (a
-  // 1280 x 720 frame of grey 150 with noise of sigma 4: 0.45 ms with no
-  // retry, 10 ms with it, both polarities).
+  // 1280 x 720 frame of grey 150 with noise of sigma 4, both polarities:
+  // 0.45 ms with no retry, 10 ms with one in every frame short of glyphs;
+  // docs/DECISIONS.md, 'Small glyphs found again at full resolution').
   if (o.full_resolution_retry && auto_scale && S > 1 && static_cast<int>(out.size()) < min_glyphs && small_glyph_blobs >= min_glyphs) {
-    thread_local std::vector<GlyphRead> coarse;
-    coarse.swap(out);
+    thread_local std::vector<GlyphRead> at_half;
+    at_half.swap(out);
     out.clear();
     set_scale(1);
     read_at_scale();
-    if (out.size() <= coarse.size()) out.swap(coarse);
+    if (out.size() <= at_half.size()) out.swap(at_half);
   }
   return out;
 }
