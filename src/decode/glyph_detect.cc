@@ -90,6 +90,31 @@ cv::Point2d intersect(const cv::Vec4f& l1, const cv::Vec4f& l2) {
   return p + t * r;
 }
 
+// Convex hull of points sorted by (y, x) (Andrew's monotone chain: down
+// the rows, then back up; a vertex that does not turn is dropped, so no
+// three are collinear), starting at the first point.
+void hull_of_sorted(const std::vector<cv::Point>& pts, std::vector<cv::Point>& hull) {
+  const std::size_t n = pts.size();
+  if (n < 2) {
+    hull = pts;
+    return;
+  }
+  const auto turn = [](const cv::Point& o, const cv::Point& a, const cv::Point& b) {
+    return static_cast<long long>(a.x - o.x) * (b.y - o.y) - static_cast<long long>(a.y - o.y) * (b.x - o.x);
+  };
+  hull.resize(2 * n);
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    while (k >= 2 && turn(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  for (std::size_t i = n - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && turn(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
+    hull[k++] = pts[i];
+  }
+  hull.resize(k - 1);
+}
+
 }  // namespace
 
 // Convex hull of a contour's pixels, as cv::convexHull gives it: the same
@@ -130,26 +155,7 @@ void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull
     pts.emplace_back(lo[r], y);
     if (hi[r] != lo[r]) pts.emplace_back(hi[r], y);
   }
-  const std::size_t n = pts.size();
-  if (n < 2) {
-    hull = pts;
-    return;
-  }
-  const auto turn = [](const cv::Point& o, const cv::Point& a, const cv::Point& b) {
-    return static_cast<long long>(a.x - o.x) * (b.y - o.y) - static_cast<long long>(a.y - o.y) * (b.x - o.x);
-  };
-  // Down the rows, then back up; a vertex that does not turn is dropped.
-  hull.resize(2 * n);
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    while (k >= 2 && turn(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
-    hull[k++] = pts[i];
-  }
-  for (std::size_t i = n - 1, t = k + 1; i-- > 0;) {
-    while (k >= t && turn(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
-    hull[k++] = pts[i];
-  }
-  hull.resize(k - 1);
+  hull_of_sorted(pts, hull);
   const std::size_t h = hull.size();
   std::size_t start = 0;
   if (h == 2) {
@@ -538,8 +544,8 @@ RotatedTemplates::RotatedTemplates(const GlyphTemplate& tmpl) : modules(tmpl.mod
 // the five brightest of 25 are each one kind.
 double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, const ComponentBox& box, int S, const cv::Mat& grey,
                        const RotatedTemplates& rotated) {
-  // The hull of each row's leftmost and rightmost pixel (Andrew's monotone
-  // chain: they come sorted by row, then column). Following the outer border
+  // The hull of each row's leftmost and rightmost pixel (hull_of_sorted:
+  // they come sorted by row, then column). Following the outer border
   // and cv::convexHull instead cost twice the rest of this test.
   thread_local std::vector<cv::Point> pts, hull;
   pts.clear();
@@ -554,20 +560,7 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
     if (b != a) pts.emplace_back(b, y);
   }
   if (pts.size() < 4) return 1;
-  auto cross = [](const cv::Point& o, const cv::Point& a, const cv::Point& b) {
-    return static_cast<long>(a.x - o.x) * (b.y - o.y) - static_cast<long>(a.y - o.y) * (b.x - o.x);
-  };
-  hull.assign(2 * pts.size() + 1, cv::Point());
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
-    hull[k++] = pts[i];
-  }
-  for (std::size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
-    while (k >= t && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
-    hull[k++] = pts[i];
-  }
-  hull.resize(k > 1 ? k - 1 : k);
+  hull_of_sorted(pts, hull);
   std::array<cv::Point2d, 4> q;
   if (!quad_of(hull, q)) return 1;
   cv::Point2d c(0, 0);
@@ -978,7 +971,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     // 4.6's connectedComponentsWithStats took 7 ms on a noisy 1280x720
     // frame where the labelling alone took 0.9 ms).
     const int n = label_components(bin, labels, boxes);
-    if (S == 2) {
+    if (S == 2 && auto_scale && o.full_resolution_retry) {
       // Blobs of a small glyph's size at half resolution (5 modules of 1 to
       // 2.4 px: a glyph of 2 to 4.8 px a module at full resolution), mostly
       // filled: what the full-resolution retry below looks for.
@@ -1006,6 +999,14 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       for (int c = n; c < static_cast<int>(boxes.size()); ++c) read_component(c);
     }
   };
+  // A pass again from no glyphs; the list with more glyphs is kept (the
+  // earlier on a tie).
+  const auto keep_more = [&](const auto& pass) {
+    std::vector<GlyphRead> before;
+    before.swap(out);
+    pass();
+    if (out.size() <= before.size()) out.swap(before);
+  };
   const auto read_at_scale = [&]() {
     read_threshold(win);
     // Still too few: a narrow tape on a floor far darker (or brighter) than
@@ -1015,13 +1016,8 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     // then: a frame short of glyphs costs the second pass (an empty 1280x720
     // floor, both polarities: 0.29 -> 0.54 ms).
     const int small_win = static_cast<int>(std::lround(win * o.retry_window_scale)) | 1;
-    if (o.retry_window_scale > 0 && small_win >= 3 && small_win < win && static_cast<int>(out.size()) < min_glyphs) {
-      thread_local std::vector<GlyphRead> first;
-      first.swap(out);
-      out.clear();
-      read_threshold(small_win);
-      if (out.size() <= first.size()) out.swap(first);
-    }
+    if (o.retry_window_scale > 0 && small_win >= 3 && small_win < win && static_cast<int>(out.size()) < min_glyphs)
+      keep_more([&] { read_threshold(small_win); });
   };
   read_at_scale();
   // Still too few at half resolution: glyphs of under about 3 px a module
@@ -1035,12 +1031,8 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   // 0.45 ms with no retry, 10 ms with one in every frame short of glyphs;
   // docs/DECISIONS.md, 'Small glyphs found again at full resolution').
   if (o.full_resolution_retry && auto_scale && S > 1 && static_cast<int>(out.size()) < min_glyphs && small_glyph_blobs >= min_glyphs) {
-    thread_local std::vector<GlyphRead> at_half;
-    at_half.swap(out);
-    out.clear();
     set_scale(1);
-    read_at_scale();
-    if (out.size() <= at_half.size()) out.swap(at_half);
+    keep_more(read_at_scale);
   }
   return out;
 }

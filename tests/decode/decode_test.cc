@@ -828,6 +828,7 @@ TEST(Decode, HullOfIsConvexHullOfTheContour) {
   // passes no pixel twice, the hull from the row extremes is cv::convexHull's,
   // vertex for vertex in the same order; where it does, the same vertices.
   std::mt19937 rng(11);
+  const auto less = [](const cv::Point& a, const cv::Point& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); };
   int compared = 0, revisiting = 0;
   for (int it = 0; it < 3000; ++it) {
     const int W = 8 + static_cast<int>(rng() % 60), H = 8 + static_cast<int>(rng() % 60);
@@ -850,12 +851,11 @@ TEST(Decode, HullOfIsConvexHullOfTheContour) {
       hull_of(c, ours);
       cv::convexHull(c, ref);
       auto sorted = c;
-      std::sort(sorted.begin(), sorted.end(), [](const cv::Point& a, const cv::Point& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+      std::sort(sorted.begin(), sorted.end(), less);
       if (std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end()) {
         ASSERT_EQ(ours, ref) << "contour of " << c.size() << " at " << c.front();
         ++compared;
       } else {
-        const auto less = [](const cv::Point& a, const cv::Point& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); };
         std::sort(ours.begin(), ours.end(), less);
         std::sort(ref.begin(), ref.end(), less);
         ASSERT_EQ(ours, ref) << "contour of " << c.size() << " at " << c.front();
