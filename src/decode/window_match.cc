@@ -140,24 +140,46 @@ std::vector<std::pair<std::array<int, WindowMatcher::kClasses>, std::uint64_t>> 
   const std::size_t d1 = static_cast<std::size_t>(k[1]) + 1, d2 = static_cast<std::size_t>(k[2]) + 1, d3 = static_cast<std::size_t>(k[3]) + 1;
   std::vector<std::uint64_t> A((static_cast<std::size_t>(k[0]) + 1) * d1 * d2 * d3, 0);
   const std::size_t N = static_cast<std::size_t>(seq_.period());
-  // Per class, the weight at every shift, run by run: each run adds one
+  // Each shift's histogram slot, ((w0 d1 + w1) d2 + w2) d3 + w3 for its
+  // weights w_c per class, as the mixed-radix sum of w_c times the class's
+  // stride (w_c < d_c): run by run, each run adding its stride times one
   // difference of prefix sums over all shifts (contiguous: the compiler
   // vectorises it; shift by shift with the runs inside took 5 % of a head
-  // frame, perf BM_DecodeHead).
-  thread_local std::vector<int> wc[kClasses];
+  // frame, perf BM_DecodeHead). A class read nowhere adds nothing (a clean
+  // frame's glyphs are all of one class: one pass, not four).
+  const std::uint32_t stride[kClasses] = {static_cast<std::uint32_t>(d1 * d2 * d3), static_cast<std::uint32_t>(d2 * d3), static_cast<std::uint32_t>(d3), 1};
+  thread_local std::vector<std::uint32_t> slot;
+  slot.assign(N, 0);
+  std::uint32_t* __restrict acc = slot.data();
   for (int c = 0; c < kClasses; ++c) {
-    std::vector<int>& w = wc[c];
-    w.assign(N, 0);
-    int* __restrict acc = w.data();
+    const std::uint32_t m = stride[c];
     for (const auto& [a, b] : runs[c]) {
       const int* __restrict hi = prefix_.data() + b;
       const int* __restrict lo = prefix_.data() + a;
-      for (std::size_t i = 0; i < N; ++i) acc[i] += hi[i] - lo[i];
+      for (std::size_t i = 0; i < N; ++i) acc[i] += m * static_cast<std::uint32_t>(hi[i] - lo[i]);
     }
   }
-  static_assert(kClasses == 4);
-  for (std::size_t i = 0; i < N; ++i)
-    ++A[((static_cast<std::size_t>(wc[0][i]) * d1 + static_cast<std::size_t>(wc[1][i])) * d2 + static_cast<std::size_t>(wc[2][i])) * d3 + static_cast<std::size_t>(wc[3][i])];
+  // Counted into four interleaved histograms where they are small (a run of
+  // shifts in one slot would otherwise wait on its own store each time).
+  if (A.size() <= 4096) {
+    thread_local std::vector<std::uint32_t> part;
+    part.assign(4 * A.size(), 0);
+    std::uint32_t* p0 = part.data();
+    std::uint32_t* p1 = p0 + A.size();
+    std::uint32_t* p2 = p1 + A.size();
+    std::uint32_t* p3 = p2 + A.size();
+    std::size_t i = 0;
+    for (; i + 4 <= N; i += 4) {
+      ++p0[acc[i]];
+      ++p1[acc[i + 1]];
+      ++p2[acc[i + 2]];
+      ++p3[acc[i + 3]];
+    }
+    for (; i < N; ++i) ++p0[acc[i]];
+    for (std::size_t j = 0; j < A.size(); ++j) A[j] = std::uint64_t{p0[j]} + p1[j] + p2[j] + p3[j];
+  } else {
+    for (std::size_t i = 0; i < N; ++i) ++A[acc[i]];
+  }
   for (std::size_t idx = 0; idx < A.size(); ++idx)
     if (A[idx] && idx)
       out.push_back({{static_cast<int>(idx / (d1 * d2 * d3)), static_cast<int>(idx / (d2 * d3) % d1), static_cast<int>(idx / d3 % d2), static_cast<int>(idx % d3)}, A[idx]});
