@@ -194,10 +194,9 @@ void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull
 // pass took 0.25-0.45 ms of a 640 x 360 frame, this 0.10-0.17 ms (the two
 // timed side by side); win is odd, so the window's area is and the mean is never
 // half-way: round(sum / A) >= t exactly where 2 sum >= (2 t - 1) A.
-GUIDEPATH_AVX2_CLONES void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset) {
-  thread_local cv::Mat padded, integ;
-  const int r = win / 2;
-  cv::copyMakeBorder(src, padded, r, r, r, r, cv::BORDER_REPLICATE);
+GUIDEPATH_AVX2_CLONES void mean_threshold_inv_padded(const cv::Mat& padded, const cv::Mat& src, cv::Mat& bin, int win, double offset) {
+  CV_Assert(padded.rows == src.rows + win - 1 && padded.cols == src.cols + win - 1);
+  thread_local cv::Mat integ;
   cv::integral(padded, integ, CV_32S);
   bin.create(src.size(), CV_8UC1);
   const int A = win * win, idelta = static_cast<int>(std::floor(offset));
@@ -215,6 +214,13 @@ GUIDEPATH_AVX2_CLONES void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, 
       b[x] = static_cast<unsigned char>(sum2 >= c0 + c1 * s[x] ? 255 : 0);
     }
   }
+}
+
+void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset) {
+  thread_local cv::Mat padded;
+  const int r = win / 2;
+  cv::copyMakeBorder(src, padded, r, r, r, r, cv::BORDER_REPLICATE);
+  mean_threshold_inv_padded(padded, src, bin, win, offset);
 }
 
 // cv::resize(src, dst, Size(W / 2, H / 2), 0, 0, INTER_AREA) for even W
@@ -238,6 +244,23 @@ GUIDEPATH_AVX2_CLONES void half_by_area(const cv::Mat& src, cv::Mat& dst) {
     unsigned char* __restrict d = dst.ptr<unsigned char>(y);
     for (int x = 0; x < w; ++x) p[x] = static_cast<std::uint16_t>(a[2 * x] + a[2 * x + 1]);
     for (int x = 0; x < w; ++x) d[x] = static_cast<unsigned char>((p[x] + b[2 * x] + b[2 * x + 1] + 2) >> 2);
+  }
+}
+
+void half_by_area_padded(const cv::Mat& src, cv::Mat& padded, int pad, cv::Mat& dst) {
+  const int w = src.cols / 2, h = src.rows / 2, pw = w + 2 * pad;
+  padded.create(h + 2 * pad, pw, CV_8UC1);
+  dst = padded(cv::Rect(pad, pad, w, h));
+  half_by_area(src, dst);  // into the view: create() keeps a view of its size
+  // cv::BORDER_REPLICATE: each row's ends, then the first and last rows.
+  for (int y = pad; y < pad + h; ++y) {
+    unsigned char* r = padded.ptr<unsigned char>(y);
+    std::memset(r, r[pad], static_cast<std::size_t>(pad));
+    std::memset(r + pad + w, r[pad + w - 1], static_cast<std::size_t>(pad));
+  }
+  for (int y = 0; y < pad; ++y) {
+    std::memcpy(padded.ptr<unsigned char>(y), padded.ptr<unsigned char>(pad), static_cast<std::size_t>(pw));
+    std::memcpy(padded.ptr<unsigned char>(pad + h + y), padded.ptr<unsigned char>(pad + h - 1), static_cast<std::size_t>(pw));
   }
 }
 
@@ -709,17 +732,26 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   int S = auto_scale ? (static_cast<long>(W) * H >= 1280L * 700 ? 2 : 1) : o.detect_scale;
   // Per-thread buffers, reused from frame to frame (fresh megabytes cost a
   // page fault per 4 KiB).
-  thread_local cv::Mat small, bin, labels;
+  thread_local cv::Mat small, small_padded, bin, labels;
   const cv::Mat* det_p = &grey;
   int Ws = W, Hgt = H, win = 0;
+  int padded_by = -1;  // small is the middle of small_padded, padded by this
   const auto set_scale = [&](int scale) {
     S = scale;
-    if (S == 2 && W % 2 == 0 && H % 2 == 0) half_by_area(grey, small);
-    else if (S > 1) cv::resize(grey, small, cv::Size(W / S, H / S), 0, 0, cv::INTER_AREA);
+    win = std::max(15, (std::min(W, H) / 10) | 1) / S | 1;
+    padded_by = -1;
+    if (S == 2 && W % 2 == 0 && H % 2 == 0) {
+      // Written into the threshold's padded frame (which a copy of it cost
+      // 0.02 ms of a 1280 x 720 frame); the smaller retry window reads the
+      // inner part of the same padding.
+      half_by_area_padded(grey, small_padded, win / 2, small);
+      padded_by = win / 2;
+    } else if (S > 1) {
+      cv::resize(grey, small, cv::Size(W / S, H / S), 0, 0, cv::INTER_AREA);
+    }
     det_p = S > 1 ? &small : &grey;
     Ws = det_p->cols;
     Hgt = det_p->rows;
-    win = std::max(15, (std::min(W, H) / 10) | 1) / S | 1;
   };
   set_scale(S);
   thread_local std::vector<ComponentBox> boxes;
@@ -966,7 +998,12 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   auto read_threshold = [&](const int window) {
     // Dark where below the local mean by more than the offset.
     const cv::Mat& det = *det_p;
-    mean_threshold_inv(det, bin, window, o.threshold_offset);
+    if (det_p == &small && window / 2 <= padded_by) {
+      const int r = window / 2;
+      mean_threshold_inv_padded(small_padded(cv::Rect(padded_by - r, padded_by - r, Ws + 2 * r, Hgt + 2 * r)), det, bin, window, o.threshold_offset);
+    } else {
+      mean_threshold_inv(det, bin, window, o.threshold_offset);
+    }
     // Components, each with its box and area (label_components: OpenCV
     // 4.6's connectedComponentsWithStats took 7 ms on a noisy 1280x720
     // frame where the labelling alone took 0.9 ms).

@@ -29,11 +29,18 @@ namespace guidepath::decode {
 // THRESH_BINARY_INV, win, offset), pixel for pixel, at a third of its cost
 // (glyph_detect.cc); win odd.
 void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset);
+// The same from src already padded by win / 2 (BORDER_REPLICATE): padded
+// is (rows + win - 1) x (cols + win - 1), src the view of its middle.
+void mean_threshold_inv_padded(const cv::Mat& padded, const cv::Mat& src, cv::Mat& bin, int win, double offset);
 
 // cv::resize(src, dst, Size(W / 2, H / 2), 0, 0, INTER_AREA) for even W
 // and H, pixel for pixel, at a quarter of its cost on a frame new in memory
 // (glyph_detect.cc).
 void half_by_area(const cv::Mat& src, cv::Mat& dst);
+// The same written into the middle of `padded`, replicate-padded by `pad`
+// all round (what the threshold's window reads past the frame's edge, so
+// the threshold need not copy it again); dst is the view of the middle.
+void half_by_area_padded(const cv::Mat& src, cv::Mat& padded, int pad, cv::Mat& dst);
 
 // The convex hull of a contour's pixels as cv::convexHull gives it (the
 // same vertices in the same order) wherever the contour passes no pixel

@@ -666,6 +666,23 @@ TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
       cv::resize(src, ref, cv::Size(src.cols / 2, src.rows / 2), 0, 0, cv::INTER_AREA);
       ASSERT_EQ(ours.size(), ref.size());
       EXPECT_EQ(cv::countNonZero(ours != ref), 0) << src.cols << "x" << src.rows;
+      // Written into a replicate-padded frame (the detector's half
+      // resolution), and thresholded from it, at its padding and at a
+      // smaller window from the inner part of it: the same pixels.
+      for (const int pad : {1, 7, 18}) {
+        cv::Mat padded, middle, ref_padded;
+        half_by_area_padded(src, padded, pad, middle);
+        EXPECT_EQ(cv::countNonZero(middle != ref), 0) << src.cols << "x" << src.rows << " pad " << pad;
+        cv::copyMakeBorder(ref, ref_padded, pad, pad, pad, pad, cv::BORDER_REPLICATE);
+        EXPECT_EQ(cv::countNonZero(padded != ref_padded), 0) << src.cols << "x" << src.rows << " pad " << pad;
+        for (const int win : {2 * pad + 1, pad | 1}) {
+          const int r = win / 2;
+          cv::Mat from_padded, whole;
+          mean_threshold_inv_padded(padded(cv::Rect(pad - r, pad - r, middle.cols + 2 * r, middle.rows + 2 * r)), middle, from_padded, win, 8);
+          mean_threshold_inv(ref, whole, win, 8);
+          EXPECT_EQ(cv::countNonZero(from_padded != whole), 0) << src.cols << "x" << src.rows << " pad " << pad << " win " << win;
+        }
+      }
     }
   }
 }
