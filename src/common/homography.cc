@@ -29,6 +29,91 @@ bool normaliser(const P* p, std::size_t n, cv::Matx33d& T) {
   return true;
 }
 
+}  // namespace
+
+// Inverse iteration, x <- (M + eps I)^-1 x, by the Cholesky factor L once
+// (M + eps I = L L^T; eps a 1e-14 of the trace keeps an exact fit's rank-8
+// matrix factorable) and L^-1, so that each step is two triangular
+// products and no division. Started from the column of (M + eps I)^-1
+// with the largest diagonal entry (sum_i v_ij^2 / lambda_i: a column where
+// the least eigenvalue's vector is not small); each step shrinks the other
+// eigenvectors' share by the ratio of the least eigenvalue to theirs, so a
+// DLT's well-separated least one takes two or three. Where 60 steps do
+// not settle it (two nearly equal least eigenvalues), false: cv::eigen's
+// Jacobi sweeps then (4.3 us a matrix, this 1-2 us).
+bool least_eigenvector(const cv::Matx<double, 9, 9>& M, double v[9]) {
+  double trace = 0;
+  for (int k = 0; k < 9; ++k) trace += M(k, k);
+  if (!(trace > 0) || !std::isfinite(trace)) return false;
+  const double eps = 1e-14 * trace;
+  double L[9][9] = {}, inv_diag[9];
+  for (int j = 0; j < 9; ++j) {
+    double d = M(j, j) + eps;
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+    if (!(d > 0)) return false;
+    L[j][j] = std::sqrt(d);
+    inv_diag[j] = 1 / L[j][j];
+    for (int i = j + 1; i < 9; ++i) {
+      double sum = M(i, j);
+      for (int k = 0; k < j; ++k) sum -= L[i][k] * L[j][k];
+      L[i][j] = sum * inv_diag[j];
+    }
+  }
+  // Li = L^-1 (lower triangular), column by column.
+  double Li[9][9] = {};
+  for (int j = 0; j < 9; ++j) {
+    Li[j][j] = inv_diag[j];
+    for (int i = j + 1; i < 9; ++i) {
+      double sum = 0;
+      for (int k = j; k < i; ++k) sum -= L[i][k] * Li[k][j];
+      Li[i][j] = sum * inv_diag[i];
+    }
+  }
+  // (M + eps I)^-1 = Li^T Li: its diagonal, and the start.
+  int start = 0;
+  double best = -1;
+  for (int j = 0; j < 9; ++j) {
+    double d = 0;
+    for (int i = j; i < 9; ++i) d += Li[i][j] * Li[i][j];
+    if (d > best) {
+      best = d;
+      start = j;
+    }
+  }
+  double x[9] = {}, y[9], z[9];
+  x[start] = 1;
+  for (int it = 0; it < 60; ++it) {
+    for (int i = 0; i < 9; ++i) {  // z = Li x
+      double sum = 0;
+      for (int k = 0; k <= i; ++k) sum += Li[i][k] * x[k];
+      z[i] = sum;
+    }
+    double norm = 0;
+    for (int i = 0; i < 9; ++i) {  // y = Li^T z
+      double sum = 0;
+      for (int k = i; k < 9; ++k) sum += Li[k][i] * z[k];
+      y[i] = sum;
+      norm += sum * sum;
+    }
+    if (!(norm > 0) || !std::isfinite(norm)) return false;
+    const double inv_norm = 1 / std::sqrt(norm);
+    double moved = 0, flipped = 0;
+    for (int i = 0; i < 9; ++i) {
+      y[i] *= inv_norm;
+      moved += std::abs(y[i] - x[i]);
+      flipped += std::abs(y[i] + x[i]);
+      x[i] = y[i];
+    }
+    if (it > 0 && std::min(moved, flipped) < 1e-14) {
+      for (int i = 0; i < 9; ++i) v[i] = x[i];
+      return true;
+    }
+  }
+  return false;
+}
+
+namespace {
+
 template <class P>
 bool fit(const P* src, const P* dst, std::size_t n, cv::Matx33d& H, int iterations) {
   if (n < 4) return false;
@@ -55,11 +140,15 @@ bool fit(const P* src, const P* dst, std::size_t n, cv::Matx33d& H, int iteratio
   }
   for (int r = 0; r < 9; ++r)
     for (int c = 0; c < r; ++c) AtA(r, c) = AtA(c, r);
-  cv::Matx<double, 9, 1> values;
-  cv::Matx<double, 9, 9> vectors;
-  if (!cv::eigen(AtA, values, vectors)) return false;
+  double h[9];
+  if (!least_eigenvector(AtA, h)) {
+    cv::Matx<double, 9, 1> values;
+    cv::Matx<double, 9, 9> vectors;
+    if (!cv::eigen(AtA, values, vectors)) return false;
+    for (int k = 0; k < 9; ++k) h[k] = vectors(8, k);
+  }
   cv::Matx33d Hn;
-  for (int k = 0; k < 9; ++k) Hn(k / 3, k % 3) = vectors(8, k);
+  for (int k = 0; k < 9; ++k) Hn(k / 3, k % 3) = h[k];
   // Then over the eight free entries, the residual in the destination's
   // own units (about its centroid), from the normalised source.
   const cv::Matx33d Tc(1, 0, -Td(0, 2) / Td(0, 0), 0, 1, -Td(1, 2) / Td(1, 1), 0, 0, 1);  // dst -> dst about its centroid

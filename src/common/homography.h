@@ -25,6 +25,12 @@ inline void homography_point_jacobian(const cv::Matx33d& G, double x, double y, 
   }
 }
 
+// The unit eigenvector of a symmetric positive semi-definite 9 x 9
+// matrix's least eigenvalue (the DLT's solution), up to sign; false where
+// the two least eigenvalues are too close to tell apart by inverse
+// iteration (then cv::eigen).
+bool least_eigenvector(const cv::Matx<double, 9, 9>& M, double v[9]);
+
 // H with dst ~ H src, H(2, 2) = 1; false where the points are degenerate
 // (fewer than 4, collinear, or a fit that maps a point to infinity).
 // `iterations`: LM steps after the DLT (0: the DLT alone, which

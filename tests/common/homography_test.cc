@@ -82,3 +82,65 @@ TEST(Homography, RefusesDegeneratePoints) {
 }
 
 }  // namespace
+
+// The DLT's eigenvector by inverse iteration (least_eigenvector) is
+// cv::eigen's to rounding, on the normal matrices of noisy strips and exact
+// four-point fits (always taken), and on random positive semi-definite
+// matrices where it takes them (it declines where the two least
+// eigenvalues are too close; fit_homography then takes cv::eigen's). Where
+// they are equal, what it gives is in their eigenspace.
+TEST(Homography, LeastEigenvectorIsOpenCvsEigenvector) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g(0, 1);
+  int random_taken = 0;
+  auto check = [&](const cv::Matx<double, 9, 9>& M, const char* what, int trial, bool must_take) {
+    cv::Matx<double, 9, 1> values;
+    cv::Matx<double, 9, 9> vectors;
+    ASSERT_TRUE(cv::eigen(M, values, vectors));
+    double v[9];
+    const bool taken = guidepath::least_eigenvector(M, v);
+    if (must_take) ASSERT_TRUE(taken) << what << " " << trial;
+    if (!taken) return;
+    random_taken += !must_take;
+    double dot = 0;
+    for (int k = 0; k < 9; ++k) dot += v[k] * vectors(8, k);
+    const double sign = dot < 0 ? -1 : 1;
+    for (int k = 0; k < 9; ++k) EXPECT_NEAR(sign * v[k], vectors(8, k), 1e-12) << what << " " << trial << " entry " << k;
+  };
+  for (int trial = 0; trial < 200; ++trial) {
+    // Four glyphs' corners along a strip (the chain fill's fits), noisy, or
+    // four corners exactly (rank 8).
+    const cv::Matx33d H(1 + 0.2 * g(rng), 0.2 * g(rng), 0.3 * g(rng), 0.2 * g(rng), 1 + 0.2 * g(rng), 0.3 * g(rng), 0.05 * g(rng), 0.05 * g(rng), 1);
+    for (const bool exact : {false, true}) {
+      cv::Matx<double, 9, 9> A = cv::Matx<double, 9, 9>::zeros();
+      const int n = exact ? 4 : 16;
+      for (int i = 0; i < n; ++i) {
+        const double x = exact ? (i == 1 || i == 2 ? 1.0 : -1.0) : 0.8 * (i / 4) - 1.2, y = exact ? (i >= 2 ? 1.0 : -1.0) : (i % 4 < 2 ? -0.5 : 0.5);
+        const cv::Vec3d p = H * cv::Vec3d(x, y, 1);
+        const double e = exact ? 0 : 1e-3;
+        const double u = p[0] / p[2] + e * g(rng), w = p[1] / p[2] + e * g(rng);
+        const double r1[9] = {x, y, 1, 0, 0, 0, -u * x, -u * y, -u};
+        const double r2[9] = {0, 0, 0, x, y, 1, -w * x, -w * y, -w};
+        for (int r = 0; r < 9; ++r)
+          for (int c = 0; c < 9; ++c) A(r, c) += r1[r] * r1[c] + r2[r] * r2[c];
+      }
+      check(A, exact ? "four exact points" : "noisy strip", trial, true);
+    }
+    // B^T B of a random 9 x 9 B.
+    cv::Matx<double, 9, 9> B;
+    for (int k = 0; k < 81; ++k) B.val[k] = g(rng);
+    check(B.t() * B, "random", trial, false);
+  }
+  EXPECT_GT(random_taken, 150);
+  // Two equal least eigenvalues (axes 0 and 7): a vector of their plane,
+  // or none.
+  const cv::Matx<double, 9, 9> D = cv::Matx<double, 9, 9>::diag(cv::Vec<double, 9>(0.5, 1, 2, 3, 4, 5, 6, 0.5, 8));
+  double v[9];
+  if (guidepath::least_eigenvector(D, v))
+    for (int k = 1; k < 7; ++k) EXPECT_NEAR(v[k], 0, 1e-12) << k;
+  // The least axis of a diagonal matrix, found from the start it picks.
+  const cv::Matx<double, 9, 9> D7 = cv::Matx<double, 9, 9>::diag(cv::Vec<double, 9>(0.5, 1, 2, 3, 4, 5, 6, 0.3, 8));
+  ASSERT_TRUE(guidepath::least_eigenvector(D7, v));
+  EXPECT_NEAR(std::abs(v[7]), 1, 1e-12);
+  EXPECT_FALSE(guidepath::least_eigenvector(cv::Matx<double, 9, 9>::zeros(), v));
+}
