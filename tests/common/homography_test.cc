@@ -81,8 +81,6 @@ TEST(Homography, RefusesDegeneratePoints) {
   }
 }
 
-}  // namespace
-
 // The DLT's eigenvector by inverse iteration (least_eigenvector) is
 // cv::eigen's to rounding, on the normal matrices of noisy strips and exact
 // four-point fits (always taken), and on random positive semi-definite
@@ -144,3 +142,5 @@ TEST(Homography, LeastEigenvectorIsOpenCvsEigenvector) {
   EXPECT_NEAR(std::abs(v[7]), 1, 1e-12);
   EXPECT_FALSE(guidepath::least_eigenvector(cv::Matx<double, 9, 9>::zeros(), v));
 }
+
+}  // namespace
