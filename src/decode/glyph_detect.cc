@@ -1008,10 +1008,17 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     // 4.6's connectedComponentsWithStats took 7 ms on a noisy 1280x720
     // frame where the labelling alone took 0.9 ms).
     const int n = label_components(bin, labels, boxes);
-    if (S == 2 && auto_scale && o.full_resolution_retry) {
+    region_of.assign(boxes.size(), 0);
+    thread_local std::vector<int> unread;
+    unread.clear();
+    for (int c = 1; c < n; ++c)
+      if (!read_component(c)) unread.push_back(c);
+    if (S == 2 && auto_scale && o.full_resolution_retry && static_cast<int>(out.size()) < min_glyphs) {
       // Blobs of a small glyph's size at half resolution (5 modules of 1 to
       // 2.4 px: a glyph of 2 to 4.8 px a module at full resolution), mostly
-      // filled: what the full-resolution retry below looks for.
+      // filled: what the full-resolution retry below looks for. Counted
+      // only in a pass short of glyphs (the retry runs only where every
+      // pass was).
       int blobs = 0;
       for (int c = 1; c < n; ++c) {
         const ComponentBox& b = boxes[static_cast<std::size_t>(c)];
@@ -1020,11 +1027,6 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       }
       small_glyph_blobs = std::max(small_glyph_blobs, blobs);
     }
-    region_of.assign(boxes.size(), 0);
-    thread_local std::vector<int> unread;
-    unread.clear();
-    for (int c = 1; c < n; ++c)
-      if (!read_component(c)) unread.push_back(c);
     // Too few glyphs for a window: the tape's paper may have gone dark
     // with its glyphs (split_region). Only then: in frames that found
     // glyphs enough, splitting every region that is no glyph read
