@@ -1,13 +1,15 @@
 // The black-box decode suites of tests/blackbox/conditions.json with many
 // frames each: read rate, wrong fixes, accuracy and time per frame.
-//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis] [calibrated] [no-dilation] [small-cell-grid-check|cell-grid-check|no-cell-grid-check] [cross-check|no-cross-check] [no-full-res-retry]
+//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis] [calibrated] [no-dilation] [small-cell-grid-check|cell-grid-check|no-cell-grid-check] [cross-check|no-cross-check] [no-full-res-retry] [no-blur-rule]
 // calibrated: each suite's camera given to the decoder as its camera file;
 // no-dilation: without DecodeOptions::correct_outline_dilation;
 // small-cell-grid-check: DecodeOptions::cell_max_shared_wrong = 1 for cells
 // under cell_max_shared_wrong_below_px (4) px a module (the default); cell-grid-check: the same for cells of every size;
 // no-cell-grid-check: cell_max_shared_wrong = -1; cross-check /
 // no-cross-check: DecodeOptions::fill_cross_check on (the default) / off;
-// no-full-res-retry: without DecodeOptions::full_resolution_retry.
+// no-full-res-retry: without DecodeOptions::full_resolution_retry;
+// no-blur-rule: DecodeOptions::blur_weak_modules = 0 (cells read through a
+// blur along the tape neither demoted nor erased).
 // With GUIDEPATH_SUITE_DUMP=DIR every no_fix frame is written to DIR as a PNG
 // and listed on stderr with its pose and reason (tests/blackbox/suite.cc);
 // with GUIDEPATH_SUITE_STAGES=1 each stage's median time per suite.
@@ -35,8 +37,9 @@ int main(int argc, char** argv) {
     else if (a == "cross-check") options.fill_cross_check = true;
     else if (a == "no-cross-check") options.fill_cross_check = false;
     else if (a == "no-full-res-retry") options.full_resolution_retry = false;
+    else if (a == "no-blur-rule") options.blur_weak_modules = 0;
     else {
-      std::fprintf(stderr, "decode_suite: argument %d is 'calibrated', 'no-dilation', 'small-cell-grid-check', 'cell-grid-check', 'no-cell-grid-check', 'cross-check', 'no-cross-check' or 'no-full-res-retry', not '%s'\n", i, argv[i]);
+      std::fprintf(stderr, "decode_suite: argument %d is 'calibrated', 'no-dilation', 'small-cell-grid-check', 'cell-grid-check', 'no-cell-grid-check', 'cross-check', 'no-cross-check', 'no-full-res-retry' or 'no-blur-rule', not '%s'\n", i, argv[i]);
       return 2;
     }
   }

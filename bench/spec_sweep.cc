@@ -16,7 +16,8 @@
 //   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
 //              [--motion-blur M] [--no-split] [--no-retry]
 //              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation] [--no-full-res-retry]
-//              [--cell-max-shared-wrong K] [--cell-check-below-px PX] [--cross-check|--no-cross-check] [--list [--save DIR]]
+//              [--cell-max-shared-wrong K] [--cell-check-below-px PX] [--cross-check|--no-cross-check]
+//              [--blur-weak M] [--blur-erase M] [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
 // modules along the tape's image direction; --no-split / --no-retry: the
@@ -31,6 +32,8 @@
 // --cell-check-below-px PX: DecodeOptions::cell_max_shared_wrong_below_px
 // (default 4; 1e9: every cell); --cross-check /
 // --no-cross-check: DecodeOptions::fill_cross_check on (the default) / off;
+// --blur-weak M / --blur-erase M: DecodeOptions::blur_weak_modules /
+// blur_erase_modules (default 3 / 4; --blur-weak 0: no blur rule);
 // --list: a line for each view that should fix and does not, each wrong or
 // inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
 // writes each listed view there as view_K.png with its layout view_K.json
@@ -63,6 +66,7 @@ struct Args {
   double module_px = -1, motion_blur = 0;
   int cell_max_shared_wrong = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong;
   double cell_check_below_px = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong_below_px;
+  double blur_weak = guidepath::decode::DecodeOptions{}.blur_weak_modules, blur_erase = guidepath::decode::DecodeOptions{}.blur_erase_modules;
   bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, no_full_res_retry = false, list = false;
   bool cross_check = guidepath::decode::DecodeOptions{}.fill_cross_check;
   std::string save;
@@ -93,6 +97,8 @@ Args parse(int argc, char** argv) {
     else if (f == "--no-full-res-retry") a.no_full_res_retry = true;
     else if (f == "--cell-max-shared-wrong") a.cell_max_shared_wrong = std::stoi(value(i));
     else if (f == "--cell-check-below-px") a.cell_check_below_px = std::stod(value(i));
+    else if (f == "--blur-weak") a.blur_weak = std::stod(value(i));
+    else if (f == "--blur-erase") a.blur_erase = std::stod(value(i));
     else if (f == "--cross-check") a.cross_check = true;
     else if (f == "--no-cross-check") a.cross_check = false;
     else if (f == "--list") a.list = true;
@@ -121,6 +127,8 @@ int main(int argc, char** argv) {
   if (args.no_full_res_retry) options.full_resolution_retry = false;
   options.cell_max_shared_wrong = args.cell_max_shared_wrong;
   options.cell_max_shared_wrong_below_px = args.cell_check_below_px;
+  options.blur_weak_modules = args.blur_weak;
+  options.blur_erase_modules = args.blur_erase;
   options.fill_cross_check = args.cross_check;
   try {
     options.check();

@@ -50,6 +50,9 @@ void DecodeOptions::check() const {
   if (fill_max_misses < 0 || fill_max_misses > 50) throw_input_error("fill_max_misses", "must be in [0, 50]");
   if (fill_match_max_misses < 0 || fill_match_max_misses > 50) throw_input_error("fill_match_max_misses", "must be in [0, 50]");
   if (fill_match_below_px < 0 || fill_match_below_px > 20) throw_input_error("fill_match_below_px", "must be in [0, 20]");
+  if (blur_weak_modules < 0) throw_input_error("blur_weak_modules", "must be >= 0 (0: no blur rule)");
+  if (blur_weak_modules > 0 && !(blur_erase_modules >= blur_weak_modules))
+    throw_input_error("blur_erase_modules", "must be at least blur_weak_modules");
   if (!(fill_match_min_px > 0) || fill_match_min_px > 1.5) throw_input_error("fill_match_min_px", "must be in (0, 1.5]");
   if (!(fill_match_min_statistic > 0)) throw_input_error("fill_match_min_statistic", "must be positive");
   if (!(matched_ordinary_statistic > 0)) throw_input_error("matched_ordinary_statistic", "must be positive");
@@ -104,6 +107,7 @@ nlohmann::json Fix::to_json(const std::string& image) const {
     j["position_sigma_mm"] = position_sigma_mm;
     j["position_bias_mm"] = position_bias_mm;
     j["outline_growth_px"] = outline_growth_px;
+    if (motion_blur_px >= 0) j["motion_blur_px"] = motion_blur_px;
     if (!other_routes.empty()) j["other_routes"] = other_routes;
     if (camera)
       j["camera"] = {{"s_mm", camera->s_mm},         {"lateral_mm", camera->lateral_mm}, {"x_mm", camera->x_mm},
@@ -998,6 +1002,27 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     fix.reason = thesis && !thesis_reason.empty() ? thesis_reason : "no glyphs found";
     return done();
   }
+  // Cells read at their predicted place get the frame's blur along the
+  // tape in their own modules, which acceptance_class weighs, and those
+  // past blur_erase_modules are erasures (blur_measure.cc). The blur is
+  // measured in pixels on the largest glyphs and taken as the same on the
+  // far cells: so it is in the sweep's views, and a real forward motion
+  // blurs far cells by fewer pixels, so their reads are demoted sooner than
+  // they need be, never later. Not measured for cells cut by the image
+  // border alone (most frames of a head have one or two, and their class
+  // is the scratch's already).
+  if (!thesis && o.blur_weak_modules > 0 &&
+      std::any_of(glyphs.begin(), glyphs.end(), [](const GlyphRead& g) { return g.sampled && !g.clipped && g.confidence > 0; })) {
+    const TapeBlur blur = measure_tape_blur(read_grey, glyphs, *impl_->tmpl);
+    fix.motion_blur_px = blur.measured ? blur.along_px : -1;
+    if (blur.measured)
+      for (GlyphRead& g : glyphs)
+        if (g.sampled && g.module_px > 0) {
+          g.blur_modules = blur.along_px / g.module_px;
+          if (g.blur_modules > o.blur_erase_modules) g.confidence = 0;
+        }
+  }
+  lap("blur");
   if (thesis && chains.empty()) {
     fix.glyphs = glyphs;
     fix.reason = thesis_reason;

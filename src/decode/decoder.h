@@ -88,6 +88,15 @@ struct DecodeOptions {
   int fill_match_margin_reads = 4;   // ... in chains that read fewer glyphs than a foreign tape needs (WindowMatcher::foreign_min_reads) plus this many
   int fill_match_max_misses = 20;     // ... and extends a chain across this many empty cells in a row of them (else fill_max_misses)
   int fill_match_extrapolate_glyphs = 40;  // ... predicting such cells past an empty one from this many nearest glyphs (else fill_extrapolate_glyphs)
+  // Motion blur along the tape (blur_measure.cc), in a cell's own modules:
+  // a cell read at its predicted place (by its samples or its pixels)
+  // through more than blur_weak_modules counts as weak (acceptance_class;
+  // one read past a scratch keeps that class), through more than
+  // blur_erase_modules it is an erasure (0: no such rule). Set on views
+  // drawn from the SPEC with a known blur (docs/DECISIONS.md, 'Motion blur
+  // along the tape').
+  double blur_weak_modules = 3.0;
+  double blur_erase_modules = 4.0;
   bool fill_cross_check = true;      // a cell under fill_match_below_px read below sure_confidence is read again where the bent strip through the chain's fill_match_extrapolate_glyphs nearest glyphs puts it: the surer read kept, neither where they differ (docs/DECISIONS.md)
   bool fill_match_arc = true;         // ... by the bent strip through them (tape_arc.cc: a line or an arc on the floor), not their homography
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
@@ -142,6 +151,7 @@ struct GlyphRead {
   bool clipped = false;                // touches the image border: its outline may be cut there
   bool far_piece = false;              // read in a far piece past an occluder (far_piece.cc): its corners are no part of the position
   int shared_wrong = 0;                // read at a cell (chain_fill.cc): the modules both bits share left on the wrong side of the middle
+  double blur_modules = 0;             // read at a cell: the frame's motion blur along the tape in this cell's modules (blur_measure.cc; 0: not measured)
 };
 
 // A glyph cell read at predicted corners (Decoder::read_cell).
@@ -167,6 +177,7 @@ struct Fix {
   double position_sigma_mm = 0;    // predicted standard deviation of (x_mm, y_mm), largest axis
   double position_bias_mm = 0;     // how far a systematic corner error of corner_bias(_refined)_px would move (x_mm, y_mm)
   double outline_growth_px = 0;    // the glyph outlines' common growth taken off their corners (DecodeOptions::correct_outline_dilation; 0: none)
+  double motion_blur_px = -1;      // the blur along the tape measured on the glyphs' edges where cells were read at their predicted places (blur_measure.cc; -1: not measured)
   double time_ms = 0;
   std::vector<std::pair<std::string, double>> stage_ms;  // wall time per stage, in order
   struct CameraPoseOut {

@@ -146,6 +146,22 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
 bool refine_corners(const cv::Mat& grey, const cv::Matx33d& image_from_module, const GlyphTemplate& tmpl, int bit, double ink, double paper,
                     std::array<cv::Point2d, 4>& corners);
 
+// The motion blur along the tape, from the glyphs' edges (blur_measure.cc):
+// the median width (contrast over steepest slope) of the sides of ink both
+// bits share whose profile runs along the tape and of those across it,
+// over the max_glyphs largest glyphs (detected ones first, then cells read)
+// of kBlurMinModulePx a module or more and kBlurMinContrast grey levels;
+// along_px, the blur's length, is sqrt(along^2 - across^2). measured:
+// false where fewer than three sides of either kind were read.
+inline constexpr double kBlurMinModulePx = 3, kBlurMinContrast = 20;
+struct TapeBlur {
+  bool measured = false;
+  int glyphs = 0;
+  double edge_along_px = 0, edge_across_px = 0;
+  double along_px = 0;
+};
+TapeBlur measure_tape_blur(const cv::Mat& grey, const std::vector<GlyphRead>& glyphs, const GlyphTemplate& t, int max_glyphs = 8);
+
 // With a calibrated camera: its pose (camera from floor, Rodrigues rvec and
 // tvec) from floor points and their image points, each with the standard
 // deviation expected of it (pose_refine.cc); false where none fits.
@@ -388,10 +404,14 @@ struct WindowMatch {
 inline constexpr int kOrdinaryRead = 0, kSureRead = 1, kWeakRead = 2, kMaskedRead = 3;
 inline int acceptance_class(const GlyphRead& g, const DecodeOptions& o) {
   if (g.masked) return kMaskedRead;
+  // Read at a cell through a blur along the tape of more than
+  // blur_weak_modules of its modules (blur_measure.cc; the decoder erases
+  // those past blur_erase_modules): weak.
+  const bool blurred = g.sampled && o.blur_weak_modules > 0 && g.blur_modules > o.blur_weak_modules;
   // Read by its pixels (cell_match.cc): by the fit's statistic, whatever
   // the confidence it was given.
-  if (g.matched) return g.statistic >= o.matched_ordinary_statistic ? kOrdinaryRead : kWeakRead;
-  if (g.confidence < o.weak_confidence) return kWeakRead;
+  if (g.matched) return !blurred && g.statistic >= o.matched_ordinary_statistic ? kOrdinaryRead : kWeakRead;
+  if (g.confidence < o.weak_confidence || blurred) return kWeakRead;
   if (g.confidence >= o.sure_confidence) return kSureRead;
   // Read at a cell whose grid leaves more shared modules on the wrong side
   // of the middle than cell_max_shared_wrong (chain_fill.cc), under

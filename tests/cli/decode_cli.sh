@@ -27,6 +27,13 @@ expect 2 'excludes' -- decode "$WORK/v.png" --layout "$L" --check-cell-grids --n
 expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --full-resolution -q
 expect 0 '"index":62' -- decode "$WORK/v.png" --layout "$L" --no-full-resolution-retry -q
 expect 2 'excludes' -- decode "$WORK/v.png" --layout "$L" --full-resolution --no-full-resolution-retry
+# Motion blur along the tape, measured on the glyphs' edges and reported
+# (8 px rendered); --no-blur-rule reads the cells as they read.
+"$GP" gen "$SRC/examples/warehouse.json" -o "$WORK/wh" -q > /dev/null
+"$GP" render --layout "$WORK/wh/layout.json" --camera "$SRC/examples/cameras/forward.json" --pose route=main,s=3000 \
+  --motion-blur 8 --motion-blur-deg 90 -o "$WORK/blurred.png" > /dev/null
+expect 0 '"motion_blur_px":[78]\.[0-9]*,.*"status":"fix"' -- decode "$WORK/blurred.png" --layout "$WORK/wh/layout.json" -q
+expect 0 '"status":"fix"' -- decode "$WORK/blurred.png" --layout "$WORK/wh/layout.json" --no-blur-rule -q
 
 # A batch with broken files: each reported, the rest decoded.
 mkdir -p "$WORK/batch"

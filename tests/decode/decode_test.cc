@@ -2879,3 +2879,103 @@ TEST(Decode, OutlineGrowthOptionsAreChecked) {
 
 }  // namespace
 }  // namespace guidepath::decode
+
+namespace guidepath::decode {
+namespace {
+
+// The blur along the tape measured on a head frame's glyph edges
+// (blur_measure.cc): next to none on a sharp frame and on one blurred alike
+// in every direction, the blur's length where a linear blur runs along the
+// tape, and next to none where the same blur runs across it.
+TEST(Blur, MeasuresTheBlurAlongTheTapeOnly) {
+  const gen::Layout& layout = warehouse_05mm_layout();
+  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/head.json");
+  const render::Scene scene(layout);
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000.2, 1, 100, 91, 90, 0}, "b"), {});
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  const GlyphTemplate& t = glyph_template(layout.tape.template_name);
+  const Decoder decoder(layout, std::nullopt);
+  const Fix sharp_fix = decoder.decode(render::render_view(scene, view, ro));
+  ASSERT_EQ(sharp_fix.status, "fix") << sharp_fix.reason;
+  // The tape's image direction: the detected glyphs' column axes.
+  cv::Point2d axis(0, 0);
+  double module_px = 0;
+  int n = 0;
+  for (const GlyphRead& g : sharp_fix.glyphs) {
+    if (g.sampled) continue;
+    cv::Point2d d = g.corners[1] - g.corners[0];
+    if (d.dot(axis) < 0) d = -d;
+    axis += d;
+    module_px += g.module_px;
+    ++n;
+  }
+  ASSERT_GT(n, 10);
+  module_px /= n;
+  const double along_deg = std::atan2(axis.y, axis.x) * 180 / std::numbers::pi;
+  const auto measured = [&](double length_px, double deg, double sigma_px) {
+    render::RenderOptions o = ro;
+    o.degrade.motion_blur_px = length_px;
+    o.degrade.motion_blur_deg = deg;
+    o.degrade.blur_sigma_px = sigma_px;
+    const cv::Mat img = render::render_view(scene, view, o);
+    const Fix f = decoder.decode(img);
+    cv::Mat grey;
+    EXPECT_TRUE(frame_grey(img, grey));
+    return measure_tape_blur(grey, f.glyphs, t);
+  };
+  const TapeBlur sharp = measured(0, 0, 0);
+  ASSERT_TRUE(sharp.measured);
+  EXPECT_GE(sharp.glyphs, 6);  // of the 8 largest
+  EXPECT_LT(sharp.along_px, 0.35 * module_px);
+  EXPECT_LT(measured(0, 0, 1.2).along_px, 0.35 * module_px);  // the optics' blur widens both kinds of side alike
+  for (const double modules : {1.0, 2.0}) {
+    const double L = modules * module_px;
+    const TapeBlur along = measured(L, along_deg, 0);
+    ASSERT_TRUE(along.measured) << modules;
+    EXPECT_NEAR(along.along_px, L, 0.25 * L) << modules << " modules along the tape";
+    EXPECT_GT(along.edge_along_px, along.edge_across_px);
+    EXPECT_LT(measured(L, along_deg + 90, 0).along_px, 0.35 * module_px) << modules << " modules across the tape";
+  }
+}
+
+// How a cell read through the blur counts in the acceptance rule: as it
+// would without blur up to blur_weak_modules of its modules, weak past
+// them, by its samples or by its pixels; a detected glyph and a read past
+// a scratch as before; the rule off, as before.
+TEST(Blur, CellsReadThroughMoreBlurCountAsWeak) {
+  DecodeOptions o;
+  GlyphRead g;
+  g.sampled = true;
+  g.confidence = 0.9;
+  g.module_px = 3;
+  g.blur_modules = 0.9 * o.blur_weak_modules;
+  EXPECT_EQ(acceptance_class(g, o), kSureRead);
+  g.blur_modules = 1.1 * o.blur_weak_modules;
+  EXPECT_EQ(acceptance_class(g, o), kWeakRead);
+  g.confidence = 0.6;
+  EXPECT_EQ(acceptance_class(g, o), kWeakRead);
+  GlyphRead detected = g;
+  detected.sampled = false;
+  EXPECT_EQ(acceptance_class(detected, o), kOrdinaryRead);
+  GlyphRead matched = g;  // read by its pixels at a statistic that makes it ordinary
+  matched.matched = true;
+  matched.statistic = 2 * o.matched_ordinary_statistic;
+  EXPECT_EQ(acceptance_class(matched, o), kWeakRead);
+  matched.blur_modules = 0.9 * o.blur_weak_modules;
+  EXPECT_EQ(acceptance_class(matched, o), kOrdinaryRead);
+  GlyphRead masked = g;  // read past a scratch: that class, blur or none
+  masked.masked = true;
+  EXPECT_EQ(acceptance_class(masked, o), kMaskedRead);
+  DecodeOptions off = o;
+  off.blur_weak_modules = 0;
+  off.check();
+  g.confidence = 0.9;
+  EXPECT_EQ(acceptance_class(g, off), kSureRead);
+  DecodeOptions bad = o;
+  bad.blur_erase_modules = 0.5 * o.blur_weak_modules;
+  EXPECT_THROW(bad.check(), InputError);
+}
+
+}  // namespace
+}  // namespace guidepath::decode
