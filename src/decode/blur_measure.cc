@@ -92,12 +92,12 @@ struct SharedSides {
           if (paper(r, c) && paper(r, c - 1) && paper(r, c + 1)) paper_at.emplace_back(c + 0.5, r + 0.5);
           continue;
         }
-        if (ink(r, c - 1) && ink(r, c + 1)) ink_at.emplace_back(c + 0.5, r + 0.5);
         if (ink(r - 1, c) && ink(r + 1, c)) {
           if (paper(r, c - 1)) along.push_back({static_cast<double>(c), r + 0.5, -1, 0});
           if (paper(r, c + 1)) along.push_back({c + 1.0, r + 0.5, 1, 0});
         }
-        if (ink(r, c - 1) && ink(r, c + 1)) {
+        if (ink(r, c - 1) && ink(r, c + 1)) {  // a bar along the tape: its middle, and its sides across
+          ink_at.emplace_back(c + 0.5, r + 0.5);
           if (paper(r - 1, c)) across.push_back({c + 0.5, static_cast<double>(r), 0, -1});
           if (paper(r + 1, c)) across.push_back({c + 0.5, r + 1.0, 0, 1});
         }
