@@ -5,7 +5,8 @@
 // corners (glyph_detect.cc) and the refined ones (corner_refine.cc, what the
 // position and the pose use), and the refined corners' RMS by module size
 // (decoder.cc's corner_sigma_px). Glyphs cut by the image border left out.
-// Usage: corner_bias [blur_px=0]
+// Usage: corner_bias [blur_px=0 [motion_blur_px=0]] (the motion blur along
+// the image's columns, about the tape's direction in these views)
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -18,7 +19,7 @@
 #include "render/track_pose.h"
 using namespace guidepath;
 int main(int argc, char** argv) {
-  const double blur = argc > 1 ? atof(argv[1]) : 0;
+  const double blur = argc > 1 ? atof(argv[1]) : 0, motion = argc > 2 ? atof(argv[2]) : 0;
   gen::Layout layout = gen::build_layout(gen::read_path_file(GUIDEPATH_SOURCE_DIR "/examples/warehouse.json"), gen::GenOptions{});
   render::Scene scene(layout);
   Camera cam = read_camera(GUIDEPATH_SOURCE_DIR "/examples/cameras/forward.json");
@@ -35,6 +36,8 @@ int main(int argc, char** argv) {
     render::TrackPose t{"main", us(rng), 0, 400, 0, 40, 0};
     render::RenderOptions ro;
     ro.degrade.blur_sigma_px = blur;
+    ro.degrade.motion_blur_px = motion;
+    ro.degrade.motion_blur_deg = 90;
     render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, t, "x"), ro.floor);
     cv::Mat img = render::render_view(scene, view, ro);
     decode::Fix f = dec.decode(img);

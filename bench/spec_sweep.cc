@@ -17,7 +17,8 @@
 //              [--motion-blur M] [--no-split] [--no-retry]
 //              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation] [--no-full-res-retry]
 //              [--cell-max-shared-wrong K] [--cell-check-below-px PX] [--cross-check|--no-cross-check]
-//              [--blur-weak M] [--blur-erase M] [--list [--save DIR]]
+//              [--blur-weak M] [--blur-erase M] [--no-refine-for-blur] [--cell-blur-max M]
+//              [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
 // modules along the tape's image direction; --no-split / --no-retry: the
@@ -34,10 +35,15 @@
 // --no-cross-check: DecodeOptions::fill_cross_check on (the default) / off;
 // --blur-weak M / --blur-erase M: DecodeOptions::blur_weak_modules /
 // blur_erase_modules (default 3 / 4; --blur-weak 0: no blur rule);
+// --no-refine-for-blur: without DecodeOptions::refine_for_blur;
+// --cell-blur-max M: DecodeOptions::position_cell_max_blur_modules (default
+// 2; 0: no such limit);
 // --list: a line for each view that should fix and does not, each wrong or
 // inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
 // writes each listed view there as view_K.png with its layout view_K.json
-// (decode it with `guidepath decode DIR/view_K.png --layout DIR/view_K.json`).
+// (decode it with `guidepath decode DIR/view_K.png --layout DIR/view_K.json`,
+// adding `--camera DIR/view_K.camera.json` where the sweep gave the decoder
+// the camera file).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -67,6 +73,8 @@ struct Args {
   int cell_max_shared_wrong = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong;
   double cell_check_below_px = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong_below_px;
   double blur_weak = guidepath::decode::DecodeOptions{}.blur_weak_modules, blur_erase = guidepath::decode::DecodeOptions{}.blur_erase_modules;
+  double cell_blur_max = guidepath::decode::DecodeOptions{}.position_cell_max_blur_modules;
+  bool no_refine_for_blur = false;
   bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, no_full_res_retry = false, list = false;
   bool cross_check = guidepath::decode::DecodeOptions{}.fill_cross_check;
   std::string save;
@@ -99,6 +107,8 @@ Args parse(int argc, char** argv) {
     else if (f == "--cell-check-below-px") a.cell_check_below_px = std::stod(value(i));
     else if (f == "--blur-weak") a.blur_weak = std::stod(value(i));
     else if (f == "--blur-erase") a.blur_erase = std::stod(value(i));
+    else if (f == "--cell-blur-max") a.cell_blur_max = std::stod(value(i));
+    else if (f == "--no-refine-for-blur") a.no_refine_for_blur = true;
     else if (f == "--cross-check") a.cross_check = true;
     else if (f == "--no-cross-check") a.cross_check = false;
     else if (f == "--list") a.list = true;
@@ -129,6 +139,8 @@ int main(int argc, char** argv) {
   options.cell_max_shared_wrong_below_px = args.cell_check_below_px;
   options.blur_weak_modules = args.blur_weak;
   options.blur_erase_modules = args.blur_erase;
+  options.position_cell_max_blur_modules = args.cell_blur_max;
+  options.refine_for_blur = !args.no_refine_for_blur;
   options.fill_cross_check = args.cross_check;
   try {
     options.check();
@@ -324,6 +336,11 @@ int main(int argc, char** argv) {
         std::fputs(spec_layout(tape).dump(2).c_str(), out);
         std::fclose(out);
       }
+      if (with_file)
+        if (FILE* out = std::fopen((stem + ".camera.json").c_str(), "w")) {
+          std::fputs(guidepath::camera_to_json(cam.file()).c_str(), out);
+          std::fclose(out);
+        }
     }
   }
   std::printf("| views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | RMS s, lateral (pitch) | misread / read | at confidence >= 0.75 |\n");

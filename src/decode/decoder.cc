@@ -51,6 +51,7 @@ void DecodeOptions::check() const {
   if (fill_match_max_misses < 0 || fill_match_max_misses > 50) throw_input_error("fill_match_max_misses", "must be in [0, 50]");
   if (fill_match_below_px < 0 || fill_match_below_px > 20) throw_input_error("fill_match_below_px", "must be in [0, 20]");
   if (blur_weak_modules < 0) throw_input_error("blur_weak_modules", "must be >= 0 (0: no blur rule)");
+  if (position_cell_max_blur_modules < 0) throw_input_error("position_cell_max_blur_modules", "must be >= 0 (0: no such limit)");
   if (blur_weak_modules > 0 && !(blur_erase_modules >= blur_weak_modules))
     throw_input_error("blur_erase_modules", "must be at least blur_weak_modules");
   if (!(fill_match_min_px > 0) || fill_match_min_px > 1.5) throw_input_error("fill_match_min_px", "must be in (0, 1.5]");
@@ -754,6 +755,9 @@ Decoder::ChainGeometry Decoder::chain_geometry(const std::vector<GlyphRead>& gly
     // alignment (to a quarter module): only where asked (with_sampled), and
     // not where the read is unsure or the image border cuts the cell.
     if (route.is_omitted(index) || (g.sampled && (!with_sampled || g.confidence < impl_->options.min_confidence || g.clipped || g.far_piece))) continue;
+    // A cell blurred over position_cell_max_blur_modules of its modules is
+    // read, but its grid is not aligned well enough to place the tape.
+    if (g.sampled && impl_->options.position_cell_max_blur_modules > 0 && g.blur_modules > impl_->options.position_cell_max_blur_modules) continue;
     const auto floor = glyph_floor_corners(layout, route, index, impl_->tmpl->modules);
     const double sigma_px = corner_sigma_px(g);
     for (int c = 0; c < 4; ++c) {
@@ -1010,8 +1014,10 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // blurs far cells by fewer pixels, so their reads are demoted sooner than
   // they need be, never later. Not measured for cells cut by the image
   // border alone (most frames of a head have one or two, and their class
-  // is the scratch's already).
-  if (!thesis && o.blur_weak_modules > 0 &&
+  // is the scratch's already). The same figure keeps the cells blurred
+  // most out of the position's fit (position_cell_max_blur_modules) and
+  // tells the corners' refinement where edges stay in place.
+  if (!thesis && (o.blur_weak_modules > 0 || o.position_cell_max_blur_modules > 0 || o.refine_for_blur) &&
       std::any_of(glyphs.begin(), glyphs.end(), [](const GlyphRead& g) { return g.sampled && !g.clipped && g.confidence > 0; })) {
     const TapeBlur blur = measure_tape_blur(read_grey, glyphs, *impl_->tmpl);
     fix.motion_blur_px = blur.measured ? blur.along_px : -1;
@@ -1019,7 +1025,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       for (GlyphRead& g : glyphs)
         if (g.sampled && g.module_px > 0) {
           g.blur_modules = blur.along_px / g.module_px;
-          if (g.blur_modules > o.blur_erase_modules) g.confidence = 0;
+          if (o.blur_weak_modules > 0 && g.blur_modules > o.blur_erase_modules) g.confidence = 0;
         }
   }
   lap("blur");
@@ -1123,12 +1129,13 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   const Chain& ch = chains[static_cast<std::size_t>(best_chain)];
   const WindowMatch& wm = matches[static_cast<std::size_t>(best_chain)];
   bool refined = false;
+  double blur_px = o.refine_for_blur ? std::max(0.0, fix.motion_blur_px) : 0.0;
   auto refine_chain = [&]() {
     for (const int gi : ch.glyph) {
       GlyphRead& g = glyphs[static_cast<std::size_t>(gi)];
       if (g.sampled || g.confidence < o.min_confidence) continue;
       g.fine_corners = g.corners;
-      g.fine = refine_corners(read_grey, square_to_quad(g.corners, impl_->tmpl->modules), *impl_->tmpl, g.bit, g.ink, g.paper, g.fine_corners);
+      g.fine = refine_corners(read_grey, square_to_quad(g.corners, impl_->tmpl->modules), *impl_->tmpl, g.bit, g.ink, g.paper, g.fine_corners, blur_px);
       fix.glyphs[static_cast<std::size_t>(gi)] = g;
     }
     ChainGeometry fine = match_geometry(glyphs, chains, static_cast<std::size_t>(best_chain), wm);
@@ -1138,7 +1145,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     }
     lap("refine_corners");
   };
-  if (o.refine_corners && !thesis && (impl_->camera || o.self_calibrate)) {
+  if (o.refine_corners && !thesis) {
     double smallest = 1e300, largest = 0;
     for (const int gi : ch.glyph) {
       const GlyphRead& g = glyphs[static_cast<std::size_t>(gi)];
@@ -1150,7 +1157,23 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       smallest = std::min(smallest, g.module_px);
       largest = std::max(largest, g.module_px);
     }
-    if (impl_->camera || largest > 1.25 * smallest) refine_chain();
+    const bool for_pose = (impl_->camera || o.self_calibrate) && (impl_->camera || largest > 1.25 * smallest);
+    // A frame refined for its pose whose blur was not measured (no cell
+    // read at its place) is measured now, for the refinement (9 us).
+    if (for_pose && o.refine_for_blur && fix.motion_blur_px < 0) {
+      const TapeBlur blur = measure_tape_blur(read_grey, glyphs, *impl_->tmpl);
+      if (blur.measured) fix.motion_blur_px = blur_px = blur.along_px;
+    }
+    // Under a motion blur along the tape the outline's corners are off by
+    // the blur's share that the threshold sees (an E's front and back by
+    // +0.6 and -0.9 px at 8 px of blur on the forward camera, bench/
+    // corner_bias 0 8), so the position is taken from refined corners,
+    // which are found where the blur leaves the edges in place
+    // (corner_refine.cc), on any view where some glyph is blurred by half a
+    // module or more.
+    const bool for_blur = o.refine_for_blur && smallest < 1e300 && fix.motion_blur_px >= kRefineBlurMinPx &&
+                          fix.motion_blur_px >= kRefineBlurMinModules * smallest;
+    if (for_pose || for_blur) refine_chain();
   }
   const double max_sigma = o.max_position_sigma * layout.tape.pitch_mm(), max_bias = o.max_position_bias * layout.tape.pitch_mm();
   auto bias_px = [&] { return refined ? o.corner_bias_refined_px : o.corner_bias_px; };

@@ -53,6 +53,7 @@ struct DecodeOptions {
   double max_outline_dilation_px = 0.5;   // ... where what is taken off is at most this (more is no ink spread: motion blur lengthens glyphs along the tape only) ...
   double max_dilation_sigma_px = 0.2;     // ... and known to this standard deviation or better; ...
   double dilation_deadband_px = 0.1;      // ... the part over this taken off (below it the refined corners' own errors differ by glyph type and side: bench/corner_bias)
+  bool refine_for_blur = true;        // refine_corners told the motion blur measured along the tape (fix.motion_blur_px): the sides across it found where the ink runs on
   double max_position_sigma = 0.1;    // predicted sigma of the position at most this many pitches (else no_fix)
   bool position_from_fill_cells = true;  // where the detected glyphs alone would extrapolate the position past those limits, the cells the chain fill read join its fit
   bool position_from_pose = true;      // with a camera file: the principal point's floor point from the camera's pose (6 parameters, the scale across the strip from the pitch along it) ...
@@ -97,6 +98,11 @@ struct DecodeOptions {
   // along the tape').
   double blur_weak_modules = 3.0;
   double blur_erase_modules = 4.0;
+  // Cells blurred over this many of their modules do not join the
+  // position's fit (their grid's alignment along the tape moves with the
+  // blur; 0: no such limit). With refine_for_blur the measured blur also
+  // tells refine_corners where a glyph's edges stay in place.
+  double position_cell_max_blur_modules = 2.0;
   bool fill_cross_check = true;      // a cell under fill_match_below_px read below sure_confidence is read again where the bent strip through the chain's fill_match_extrapolate_glyphs nearest glyphs puts it: the surer read kept, neither where they differ (docs/DECISIONS.md)
   bool fill_match_arc = true;         // ... by the bent strip through them (tape_arc.cc: a line or an arc on the floor), not their homography
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row

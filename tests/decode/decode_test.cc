@@ -255,6 +255,24 @@ TEST(Decode, AcceptanceBoundIsComputedOverThePattern) {
 namespace guidepath::decode {
 namespace {
 
+// A 100 x 100 image of one glyph (ink 30 on paper 220) drawn through H
+// (module coordinates -> image), area antialiased: each of 8 x 8 samples
+// of a pixel inked where it maps into an inked module.
+cv::Mat draw_glyph(const GlyphTemplate& t, int bit, const cv::Matx33d& H) {
+  const int S = 8, M = t.modules;
+  cv::Mat big(100 * S, 100 * S, CV_8U, cv::Scalar(220));
+  const cv::Matx33d Hi = H.inv();
+  for (int y = 0; y < big.rows; ++y)
+    for (int x = 0; x < big.cols; ++x) {
+      const cv::Point2d uv = apply_homography(Hi, (x + 0.5) / S - 0.5, (y + 0.5) / S - 0.5);
+      const int c = static_cast<int>(std::floor(uv.x)), r = static_cast<int>(std::floor(uv.y));
+      if (c >= 0 && r >= 0 && c < M && r < M && t.inked(bit, r, c)) big.at<unsigned char>(y, x) = 30;
+    }
+  cv::Mat img;
+  cv::resize(big, img, cv::Size(100, 100), 0, 0, cv::INTER_AREA);
+  return img;
+}
+
 // corner_refine.cc: a glyph drawn through a known perspective map (area
 // antialiased at 8x8 samples a pixel, then blurred), its corners given 0.5 px
 // off as the outline leaves them; refined, they are within 0.2 px of the
@@ -269,18 +287,7 @@ TEST(CornerRefine, CornersWithinATenthOfAPixelSharpAndBlurred) {
   const cv::Matx33d H = square_to_quad(truth, M);
   for (int bit = 0; bit < 2; ++bit)
     for (const double blur : {0.0, 0.8}) {
-      const int S = 8;
-      // Each of the 8x8 samples of a pixel inked where it maps into an inked module.
-      cv::Mat big(100 * S, 100 * S, CV_8U, cv::Scalar(220));
-      const cv::Matx33d Hi = H.inv();
-      for (int y = 0; y < big.rows; ++y)
-        for (int x = 0; x < big.cols; ++x) {
-          const cv::Point2d uv = apply_homography(Hi, (x + 0.5) / S - 0.5, (y + 0.5) / S - 0.5);
-          const int c = static_cast<int>(std::floor(uv.x)), r = static_cast<int>(std::floor(uv.y));
-          if (c >= 0 && r >= 0 && c < M && r < M && t.inked(bit, r, c)) big.at<unsigned char>(y, x) = 30;
-        }
-      cv::Mat img;
-      cv::resize(big, img, cv::Size(100, 100), 0, 0, cv::INTER_AREA);
+      cv::Mat img = draw_glyph(t, bit, H);
       if (blur > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), blur);
       std::array<cv::Point2d, 4> corners;
       const cv::Point2d off[4] = {{0.4, -0.3}, {-0.4, 0.3}, {0.3, 0.4}, {-0.3, -0.4}};
@@ -300,6 +307,52 @@ TEST(CornerRefine, CornersWithinATenthOfAPixelSharpAndBlurred) {
       EXPECT_FALSE(refine_corners(inverted, square_to_quad(corners, M), t, bit, 30, 220, same));
       for (int k = 0; k < 4; ++k) EXPECT_EQ(same[k], corners[k]);
     }
+}
+
+// corner_refine.cc under a motion blur along the tape: the same glyph drawn
+// with a linear blur of two modules along its columns. Told the blur, the
+// refinement finds the sides across the tape through the modules whose
+// ink runs on inwards and the 1-module bars' sides from their middles, and
+// every corner comes back within 0.3 px of the truth (0.1 px for the E),
+// for E and H; not told, an E's sides are not found again, or its back
+// (its 1-module spine's side) half a pixel or more behind.
+TEST(CornerRefine, MotionBlurAlongTheTapeLeavesTheCornersInPlace) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const int M = t.modules;
+  // About 4 px a module, the sides across the tape about square to it.
+  const std::array<cv::Point2d, 4> truth = {cv::Point2d(40.3, 30.7), cv::Point2d(61.9, 32.2), cv::Point2d(60.8, 48.6), cv::Point2d(39.2, 47.1)};
+  const cv::Matx33d H = square_to_quad(truth, M);
+  const double module_px = cv::norm(truth[1] - truth[0]) / M, L = 2 * module_px;
+  // The blur's kernel: a line of length L along the columns, splatted.
+  const cv::Point2d dir = (truth[1] - truth[0]) * (1 / cv::norm(truth[1] - truth[0]));
+  const int R = static_cast<int>(std::ceil(L)), K = 2 * R + 1;
+  cv::Mat kernel = cv::Mat::zeros(K, K, CV_32F);
+  for (int j = 0; j <= 40; ++j) {
+    const cv::Point2d p = cv::Point2d(R, R) + (j / 40.0 - 0.5) * L * dir;
+    const int xi = static_cast<int>(std::floor(p.x)), yi = static_cast<int>(std::floor(p.y));
+    const double fx = p.x - xi, fy = p.y - yi;
+    kernel.at<float>(yi, xi) += static_cast<float>((1 - fx) * (1 - fy));
+    kernel.at<float>(yi, xi + 1) += static_cast<float>(fx * (1 - fy));
+    kernel.at<float>(yi + 1, xi) += static_cast<float>((1 - fx) * fy);
+    kernel.at<float>(yi + 1, xi + 1) += static_cast<float>(fx * fy);
+  }
+  kernel /= cv::sum(kernel)[0];
+  for (int bit = 0; bit < 2; ++bit) {
+    cv::Mat img = draw_glyph(t, bit, H);
+    cv::filter2D(img, img, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+    std::array<cv::Point2d, 4> corners;
+    const cv::Point2d off[4] = {{0.4, -0.3}, {-0.4, 0.3}, {0.3, 0.4}, {-0.3, -0.4}};
+    for (int k = 0; k < 4; ++k) corners[k] = truth[k] + off[k];
+    std::array<cv::Point2d, 4> told = corners, untold = corners;
+    ASSERT_TRUE(refine_corners(img, square_to_quad(corners, M), t, bit, 30, 220, told, L)) << "bit " << bit;
+    for (int k = 0; k < 4; ++k) EXPECT_LT(cv::norm(told[k] - truth[k]), 0.3) << "bit " << bit << " corner " << k;
+    if (bit == 1) {
+      // Corners 0 and 3 are on the E's back (column 0): moved against the
+      // columns, or not found at all.
+      const bool found = refine_corners(img, square_to_quad(corners, M), t, bit, 30, 220, untold);
+      for (const int k : {0, 3}) EXPECT_TRUE(!found || (untold[k] - truth[k]).dot(dir) < -0.5) << "corner " << k << " without the blur";
+    }
+  }
 }
 
 // pose_refine.cc: points of a narrow strip seen obliquely, exact but for two
@@ -2939,6 +2992,42 @@ TEST(Blur, MeasuresTheBlurAlongTheTapeOnly) {
   }
 }
 
+// The position under a motion blur along the tape: forward views (the
+// example camera, no camera file) blurred by 8 px down the image, about the
+// tape's direction there, 1.5-2 of the near glyphs' modules. With the
+// measured blur the corners are refined where the edges stay in place and
+// the cells blurred most are left out of the fit: s within 0.5 mm, 0.3 mm
+// RMS; without, the E's backs move out and the position with them.
+TEST(Blur, PositionUnderAMotionBlurAlongTheTape) {
+  const gen::Layout& layout = warehouse_layout();
+  const render::Scene scene(layout);
+  const Camera cam = forward_camera();
+  DecodeOptions before;
+  before.refine_for_blur = false;
+  before.position_cell_max_blur_modules = 0;
+  const Decoder with(layout, std::nullopt), without(layout, std::nullopt, before);
+  double sq_with = 0, sq_without = 0;
+  int n = 0;
+  for (const double s_mm : {2000.0, 2600.0, 3000.0, 3400.0, 4200.0, 5000.0}) {
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", s_mm, 3, 400, 2, 40, 0}, "b"), {});
+    render::RenderOptions ro;
+    ro.degrade.motion_blur_px = 8;
+    ro.degrade.motion_blur_deg = 90;
+    const cv::Mat img = render::render_view(scene, view, ro);
+    const double truth = render::view_truth(scene, view, "v")["s_mm"].get<double>();
+    const Fix a = with.decode(img), b = without.decode(img);
+    ASSERT_EQ(a.status, "fix") << s_mm << ": " << a.reason;
+    EXPECT_GT(a.motion_blur_px, 6) << s_mm;
+    EXPECT_LT(std::abs(a.s_mm - truth), 0.5) << s_mm;
+    sq_with += std::pow(a.s_mm - truth, 2);
+    if (b.status == "fix") sq_without += std::pow(b.s_mm - truth, 2);
+    ++n;
+  }
+  // Measured: 0.17 mm RMS against 1.58 mm (pitch 24 mm).
+  EXPECT_LT(std::sqrt(sq_with / n), 0.3);
+  EXPECT_GT(std::sqrt(sq_without / n), 3 * std::sqrt(sq_with / n));
+}
+
 // How a cell read through the blur counts in the acceptance rule: as it
 // would without blur up to blur_weak_modules of its modules, weak past
 // them, by its samples or by its pixels; a detected glyph and a read past
@@ -2975,6 +3064,9 @@ TEST(Blur, CellsReadThroughMoreBlurCountAsWeak) {
   DecodeOptions bad = o;
   bad.blur_erase_modules = 0.5 * o.blur_weak_modules;
   EXPECT_THROW(bad.check(), InputError);
+  DecodeOptions bad_cells = o;
+  bad_cells.position_cell_max_blur_modules = -1;
+  EXPECT_THROW(bad_cells.check(), InputError);
 }
 
 }  // namespace
