@@ -54,7 +54,7 @@ struct Line {
 struct SidePoints {
   std::array<cv::Point2d, 2 * 8> p;
   int n = 0;
-  int rows = 0;  // modules along the side the points came through
+  int rows = 0;  // inked modules along the side the points were sought through
 };
 
 bool fit_line(const SidePoints& pts, Line& line) {

@@ -1125,7 +1125,8 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // all one size and its f is unobservable), the fix's glyph corners are
   // refined (corner_refine.cc: 0.5 ms on a forward view of 40-odd glyphs,
   // bench_decode BM_DecodeForward, so not for every frame) and
-  // its geometry fitted again.
+  // its geometry fitted again; so too on a view with a motion blur along
+  // the tape (below).
   const Chain& ch = chains[static_cast<std::size_t>(best_chain)];
   const WindowMatch& wm = matches[static_cast<std::size_t>(best_chain)];
   bool refined = false;

@@ -143,10 +143,11 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
 // order, image_from_module their homography) moved to the steepest grey
 // level rise across each side; false, corners untouched, where a side is not
 // found.
-// blur_along_px: the motion blur along the tape (TapeBlur::along_px; 0 none),
+// blur_along_px: the motion blur along the tape (TapeBlur::along_px; 0 none);
 // from kRefineBlurMinModules of the glyph's module and kRefineBlurMinPx on,
-// the sides across the tape are found through the modules whose ink runs on
-// inwards only.
+// the sides across the tape are found where that blur leaves them in place:
+// the whole edge where the ink runs on inwards, a 1-module bar's middle
+// half a module in (corner_refine.cc).
 constexpr double kRefineBlurMinModules = 0.5, kRefineBlurMinPx = 1.5;
 constexpr double kRefineMaxRangePx = 12;
 bool refine_corners(const cv::Mat& grey, const cv::Matx33d& image_from_module, const GlyphTemplate& tmpl, int bit, double ink, double paper,
