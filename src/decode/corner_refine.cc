@@ -33,8 +33,7 @@
 // runs on inwards (an E's three bars, an H's middle bar), the whole box-
 // shaped lobe, searched and averaged over a window widened to hold it;
 // through a 1-module bar, the bar's middle (thin_bar_side), half a module
-// in; one point a module, through its middle. A side found through one
-// module row alone takes its direction from the glyph's homography.
+// in; one point a module, through its middle.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -54,7 +53,6 @@ struct Line {
 struct SidePoints {
   std::array<cv::Point2d, 2 * 8> p;
   int n = 0;
-  int rows = 0;  // inked modules along the side the points were sought through
 };
 
 bool fit_line(const SidePoints& pts, Line& line) {
@@ -124,7 +122,7 @@ bool refine_corners(const cv::Mat& grey, const cv::Matx33d& image_from_module, c
   if (!(contrast > 0) || M > 8) return false;
   const double module_px = 0.25 * (cv::norm(corners[1] - corners[0]) + cv::norm(corners[2] - corners[1]) + cv::norm(corners[3] - corners[2]) +
                                    cv::norm(corners[0] - corners[3])) / M;
-  const bool blurred = blur_along_px >= kRefineBlurMinPx && blur_along_px >= kRefineBlurMinModules * module_px;
+  const bool blurred = blur_moves_sides(blur_along_px, module_px);
   const double blur_px = blurred ? std::min(blur_along_px, 2 * kRefineMaxRangePx - 3) : 0;
   // Side s runs from module corner s to s + 1: top (row 0), right (column
   // M - 1), bottom (row M - 1), left (column 0); outward normals in module
@@ -151,7 +149,6 @@ bool refine_corners(const cv::Mat& grey, const cv::Matx33d& image_from_module, c
         const int inner = col - static_cast<int>(nuv.x);  // the next module inwards
         thin = inner < 0 || inner >= M || !tmpl.inked(bit, row, inner);
       }
-      ++pts.rows;
       // Under the blur, through the module's middle only: a third of a
       // module from the next row a profile takes in some of that row's
       // other bars (an E's bar and its thin spine 0.57 px apart at 2
@@ -239,13 +236,6 @@ bool refine_corners(const cv::Mat& grey, const cv::Matx33d& image_from_module, c
     }
     Line line;
     if (!fit_line(pts, line)) return false;
-    if (across_blur && pts.rows < 2) {
-      // One module row: the side's direction from the glyph's homography.
-      const cv::Point2d dA = apply_homography(image_from_module, A.x, A.y), dB = apply_homography(image_from_module, B.x, B.y);
-      const double l = cv::norm(dB - dA);
-      if (!(l > 0)) return false;
-      line.d = (dB - dA) * (1 / l);
-    }
     // A bar end or a speck off the line: the worst point out, twice.
     for (int pass = 0; pass < 2 && pts.n > 3; ++pass) {
       int worst = 0;
@@ -259,9 +249,7 @@ bool refine_corners(const cv::Mat& grey, const cv::Matx33d& image_from_module, c
       }
       if (wd < 0.5) break;
       pts.p[static_cast<std::size_t>(worst)] = pts.p[static_cast<std::size_t>(--pts.n)];
-      const cv::Point2d d = line.d;
       if (!fit_line(pts, line)) return false;
-      if (across_blur && pts.rows < 2) line.d = d;
     }
     sides[static_cast<std::size_t>(s)] = line;
   }

@@ -1017,10 +1017,14 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // is the scratch's already). The same figure keeps the cells blurred
   // most out of the position's fit (position_cell_max_blur_modules) and
   // tells the corners' refinement where edges stay in place.
-  if (!thesis && (o.blur_weak_modules > 0 || o.position_cell_max_blur_modules > 0 || o.refine_for_blur) &&
-      std::any_of(glyphs.begin(), glyphs.end(), [](const GlyphRead& g) { return g.sampled && !g.clipped && g.confidence > 0; })) {
+  auto measure_blur = [&] {
     const TapeBlur blur = measure_tape_blur(read_grey, glyphs, *impl_->tmpl);
     fix.motion_blur_px = blur.measured ? blur.along_px : -1;
+    return blur;
+  };
+  if (!thesis && (o.blur_weak_modules > 0 || o.position_cell_max_blur_modules > 0 || o.refine_for_blur) &&
+      std::any_of(glyphs.begin(), glyphs.end(), [](const GlyphRead& g) { return g.sampled && !g.clipped && g.confidence > 0; })) {
+    const TapeBlur blur = measure_blur();
     if (blur.measured)
       for (GlyphRead& g : glyphs)
         if (g.sampled && g.module_px > 0) {
@@ -1130,8 +1134,8 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   const Chain& ch = chains[static_cast<std::size_t>(best_chain)];
   const WindowMatch& wm = matches[static_cast<std::size_t>(best_chain)];
   bool refined = false;
-  double blur_px = o.refine_for_blur ? std::max(0.0, fix.motion_blur_px) : 0.0;
   auto refine_chain = [&]() {
+    const double blur_px = o.refine_for_blur ? std::max(0.0, fix.motion_blur_px) : 0.0;
     for (const int gi : ch.glyph) {
       GlyphRead& g = glyphs[static_cast<std::size_t>(gi)];
       if (g.sampled || g.confidence < o.min_confidence) continue;
@@ -1161,10 +1165,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     const bool for_pose = (impl_->camera || o.self_calibrate) && (impl_->camera || largest > 1.25 * smallest);
     // A frame refined for its pose whose blur was not measured (no cell
     // read at its place) is measured now, for the refinement (9 us).
-    if (for_pose && o.refine_for_blur && fix.motion_blur_px < 0) {
-      const TapeBlur blur = measure_tape_blur(read_grey, glyphs, *impl_->tmpl);
-      if (blur.measured) fix.motion_blur_px = blur_px = blur.along_px;
-    }
+    if (for_pose && o.refine_for_blur && fix.motion_blur_px < 0) measure_blur();
     // Under a motion blur along the tape the outline's corners are off by
     // the blur's share that the threshold sees (an E's front and back by
     // +0.6 and -0.9 px at 8 px of blur on the forward camera, bench/
@@ -1172,8 +1173,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     // which are found where the blur leaves the edges in place
     // (corner_refine.cc), on any view where some glyph is blurred by half a
     // module or more.
-    const bool for_blur = o.refine_for_blur && smallest < 1e300 && fix.motion_blur_px >= kRefineBlurMinPx &&
-                          fix.motion_blur_px >= kRefineBlurMinModules * smallest;
+    const bool for_blur = o.refine_for_blur && smallest < 1e300 && blur_moves_sides(fix.motion_blur_px, smallest);
     if (for_pose || for_blur) refine_chain();
   }
   const double max_sigma = o.max_position_sigma * layout.tape.pitch_mm(), max_bias = o.max_position_bias * layout.tape.pitch_mm();

@@ -150,6 +150,9 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
 // half a module in (corner_refine.cc).
 constexpr double kRefineBlurMinModules = 0.5, kRefineBlurMinPx = 1.5;
 constexpr double kRefineMaxRangePx = 12;
+inline bool blur_moves_sides(double blur_along_px, double module_px) {
+  return blur_along_px >= kRefineBlurMinPx && blur_along_px >= kRefineBlurMinModules * module_px;
+}
 bool refine_corners(const cv::Mat& grey, const cv::Matx33d& image_from_module, const GlyphTemplate& tmpl, int bit, double ink, double paper,
                     std::array<cv::Point2d, 4>& corners, double blur_along_px = 0);
 

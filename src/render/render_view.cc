@@ -438,6 +438,25 @@ const cv::Mat& concrete_tile(std::uint64_t seed) {
 
 }  // namespace
 
+cv::Mat motion_blur_kernel(double length_px, double deg) {
+  const int L = static_cast<int>(std::ceil(length_px));
+  const int K = 2 * L + 1;
+  cv::Mat k = cv::Mat::zeros(K, K, CV_32F);
+  const double a = deg * std::numbers::pi / 180;
+  const int steps = 4 * K;
+  for (int j = 0; j <= steps; ++j) {
+    const double t = (static_cast<double>(j) / steps - 0.5) * length_px;
+    const double x = L + t * std::cos(a), y = L + t * std::sin(a);
+    const int xi = static_cast<int>(std::floor(x)), yi = static_cast<int>(std::floor(y));
+    const double fx = x - xi, fy = y - yi;
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dx = 0; dx < 2; ++dx)
+        if (xi + dx < K && yi + dy < K) k.at<float>(yi + dy, xi + dx) += static_cast<float>((dx ? fx : 1 - fx) * (dy ? fy : 1 - fy));
+  }
+  k /= cv::sum(k)[0];
+  return k;
+}
+
 cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOptions& o, RenderStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
   o.check();
@@ -900,24 +919,7 @@ cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOp
   }
   // Optics.
   if (dg.blur_sigma_px > 0) cv::GaussianBlur(img, img, cv::Size(), dg.blur_sigma_px);
-  if (dg.motion_blur_px > 0.5) {
-    const int L = static_cast<int>(std::ceil(dg.motion_blur_px));
-    const int K = 2 * L + 1;
-    cv::Mat k = cv::Mat::zeros(K, K, CV_32F);
-    const double a = dg.motion_blur_deg * std::numbers::pi / 180;
-    const int steps = 4 * K;
-    for (int j = 0; j <= steps; ++j) {
-      const double t = (static_cast<double>(j) / steps - 0.5) * dg.motion_blur_px;
-      const double x = L + t * std::cos(a), y = L + t * std::sin(a);
-      const int xi = static_cast<int>(std::floor(x)), yi = static_cast<int>(std::floor(y));
-      const double fx = x - xi, fy = y - yi;
-      for (int dy = 0; dy < 2; ++dy)
-        for (int dx = 0; dx < 2; ++dx)
-          if (xi + dx < K && yi + dy < K) k.at<float>(yi + dy, xi + dx) += static_cast<float>((dx ? fx : 1 - fx) * (dy ? fy : 1 - fy));
-    }
-    k /= cv::sum(k)[0];
-    cv::filter2D(img, img, -1, k, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
-  }
+  if (dg.motion_blur_px > 0.5) cv::filter2D(img, img, -1, motion_blur_kernel(dg.motion_blur_px, dg.motion_blur_deg), cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
   if (dg.vignetting > 0) {
     cv::Mat g(out_size, CV_32F);
     const double rc2 = (cam.width * cam.width + cam.height * cam.height) / 4.0;

@@ -104,6 +104,11 @@ struct RenderStats {
   double time_ms = 0;
 };
 
+// The kernel of a linear motion blur of length_px in the image direction deg
+// (0 = +x), centred, summing to 1 (CV_32F, 2 ceil(length_px) + 1 square):
+// the line sampled at 4 points a kernel pixel and splatted bilinearly.
+cv::Mat motion_blur_kernel(double length_px, double deg);
+
 // CV_8UC1 image of the camera's size.
 cv::Mat render_view(const Scene& scene, const ViewGeometry& view, const RenderOptions& options, RenderStats* stats = nullptr);
 

@@ -313,9 +313,9 @@ TEST(CornerRefine, CornersWithinATenthOfAPixelSharpAndBlurred) {
 // with a linear blur of two modules along its columns. Told the blur, the
 // refinement finds the sides across the tape through the modules whose
 // ink runs on inwards and the 1-module bars' sides from their middles, and
-// every corner comes back within 0.3 px of the truth (0.1 px for the E),
-// for E and H; not told, an E's sides are not found again, or its back
-// (its 1-module spine's side) half a pixel or more behind.
+// every corner comes back within 0.3 px of the truth, for E and H; not
+// told, an E's sides are not found again, or its back (its 1-module spine's
+// side) half a pixel or more behind.
 TEST(CornerRefine, MotionBlurAlongTheTapeLeavesTheCornersInPlace) {
   const GlyphTemplate& t = glyph_template("eh5");
   const int M = t.modules;
@@ -323,20 +323,9 @@ TEST(CornerRefine, MotionBlurAlongTheTapeLeavesTheCornersInPlace) {
   const std::array<cv::Point2d, 4> truth = {cv::Point2d(40.3, 30.7), cv::Point2d(61.9, 32.2), cv::Point2d(60.8, 48.6), cv::Point2d(39.2, 47.1)};
   const cv::Matx33d H = square_to_quad(truth, M);
   const double module_px = cv::norm(truth[1] - truth[0]) / M, L = 2 * module_px;
-  // The blur's kernel: a line of length L along the columns, splatted.
+  // The blur: a line of length L along the columns.
   const cv::Point2d dir = (truth[1] - truth[0]) * (1 / cv::norm(truth[1] - truth[0]));
-  const int R = static_cast<int>(std::ceil(L)), K = 2 * R + 1;
-  cv::Mat kernel = cv::Mat::zeros(K, K, CV_32F);
-  for (int j = 0; j <= 40; ++j) {
-    const cv::Point2d p = cv::Point2d(R, R) + (j / 40.0 - 0.5) * L * dir;
-    const int xi = static_cast<int>(std::floor(p.x)), yi = static_cast<int>(std::floor(p.y));
-    const double fx = p.x - xi, fy = p.y - yi;
-    kernel.at<float>(yi, xi) += static_cast<float>((1 - fx) * (1 - fy));
-    kernel.at<float>(yi, xi + 1) += static_cast<float>(fx * (1 - fy));
-    kernel.at<float>(yi + 1, xi) += static_cast<float>((1 - fx) * fy);
-    kernel.at<float>(yi + 1, xi + 1) += static_cast<float>(fx * fy);
-  }
-  kernel /= cv::sum(kernel)[0];
+  const cv::Mat kernel = render::motion_blur_kernel(L, std::atan2(dir.y, dir.x) * 180 / std::numbers::pi);
   for (int bit = 0; bit < 2; ++bit) {
     cv::Mat img = draw_glyph(t, bit, H);
     cv::filter2D(img, img, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
