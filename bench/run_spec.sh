@@ -4,12 +4,13 @@
 # without its remedies for a frame short of glyphs, and without the
 # refined corners as the extrapolation guard's second chance; clean views
 # at 3 px a module on a black, white and mid-grey floor; motion blur along
-# the tape, with and without the blur rule (DecodeOptions::blur_weak_modules);
+# the tape, with and without the blur rule (DecodeOptions::blur_weak_modules)
+# and the position's remedies (refine_for_blur, position_cell_max_blur_modules);
 # the misreads by the acceptance rule's class against the rates
 # it assumes, with DecodeOptions::cell_max_shared_wrong for small cells
 # only (the default), for every cell and not at all, and without
 # fill_cross_check. Usage:
-#   bash bench/run_spec.sh            builds, runs, replaces its section of bench/RESULTS.md (about 18 minutes)
+#   bash bench/run_spec.sh            builds, runs, replaces its section of bench/RESULTS.md (about 20 minutes)
 #   bash bench/run_spec.sh --section  prints the section only (bench/run.sh uses this)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -33,7 +34,7 @@ section() {
   echo "## Views drawn from the SPEC alone (\`./build/bench/spec_sweep\`)"
   echo
   echo "Written by \`bash bench/run_spec.sh\` on $(date -u +%Y-%m-%d) (UTC): $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores."
-  echo "Random views drawn by tests/blackbox/spec_drawing.h (no gen, no render): orders 5-16, five frame sizes, downward and oblique, curves, lens and camera file, polarity, floor grey, contrast, gamma, vignetting, noise, blur, JPEG (bench/spec_sweep.cc). 'Enough glyphs': at least max(2n + 6, 28) glyphs fully in the frame at 2.5 px a module or more. Wrong: index off by more than one or s / lateral off by more than half a pitch; inaccurate: off by more than a tenth of a pitch. Misreads: glyphs read at confidence 0.25 or more against the printed bit. The remedies: DecodeOptions::split_dark_regions and retry_window_scale (docs/DECISIONS.md, 'A narrow tape on a floor far brighter or darker than it'); full_resolution_retry (--no-full-res-retry without it; 'Small glyphs found again at full resolution'); refine_when_extrapolated (--no-refine without it; 'Refined corners as the guard's second chance'); position_from_pose, where the view has a camera file (--no-pose without it; 'The camera's pose as the guard's last chance'); position_from_nominal_pose, where it has none (--no-nominal without it; 'A pinhole pose without a camera file'); correct_outline_dilation (--no-dilation without it; 'Ink spread taken off the glyph corners'); fill_cross_check (--no-cross-check without it) and cell_max_shared_wrong for cells under 4 px a module (--cell-max-shared-wrong -1 without it; --cell-check-below-px 1e9 for every cell; 'Misreads by class on views drawn from the SPEC'); blur_weak_modules and blur_erase_modules, cells read by their samples through a blur along the tape of more than 3 / 4 of their modules as measured counted as weak / erased (--blur-weak 0 without them; 'Motion blur along the tape'). RMS s, lateral: of the fixes not wrong, in pitches."
+  echo "Random views drawn by tests/blackbox/spec_drawing.h (no gen, no render): orders 5-16, five frame sizes, downward and oblique, curves, lens and camera file, polarity, floor grey, contrast, gamma, vignetting, noise, blur, JPEG (bench/spec_sweep.cc). 'Enough glyphs': at least max(2n + 6, 28) glyphs fully in the frame at 2.5 px a module or more. Wrong: index off by more than one or s / lateral off by more than half a pitch; inaccurate: off by more than a tenth of a pitch. Misreads: glyphs read at confidence 0.25 or more against the printed bit. The remedies: DecodeOptions::split_dark_regions and retry_window_scale (docs/DECISIONS.md, 'A narrow tape on a floor far brighter or darker than it'); full_resolution_retry (--no-full-res-retry without it; 'Small glyphs found again at full resolution'); refine_when_extrapolated (--no-refine without it; 'Refined corners as the guard's second chance'); position_from_pose, where the view has a camera file (--no-pose without it; 'The camera's pose as the guard's last chance'); position_from_nominal_pose, where it has none (--no-nominal without it; 'A pinhole pose without a camera file'); correct_outline_dilation (--no-dilation without it; 'Ink spread taken off the glyph corners'); fill_cross_check (--no-cross-check without it) and cell_max_shared_wrong for cells under 4 px a module (--cell-max-shared-wrong -1 without it; --cell-check-below-px 1e9 for every cell; 'Misreads by class on views drawn from the SPEC'); blur_weak_modules and blur_erase_modules, cells read by their samples through a blur along the tape of more than 3 / 4 of their modules as measured counted as weak / erased (--blur-weak 0 without them; 'Motion blur along the tape'); refine_for_blur and position_cell_max_blur_modules, the position under such a blur from corners refined where it leaves the edges in place and without cells blurred over 2 modules (--no-refine-for-blur --cell-blur-max 0 without them, the position as before). RMS s, lateral: of the fixes not wrong, in pitches."
   echo
   echo "| command | views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | RMS s, lateral (pitch) | misread / read | at confidence >= 0.75 |"
   echo "|---|---|---|---|---|---|---|---|---|---|"
@@ -58,6 +59,7 @@ section() {
     row "\`spec_sweep 1000 --seed 11 --clean --motion-blur $blur\`" 1000 --seed 11 --clean --motion-blur "$blur"
     row "\`... --no-dilation\`" 1000 --seed 11 --clean --motion-blur "$blur" --no-dilation
     row "\`... --blur-weak 0\`" 1000 --seed 11 --clean --motion-blur "$blur" --blur-weak 0
+    row "\`... --no-refine-for-blur --cell-blur-max 0\`" 1000 --seed 11 --clean --motion-blur "$blur" --no-refine-for-blur --cell-blur-max 0
   done
   echo
   echo "### Misreads by the acceptance rule's class"
