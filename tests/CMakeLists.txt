@@ -91,3 +91,12 @@ set_tests_properties(blackbox.verify_drives PROPERTIES LABELS "blackbox" TIMEOUT
 add_test(NAME cli.verify_report_html COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/verify/report_html.sh
          $<TARGET_FILE:guidepath> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/verify_html.work)
 set_tests_properties(cli.verify_report_html PROPERTIES LABELS "cli" TIMEOUT 300)
+
+# gen's tape.pdf rasterised, cut into its strips, laid and seen by the
+# example cameras (pdftoppm from poppler-utils).
+guidepath_test(printed_tape_test
+  SOURCES blackbox/printed_tape_test.cc
+  LIBS guidepath_decode guidepath_render guidepath_gen
+  LABELS blackbox)
+target_compile_definitions(printed_tape_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(printed_tape_test PRIVATE ${PROJECT_SOURCE_DIR})
