@@ -40,6 +40,7 @@ struct DecodeFlags {
   bool outlines_as_seen = false;
   bool full_resolution = false, no_full_resolution_retry = false;
   bool no_blur_rule = false;
+  bool no_lens_estimate = false;
   bool check_cell_grids = false, check_small_cell_grids = false, no_check_small_cell_grids = false;
   bool cross_check_far_cells = false, no_cross_check_far_cells = false;
   std::string near;  // ROUTE,S_MM,RADIUS_MM
@@ -118,6 +119,10 @@ Command add_decode_command(CLI::App& parent) {
                 "Cells read at their predicted place count as they read whatever the motion blur along the tape (by default one "
                 "blurred over 3 of its modules, as measured on the glyphs' edges, counts as weak and over 4 is an erasure: such cells "
                 "misread far more often than the wrong-fix bound assumes; the blur measured is in the output as motion_blur_px)");
+  sub->add_flag("--no-lens-estimate", f->no_lens_estimate,
+                "Without --camera: no radial lens distortion fitted from the tape (by default it is fitted with the position's "
+                "homography, about the frame's centre, and taken off the corners where the fit tells it from none; the shift it puts "
+                "on the frame's corner, as a fraction of its radius, is in the output as lens_shift)");
   auto* every_cell = sub->add_flag("--check-cell-grids", f->check_cell_grids,
                                    "The grid check of --no-check-small-cell-grids for cells of every size, not only those under 4 px a "
                                    "module (the acceptance rule's misread rates then hold on every oblique far field drawn from the SPEC "
@@ -164,6 +169,7 @@ Command add_decode_command(CLI::App& parent) {
             if (f->full_resolution) options.detect_scale = 1;
             options.full_resolution_retry = !f->no_full_resolution_retry;
             if (f->no_blur_rule) options.blur_weak_modules = 0;
+            if (f->no_lens_estimate) options.estimate_lens = false;
             if (f->check_cell_grids) options.cell_max_shared_wrong_below_px = 1e9;  // every cell
             else if (f->no_check_small_cell_grids) options.cell_max_shared_wrong = -1;
             options.fill_cross_check = !f->no_cross_check_far_cells;

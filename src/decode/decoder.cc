@@ -82,6 +82,8 @@ void DecodeOptions::check() const {
   if (!(pose_position_max_rms_ratio >= 1)) throw_input_error("pose_position_max_rms_ratio", "must be at least 1");
   if (!(nominal_pose_min_f > 0 && nominal_pose_max_f >= nominal_pose_min_f && nominal_pose_max_f <= 100))
     throw_input_error("nominal_pose_min_f", "must be positive and at most nominal_pose_max_f (at most 100 frame widths)");
+  if (!(lens_min_z > 0)) throw_input_error("lens_min_z", "must be positive (standard deviations)");
+  if (!(lens_max_shift > 0 && lens_max_shift <= 0.5)) throw_input_error("lens_max_shift", "must be in (0, 0.5] (a fraction of the frame corner's radius)");
   if (nominal_pose_steps < 2 || nominal_pose_steps > 64) throw_input_error("nominal_pose_steps", "must be in [2, 64]");
   for (const double d : nominal_pose_distortions)
     if (!(std::abs(d) <= 0.5)) throw_input_error("nominal_pose_distortions", "each must be in [-0.5, 0.5] (the corner's radial shift, a fraction of its radius)");
@@ -109,6 +111,7 @@ nlohmann::json Fix::to_json(const std::string& image) const {
     j["position_bias_mm"] = position_bias_mm;
     j["outline_growth_px"] = outline_growth_px;
     if (motion_blur_px >= 0) j["motion_blur_px"] = motion_blur_px;
+    if (lens_shift != 0) j["lens_shift"] = lens_shift;
     if (!other_routes.empty()) j["other_routes"] = other_routes;
     if (camera)
       j["camera"] = {{"s_mm", camera->s_mm},         {"lateral_mm", camera->lateral_mm}, {"x_mm", camera->x_mm},
@@ -515,7 +518,9 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
 // pixels, and f and the lens unknown, so the pose is fitted at each f of a
 // geometric sweep over [min_f, max_f] times the frame's width (a 118-degree
 // to a 19-degree lens across) and, at each, with the radial distortion
-// that moves the frame's corner by each of nominal_pose_distortions (a
+// that moves the frame's corner by each of `distortions`
+// (nominal_pose_distortions, or none where the lens was fitted from the
+// tape and taken off the corners: lens_estimate.cc) (a
 // barrel lens -8 and -4 %, none, a pincushion +4 %). Neither is
 // observable in most frames (a downward view shows no perspective to tell
 // f by), but they need not be: beside a straight strip the pose takes the
@@ -588,7 +593,7 @@ double fit_planar_pose(const std::vector<cv::Point2f>& floor, const std::vector<
 
 std::optional<PosePosition> nominal_pose_position(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& raw, const std::vector<double>& sigma_px,
                                                  const cv::Matx33d& image_from_floor, const cv::Point2d& fitted_mean, int width, int height, double cx,
-                                                 double cy, double bias_px, const DecodeOptions& o) {
+                                                 double cy, double bias_px, const DecodeOptions& o, const std::vector<double>& distortions) {
   const std::size_t n = floor.size();
   if (n < 8 || raw.size() != n || sigma_px.size() != n) return std::nullopt;
   cv::Point2d mean(0, 0);
@@ -634,7 +639,7 @@ std::optional<PosePosition> nominal_pose_position(const std::vector<cv::Point2f>
     if (std::acos(std::min(1.0, std::abs(axis[2]))) * 180 / CV_PI > o.nominal_pose_max_tilt_deg) return std::nullopt;  // not a downward view
   }
   const std::size_t undistorted = tries.size();
-  for (const double d : o.nominal_pose_distortions)
+  for (const double d : distortions)
     if (d != 0)
       for (std::size_t i = 0; i < undistorted; ++i) attempt(tries[i].f, d, tries[i].R, tries[i].t);  // started from the same f's undistorted pose
   const std::size_t b = best();
@@ -1266,6 +1271,43 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     }
     lap("geometry");
   }
+  // Without a camera file, the lens's radial distortion from the tape
+  // (lens_estimate.cc): a barrel lens bends the chain's corners off one
+  // homography of their floor points, most where the tape crosses the
+  // frame at a slant or off its centre (the head's k1 = -0.12 moved the
+  // position by up to 0.27 mm there, tests/blackbox/printed_tape_test.cc).
+  // Where the fit tells a distortion from none, it is taken off the
+  // corners seen and the geometry fitted again; its uncertainty moves the
+  // position by (its shift) sigma_d / |d|, added to the sigma.
+  if (o.estimate_lens && !impl_->camera && !thesis) {
+    ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
+    const cv::Point2d centre(cx, cy);
+    const double half_diagonal = 0.5 * std::hypot(grey.cols, grey.rows);
+    const LensEstimate lens =
+        g0.H.empty() ? LensEstimate{} : estimate_radial_distortion(g0.floor, g0.image, g0.sigma_px, g0.floor_mean, g0.image_from_floor, centre, half_diagonal);
+    if (lens.ok && std::abs(lens.d) >= o.lens_min_z * lens.sigma_d && std::abs(lens.d) <= o.lens_max_shift &&
+        std::abs(cv::determinant(lens.image_from_floor)) > 1e-300) {
+      // The corners (their outlines' growth already off) with the lens
+      // taken off, and the homography fitted with it.
+      ChainGeometry g1 = g0;
+      g1.image = undistort_radial(g0.image, lens.d, centre, half_diagonal);
+      g1.image_seen.clear();
+      g1.image_from_floor = lens.image_from_floor;
+      g1.H = cv::Mat(cv::Matx33d(1, 0, g0.floor_mean.x, 0, 1, g0.floor_mean.y, 0, 0, 1) * lens.image_from_floor.inv());
+      FloorErrors e1 = guard_errors(g1);
+      const cv::Vec3d a = cv::Matx33d(g0.H) * cv::Vec3d(cx, cy, 1), b = cv::Matx33d(g1.H) * cv::Vec3d(cx, cy, 1);
+      const double shift_mm = std::hypot(a[0] / a[2] - b[0] / b[2], a[1] / a[2] - b[1] / b[2]);
+      e1.sigma_mm = std::hypot(e1.sigma_mm, shift_mm * lens.sigma_d / std::abs(lens.d));
+      // Only where it passes the guard: else the chain's own fit goes on to
+      // the nominal pose below, whose sweep has lenses of its own.
+      if (guarded(e1)) {
+        g0 = std::move(g1);
+        errors = e1;
+        fix.lens_shift = lens.d;
+      }
+    }
+    lap("geometry");
+  }
   // With a camera file, the position from the camera's pose: beside a
   // straight tape the free homography's scale across the strip rests on the
   // glyphs' width, the pose's on the pitch along it (pose_position), and
@@ -1294,7 +1336,12 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
     const bool refused = !guarded(errors), sizeable = errors.bias_mm > o.nominal_pose_first_bias_ratio * max_bias;
     if (refused || sizeable) {
-      const auto np = nominal_pose_position(g0.floor, g0.raw, g0.sigma_px, g0.image_from_floor, g0.floor_mean, grey.cols, grey.rows, cx, cy, bias_px(), o);
+      // Where the lens was fitted from the tape (above), the pose is fitted
+      // to the corners with it taken off, and the sweep needs no lenses.
+      static const std::vector<double> none{0};
+      const bool lens_off = fix.lens_shift != 0;
+      const auto np = nominal_pose_position(g0.floor, lens_off ? g0.image : g0.raw, g0.sigma_px, g0.image_from_floor, g0.floor_mean, grey.cols, grey.rows, cx, cy,
+                                            bias_px(), o, lens_off ? none : o.nominal_pose_distortions);
       if (np && guarded(np->errors) &&
           np->rms_px <= o.pose_position_max_rms_ratio * homography_rms_px(g0.floor, g0.image, g0.image_from_floor, g0.floor_mean) + 0.1 &&
           (refused || np->errors.bias_mm < errors.bias_mm)) {

@@ -8,6 +8,7 @@
 //   chain_join.cc    pieces of one tape joined across gaps, one budget per frame
 //   corner_refine.cc the fix's glyph corners to sub-pixel edges (for the pose)
 //   pose_refine.cc   the calibrated camera's pose, weighted
+//   lens_estimate.cc without a camera file, the lens's radial distortion from the tape
 //   decoder.cc       the entry point and the position from all glyph corners
 #include <array>
 #include <cmath>
@@ -620,5 +621,27 @@ std::optional<TapeContext> tape_context(const std::vector<GlyphRead>& glyphs, co
 // places may be null (no context is tried).
 std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vector<Chain>& chains, const GlyphTemplate& tmpl,
                                       const WindowMatcher& matcher, const DecodeOptions& o, const PlaceIndex* places = nullptr);
+
+// Without a camera file, the lens's radial distortion about the frame's
+// centre from a chain's corners (lens_estimate.cc): d, the radial shift at
+// the frame's corner (half_diagonal_px from the centre) as a fraction of its
+// radius, fitted with the floor -> image homography (image_from_floor, the
+// floor relative to floor_mean, its start) to the corners seen, each
+// weighted by sigma_px; sigma_d scaled by the fit's reduced chi-square;
+// image_from_floor the homography fitted with it (floor relative to
+// floor_mean -> the corners with the distortion taken off); chi2_without
+// the weighted squared residual at the start (d = 0), chi2_with at the
+// last Gauss-Newton pass.
+struct LensEstimate {
+  bool ok = false;
+  double d = 0, sigma_d = 0;
+  double chi2_without = 0, chi2_with = 0;
+  cv::Matx33d image_from_floor;
+};
+LensEstimate estimate_radial_distortion(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& seen, const std::vector<double>& sigma_px,
+                                        const cv::Point2d& floor_mean, const cv::Matx33d& image_from_floor, const cv::Point2d& centre,
+                                        double half_diagonal_px);
+// The corners seen with that distortion taken off.
+std::vector<cv::Point2f> undistort_radial(const std::vector<cv::Point2f>& seen, double d, const cv::Point2d& centre, double half_diagonal_px);
 
 }  // namespace guidepath::decode

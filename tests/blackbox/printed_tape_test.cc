@@ -202,8 +202,8 @@ struct PrintedCase {
   double dpi;           // its rasterisation
   bool calibrated;      // the camera file given to the decoder
   double max_error_mm;  // s and lateral, laid exactly (the head's lens, k1 = -0.12,
-                        // unknown without the camera file, costs up to 0.3 mm
-                        // where the tape crosses the frame at a slant)
+                        // is fitted from the tape without its camera file:
+                        // 0.039 mm at most, 0.27 mm with --no-lens-estimate)
   double yaw_deg;       // added to each pose's: the long image side along the tape
   int samples;          // per pixel and side
 };
@@ -275,7 +275,7 @@ TEST_P(PrintedTape, ReadsWhereItIsLaid) {
 
 INSTANTIATE_TEST_SUITE_P(ExampleCameras, PrintedTape,
                          ::testing::Values(PrintedCase{"forward", 3.0, 100, false, 0.4, 0, 3}, PrintedCase{"forward", 3.0, 100, true, 0.4, 0, 3},
-                                           PrintedCase{"head", 0.5, 600, true, 0.05, 90, 2}, PrintedCase{"head", 0.5, 600, false, 0.35, 90, 2},
+                                           PrintedCase{"head", 0.5, 600, true, 0.05, 90, 2}, PrintedCase{"head", 0.5, 600, false, 0.06, 90, 2},
                                            PrintedCase{"cart", 3.0, 100, false, 0.15, 0, 2}),
                          [](const ::testing::TestParamInfo<PrintedCase>& p) { return std::string(p.param.camera) + (p.param.calibrated ? "_calibrated" : ""); });
 

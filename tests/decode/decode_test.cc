@@ -1282,31 +1282,40 @@ TEST(SelfCalibration, ObliqueViewsGiveFocalAndPoseStraightDownDoesNot) {
 // glyphs fit no undistorted pinhole view (2.7-3 px RMS). Before the fit
 // gate, self-calibration on the example head camera's views (f 1065 px)
 // reported f anywhere from 180 to 1700 px with a sigma under half a pixel. The fix stays; the focal length is refused
-// with the reason.
+// with the reason (with the lens fitted from the tape, DecodeOptions::
+// estimate_lens, because the view is face on).
 TEST(SelfCalibration, DistortedDownwardViewGivesNoFocal) {
   const gen::Layout& layout = loop_layout();
   const render::Scene scene(layout);
   Camera cam = down_camera();
   cam.dist = {-0.12, 0.03, 0, 0, 0};
-  const Decoder decoder(layout, std::nullopt);
+  DecodeOptions no_lens;
+  no_lens.estimate_lens = false;
+  const Decoder decoder(layout, std::nullopt), as_seen(layout, std::nullopt, no_lens);
   render::RenderOptions ro;
   ro.supersample = 2;
-  int fixes = 0, misfits = 0;
+  int fixes = 0, misfits = 0, face_on = 0;
   for (double s : {900.4, 1200.5, 1500.3, 1800.9, 2100.1}) {
     for (double yaw : {88.0, 91.5}) {
       const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", s, 1, 400, yaw, 90, 0}, "t"), {});
-      const Fix f = decoder.decode(render::render_view(scene, view, ro));
-      if (f.status != "fix") {
-        ADD_FAILURE() << f.reason;
+      const cv::Mat img = render::render_view(scene, view, ro);
+      const Fix f = as_seen.decode(img), g = decoder.decode(img);
+      if (f.status != "fix" || g.status != "fix") {
+        ADD_FAILURE() << f.reason << " / " << g.reason;
         continue;
       }
       ++fixes;
       EXPECT_FALSE(f.camera.has_value()) << "s " << s << ": f " << f.camera->focal_px << " px";
+      EXPECT_FALSE(g.camera.has_value()) << "s " << s << ": f " << g.camera->focal_px << " px";
       misfits += f.self_calibration.find("do not fit one pinhole view") != std::string::npos;
+      // With the lens fitted from the tape and taken off, the glyphs fit
+      // a pinhole, which then sees the floor face on.
+      face_on += g.lens_shift > 0 && g.self_calibration.find("face on") != std::string::npos;
     }
   }
   EXPECT_GE(fixes, 8);
   EXPECT_GE(misfits, fixes / 2);  // the others are refused as face on
+  EXPECT_GE(face_on, fixes / 2);
 }
 
 TEST(SelfCalibration, RunningEstimateCombinesAndRejects) {
@@ -2725,6 +2734,7 @@ TEST(Decode, NoSecondChanceForADegenerateOutlineFit) {
   EXPECT_NE(f.reason.find("the position would be extrapolated"), std::string::npos) << f.reason;
   DecodeOptions unlimited;
   unlimited.refine_guard_ratio = 1e12;
+  unlimited.estimate_lens = false;  // the fit as it was: a lens fitted to its degenerate corners moves it 6.7 mm off instead
   const Fix g = Decoder(layout, std::nullopt, unlimited).decode(img);
   ASSERT_EQ(g.status, "fix") << g.reason;
   // Wrong as the black-box suites count it: the floor point more than half a pitch off.
@@ -2843,6 +2853,7 @@ TEST(Decode, NominalPoseHoldsThePrincipalPointWithoutACameraFile) {
   ro.supersample = 2;
   DecodeOptions homography, as_grown;
   homography.position_from_nominal_pose = false;
+  homography.estimate_lens = false;  // the plain homography, which the head's lens (fitted from the tape) no longer bends
   homography.correct_outline_dilation = as_grown.correct_outline_dilation = false;
   struct Case {
     const gen::Layout* layout;
@@ -3056,6 +3067,107 @@ TEST(Blur, CellsReadThroughMoreBlurCountAsWeak) {
   DecodeOptions bad_cells = o;
   bad_cells.position_cell_max_blur_modules = -1;
   EXPECT_THROW(bad_cells.check(), InputError);
+}
+
+TEST(Lens, OptionsAreChecked) {
+  DecodeOptions o;
+  EXPECT_NO_THROW(o.check());
+  DecodeOptions z = o, m = o, m2 = o;
+  z.lens_min_z = 0;
+  m.lens_max_shift = 0;
+  m2.lens_max_shift = 0.6;
+  EXPECT_THROW(z.check(), InputError);
+  EXPECT_THROW(m.check(), InputError);
+  EXPECT_THROW(m2.check(), InputError);
+}
+
+// The lens's radial distortion from the tape (lens_estimate.cc): a strip of
+// glyph corners on the floor seen through a pinhole with k1 = -0.12 (the
+// head's lens) across the frame at a slant; the fit finds the shift at the
+// frame's corner that takes the lens off, surely; without a lens it finds
+// none it can tell from zero.
+TEST(Lens, RadialDistortionFromTheCornersOfAStraightStrip) {
+  const double f = 1065, cx = 639.5, cy = 359.5, R = 0.5 * std::hypot(1280.0, 720.0);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0, 0.1);
+  for (const double k1 : {-0.12, 0.0}) {
+    int told = 0;
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<cv::Point2f> floor, seen;
+      std::vector<double> sigma;
+      // 34 glyphs, 2.5 mm square, 4 mm apart, the strip 30 degrees off the
+      // image's x axis and 20 px off its centre; camera 100 mm up.
+      const double a = 30 * std::numbers::pi / 180;
+      for (int g = -17; g < 17; ++g)
+        for (int c = 0; c < 4; ++c) {
+          const double X = 4.0 * g + ((c == 1 || c == 2) ? 1.25 : -1.25), Y = (c < 2 ? 1.25 : -1.25) + 1.9;
+          floor.emplace_back(static_cast<float>(X), static_cast<float>(Y));
+          const double xn = (std::cos(a) * X - std::sin(a) * Y) / 100, yn = (std::sin(a) * X + std::cos(a) * Y) / 100;
+          const double r2 = xn * xn + yn * yn, g1 = 1 + k1 * r2;
+          seen.emplace_back(static_cast<float>(f * xn * g1 + cx + noise(rng)), static_cast<float>(f * yn * g1 + cy + noise(rng)));
+          sigma.push_back(0.1);
+        }
+      cv::Point2d mean(0, 0);
+      for (const auto& p : floor) mean += cv::Point2d(p.x, p.y);
+      mean *= 1.0 / static_cast<double>(floor.size());
+      std::vector<cv::Point2d> fr, im;
+      for (std::size_t i = 0; i < floor.size(); ++i) {
+        fr.emplace_back(floor[i].x - mean.x, floor[i].y - mean.y);
+        im.emplace_back(seen[i].x, seen[i].y);
+      }
+      cv::Matx33d G;
+      ASSERT_TRUE(fit_homography(fr.data(), im.data(), fr.size(), G));
+      const LensEstimate e = estimate_radial_distortion(floor, seen, sigma, mean, G, {cx, cy}, R);
+      ASSERT_TRUE(e.ok);
+      EXPECT_LT(e.chi2_with, e.chi2_without + 1e-6);
+      told += std::abs(e.d) >= DecodeOptions{}.lens_min_z * e.sigma_d;
+      if (k1 != 0) {
+        // The model's inverse to second order at the frame's corner:
+        // r = r_d (1 - k1 r_d^2 + 3 k1^2 r_d^4 ...).
+        const double c = std::pow(R / f, 2);
+        EXPECT_NEAR(e.d, -k1 * c + 3 * k1 * k1 * c * c, 0.005) << trial;
+      }
+    }
+    if (k1 != 0) EXPECT_EQ(told, 20);
+    else EXPECT_EQ(told, 0);
+  }
+  // Taking it off is the model's own inverse to first order: a point at
+  // the frame's corner moves out by d of its radius.
+  const auto u = undistort_radial({cv::Point2f(1279.5f, 719.5f)}, 0.05, {cx, cy}, R);
+  EXPECT_NEAR(std::hypot(u[0].x - cx, u[0].y - cy), 1.05 * R, 1e-3);
+}
+
+// The head without its camera file over a 0.5 mm tape crossing the frame at
+// a slant, beside the tape and where the straight runs into the loop's
+// bend: the position with the lens fitted from the tape against without.
+TEST(Lens, HeadWithoutItsCameraFileAtASlant) {
+  gen::GenOptions go;
+  go.module_mm = 0.5;
+  const gen::Layout layout = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/loop.json"), go);
+  const render::Scene scene(layout);
+  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/head.json");
+  DecodeOptions off;
+  off.estimate_lens = false;
+  const Decoder with(layout, std::nullopt), without(layout, std::nullopt, off);
+  double worst_with = 0, worst_without = 0;
+  for (const double s_mm : {1500.0, 2975.0, 2990.0, 3000.0}) {
+    const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", s_mm, 3, 100, 120, 90, 0}, "l"), {});
+    const cv::Mat img = render::render_view(scene, view, render::RenderOptions{});
+    const auto truth = render::view_truth(scene, view, "v");
+    const Fix a = with.decode(img), b = without.decode(img);
+    ASSERT_EQ(a.status, "fix") << s_mm << ": " << a.reason;
+    ASSERT_EQ(b.status, "fix") << s_mm << ": " << b.reason;
+    EXPECT_GT(a.lens_shift, 0.04) << s_mm;  // -k1 (R / f)^2 = 0.057
+    EXPECT_LT(a.lens_shift, 0.08) << s_mm;
+    EXPECT_EQ(b.lens_shift, 0) << s_mm;
+    const double ea = std::hypot(a.s_mm - truth["s_mm"].get<double>(), a.lateral_mm - truth["lateral_mm"].get<double>());
+    const double eb = std::hypot(b.s_mm - truth["s_mm"].get<double>(), b.lateral_mm - truth["lateral_mm"].get<double>());
+    worst_with = std::max(worst_with, ea);
+    worst_without = std::max(worst_without, eb);
+    EXPECT_LT(ea, 0.05) << s_mm;
+  }
+  // Measured: at most 0.024 mm against 0.32 mm.
+  EXPECT_GT(worst_without, 0.15);
 }
 
 }  // namespace
