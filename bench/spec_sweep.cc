@@ -18,6 +18,7 @@
 //              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation] [--no-full-res-retry]
 //              [--cell-max-shared-wrong K] [--cell-check-below-px PX] [--cross-check|--no-cross-check]
 //              [--blur-weak M] [--blur-erase M] [--no-refine-for-blur] [--cell-blur-max M]
+//              [--lens-without-file] [--no-lens]
 //              [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
@@ -37,7 +38,9 @@
 // blur_erase_modules (default 3 / 4; --blur-weak 0: no blur rule);
 // --no-refine-for-blur: without DecodeOptions::refine_for_blur;
 // --cell-blur-max M: DecodeOptions::position_cell_max_blur_modules (default
-// 2; 0: no such limit);
+// 2; 0: no such limit); --lens-without-file: the views drawn through a
+// lens (a quarter) decoded without their camera file (by default they get it);
+// --no-lens: without DecodeOptions::estimate_lens;
 // --list: a line for each view that should fix and does not, each wrong or
 // inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
 // writes each listed view there as view_K.png with its layout view_K.json
@@ -65,6 +68,22 @@ using namespace guidepath::spec_drawing;
 
 namespace {
 
+// The floor point a camera sees at a pixel: project() inverted by Newton's
+// method from the principal point's floor point (numerical Jacobian).
+cv::Point2d floor_seen_at(const SpecCamera& cam, const cv::Point2d& pixel) {
+  cv::Point2d q = cam.principal_floor();
+  for (int it = 0; it < 30; ++it) {
+    const cv::Point2d p = cam.project(q), e = pixel - p;
+    if (std::hypot(e.x, e.y) < 1e-9) break;
+    const double h = 1e-3 * std::max(1.0, cam.h_mm / 100);
+    const cv::Point2d dx = (cam.project(q + cv::Point2d(h, 0)) - p) / h, dy = (cam.project(q + cv::Point2d(0, h)) - p) / h;
+    const double det = dx.x * dy.y - dy.x * dx.y;
+    if (std::abs(det) < 1e-300) break;
+    q += cv::Point2d((e.x * dy.y - dy.x * e.y) / det, (dx.x * e.y - e.x * dx.y) / det);
+  }
+  return q;
+}
+
 struct Args {
   int views = 1000;
   unsigned seed = 1;
@@ -74,7 +93,7 @@ struct Args {
   double cell_check_below_px = guidepath::decode::DecodeOptions{}.cell_max_shared_wrong_below_px;
   double blur_weak = guidepath::decode::DecodeOptions{}.blur_weak_modules, blur_erase = guidepath::decode::DecodeOptions{}.blur_erase_modules;
   double cell_blur_max = guidepath::decode::DecodeOptions{}.position_cell_max_blur_modules;
-  bool no_refine_for_blur = false;
+  bool no_refine_for_blur = false, lens_without_file = false, no_lens = false;
   bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, no_full_res_retry = false, list = false;
   bool cross_check = guidepath::decode::DecodeOptions{}.fill_cross_check;
   std::string save;
@@ -109,6 +128,8 @@ Args parse(int argc, char** argv) {
     else if (f == "--blur-erase") a.blur_erase = std::stod(value(i));
     else if (f == "--cell-blur-max") a.cell_blur_max = std::stod(value(i));
     else if (f == "--no-refine-for-blur") a.no_refine_for_blur = true;
+    else if (f == "--lens-without-file") a.lens_without_file = true;
+    else if (f == "--no-lens") a.no_lens = true;
     else if (f == "--cross-check") a.cross_check = true;
     else if (f == "--no-cross-check") a.cross_check = false;
     else if (f == "--list") a.list = true;
@@ -141,6 +162,7 @@ int main(int argc, char** argv) {
   options.blur_erase_modules = args.blur_erase;
   options.position_cell_max_blur_modules = args.cell_blur_max;
   options.refine_for_blur = !args.no_refine_for_blur;
+  options.estimate_lens = !args.no_lens;
   options.fill_cross_check = args.cross_check;
   try {
     options.check();
@@ -277,7 +299,7 @@ int main(int argc, char** argv) {
     }
     // Decode from the SPEC-keys layout, with the camera file where the lens needs it (or at random).
     const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(tape), "spec_layout.json");
-    const bool with_file = lens || I(0, 3) == 0;
+    const bool with_file = (lens || I(0, 3) == 0) && !(lens && args.lens_without_file);
     const guidepath::decode::Decoder decoder(layout, with_file ? std::optional<guidepath::Camera>(cam.file()) : std::nullopt, options);
     const guidepath::decode::Fix fix = decoder.decode(img);
     int view_misreads = 0;
@@ -297,7 +319,9 @@ int main(int argc, char** argv) {
       ++class_reads[cls][how_read];
       class_misreads[cls][how_read] += bad;
     }
-    const cv::Point2d truth = route.track(cam.principal_floor());
+    // Without the camera file the decoder takes the frame's centre for the
+    // principal point (SPEC §4); a lens's own principal point is elsewhere.
+    const cv::Point2d truth = route.track(with_file ? cam.principal_floor() : floor_seen_at(cam, {(W - 1) / 2.0, (H - 1) / 2.0}));
     const bool should = visible >= std::max(2 * order + 6, 28) && std::abs(truth.y) < 4 * pt;
     enough += should;
     const long index = static_cast<long>(tape.first_index) + static_cast<long>(std::floor((truth.x - tape.offset_mm) / pt + 0.5));
