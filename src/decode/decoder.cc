@@ -1277,8 +1277,9 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // frame at a slant or off its centre (the head's k1 = -0.12 moved the
   // position by up to 0.27 mm there, tests/blackbox/printed_tape_test.cc).
   // Where the fit tells a distortion from none, it is taken off the
-  // corners seen and the geometry fitted again; its uncertainty moves the
-  // position by (its shift) sigma_d / |d|, added to the sigma.
+  // corners and the homography fitted with it is the chain's; its
+  // uncertainty moves the position by (its shift) sigma_d / |d|, added to
+  // the sigma (docs/DECISIONS.md, "A lens without its camera file").
   if (o.estimate_lens && !impl_->camera && !thesis) {
     ChainGeometry& g0 = geometry[static_cast<std::size_t>(best_chain)];
     const cv::Point2d centre(cx, cy);

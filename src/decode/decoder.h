@@ -213,7 +213,8 @@ struct Fix {
   std::vector<ProfileOut> profile;
   std::string profile_frame;
   // The chain's glyph corners: floor (plant mm minus (x_mm, y_mm)) and image
-  // (pixels, undistorted with a camera), for re-posing with another f.
+  // (pixels, undistorted with a camera, or by the lens fitted from the tape
+  // where lens_shift is set), for re-posing with another f.
   std::vector<cv::Point2d> corners_floor_mm, corners_image_px;
   cv::Vec2d principal_point{0, 0};
   std::optional<MarkerRead> marker;     // a dock marker of the layout in view (with or without a fix)
