@@ -15,7 +15,6 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 
-#include "common/homography.h"
 #include "decode/stages.h"
 
 namespace guidepath::decode {
