@@ -7,6 +7,9 @@ function(guidepath_test name)
   add_executable(${name} ${T_SOURCES})
   target_compile_options(${name} PRIVATE ${GUIDEPATH_WARNINGS})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  # Every test may include tests/ helpers by path and read the examples.
+  target_compile_definitions(${name} PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -32,15 +35,11 @@ guidepath_test(gen_test
   SOURCES gen/route_geometry_test.cc gen/layout_test.cc gen/milestones_test.cc gen/tape_pdf_test.cc
   LIBS guidepath_gen
   LABELS unit)
-target_compile_definitions(gen_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_include_directories(gen_test PRIVATE ${PROJECT_SOURCE_DIR})
 
 guidepath_test(render_test
   SOURCES render/camera_test.cc render/render_test.cc
   LIBS guidepath_render opencv_calib3d
   LABELS unit)
-target_compile_definitions(render_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_include_directories(render_test PRIVATE ${PROJECT_SOURCE_DIR})
 
 # Black-box suites over rendered scenes (conditions in tests/blackbox/conditions.json).
 add_library(guidepath_blackbox STATIC blackbox/suite.cc blackbox/rect_suite.cc blackbox/profile_suite.cc)
@@ -51,15 +50,11 @@ guidepath_test(decode_test
   SOURCES decode/decode_test.cc
   LIBS guidepath_decode guidepath_render guidepath_blackbox
   LABELS unit)
-target_compile_definitions(decode_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_include_directories(decode_test PRIVATE ${PROJECT_SOURCE_DIR})
 
 guidepath_test(thesis_test
   SOURCES decode/thesis_test.cc
   LIBS guidepath_decode guidepath_render opencv_calib3d
   LABELS unit)
-target_compile_definitions(thesis_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_include_directories(thesis_test PRIVATE ${PROJECT_SOURCE_DIR})
 
 # Views of tapes made from the SPEC alone (own sequence, glyphs, camera and
 # layout file; nothing of gen's or render's drawing).
@@ -67,21 +62,17 @@ guidepath_test(spec_view_test
   SOURCES blackbox/spec_view_test.cc
   LIBS guidepath_decode
   LABELS blackbox)
-target_include_directories(spec_view_test PRIVATE ${PROJECT_SOURCE_DIR})
 
 # Black-box suites over rendered scenes: blackbox_test below.
 guidepath_test(blackbox_test
   SOURCES blackbox/blackbox_test.cc
   LIBS guidepath_blackbox
   LABELS blackbox)
-target_compile_definitions(blackbox_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 guidepath_test(verify_test
   SOURCES verify/verify_test.cc
   LIBS guidepath_verify guidepath_render
   LABELS unit)
-target_compile_definitions(verify_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_include_directories(verify_test PRIVATE ${PROJECT_SOURCE_DIR})
 
 # verify end to end: simulated drives over faulty and correct installations
 # (black box), and report.html in headless Chromium.
@@ -98,5 +89,3 @@ guidepath_test(printed_tape_test
   SOURCES blackbox/printed_tape_test.cc
   LIBS guidepath_decode guidepath_render guidepath_gen
   LABELS blackbox)
-target_compile_definitions(printed_tape_test PRIVATE GUIDEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_include_directories(printed_tape_test PRIVATE ${PROJECT_SOURCE_DIR})
