@@ -6,6 +6,8 @@
 // matrices only: the decoder fits one per predicted cell and per chain, and
 // OpenCV's allocations and generic solvers cost 15 % of a downward head's
 // frame (perf, BM_DecodeHead).
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <opencv2/core.hpp>
 
@@ -37,5 +39,49 @@ bool least_eigenvector(const cv::Matx<double, 9, 9>& M, double v[9]);
 // is exact for 4 points).
 bool fit_homography(const cv::Point2d* src, const cv::Point2d* dst, std::size_t n, cv::Matx33d& H, int iterations = 10);
 bool fit_homography(const cv::Point2f* src, const cv::Point2f* dst, std::size_t n, cv::Matx33d& H, int iterations = 10);
+
+// The inverse of a symmetric positive definite matrix (a fit's normal
+// matrix J^T J) by its Cholesky factor, for the error figures computed
+// from it on every frame: cv::invert's DECOMP_SVD (one-sided Jacobi) took
+// 4 % of a downward head's frame for three 8 x 8 and 6 x 6 inverses.
+// Returns false (inv untouched) where a pivot falls below 1e-8 of its own
+// diagonal entry (what is left of that parameter's information once the
+// ones before it are fitted: the test is the same whatever the parameters'
+// units): the matrix is near singular, and the caller's cv::invert with
+// DECOMP_SVD (a pseudo-inverse) gives what it gave before. Above that the
+// two inverses agree to rounding (tested).
+template <int N>
+bool invert_spd(const cv::Matx<double, N, N>& A, cv::Matx<double, N, N>& inv) {
+  double L[N][N] = {};
+  for (int j = 0; j < N; ++j) {
+    if (!(A(j, j) > 0) || !std::isfinite(A(j, j))) return false;
+    double d = A(j, j);
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+    if (!(d > 1e-8 * A(j, j))) return false;
+    L[j][j] = std::sqrt(d);
+    for (int i = j + 1; i < N; ++i) {
+      double s = A(i, j);
+      for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k];
+      L[i][j] = s / L[j][j];
+    }
+  }
+  // Li = L^-1 (lower triangular), then inv = Li^T Li.
+  double Li[N][N] = {};
+  for (int j = 0; j < N; ++j) {
+    Li[j][j] = 1 / L[j][j];
+    for (int i = j + 1; i < N; ++i) {
+      double s = 0;
+      for (int k = j; k < i; ++k) s -= L[i][k] * Li[k][j];
+      Li[i][j] = s / L[i][i];
+    }
+  }
+  for (int r = 0; r < N; ++r)
+    for (int c = r; c < N; ++c) {
+      double s = 0;
+      for (int k = c; k < N; ++k) s += Li[k][r] * Li[k][c];
+      inv(r, c) = inv(c, r) = s;
+    }
+  return true;
+}
 
 }  // namespace guidepath

@@ -273,7 +273,7 @@ FloorErrors floor_errors_mm(const std::vector<cv::Point2f>& floor, const std::ve
       for (int m = 0; m < 3; ++m) Jtd(r, m) += Ju[r] * d[m].x + Jv[r] * d[m].y;
   }
   cv::Matx<double, 8, 8> inv;
-  if (cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return out;
+  if (!invert_spd(JtJ, inv) && cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return out;
   const cv::Matx<double, 2, 8> A = floor_point_sensitivity(fit.G, (x_mm - fit.mx) / kFitScale, (y_mm - fit.my) / kFitScale);
   const double s2 = std::max(0.05 * 0.05, ssr / std::max<double>(1, 2.0 * static_cast<double>(n) - 8));
   const cv::Matx22d Sp = A * (inv * s2) * A.t();
@@ -347,7 +347,7 @@ Dilation outline_dilation(const std::vector<cv::Point2f>& floor, const std::vect
   // Three whole glyphs at least.
   if (grown < 12) return out;
   cv::Matx<double, 8, 8> inv;
-  if (cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return out;
+  if (!invert_spd(JtJ, inv) && cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return out;
   const cv::Matx<double, 8, 1> iJtd = inv * Jtd, iJtr = inv * Jtr;
   const double perp2 = dtd - (Jtd.t() * iJtd)(0), num = dtr - (Jtd.t() * iJtr)(0);
   // Unseen where the fit explains the mode (under a thousandth of its size).
@@ -490,7 +490,7 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
       for (int m = 0; m < 3; ++m) Jtd(r, m) += ju[r] * d[m].x + jv[r] * d[m].y;
   }
   cv::Matx66d inv;
-  if (cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return std::nullopt;
+  if (!invert_spd(JtJ, inv) && cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return std::nullopt;
   PosePosition out;
   out.rms_px = std::sqrt(ssr / static_cast<double>(n));
   const double s2 = std::max(0.05 * 0.05, ssr / std::max<double>(1, 2.0 * static_cast<double>(n) - 6));

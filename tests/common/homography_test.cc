@@ -144,3 +144,59 @@ TEST(Homography, LeastEigenvectorIsOpenCvsEigenvector) {
 }
 
 }  // namespace
+
+// invert_spd (the error figures' normal matrices) is cv::invert's SVD
+// inverse to rounding on a homography fit's J^T J of strips of glyph
+// corners, badly scaled (floor millimetres against pixels) as the decoder's
+// are, and on random well-conditioned matrices; it declines a singular or
+// nearly singular one (a strip of one glyph's row of corners: collinear
+// points), and a matrix with a non-positive diagonal.
+TEST(Homography, InvertSpdIsTheSvdInverseWhereItTakesOne) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 1);
+  auto relative_difference = [](const cv::Matx<double, 8, 8>& a, const cv::Matx<double, 8, 8>& b) {
+    double worst = 0;
+    for (int r = 0; r < 8; ++r)
+      for (int c = 0; c < 8; ++c)
+        worst = std::max(worst, std::abs(a(r, c) - b(r, c)) / std::sqrt(std::abs(b(r, r) * b(c, c))));
+    return worst;
+  };
+  for (int trial = 0; trial < 200; ++trial) {
+    const cv::Matx33d G(300 + 30 * g(rng), 20 * g(rng), 640 + 50 * g(rng), 20 * g(rng), 300 + 30 * g(rng), 360 + 50 * g(rng), 0.02 * g(rng),
+                        0.02 * g(rng), 1);
+    cv::Matx<double, 8, 8> JtJ = cv::Matx<double, 8, 8>::zeros();
+    const int glyphs = 3 + trial % 10;
+    for (int k = 0; k < glyphs; ++k)
+      for (int c = 0; c < 4; ++c) {
+        const double x = 0.3 * k + (c == 1 || c == 2 ? 0.15 : 0), y = c >= 2 ? 0.075 : -0.075;
+        double pu, pv, ju[8], jv[8];
+        guidepath::homography_point_jacobian(G, x, y, pu, pv, ju, jv);
+        for (int r = 0; r < 8; ++r)
+          for (int q = 0; q < 8; ++q) JtJ(r, q) += ju[r] * ju[q] + jv[r] * jv[q];
+      }
+    cv::Matx<double, 8, 8> svd, spd;
+    ASSERT_GT(cv::invert(JtJ, svd, cv::DECOMP_SVD), 0);
+    ASSERT_TRUE(guidepath::invert_spd(JtJ, spd)) << trial;
+    EXPECT_LT(relative_difference(spd, svd), 1e-9) << trial;
+    cv::Matx<double, 8, 8> B;
+    for (double& v : B.val) v = g(rng);
+    const cv::Matx<double, 8, 8> R = B.t() * B + cv::Matx<double, 8, 8>::eye();
+    ASSERT_GT(cv::invert(R, svd, cv::DECOMP_SVD), 0);
+    ASSERT_TRUE(guidepath::invert_spd(R, spd));
+    EXPECT_LT(relative_difference(spd, svd), 1e-12) << trial;
+  }
+  // Collinear points: the homography is not fixed across the line.
+  cv::Matx<double, 8, 8> line = cv::Matx<double, 8, 8>::zeros(), inv = cv::Matx<double, 8, 8>::eye();
+  for (int k = 0; k < 12; ++k) {
+    double pu, pv, ju[8], jv[8];
+    guidepath::homography_point_jacobian(cv::Matx33d::eye(), 0.1 * k, 0, pu, pv, ju, jv);
+    for (int r = 0; r < 8; ++r)
+      for (int q = 0; q < 8; ++q) line(r, q) += ju[r] * ju[q] + jv[r] * jv[q];
+  }
+  EXPECT_FALSE(guidepath::invert_spd(line, inv));
+  EXPECT_EQ(inv, (cv::Matx<double, 8, 8>::eye()));  // untouched
+  cv::Matx<double, 8, 8> indefinite = cv::Matx<double, 8, 8>::eye();
+  indefinite(3, 3) = -1;
+  EXPECT_FALSE(guidepath::invert_spd(indefinite, inv));
+  EXPECT_FALSE(guidepath::invert_spd(cv::Matx<double, 8, 8>::zeros(), inv));
+}
