@@ -16,7 +16,7 @@ endfunction()
 guidepath_test(common_test
   SOURCES common/gf2_test.cc common/factor_test.cc common/primitive_test.cc
           common/msequence_test.cc common/window_index_test.cc common/window_text_test.cc common/window_profile_test.cc
-          common/rectangle_test.cc common/homography_test.cc
+          common/rectangle_test.cc common/homography_test.cc common/format_test.cc
   LIBS guidepath_common opencv_calib3d
   LABELS unit)
 
