@@ -40,6 +40,15 @@ bool least_eigenvector(const cv::Matx<double, 9, 9>& M, double v[9]);
 bool fit_homography(const cv::Point2d* src, const cv::Point2d* dst, std::size_t n, cv::Matx33d& H, int iterations = 10);
 bool fit_homography(const cv::Point2f* src, const cv::Point2f* dst, std::size_t n, cv::Matx33d& H, int iterations = 10);
 
+// A symmetric matrix summed in its upper triangle only (half the products
+// of J^T J's accumulation; a product and its mirror are the same number):
+// the lower triangle copied from it.
+template <int N>
+void mirror_upper(cv::Matx<double, N, N>& A) {
+  for (int r = 1; r < N; ++r)
+    for (int c = 0; c < r; ++c) A(r, c) = A(c, r);
+}
+
 // The inverse of a symmetric positive definite matrix (a fit's normal
 // matrix J^T J) by its Cholesky factor, for the error figures computed
 // from it on every frame: cv::invert's DECOMP_SVD (one-sided Jacobi) took

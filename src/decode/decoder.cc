@@ -266,12 +266,13 @@ FloorErrors floor_errors_mm(const std::vector<cv::Point2f>& floor, const std::ve
     double pu, pv, Ju[8], Jv[8];
     homography_point_jacobian(fit.G, (floor[i].x - fit.mx) / kFitScale, (floor[i].y - fit.my) / kFitScale, pu, pv, Ju, Jv);
     ssr += std::pow(pu - image[i].x, 2) + std::pow(pv - image[i].y, 2);
-    for (int r = 0; r < 8; ++r)
-      for (int c = 0; c < 8; ++c) JtJ(r, c) += Ju[r] * Ju[c] + Jv[r] * Jv[c];
+    for (int r = 0; r < 8; ++r)  // the upper triangle (mirrored below: the same products)
+      for (int c = r; c < 8; ++c) JtJ(r, c) += Ju[r] * Ju[c] + Jv[r] * Jv[c];
     if (!with_bias) continue;
     for (int r = 0; r < 8; ++r)
       for (int m = 0; m < 3; ++m) Jtd(r, m) += Ju[r] * d[m].x + Jv[r] * d[m].y;
   }
+  mirror_upper(JtJ);
   cv::Matx<double, 8, 8> inv;
   if (!invert_spd(JtJ, inv) && cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return out;
   const cv::Matx<double, 2, 8> A = floor_point_sensitivity(fit.G, (x_mm - fit.mx) / kFitScale, (y_mm - fit.my) / kFitScale);
@@ -336,7 +337,7 @@ Dilation outline_dilation(const std::vector<cv::Point2f>& floor, const std::vect
       ++grown;
     }
     for (int r = 0; r < 8; ++r) {
-      for (int c = 0; c < 8; ++c) JtJ(r, c) += Ju[r] * Ju[c] + Jv[r] * Jv[c];
+      for (int c = r; c < 8; ++c) JtJ(r, c) += Ju[r] * Ju[c] + Jv[r] * Jv[c];  // mirrored below
       Jtd(r) += Ju[r] * di.x + Jv[r] * di.y;
       Jtr(r) += Ju[r] * ru + Jv[r] * rv;
     }
@@ -346,6 +347,7 @@ Dilation outline_dilation(const std::vector<cv::Point2f>& floor, const std::vect
   }
   // Three whole glyphs at least.
   if (grown < 12) return out;
+  mirror_upper(JtJ);
   cv::Matx<double, 8, 8> inv;
   if (!invert_spd(JtJ, inv) && cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return out;
   const cv::Matx<double, 8, 1> iJtd = inv * Jtd, iJtr = inv * Jtr;
@@ -485,10 +487,11 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
     const double* ju = J.ptr<double>(static_cast<int>(2 * i));
     const double* jv = J.ptr<double>(static_cast<int>(2 * i + 1));
     for (int r = 0; r < 6; ++r)
-      for (int c = 0; c < 6; ++c) JtJ(r, c) += ju[r] * ju[c] + jv[r] * jv[c];
+      for (int c = r; c < 6; ++c) JtJ(r, c) += ju[r] * ju[c] + jv[r] * jv[c];  // mirrored below
     for (int r = 0; r < 6; ++r)
       for (int m = 0; m < 3; ++m) Jtd(r, m) += ju[r] * d[m].x + jv[r] * d[m].y;
   }
+  mirror_upper(JtJ);
   cv::Matx66d inv;
   if (!invert_spd(JtJ, inv) && cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return std::nullopt;
   PosePosition out;
