@@ -9,7 +9,7 @@
 # the misreads by the acceptance rule's class against the rates
 # it assumes, with DecodeOptions::cell_max_shared_wrong for small cells
 # only (the default), for every cell and not at all, and without
-# fill_cross_check. Usage:
+# fill_cross_check; views decoded from a foreign tape's layout. Usage:
 #   bash bench/run_spec.sh            builds, runs, replaces its section of bench/RESULTS.md (about 20 minutes)
 #   bash bench/run_spec.sh --section  prints the section only (bench/run.sh uses this)
 set -euo pipefail
@@ -49,6 +49,7 @@ section() {
   row "\`... --cell-max-shared-wrong -1\`" 4000 --seed 4 --cell-max-shared-wrong -1
   row "\`... --cell-check-below-px 1e9\`" 4000 --seed 4 --cell-check-below-px 1e9
   row "\`... --no-lens\`" 4000 --seed 4 --no-lens
+  row "\`... --foreign-limit 1e-4\`" 4000 --seed 4 --foreign-limit 1e-4
   row "\`spec_sweep 4000 --seed 4 --lens-without-file\`" 4000 --seed 4 --lens-without-file
   row "\`... --no-lens\`" 4000 --seed 4 --lens-without-file --no-lens
   for floor in 0 255 120; do
@@ -63,6 +64,14 @@ section() {
     row "\`... --no-dilation\`" 1000 --seed 11 --clean --motion-blur "$blur" --no-dilation
     row "\`... --blur-weak 0\`" 1000 --seed 11 --clean --motion-blur "$blur" --blur-weak 0
     row "\`... --no-refine-for-blur --cell-blur-max 0\`" 1000 --seed 11 --clean --motion-blur "$blur" --no-refine-for-blur --cell-blur-max 0
+  done
+  echo
+  echo "### Foreign layouts"
+  echo
+  echo "The same views, each decoded from the layout of a tape it does not show (\`spec_sweep --foreign-layout\`: another primitive polynomial of the same order; the same sequence's index range moved past the tape's; the SPEC default polynomial of the next order), so that every fix is wrong: what the acceptance rule's (c), DecodeOptions::max_foreign_match (1e-3 a frame at most; docs/DECISIONS.md, 'The foreign-tape limit at 1e-3'), holds."
+  echo
+  for kind in polynomial stretch order; do
+    echo "- \`spec_sweep 4000 --seed 4 --foreign-layout $kind\`: $("$S" 4000 --seed 4 --foreign-layout "$kind" | sed -n 's/^Foreign layout ([a-z]*): //p')"
   done
   echo
   echo "### Misreads by the acceptance rule's class"

@@ -19,6 +19,7 @@
 //              [--cell-max-shared-wrong K] [--cell-check-below-px PX] [--cross-check|--no-cross-check]
 //              [--blur-weak M] [--blur-erase M] [--no-refine-for-blur] [--cell-blur-max M]
 //              [--lens-without-file] [--no-lens]
+//              [--foreign-limit P] [--foreign-layout polynomial|stretch|order]
 //              [--list [--save DIR]]
 //
 // --clean: no photometric degradation; --motion-blur M: a linear blur of M
@@ -41,6 +42,14 @@
 // 2; 0: no such limit); --lens-without-file: the views drawn through a
 // lens (a quarter) decoded without their camera file (by default they get it);
 // --no-lens: without DecodeOptions::estimate_lens;
+// --foreign-limit P: DecodeOptions::max_foreign_match (default 1e-3);
+// --foreign-layout: each view decoded from the layout of a foreign tape
+// (the acceptance rule's (c)), so that every fix is wrong: `polynomial`
+// another primitive polynomial of the same order, `stretch` the same
+// sequence's index range moved past the tape's (views whose period leaves
+// no such range are skipped), `order` the SPEC default polynomial of the
+// next order (of order 15 for order-16 tapes; skipped where the tape's
+// indices do not fit).
 // --list: a line for each view that should fix and does not, each wrong or
 // inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
 // writes each listed view there as view_K.png with its layout view_K.json
@@ -94,6 +103,8 @@ struct Args {
   double blur_weak = guidepath::decode::DecodeOptions{}.blur_weak_modules, blur_erase = guidepath::decode::DecodeOptions{}.blur_erase_modules;
   double cell_blur_max = guidepath::decode::DecodeOptions{}.position_cell_max_blur_modules;
   bool no_refine_for_blur = false, lens_without_file = false, no_lens = false;
+  double foreign_limit = -1;  // --foreign-limit (-1: the decoder's default)
+  std::string foreign_layout;  // "", polynomial, stretch or order
   bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, no_full_res_retry = false, list = false;
   bool cross_check = guidepath::decode::DecodeOptions{}.fill_cross_check;
   std::string save;
@@ -130,6 +141,14 @@ Args parse(int argc, char** argv) {
     else if (f == "--no-refine-for-blur") a.no_refine_for_blur = true;
     else if (f == "--lens-without-file") a.lens_without_file = true;
     else if (f == "--no-lens") a.no_lens = true;
+    else if (f == "--foreign-limit") a.foreign_limit = std::stod(value(i));
+    else if (f == "--foreign-layout") {
+      a.foreign_layout = value(i);
+      if (a.foreign_layout != "polynomial" && a.foreign_layout != "stretch" && a.foreign_layout != "order") {
+        std::fprintf(stderr, "spec_sweep: --foreign-layout takes polynomial, stretch or order, not %s\n", a.foreign_layout.c_str());
+        std::exit(2);
+      }
+    }
     else if (f == "--cross-check") a.cross_check = true;
     else if (f == "--no-cross-check") a.cross_check = false;
     else if (f == "--list") a.list = true;
@@ -164,6 +183,7 @@ int main(int argc, char** argv) {
   options.refine_for_blur = !args.no_refine_for_blur;
   options.estimate_lens = !args.no_lens;
   options.fill_cross_check = args.cross_check;
+  if (args.foreign_limit != -1) options.max_foreign_match = args.foreign_limit;
   try {
     options.check();
   } catch (const std::exception& e) {
@@ -173,6 +193,7 @@ int main(int argc, char** argv) {
   // [acceptance class][detected, read at a cell by its samples at
   // fill_match_below_px a module or more, under it, by its pixels]
   long class_reads[4][4] = {}, class_misreads[4][4] = {};
+  long decoded = 0;  // views decoded (--foreign-layout skips some)
   long fixes = 0, enough = 0, enough_fixed = 0, wrong = 0, inaccurate = 0, reads = 0, misreads = 0, sure_reads = 0, sure_misreads = 0;
   double sum_es2 = 0, sum_el2 = 0;  // squared s and lateral errors of the fixes not wrong, in pitches
   long accurate_n = 0;
@@ -298,7 +319,34 @@ int main(int argc, char** argv) {
       if (in && side / 5 >= 2.5) ++visible;
     }
     // Decode from the SPEC-keys layout, with the camera file where the lens needs it (or at random).
-    const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(tape), "spec_layout.json");
+    // --foreign-layout: the layout the decoder is given is another tape's.
+    SpecTape decoded_tape = tape;
+    auto set_polynomial = [&](int n, std::uint64_t p) {
+      decoded_tape.order = n;
+      decoded_tape.mask = p;
+      decoded_tape.taps.clear();
+      for (int k = n; k >= 0; --k)
+        if ((p >> k) & 1) decoded_tape.taps.push_back(k);
+    };
+    if (args.foreign_layout == "polynomial") {
+      std::uint64_t other = 0;
+      guidepath::for_each_primitive(order, [&](std::uint64_t p) {
+        other = p;
+        return p == mask;  // on to the next while it is the tape's own
+      });
+      set_polynomial(order, other);
+    } else if (args.foreign_layout == "stretch") {
+      const std::uint64_t c = tape.count();
+      if (tape.first_index + 2 * c + 7 <= period) decoded_tape.first_index = tape.first_index + c + 7;
+      else if (tape.first_index >= c + 7) decoded_tape.first_index = tape.first_index - c - 7;
+      else continue;
+    } else if (args.foreign_layout == "order") {
+      const int other = order < 16 ? order + 1 : order - 1;
+      set_polynomial(other, guidepath::default_polynomial(other));
+      if (tape.first_index + tape.count() > (std::uint64_t{1} << other) - 1) continue;
+    }
+    const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(decoded_tape), "spec_layout.json");
+    ++decoded;
     const bool with_file = (lens || I(0, 3) == 0) && !(lens && args.lens_without_file);
     const guidepath::decode::Decoder decoder(layout, with_file ? std::optional<guidepath::Camera>(cam.file()) : std::nullopt, options);
     const guidepath::decode::Fix fix = decoder.decode(img);
@@ -372,6 +420,9 @@ int main(int argc, char** argv) {
   const double n_acc = static_cast<double>(std::max(1L, accurate_n));
   std::printf("| %d | %ld | %ld | %ld | %ld | %ld | %.4f, %.4f | %ld / %ld | %ld / %ld |\n", args.views, fixes, enough, enough_fixed, wrong, inaccurate,
               std::sqrt(sum_es2 / n_acc), std::sqrt(sum_el2 / n_acc), misreads, reads, sure_misreads, sure_reads);
+  if (!args.foreign_layout.empty())
+    std::printf("\nForeign layout (%s): %ld views decoded from another tape's layout, %ld fixes (each a wrong one), at max_foreign_match %g.\n",
+                args.foreign_layout.c_str(), decoded, fixes, options.max_foreign_match);
   // Each class's misreads against the rate the acceptance rule assumes of
   // it (its wrong-fix bound holds only where they stay under it).
   std::printf("\n| acceptance class (assumed misread rate) | detected | at a cell, by its samples, %g px a module or more | by its samples, under %g px | at a cell, by its pixels | all |\n|---|---|---|---|---|---|\n",

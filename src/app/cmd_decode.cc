@@ -27,6 +27,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
+const decode::DecodeOptions kDefaults;  // the defaults flags start from
+
 struct DecodeFlags {
   std::vector<std::string> inputs;
   std::string layout, camera, debug;
@@ -41,6 +43,7 @@ struct DecodeFlags {
   bool full_resolution = false, no_full_resolution_retry = false;
   bool no_blur_rule = false;
   bool no_lens_estimate = false;
+  double foreign_limit = kDefaults.max_foreign_match;
   bool check_cell_grids = false, check_small_cell_grids = false, no_check_small_cell_grids = false;
   bool cross_check_far_cells = false, no_cross_check_far_cells = false;
   std::string near;  // ROUTE,S_MM,RADIUS_MM
@@ -123,6 +126,11 @@ Command add_decode_command(CLI::App& parent) {
                 "Without --camera: no radial lens distortion fitted from the tape (by default it is fitted with the position's "
                 "homography, about the frame's centre, and taken off the corners where the fit tells it from none; the shift it puts "
                 "on the frame's corner, as a fraction of its radius, is in the output as lens_shift)");
+  sub->add_option("--foreign-limit", f->foreign_limit,
+                  "The chance, at most, that a frame of a tape not in the layout (another sequence, a mixed-up layout file, a foreign strip) "
+                  "gives a fix: the fewest glyphs a fix needs grow with the layout's length and shrink with this (default 1e-3: a head "
+                  "over a 9,748-glyph layout needs 24 read; 1e-4 needs 27)")
+      ->capture_default_str();
   auto* every_cell = sub->add_flag("--check-cell-grids", f->check_cell_grids,
                                    "The grid check of --no-check-small-cell-grids for cells of every size, not only those under 4 px a "
                                    "module (the acceptance rule's misread rates then hold on every oblique far field drawn from the SPEC "
@@ -170,6 +178,8 @@ Command add_decode_command(CLI::App& parent) {
             options.full_resolution_retry = !f->no_full_resolution_retry;
             if (f->no_blur_rule) options.blur_weak_modules = 0;
             if (f->no_lens_estimate) options.estimate_lens = false;
+            if (!(f->foreign_limit > 0 && f->foreign_limit < 1)) throw_input_error("--foreign-limit", "must be in (0, 1), e.g. 1e-3 or 1e-4");
+            options.max_foreign_match = f->foreign_limit;
             if (f->check_cell_grids) options.cell_max_shared_wrong_below_px = 1e9;  // every cell
             else if (f->no_check_small_cell_grids) options.cell_max_shared_wrong = -1;
             options.fill_cross_check = !f->no_cross_check_far_cells;

@@ -43,6 +43,8 @@ void DecodeOptions::check() const {
     throw_input_error("assumed_sure_glyph_error", "must be positive and at most assumed_glyph_error");
   if (!(sure_confidence >= min_confidence && sure_confidence <= 1)) throw_input_error("sure_confidence", "must be in [min_confidence, 1]");
   if (!(max_wrong_fix > 0 && max_wrong_fix < 1)) throw_input_error("max_wrong_fix", "must be in (0, 1)");
+  if (!(max_foreign_match > 0 && max_foreign_match < 1)) throw_input_error("max_foreign_match", "must be in (0, 1)");
+  if (!(fill_enough_foreign_match > 0 && fill_enough_foreign_match < 1)) throw_input_error("fill_enough_foreign_match", "must be in (0, 1)");
   if (detect_scale < 0 || detect_scale > 4) throw_input_error("detect_scale", "must be 0 (auto) or 1..4");
   if (!(fill_covered_contrast >= 0 && fill_covered_contrast <= 1)) throw_input_error("fill_covered_contrast", "must be in [0, 1]");
   if (fill_fit_iterations < 0 || fill_fit_iterations > 50) throw_input_error("fill_fit_iterations", "must be in [0, 50]");
@@ -998,7 +1000,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     lap("detect");
     std::vector<Chain> ch = chain_glyphs(gl, *impl_->tmpl);
     lap("chain");
-    fill_chains(g, gl, ch, *impl_->tmpl, o, impl_->matcher->foreign_min_reads() + o.fill_match_margin_reads);
+    fill_chains(g, gl, ch, *impl_->tmpl, o, impl_->matcher->foreign_min_reads(o.fill_enough_foreign_match) + o.fill_match_margin_reads);
     lap("fill");
     const std::size_t have = chains.empty() ? 0 : chains.front().glyph.size();
     if (pass == 0 || (!ch.empty() && ch.front().glyph.size() > have)) {
