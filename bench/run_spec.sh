@@ -49,7 +49,7 @@ section() {
   row "\`... --cell-max-shared-wrong -1\`" 4000 --seed 4 --cell-max-shared-wrong -1
   row "\`... --cell-check-below-px 1e9\`" 4000 --seed 4 --cell-check-below-px 1e9
   row "\`... --no-lens\`" 4000 --seed 4 --no-lens
-  row "\`... --foreign-limit 1e-4\`" 4000 --seed 4 --foreign-limit 1e-4
+  row "\`... --foreign-limit 1e-3\`" 4000 --seed 4 --foreign-limit 1e-3
   row "\`spec_sweep 4000 --seed 4 --lens-without-file\`" 4000 --seed 4 --lens-without-file
   row "\`... --no-lens\`" 4000 --seed 4 --lens-without-file --no-lens
   for floor in 0 255 120; do
@@ -68,7 +68,7 @@ section() {
   echo
   echo "### Foreign layouts"
   echo
-  echo "The same views, each decoded from the layout of a tape it does not show (\`spec_sweep --foreign-layout\`: another primitive polynomial of the same order; the same sequence's index range moved past the tape's; the SPEC default polynomial of the next order), so that every fix is wrong: what the acceptance rule's (c), DecodeOptions::max_foreign_match (1e-3 a frame at most; docs/DECISIONS.md, 'The foreign-tape limit at 1e-3'), holds."
+  echo "The same views, each decoded from the layout of a tape it does not show (\`spec_sweep --foreign-layout\`: another primitive polynomial of the same order; the same sequence's index range moved past the tape's; the SPEC default polynomial of the next order), so that every fix is wrong: what the acceptance rule's (c), DecodeOptions::max_foreign_match (1e-4 a frame at most by default; docs/DECISIONS.md, 'The foreign-tape limit: 1e-3 tried'), holds."
   echo
   for kind in polynomial stretch order; do
     echo "- \`spec_sweep 4000 --seed 4 --foreign-layout $kind\`: $("$S" 4000 --seed 4 --foreign-layout "$kind" | sed -n 's/^Foreign layout ([a-z]*): //p')"

@@ -42,7 +42,7 @@
 // 2; 0: no such limit); --lens-without-file: the views drawn through a
 // lens (a quarter) decoded without their camera file (by default they get it);
 // --no-lens: without DecodeOptions::estimate_lens;
-// --foreign-limit P: DecodeOptions::max_foreign_match (default 1e-3);
+// --foreign-limit P: DecodeOptions::max_foreign_match (default 1e-4);
 // --foreign-layout: each view decoded from the layout of a foreign tape
 // (the acceptance rule's (c)), so that every fix is wrong: `polynomial`
 // another primitive polynomial of the same order, `stretch` the same

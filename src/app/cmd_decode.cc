@@ -128,8 +128,8 @@ Command add_decode_command(CLI::App& parent) {
                 "on the frame's corner, as a fraction of its radius, is in the output as lens_shift)");
   sub->add_option("--foreign-limit", f->foreign_limit,
                   "The chance, at most, that a frame of a tape not in the layout (another sequence, a mixed-up layout file, a foreign strip) "
-                  "gives a fix: the fewest glyphs a fix needs grow with the layout's length and shrink with this (default 1e-3: a head "
-                  "over a 9,748-glyph layout needs 24 read; 1e-4 needs 27)")
+                  "gives a fix: the fewest glyphs a fix needs grow with the layout's length and shrink with this (default 1e-4: a head "
+                  "over a 9,748-glyph layout needs 27 read; 1e-3 needs 24, but gave a wrong fix in the black-box suites, docs/DECISIONS.md)")
       ->capture_default_str();
   auto* every_cell = sub->add_flag("--check-cell-grids", f->check_cell_grids,
                                    "The grid check of --no-check-small-cell-grids for cells of every size, not only those under 4 px a "

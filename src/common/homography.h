@@ -6,7 +6,6 @@
 // matrices only: the decoder fits one per predicted cell and per chain, and
 // OpenCV's allocations and generic solvers cost 15 % of a downward head's
 // frame (perf, BM_DecodeHead).
-#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <opencv2/core.hpp>
@@ -52,7 +51,8 @@ void mirror_upper(cv::Matx<double, N, N>& A) {
 // The inverse of a symmetric positive definite matrix (a fit's normal
 // matrix J^T J) by its Cholesky factor, for the error figures computed
 // from it on every frame: cv::invert's DECOMP_SVD (one-sided Jacobi) took
-// 4 % of a downward head's frame for three 8 x 8 and 6 x 6 inverses.
+// 4 % of a downward head's frame for the 8 x 8 inverses of the guard's
+// figures and the outline growth (decoder.cc; the pose's 6 x 6 too).
 // Returns false (inv untouched) where a pivot falls below 1e-8 of its own
 // diagonal entry (what is left of that parameter's information once the
 // ones before it are fitted: the test is the same whatever the parameters'

@@ -43,7 +43,7 @@ struct DecodeOptions {
   int cluster_reads = 8;              // a match whose glyphs disagree with it in more than max_clustered_errors of any cluster_reads consecutive reads is refused (0: no such test; not with a prior) ...
   int max_clustered_errors = 2;       // ... (misreads are independent; a slipped or mixed chain's are not)
   double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
-  double max_foreign_match = 1e-3;    // chance that random glyphs (a foreign tape) match some position (rule (c); 1e-4 until 2026-12-24, docs/DECISIONS.md 'The foreign-tape limit at 1e-3')
+  double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position (rule (c); 1e-3 was tried and gave a wrong fix: docs/DECISIONS.md 'The foreign-tape limit: 1e-3 tried')
   int max_window_erasures = 2;        // candidate windows may hold this many erasures, each filled both ways
   int max_image_side = 8192;          // larger images are refused
   double corner_bias_px = 0.5;        // systematic error assumed of the outline's glyph corners (blur, threshold) ...
@@ -90,7 +90,7 @@ struct DecodeOptions {
   int cell_max_shared_wrong = 1;       // a cell read by its samples whose grid leaves more of the shared modules than this on the wrong side of the middle counts as weak, and under weak_confidence as an erasure (-1: no such rule; docs/DECISIONS.md) ...
   double cell_max_shared_wrong_below_px = 4;  // ... for cells under this many px a module only (fill_match_below_px: the far cells where views drawn from the SPEC misread; 1e9: every cell)
   int fill_match_margin_reads = 4;   // ... in chains that read fewer glyphs than a foreign tape needs (WindowMatcher::foreign_min_reads at fill_enough_foreign_match) plus this many
-  double fill_enough_foreign_match = 1e-4;  // ... that chance of a foreign tape's match (the acceptance rule's own, max_foreign_match, until 2026-12-24: the fill reads as far as it did when the rule asked for 1e-4)
+  double fill_enough_foreign_match = 1e-4;  // ... that chance of a foreign tape's match (fixed, not max_foreign_match: a looser rule does not make the fill read less)
   int fill_match_max_misses = 20;     // ... and extends a chain across this many empty cells in a row of them (else fill_max_misses)
   int fill_match_extrapolate_glyphs = 40;  // ... predicting such cells past an empty one from this many nearest glyphs (else fill_extrapolate_glyphs)
   // Motion blur along the tape (blur_measure.cc), in a cell's own modules:

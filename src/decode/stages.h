@@ -533,8 +533,8 @@ class WindowMatcher {
   double tried_positions(const Chain& chain) const { return glyphs_ * (chain.oriented ? 1 : 2); }
   // The fewest glyphs a chain of unknown direction must read to be told
   // from a foreign tape with no error (rule (c) with e = 0, the whole
-  // budget), at max_foreign_match or at another chance.
-  int foreign_min_reads() const { return foreign_min_reads(o_.max_foreign_match); }
+  // budget) at the chance max_foreign_match (the fill's
+  // fill_enough_foreign_match, not necessarily the rule's own).
   int foreign_min_reads(double max_foreign_match) const { return static_cast<int>(std::ceil(std::log2(2 * glyphs_ / max_foreign_match))); }
   const gen::Layout& layout() const { return layout_; }
   // The glyphs of all classes in w.

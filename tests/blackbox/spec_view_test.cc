@@ -296,11 +296,8 @@ TEST(SpecViews, FarCellsCheckedAgainstTheBentStrip) {
   };
   // Neither the cross-check nor the small cells' grid check
   // (cell_max_shared_wrong): misreads, no fix. Either alone, and both (the
-  // default): the right fix, nothing misread. All at the foreign-tape
-  // limit the view was found at (max_foreign_match 1e-4 until 2026-12-24;
-  // at 1e-3 the plain decoder fixes it too, through its misreads).
+  // default): the right fix, nothing misread.
   DecodeOptions plain, cross_checked, grid_checked, both;
-  for (DecodeOptions* o : {&plain, &cross_checked, &grid_checked, &both}) o->max_foreign_match = 1e-4;
   plain.fill_cross_check = false;
   plain.cell_max_shared_wrong = -1;
   cross_checked.cell_max_shared_wrong = -1;

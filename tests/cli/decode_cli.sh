@@ -68,7 +68,7 @@ expect 2 'no images found' -- decode "$WORK/empty_dir_*" --layout "$L"
 expect 2 'threads: must be' -- decode "$WORK/v.png" --layout "$L" --threads 0
 expect 2 'foreign-limit: must be in \(0, 1\)' -- decode "$WORK/v.png" --layout "$L" --foreign-limit 0
 expect 2 'foreign-limit: must be in \(0, 1\)' -- decode "$WORK/v.png" --layout "$L" --foreign-limit 1
-expect 0 '"status":"fix"' -- decode "$WORK/v.png" --layout "$L" --foreign-limit 1e-4 -q
+expect 0 '"status":"fix"' -- decode "$WORK/v.png" --layout "$L" --foreign-limit 1e-3 -q
 
 # The thesis' pipeline beside the default one, on the same view.
 expect 0 '"index":62.*"pipeline":"thesis"' -- decode "$WORK/v.png" --layout "$L" --pipeline thesis -q

@@ -2402,16 +2402,6 @@ TEST(WindowMatcher, ContextPlacementsAreScoredOverBothTapes) {
 // (a frame of bench/decode_suite's head/warehouse_05mm/hard): an occluder
 // leaves 19 glyphs of main read in one piece, too few alone; the branch
 // beside it says where main is, and the frame fixes where it did not.
-// The foreign-tape limit the frames below were found at (max_foreign_match
-// 1e-4 until 2026-12-24): each step they test fixes its frame at the
-// margin of that rule, and at the default, 1e-3, most fix without the step
-// too (docs/DECISIONS.md, 'The foreign-tape limit at 1e-3'). Both sides of
-// each comparison run at it, so each still shows what its step adds.
-DecodeOptions at_old_foreign_limit(DecodeOptions o = {}) {
-  o.max_foreign_match = 1e-4;
-  return o;
-}
-
 // A head hard-suite frame on route main rendered again from its pose and
 // seed, and the check that a decode of it is a fix on main within 0.5 mm.
 SuiteFrame head_hard_frame(unsigned seed, double s_mm, double lateral_mm, double yaw_deg) {
@@ -2428,38 +2418,15 @@ void expect_fix_on_main(const Fix& f, const nlohmann::json& truth) {
 TEST(TapeContext, ForkUnderHardConditionsFixesWithTheOtherTape) {
   const gen::Layout& layout = warehouse_05mm_layout();
   const auto [img, truth] = head_hard_frame(3924834141u, 4096.1075193268152, -1.7790632289718138, 90.581016162787591);
-  const Fix f = Decoder(layout, std::nullopt, at_old_foreign_limit()).decode(img);
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
   ASSERT_NO_FATAL_FAILURE(expect_fix_on_main(f, truth));
   // The branch it was read beside is placed by the same match.
   ASSERT_FALSE(f.other_routes.empty());
   EXPECT_NE(f.other_routes.front(), "main");
-  DecodeOptions alone = at_old_foreign_limit();
+  DecodeOptions alone;
   alone.tape_context = false;
   const Fix g = Decoder(layout, std::nullopt, alone).decode(img);
   EXPECT_EQ(g.status, "no_fix");
-}
-
-// The foreign-tape limit at 1e-3 (max_foreign_match, the default since
-// 2026-12-24; docs/DECISIONS.md): a head hard-suite frame whose chain reads
-// 24 glyphs of main is told from a foreign tape there and fixes, right; at
-// the old 1e-4 the rule needs 27 reads of the head's 9,748-glyph layout and
-// refuses it. Both limits are checked by DecodeOptions::check().
-TEST(Foreign, HeadHardFrameOf24ReadsFixesAtTheDefaultLimit) {
-  const gen::Layout& layout = warehouse_05mm_layout();
-  const auto [img, truth] = head_hard_frame(3879340457u, 12142.263494154875, -0.93623931752114897, 88.600842851304918);
-  const Fix f = Decoder(layout, std::nullopt).decode(img);
-  ASSERT_NO_FATAL_FAILURE(expect_fix_on_main(f, truth));
-  const Fix g = Decoder(layout, std::nullopt, at_old_foreign_limit()).decode(img);
-  EXPECT_EQ(g.status, "no_fix");
-  EXPECT_NE(g.reason.find("foreign"), std::string::npos) << g.reason;
-  for (const double bad_limit : {0.0, 1.0, -1e-3, std::nan("")}) {
-    DecodeOptions bad;
-    bad.max_foreign_match = bad_limit;
-    EXPECT_THROW(bad.check(), InputError) << bad_limit;
-    DecodeOptions bad_fill;
-    bad_fill.fill_enough_foreign_match = bad_limit;
-    EXPECT_THROW(bad_fill.check(), InputError) << bad_limit;
-  }
 }
 
 // The head under the hard suite's conditions (a frame of
@@ -2472,13 +2439,54 @@ TEST(Foreign, HeadHardFrameOf24ReadsFixesAtTheDefaultLimit) {
 TEST(Join, GapEstimatedFromBothPieces) {
   const gen::Layout& layout = warehouse_05mm_layout();
   const auto [img, truth] = head_hard_frame(881184959u, 6043.6584661667184, -1.526021717712589, 87.18131410201002);
-  const Fix f = Decoder(layout, std::nullopt, at_old_foreign_limit()).decode(img);
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
   ASSERT_NO_FATAL_FAILURE(expect_fix_on_main(f, truth));
-  DecodeOptions one_side = at_old_foreign_limit();
+  DecodeOptions one_side;
   one_side.join_both_sides = false;
   const Fix g = Decoder(layout, std::nullopt, one_side).decode(img);
   EXPECT_EQ(g.status, "no_fix");
   EXPECT_LT(g.symbols, f.symbols);
+}
+
+// The foreign-tape limit, rule (c) (DecodeOptions::max_foreign_match,
+// decode --foreign-limit; docs/DECISIONS.md, 'The foreign-tape limit: 1e-3
+// tried'). A head hard-suite frame whose chain reads 24 glyphs of main is
+// refused by (c) at the default, 1e-4 (27 reads on the head's 9,748-glyph
+// layout), and fixed right at 1e-3. And the head hard-suite frame at the
+// fork where 1e-3 gave the first wrong fix in 41,400 suite frames (s 2.1 mm
+// off with the camera file, 1.9 mm without, from 25 glyphs): at the
+// default it reads 36 glyphs and fixes right, with and without the camera
+// file. Both limits are checked by DecodeOptions::check().
+TEST(Foreign, TheLimitDecidesHowFewGlyphsTellTheTape) {
+  const gen::Layout& layout = warehouse_05mm_layout();
+  const Camera cam = read_camera(gen::testing::source_dir() + "/examples/cameras/head.json");
+  DecodeOptions looser;
+  looser.max_foreign_match = 1e-3;
+  {
+    const auto [img, truth] = head_hard_frame(3879340457u, 12142.263494154875, -0.93623931752114897, 88.600842851304918);
+    const Fix f = Decoder(layout, std::nullopt).decode(img);
+    EXPECT_EQ(f.status, "no_fix");
+    EXPECT_NE(f.reason.find("foreign"), std::string::npos) << f.reason;
+    ASSERT_NO_FATAL_FAILURE(expect_fix_on_main(Decoder(layout, std::nullopt, looser).decode(img), truth));
+  }
+  {
+    const auto [img, truth] = head_hard_frame(871944755u, 4189.652031, -0.495471, 89.055877);
+    for (const bool calibrated : {false, true}) {
+      const Fix f = Decoder(layout, calibrated ? std::optional<Camera>(cam) : std::nullopt).decode(img);
+      ASSERT_EQ(f.status, "fix") << calibrated << " " << f.reason;
+      EXPECT_EQ(f.route, "main");
+      EXPECT_NEAR(f.s_mm, truth["s_mm"].get<double>(), 0.2) << calibrated;
+      EXPECT_GE(f.symbols, 30) << calibrated;
+    }
+  }
+  for (const double bad_limit : {0.0, 1.0, -1e-3, std::nan("")}) {
+    DecodeOptions bad;
+    bad.max_foreign_match = bad_limit;
+    EXPECT_THROW(bad.check(), InputError) << bad_limit;
+    DecodeOptions bad_fill;
+    bad_fill.fill_enough_foreign_match = bad_limit;
+    EXPECT_THROW(bad_fill.check(), InputError) << bad_limit;
+  }
 }
 
 // A forward hard-suite frame rendered again from its pose and seed.
@@ -2495,12 +2503,12 @@ void expect_right_fix(const Fix& f, const nlohmann::json& truth) {
   EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
 }
 
-// The decoder (at the old foreign-tape limit) fixes the frame right; with
-// `without` (a step turned off) it is no_fix, having read fewer glyphs.
+// The default decoder fixes the frame right; with `without` (a step turned
+// off) it is no_fix, having read fewer glyphs.
 void expect_fixed_only_by_the_step(const SuiteFrame& frame, const DecodeOptions& without, const gen::Layout& layout = warehouse_layout()) {
-  const Fix f = Decoder(layout, std::nullopt, at_old_foreign_limit()).decode(frame.image);
+  const Fix f = Decoder(layout, std::nullopt).decode(frame.image);
   ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, frame.truth));
-  const Fix g = Decoder(layout, std::nullopt, at_old_foreign_limit(without)).decode(frame.image);
+  const Fix g = Decoder(layout, std::nullopt, without).decode(frame.image);
   EXPECT_EQ(g.status, "no_fix");
   EXPECT_LT(g.symbols, f.symbols);
 }
@@ -2512,12 +2520,12 @@ void expect_fixed_only_by_the_step(const SuiteFrame& frame, const DecodeOptions&
 TEST(CellMatch, ForwardHardFrameFixesWithItsFarCellsReadByTheirPixels) {
   const gen::Layout& layout = warehouse_layout();
   const auto [img, truth] = forward_hard_frame(919693614u, 4591.3403326545995, -9.0436913226890177, -0.13099139087460188);
-  const Fix f = Decoder(layout, std::nullopt, at_old_foreign_limit()).decode(img);
+  const Fix f = Decoder(layout, std::nullopt).decode(img);
   ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, truth));
   int matched = 0;
   for (const auto& g : f.glyphs) matched += g.matched;
   EXPECT_GT(matched, 0);
-  DecodeOptions samples_only = at_old_foreign_limit();
+  DecodeOptions samples_only;
   samples_only.fill_match_below_px = 0;
   const Fix g = Decoder(layout, std::nullopt, samples_only).decode(img);
   EXPECT_EQ(g.status, "no_fix");
@@ -2630,7 +2638,7 @@ TEST(Fill, FarPiecePastAnOccluderJoinsTheChain) {
   without.fill_far_piece = false;
   const SuiteFrame frame = forward_hard_frame(1501930012u, 11265.38269227451, 2.5250724926321553, 0.73930335108007839);
   expect_fixed_only_by_the_step(frame, without);
-  const Fix f = Decoder(warehouse_layout(), std::nullopt, at_old_foreign_limit()).decode(frame.image);
+  const Fix f = Decoder(warehouse_layout(), std::nullopt).decode(frame.image);
   EXPECT_TRUE(std::any_of(f.glyphs.begin(), f.glyphs.end(), [](const GlyphRead& g) { return g.far_piece && g.confidence >= 0.25; }));
 }
 
