@@ -93,4 +93,12 @@ bool invert_spd(const cv::Matx<double, N, N>& A, cv::Matx<double, N, N>& inv) {
   return true;
 }
 
+// A fit's normal matrix inverted: by invert_spd where it takes it, else by
+// cv::invert's DECOMP_SVD (the pseudo-inverse of a nearly singular one);
+// false where even that finds it singular.
+template <int N>
+bool invert_normal_matrix(const cv::Matx<double, N, N>& A, cv::Matx<double, N, N>& inv) {
+  return invert_spd(A, inv) || cv::invert(A, inv, cv::DECOMP_SVD) > 0;
+}
+
 }  // namespace guidepath

@@ -276,7 +276,7 @@ FloorErrors floor_errors_mm(const std::vector<cv::Point2f>& floor, const std::ve
   }
   mirror_upper(JtJ);
   cv::Matx<double, 8, 8> inv;
-  if (!invert_spd(JtJ, inv) && cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return out;
+  if (!invert_normal_matrix(JtJ, inv)) return out;
   const cv::Matx<double, 2, 8> A = floor_point_sensitivity(fit.G, (x_mm - fit.mx) / kFitScale, (y_mm - fit.my) / kFitScale);
   const double s2 = std::max(0.05 * 0.05, ssr / std::max<double>(1, 2.0 * static_cast<double>(n) - 8));
   const cv::Matx22d Sp = A * (inv * s2) * A.t();
@@ -351,7 +351,7 @@ Dilation outline_dilation(const std::vector<cv::Point2f>& floor, const std::vect
   if (grown < 12) return out;
   mirror_upper(JtJ);
   cv::Matx<double, 8, 8> inv;
-  if (!invert_spd(JtJ, inv) && cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return out;
+  if (!invert_normal_matrix(JtJ, inv)) return out;
   const cv::Matx<double, 8, 1> iJtd = inv * Jtd, iJtr = inv * Jtr;
   const double perp2 = dtd - (Jtd.t() * iJtd)(0), num = dtr - (Jtd.t() * iJtr)(0);
   // Unseen where the fit explains the mode (under a thousandth of its size).
@@ -495,7 +495,7 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
   }
   mirror_upper(JtJ);
   cv::Matx66d inv;
-  if (!invert_spd(JtJ, inv) && cv::invert(JtJ, inv, cv::DECOMP_SVD) <= 0) return std::nullopt;
+  if (!invert_normal_matrix(JtJ, inv)) return std::nullopt;
   PosePosition out;
   out.rms_px = std::sqrt(ssr / static_cast<double>(n));
   const double s2 = std::max(0.05 * 0.05, ssr / std::max<double>(1, 2.0 * static_cast<double>(n) - 6));
