@@ -77,6 +77,7 @@ void DecodeOptions::check() const {
   if (far_piece_radius < 0 || far_piece_radius > 5) throw_input_error("far_piece_radius", "must be in [0, 5] cells");
   if (!(context_radius_pitches >= 1 && context_radius_pitches <= 200)) throw_input_error("context_radius_pitches", "must be in [1, 200] pitches");
   if (context_max_placements < 1 || context_max_placements > 10000) throw_input_error("context_max_placements", "must be in [1, 10000]");
+  if (context_shift_a < 0 || context_shift_a > 8) throw_input_error("context_shift_a", "must be in [0, 8] cells");
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
   if (!(corner_bias_px > 0 && corner_bias_px <= 5)) throw_input_error("corner_bias_px", "must be in (0, 5] px");
   if (!(corner_bias_refined_px > 0 && corner_bias_refined_px <= 5)) throw_input_error("corner_bias_refined_px", "must be in (0, 5] px");

@@ -13,7 +13,7 @@
 //
 // The placements are found from the glyphs' positions only, before any bit
 // is compared, so that match_chains can fix the frame's shares of the limits
-// first (chain_join.cc). Three steps, from cheap to exact:
+// first (chain_join.cc). Three steps, from cheap to exact, then a fourth:
 //  1. The other chain B's glyph nearest chain A lies (along, left) mm from
 //     A's glyph there, in A's own tape frame (the homography of A's glyphs):
 //     a placement is kept only where the layout has a glyph off that
@@ -29,6 +29,9 @@
 //     there and a glyph either side (the extrapolation from A's strip may
 //     err by a pitch along B: lens distortion, perspective across a strip),
 //     its whole span on that route.
+//  4. Each placement found is tried too with A a cell either side and B
+//     where it was (DecodeOptions::context_shift_a), for A's own
+//     extrapolation error (below).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -266,6 +269,33 @@ std::optional<TapeContext> tape_context(const std::vector<GlyphRead>& glyphs, co
       if (static_cast<int>(ctx.placements.size()) > o.context_max_placements) return std::nullopt;
     }
   if (ctx.placements.empty()) return std::nullopt;
+  // A a cell or more either side of each placement found, B where it was.
+  // Where B's many glyphs pin B, A's glyphs alone tell A's placements
+  // apart, and the acceptance rule's bound holds only over the placements
+  // tried: A's extrapolation across the gap errs by a pitch along A as it
+  // does along B, and where steps 1-3 left A's true placement out, a
+  // neighbour of it disagreeing in one or two of A's few glyphs was the
+  // best placement and fixed (a head hard-suite frame at the fork: A 7
+  // glyphs placed a cell short, 1.9 mm off, with 2 of them 'corrected';
+  // docs/DECISIONS.md, 'A chain beside another tape: its neighbours along it tried').
+  if (o.context_shift_a > 0) {
+    const std::size_t found = ctx.placements.size();
+    for (std::size_t i = 0; i < found; ++i)
+      for (int shift = -o.context_shift_a; shift <= o.context_shift_a; ++shift) {
+        if (shift == 0) continue;
+        ContextPlacement q = ctx.placements[i];
+        const gen::RouteLayout& rl = layout.routes[static_cast<std::size_t>(q.route)];
+        const std::int64_t first = static_cast<std::int64_t>(q.first) + shift;
+        if (first < static_cast<std::int64_t>(rl.first_index) || first + span_a > static_cast<std::int64_t>(rl.first_index + rl.count)) continue;
+        q.first = static_cast<std::uint64_t>(first);
+        if (q.route_b == q.route && q.first < q.first_b + static_cast<std::uint64_t>(span_b) && q.first_b < q.first + static_cast<std::uint64_t>(span_a)) continue;  // on B
+        const auto same = [&](const ContextPlacement& p) {
+          return p.route == q.route && p.first == q.first && p.reversed == q.reversed && p.route_b == q.route_b && p.first_b == q.first_b && p.reversed_b == q.reversed_b;
+        };
+        if (std::none_of(ctx.placements.begin(), ctx.placements.end(), same)) ctx.placements.push_back(q);
+      }
+    if (static_cast<int>(ctx.placements.size()) > o.context_max_placements) return std::nullopt;
+  }
   return ctx;
 }
 

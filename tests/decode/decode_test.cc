@@ -2448,13 +2448,43 @@ TEST(Join, GapEstimatedFromBothPieces) {
   EXPECT_LT(g.symbols, f.symbols);
 }
 
+// The head hard-suite frame at the fork where the foreign-tape limit at
+// 1e-3 gave a wrong fix. The cause: a 7-glyph piece of main matched beside
+// the branch's 18 glyphs (tape_context.cc) at 12 placements, none of them
+// its true one; where the branch's glyphs pinned the branch, main's 7
+// glyphs alone told the placements apart, and the best one, a cell short,
+// disagreed with 2 of them, which the rule took for misreads: s 1.9 mm off.
+// With each placement's neighbours along main tried too
+// (DecodeOptions::context_shift_a) the true placement is among them: the
+// piece is refused (its neighbours differ from it in too few glyphs), and
+// the frame fixes right from the other pieces.
+TEST(TapeContext, EachPlacementsNeighboursAlongTheChainAreTried) {
+  const gen::Layout& layout = warehouse_05mm_layout();
+  const auto [img, truth] = head_hard_frame(871944755u, 4189.652031, -0.495471, 89.055877);
+  DecodeOptions looser;
+  looser.max_foreign_match = 1e-3;
+  ASSERT_NO_FATAL_FAILURE(expect_fix_on_main(Decoder(layout, std::nullopt, looser).decode(img), truth));
+  DecodeOptions found_only = looser;
+  found_only.context_shift_a = 0;
+  const Fix f = Decoder(layout, std::nullopt, found_only).decode(img);
+  ASSERT_EQ(f.status, "fix") << f.reason;
+  EXPECT_GT(std::abs(f.s_mm - truth["s_mm"].get<double>()), 1.0);  // the wrong fix, half a pitch off
+  EXPECT_GT(f.corrected, 0);
+  for (const int bad : {-1, 9}) {
+    DecodeOptions o;
+    o.context_shift_a = bad;
+    EXPECT_THROW(o.check(), InputError) << bad;
+  }
+}
+
 // The foreign-tape limit, rule (c) (DecodeOptions::max_foreign_match,
 // decode --foreign-limit; docs/DECISIONS.md, 'The foreign-tape limit: 1e-3
 // tried'). A head hard-suite frame whose chain reads 24 glyphs of main is
 // refused by (c) at the default, 1e-4 (27 reads on the head's 9,748-glyph
 // layout), and fixed right at 1e-3. And the head hard-suite frame at the
 // fork where 1e-3 gave the first wrong fix in 41,400 suite frames (s 2.1 mm
-// off with the camera file, 1.9 mm without, from 25 glyphs): at the
+// off with the camera file, 1.9 mm without, from 25 glyphs; its cause:
+// TapeContext.EachPlacementsNeighboursAlongTheChainAreTried): at the
 // default it reads 36 glyphs and fixes right, with and without the camera
 // file. Both limits are checked by DecodeOptions::check().
 TEST(Foreign, TheLimitDecidesHowFewGlyphsTellTheTape) {
@@ -2527,6 +2557,7 @@ TEST(CellMatch, ForwardHardFrameFixesWithItsFarCellsReadByTheirPixels) {
   EXPECT_GT(matched, 0);
   DecodeOptions samples_only;
   samples_only.fill_match_below_px = 0;
+  samples_only.tape_context = false;  // the chain alone (beside the branch, with context_shift_a, the shorter chain is fixed too)
   const Fix g = Decoder(layout, std::nullopt, samples_only).decode(img);
   EXPECT_EQ(g.status, "no_fix");
   for (const auto& r : g.glyphs) EXPECT_FALSE(r.matched);
@@ -2705,6 +2736,10 @@ TEST(Fill, CellMissedByTheFourNearestReadAgainByTheLongerBaseline) {
 // errors cluster (4-7 in 8 consecutive reads; the 2,148 right matches of
 // the same run had at most 1), so the match is refused: no wrong fix, and
 // without the test (cluster_reads 0) at least one of the four is wrong.
+// That was with the placements beside the other tape as found; with each
+// one's neighbours along the chain tried too (context_shift_a, tape_context.cc)
+// the three of them wrong without it now hold their true placement, which
+// matches with no error, and all four are fixed right even without the test.
 TEST(Decode, MatchWhoseErrorsClusterIsRefused) {
   const gen::Layout& layout = warehouse_layout();
   struct Frame {
@@ -2717,6 +2752,9 @@ TEST(Decode, MatchWhoseErrorsClusterIsRefused) {
                           {3566326496u, 4179.843969, -1.916356, 0.966033}};
   DecodeOptions unchecked;
   unchecked.cluster_reads = 0;
+  unchecked.context_shift_a = 0;
+  DecodeOptions unchecked_shifted;
+  unchecked_shifted.cluster_reads = 0;
   int wrong_unchecked = 0;
   for (const Frame& fr : frames) {
     const auto [img, truth] = forward_hard_frame(fr.seed, fr.s, fr.lateral, fr.yaw);
@@ -2727,6 +2765,9 @@ TEST(Decode, MatchWhoseErrorsClusterIsRefused) {
     const Fix f = Decoder(layout, std::nullopt).decode(img);
     EXPECT_FALSE(wrong(f)) << fr.s << ": " << f.s_mm << " against " << truth["s_mm"].get<double>();
     wrong_unchecked += wrong(Decoder(layout, std::nullopt, unchecked).decode(img));
+    const Fix g = Decoder(layout, std::nullopt, unchecked_shifted).decode(img);
+    EXPECT_EQ(g.status, "fix") << fr.s << ": " << g.reason;
+    EXPECT_FALSE(wrong(g)) << fr.s << ": " << g.s_mm << " against " << truth["s_mm"].get<double>();
   }
   EXPECT_GE(wrong_unchecked, 1);
 }
