@@ -35,7 +35,9 @@
 // max_wrong_fix and max_foreign_match: the bound holds for the frame, not
 // for each tape in it. A chain that no hypothesis could fix, with another
 // tape in view, is a unit of one hypothesis: the chain beside that tape
-// (tape_context.cc), its placements found from positions alone.
+// (tape_context.cc), its placements found from positions alone; a chain
+// whose only hypotheses are joins has that one as well, under the same
+// share (context_beside_joins), taken where no join is.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -433,7 +435,10 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
   // placements beside that tape (decided by positions only, like the rest).
   if (places && o.tape_context && chains.size() >= 2)
     for (Unit& u : units) {
-      if (!u.hypotheses.empty() || chains[u.a].glyph.size() < 4) continue;
+      // A chain whose only hypotheses are joins (too short alone) is tried
+      // beside the other tape as well, under the unit's share.
+      const bool joins_only = !u.hypotheses.empty() && u.placements == static_cast<int>(u.hypotheses.size());
+      if ((!u.hypotheses.empty() && !(joins_only && o.context_beside_joins)) || chains[u.a].glyph.size() < 4) continue;
       auto ctx = tape_context(glyphs, chains, u.a, *places, matcher.layout(), t, o);
       if (ctx && matcher.can_accept_context(glyphs, chains[u.a], chains[static_cast<std::size_t>(ctx->b)], *ctx)) u.context = std::move(ctx);
     }
@@ -456,7 +461,7 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
       out[u.a] = matcher.match(glyphs, chains[u.a], 1.0);  // refused by its shape at any share: the reason
       continue;
     }
-    const double share = 1.0 / (live * static_cast<double>(u.hypotheses.size()));
+    const double share = 1.0 / (live * static_cast<double>(u.hypotheses.size() + (u.context ? 1 : 0)));
     int accepted = 0, chosen = -1;
     std::vector<WindowMatch> wm(u.hypotheses.size());
     for (std::size_t h = 0; h < u.hypotheses.size(); ++h) {
@@ -483,6 +488,8 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
       changed[u.a] = 1;
       chains[u.a] = std::move(u.hypotheses[static_cast<std::size_t>(chosen)]);
       out[u.a] = wm[static_cast<std::size_t>(chosen)];
+    } else if (u.context && (out[u.a] = matcher.match_context(glyphs, chains[u.a], chains[static_cast<std::size_t>(u.context->b)], *u.context, share)).accepted) {
+      // No join accepted; A beside the other tape is.
     } else if (u.placements < static_cast<int>(u.hypotheses.size())) {
       out[u.a] = wm.back();  // A alone
     } else {

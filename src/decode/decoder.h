@@ -129,6 +129,7 @@ struct DecodeOptions {
   double context_radius_pitches = 40;  // ... the other tape's glyph at most this many pitches from the chain's nearest one
   int context_max_placements = 64;     // ... more placements than this: no context
   int context_shift_a = 1;             // ... each placement found tried too with the chain this many cells either side, the other tape where it was (tape_context.cc)
+  bool context_beside_joins = true;    // ... and a chain whose only hypotheses are joins across a gap tried beside the other tape too, under the same share (chain_join.cc)
   bool self_calibrate = true;         // without a camera file: f and the camera pose from the glyphs (self_calibrate.h)
   SelfCalibrationOptions self_calibration;
   bool read_markers = true;           // the layout's dock markers in view: the camera's pose relative to them (marker_pose.h)

@@ -2466,6 +2466,7 @@ TEST(TapeContext, EachPlacementsNeighboursAlongTheChainAreTried) {
   ASSERT_NO_FATAL_FAILURE(expect_fix_on_main(Decoder(layout, std::nullopt, looser).decode(img), truth));
   DecodeOptions found_only = looser;
   found_only.context_shift_a = 0;
+  found_only.context_beside_joins = false;  // as it was then (the next test)
   const Fix f = Decoder(layout, std::nullopt, found_only).decode(img);
   ASSERT_EQ(f.status, "fix") << f.reason;
   EXPECT_GT(std::abs(f.s_mm - truth["s_mm"].get<double>()), 1.0);  // the wrong fix, half a pitch off
@@ -2475,6 +2476,28 @@ TEST(TapeContext, EachPlacementsNeighboursAlongTheChainAreTried) {
     o.context_shift_a = bad;
     EXPECT_THROW(o.check(), InputError) << bad;
   }
+}
+
+// The same frame: at 1e-3 main's 18-glyph piece passes the foreign-tape
+// rule joined to the 7 across the occluder (25 reads), so it had a join
+// hypothesis and was not tried beside the branch (tape_context.cc), where
+// it reads 36 glyphs; the join was refused, and the frame was fixed from
+// the branch's side with 26. Tried beside the branch as well, under the
+// same share of the frame's limits (context_beside_joins), it is fixed
+// from the 36 as at 1e-4.
+TEST(TapeContext, AChainWithOnlyJoinsIsTriedBesideTheOtherTapeToo) {
+  const gen::Layout& layout = warehouse_05mm_layout();
+  const auto [img, truth] = head_hard_frame(871944755u, 4189.652031, -0.495471, 89.055877);
+  DecodeOptions looser;
+  looser.max_foreign_match = 1e-3;
+  const Fix f = Decoder(layout, std::nullopt, looser).decode(img);
+  ASSERT_NO_FATAL_FAILURE(expect_fix_on_main(f, truth));
+  EXPECT_GE(f.symbols, 36);
+  DecodeOptions joins_alone = looser;
+  joins_alone.context_beside_joins = false;
+  const Fix g = Decoder(layout, std::nullopt, joins_alone).decode(img);
+  ASSERT_NO_FATAL_FAILURE(expect_fix_on_main(g, truth));
+  EXPECT_LT(g.symbols, f.symbols);
 }
 
 // The foreign-tape limit, rule (c) (DecodeOptions::max_foreign_match,
