@@ -488,12 +488,18 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
       changed[u.a] = 1;
       chains[u.a] = std::move(u.hypotheses[static_cast<std::size_t>(chosen)]);
       out[u.a] = wm[static_cast<std::size_t>(chosen)];
-    } else if (u.context && (out[u.a] = matcher.match_context(glyphs, chains[u.a], chains[static_cast<std::size_t>(u.context->b)], *u.context, share)).accepted) {
-      // No join accepted; A beside the other tape is.
-    } else if (u.placements < static_cast<int>(u.hypotheses.size())) {
-      out[u.a] = wm.back();  // A alone
     } else {
-      out[u.a] = matcher.match(glyphs, chains[u.a], 1.0);  // A alone refused by its shape: the reason
+      // No join: A beside the other tape (a chain with only joins,
+      // context_beside_joins), else A alone.
+      bool beside = false;
+      if (u.context) {
+        out[u.a] = matcher.match_context(glyphs, chains[u.a], chains[static_cast<std::size_t>(u.context->b)], *u.context, share);
+        beside = out[u.a].accepted;
+      }
+      if (!beside && u.placements < static_cast<int>(u.hypotheses.size()))
+        out[u.a] = wm.back();  // A alone
+      else if (!beside)
+        out[u.a] = matcher.match(glyphs, chains[u.a], 1.0);  // A alone refused by its shape: the reason
     }
   }
   std::vector<Chain> kept;
