@@ -129,7 +129,7 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_option("--foreign-limit", f->foreign_limit,
                   "The chance, at most, that a frame of a tape not in the layout (another sequence, a mixed-up layout file, a foreign strip) "
                   "gives a fix: the fewest glyphs a fix needs grow with the layout's length and shrink with this (default 1e-4: a head "
-                  "over a 9,748-glyph layout needs 27 read; 1e-3 needs 24, but gave a wrong fix in the black-box suites, docs/DECISIONS.md)")
+                  "over a 9,748-glyph layout needs 27 read; 1e-3 needs 24 and bounds a foreign tape's chance ten times higher: docs/DECISIONS.md, 'The foreign-tape limit: 1e-3 tried')")
       ->capture_default_str();
   auto* every_cell = sub->add_flag("--check-cell-grids", f->check_cell_grids,
                                    "The grid check of --no-check-small-cell-grids for cells of every size, not only those under 4 px a "

@@ -435,10 +435,10 @@ std::vector<WindowMatch> match_chains(std::vector<GlyphRead>& glyphs, std::vecto
   // placements beside that tape (decided by positions only, like the rest).
   if (places && o.tape_context && chains.size() >= 2)
     for (Unit& u : units) {
-      // A chain whose only hypotheses are joins (too short alone) is tried
-      // beside the other tape as well, under the unit's share.
-      const bool joins_only = !u.hypotheses.empty() && u.placements == static_cast<int>(u.hypotheses.size());
-      if ((!u.hypotheses.empty() && !(joins_only && o.context_beside_joins)) || chains[u.a].glyph.size() < 4) continue;
+      // A chain with no hypothesis, or (context_beside_joins) only joins
+      // (too short alone), is tried beside the other tape, under the unit's share.
+      const bool beside = u.hypotheses.empty() || (o.context_beside_joins && u.placements == static_cast<int>(u.hypotheses.size()));
+      if (!beside || chains[u.a].glyph.size() < 4) continue;
       auto ctx = tape_context(glyphs, chains, u.a, *places, matcher.layout(), t, o);
       if (ctx && matcher.can_accept_context(glyphs, chains[u.a], chains[static_cast<std::size_t>(ctx->b)], *ctx)) u.context = std::move(ctx);
     }

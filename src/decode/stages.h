@@ -385,6 +385,7 @@ struct ContextPlacement {
   int route_b = -1;
   std::uint64_t first_b = 0;
   bool reversed_b = false;
+  bool operator==(const ContextPlacement&) const = default;
 };
 struct TapeContext {
   int b = -1;  // the other tape's chain

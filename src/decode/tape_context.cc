@@ -289,10 +289,7 @@ std::optional<TapeContext> tape_context(const std::vector<GlyphRead>& glyphs, co
         if (first < static_cast<std::int64_t>(rl.first_index) || first + span_a > static_cast<std::int64_t>(rl.first_index + rl.count)) continue;
         q.first = static_cast<std::uint64_t>(first);
         if (q.route_b == q.route && q.first < q.first_b + static_cast<std::uint64_t>(span_b) && q.first_b < q.first + static_cast<std::uint64_t>(span_a)) continue;  // on B
-        const auto same = [&](const ContextPlacement& p) {
-          return p.route == q.route && p.first == q.first && p.reversed == q.reversed && p.route_b == q.route_b && p.first_b == q.first_b && p.reversed_b == q.reversed_b;
-        };
-        if (std::none_of(ctx.placements.begin(), ctx.placements.end(), same)) ctx.placements.push_back(q);
+        if (std::find(ctx.placements.begin(), ctx.placements.end(), q) == ctx.placements.end()) ctx.placements.push_back(q);
       }
     if (static_cast<int>(ctx.placements.size()) > o.context_max_placements) return std::nullopt;
   }
