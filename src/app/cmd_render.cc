@@ -231,6 +231,8 @@ Command add_plan_command(CLI::App& parent) {
   sub->add_option("--target-px", o->target_module_px, "Smallest module the decoder should see, px (default 3)");
   sub->add_option("--lateral", o->lateral_mm, "Lateral offset of the vehicle from the track, mm");
   sub->add_option("--yaw", o->yaw_deg, "Yaw of the vehicle relative to the track, degrees");
+  sub->add_option("--foreign-limit", o->max_foreign_match,
+                  "The limit decode will run with (its --foreign-limit, default 1e-4): how often a tape not in the layout may fix; it sets how many glyphs a fix needs");
   sub->add_option("-o,--out", *out, "Folder for plan.json and plan.png")->required();
   sub->footer(
       "Examples:\n"

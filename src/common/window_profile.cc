@@ -1,6 +1,8 @@
 #include "common/window_profile.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 #include "common/error.h"
@@ -57,6 +59,44 @@ gf2::Poly best_profile_polynomial(int n, int k) {
     return true;
   });
   return best;
+}
+
+int foreign_min_reads(double positions, double max_foreign_match, int errors) {
+  if (!(positions >= 1) || !(max_foreign_match > 0 && max_foreign_match < 1) || errors < 0)
+    throw std::invalid_argument("foreign_min_reads: positions >= 1, max_foreign_match in (0, 1), errors >= 0");
+  // The sum grows like k^errors while 2^-k falls, so the first k that passes
+  // is the answer; log2(positions / max_foreign_match) reads pass with no error.
+  for (int k = std::max(errors, 1);; ++k) {
+    double tail = 0, c = 1;  // C(k, j)
+    for (int j = 0; j <= errors; ++j) {
+      tail += c;
+      c = c * (k - j) / (j + 1);
+    }
+    if (positions * tail * std::ldexp(1.0, -k) <= max_foreign_match) return k;
+  }
+}
+
+int wrong_fix_min_reads(const MSequence& seq, double eps, double max_wrong_fix, int max_k) {
+  if (!(eps > 0 && eps < 1) || !(max_wrong_fix > 0 && max_wrong_fix < 1) || max_k > 255)
+    throw std::invalid_argument("wrong_fix_min_reads: eps and max_wrong_fix in (0, 1), max_k <= 255");
+  const int n = seq.order();
+  if (n > kMaxExactBoundOrder || max_k < n) return -1;
+  const std::uint64_t N = seq.period();
+  const auto words = seq.generate_packed(0, N + static_cast<std::uint64_t>(max_k));
+  // w[i] = weight of the k-window at i, grown one glyph at a time.
+  std::vector<std::uint8_t> w(N, 0);
+  for (int k = 1; k <= max_k; ++k) {
+    for (std::uint64_t i = 0; i < N; ++i) w[i] = static_cast<std::uint8_t>(w[i] + MSequence::packed_bit(words, i + static_cast<std::uint64_t>(k) - 1));
+    if (k < n) continue;
+    // Shifts by weight, then the bound: eps^w for each.
+    std::vector<std::uint64_t> count(static_cast<std::size_t>(k) + 1, 0);
+    for (std::uint64_t i = 0; i < N; ++i) ++count[w[i]];
+    double B = 0;
+    for (int d = 0; d <= k; ++d)
+      if (count[static_cast<std::size_t>(d)]) B += static_cast<double>(count[static_cast<std::size_t>(d)]) * std::pow(eps, d);
+    if (B <= max_wrong_fix) return k;
+  }
+  return -1;
 }
 
 }  // namespace guidepath

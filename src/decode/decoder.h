@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/camera.h"
+#include "common/window_profile.h"
 #include "decode/marker_pose.h"
 #include "decode/self_calibrate.h"
 #include "decode/thesis_options.h"
@@ -43,7 +44,7 @@ struct DecodeOptions {
   int cluster_reads = 8;              // a match whose glyphs disagree with it in more than max_clustered_errors of any cluster_reads consecutive reads is refused (0: no such test; not with a prior) ...
   int max_clustered_errors = 2;       // ... (misreads are independent; a slipped or mixed chain's are not)
   double max_wrong_fix = 1e-9;        // bound on the wrong-fix probability per frame
-  double max_foreign_match = 1e-4;    // chance that random glyphs (a foreign tape) match some position (rule (c); 1e-3 tried: docs/DECISIONS.md 'The foreign-tape limit: 1e-3 tried')
+  double max_foreign_match = kDefaultMaxForeignMatch;  // 1e-4: chance that random glyphs (a foreign tape) match some position (rule (c); 1e-3 tried: docs/DECISIONS.md 'The foreign-tape limit: 1e-3 tried')
   int max_window_erasures = 2;        // candidate windows may hold this many erasures, each filled both ways
   int max_image_side = 8192;          // larger images are refused
   double corner_bias_px = 0.5;        // systematic error assumed of the outline's glyph corners (blur, threshold) ...

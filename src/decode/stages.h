@@ -22,6 +22,7 @@
 #include "common/msequence.h"
 #include "common/templates.h"
 #include "common/window_index.h"
+#include "common/window_profile.h"
 #include "decode/decoder.h"
 
 namespace guidepath::decode {
@@ -536,7 +537,7 @@ class WindowMatcher {
   // from a foreign tape with no error (rule (c) with e = 0, the whole
   // budget) at the chance max_foreign_match (the fill's
   // fill_enough_foreign_match, not necessarily the rule's own).
-  int foreign_min_reads(double max_foreign_match) const { return static_cast<int>(std::ceil(std::log2(2 * glyphs_ / max_foreign_match))); }
+  int foreign_min_reads(double max_foreign_match) const { return guidepath::foreign_min_reads(2 * glyphs_, max_foreign_match); }
   const gen::Layout& layout() const { return layout_; }
   // The glyphs of all classes in w.
   static int weight(const std::array<int, kClasses>& w) { return w[0] + w[1] + w[2] + w[3]; }

@@ -15,6 +15,9 @@ namespace guidepath::render {
 void PlanOptions::check() const {
   if (step_mm < 0) throw_input_error("--step-mm", "must be positive");
   if (!(target_module_px > 0 && target_module_px < 100)) throw_input_error("--target-px", "must be in (0, 100)");
+  if (!(max_foreign_match > 0 && max_foreign_match < 1)) throw_input_error("--foreign-limit", "must be in (0, 1), as decode's");
+  if (!(max_wrong_fix > 0 && max_wrong_fix < 1) || !(sure_glyph_error > 0 && sure_glyph_error < 1))
+    throw_input_error("plan", "max_wrong_fix and sure_glyph_error must be in (0, 1)");
 }
 
 int window_distance(const gen::Layout& layout, int k) {
@@ -49,6 +52,14 @@ PlanReport plan_camera(const Scene& scene, const Camera& camera, const FloorShap
   rep.min_glyphs = 1 << 30;
   rep.min_module_px = 1e300;
   const double pitch = layout.tape.pitch_mm();
+  // What the decoder's acceptance rule needs (window_match.cc): rule (b) over
+  // the sequence's period, rule (c) over the layout's glyphs (a chain's
+  // direction is known from its E glyphs, so each glyph is one placement).
+  for (const auto& route : layout.routes) rep.glyphs_in_layout += route.count;
+  rep.foreign_reads = foreign_min_reads(static_cast<double>(rep.glyphs_in_layout), o.max_foreign_match);
+  rep.foreign_reads_one_error = foreign_min_reads(static_cast<double>(rep.glyphs_in_layout), o.max_foreign_match, 1);
+  rep.wrong_fix_reads = wrong_fix_min_reads(layout.sequence(), o.sure_glyph_error, o.max_wrong_fix);
+  rep.fix_reads = std::max(rep.wrong_fix_reads >= 0 ? rep.wrong_fix_reads : 2 * layout.order, rep.foreign_reads);
   for (std::size_t r = 0; r < layout.routes.size(); ++r) {
     const auto& route = layout.routes[r];
     if (!o.route.empty() && route.id != o.route) continue;
@@ -76,11 +87,11 @@ PlanReport plan_camera(const Scene& scene, const Camera& camera, const FloorShap
       // Cells left out at crossings are not the camera's fault: count cells.
       const VisibleGlyphs vis = visible_glyphs(scene, view, static_cast<int>(r), true);
       const int cells = static_cast<int>(vis.glyphs.size());
-      // The decoder needs 2n glyphs: the module that matters is the smallest
-      // among the 2n best-resolved ones.
+      // The decoder needs fix_reads glyphs: the module that matters is the
+      // smallest among the fix_reads best-resolved ones.
       std::vector<double> px = vis.module_px;
       std::sort(px.rbegin(), px.rend());
-      const double needed_px = px.empty() ? 0 : px[std::min(px.size(), static_cast<std::size_t>(2 * layout.order)) - 1];
+      const double needed_px = px.empty() ? 0 : px[std::min(px.size(), static_cast<std::size_t>(rep.fix_reads)) - 1];
       if (cells > 0) rp.min_module_any_px = rp.min_module_any_px > 0 ? std::min(rp.min_module_any_px, vis.min_module_px) : vis.min_module_px;
       ++rp.positions;
       if (cells < rp.min_glyphs) {
@@ -117,10 +128,11 @@ PlanReport plan_camera(const Scene& scene, const Camera& camera, const FloorShap
   if (rep.min_module_px > 1e299) rep.min_module_px = 0;
   rep.sees_n = rep.min_glyphs >= layout.order;
   rep.sees_2n = rep.min_glyphs >= 2 * layout.order;
+  rep.sees_fix = rep.min_glyphs >= rep.fix_reads;
   rep.d_k = window_distance(layout, rep.min_glyphs);
   // Module px grows with the module, glyphs in view shrink with it.
   if (rep.min_module_px > 0) rep.module_lo_mm = rep.module_mm * o.target_module_px / rep.min_module_px;
-  if (rep.min_glyphs > 0) rep.module_hi_mm = rep.module_mm * rep.min_glyphs / (2.0 * layout.order);
+  if (rep.min_glyphs > 0) rep.module_hi_mm = rep.module_mm * rep.min_glyphs / static_cast<double>(rep.fix_reads);
   const CameraPose worst = camera_pose_from_track(layout, floor, base_pose(camera, rep.worst_route, rep.worst_s_mm, o), "plan");
   rep.footprint = view_footprint(ViewGeometry(camera, worst, floor));
   return rep;
@@ -136,6 +148,9 @@ nlohmann::json PlanReport::to_json() const {
   for (const auto& p : footprint) fp.push_back({p.x, p.y});
   return {{"format", "guidepath-plan/1"}, {"order", order}, {"module_mm", module_mm}, {"min_glyphs_in_view", min_glyphs},
           {"min_module_px", min_module_px}, {"min_module_any_px", min_module_any_px}, {"sees_n", sees_n}, {"sees_2n", sees_2n}, {"window_distance", d_k},
+          {"glyphs_for_fix",
+           {{"needed", fix_reads}, {"in_view", sees_fix}, {"wrong_fix_bound", wrong_fix_reads >= 0 ? nlohmann::json(wrong_fix_reads) : nlohmann::json(nullptr)},
+            {"foreign_tape", foreign_reads}, {"foreign_tape_one_misread", foreign_reads_one_error}, {"glyphs_in_layout", glyphs_in_layout}}},
           {"module_range_mm", {module_lo_mm, module_hi_mm}}, {"worst", {{"route", worst_route}, {"s_mm", worst_s_mm}}},
           {"routes", routes_j}, {"footprint_mm", fp}};
 }
@@ -147,11 +162,19 @@ std::string PlanReport::summary() const {
   s << "order " << order << ", module " << module_mm << " mm (pitch " << module_mm * 8 << " mm)\n";
   for (const auto& r : routes)
     s << "route " << r.id << ": " << r.min_glyphs << ".." << r.max_glyphs << " whole glyphs in view (fewest at s = " << r.s_at_min_mm
-      << " mm), smallest module " << r.min_module_px << " px among the 2n best-resolved (at s = " << r.s_at_min_module_mm << " mm; "
+      << " mm), smallest module " << r.min_module_px << " px among the " << fix_reads << " best-resolved (at s = " << r.s_at_min_module_mm << " mm; "
       << r.min_module_any_px << " px over all), " << r.positions << " positions\n";
   s << "worst case: " << min_glyphs << " glyphs in view on route " << worst_route << " at s = " << worst_s_mm << " mm; smallest module "
-    << min_module_px << " px among the 2n best-resolved glyphs (" << min_module_any_px << " px over all)\n";
-  s << "n = " << order << " in view: " << (sees_n ? "yes" : "NO") << "; 2n = " << 2 * order << " in view: " << (sees_2n ? "yes" : "no") << "\n";
+    << min_module_px << " px among the " << fix_reads << " best-resolved glyphs (" << min_module_any_px << " px over all)\n";
+  s << "a fix needs " << fix_reads << " glyphs read, none misread: ";
+  if (wrong_fix_reads >= 0)
+    s << wrong_fix_reads << " for the wrong-fix bound";
+  else
+    s << "2n = " << 2 * order << " (the wrong-fix bound is not computed above order " << kMaxExactBoundOrder << ")";
+  s << " and " << foreign_reads << " to tell this tape from one not in the layout (" << glyphs_in_layout << " glyphs; "
+    << foreign_reads_one_error << " with one misread)\n";
+  s << "n = " << order << " in view: " << (sees_n ? "yes" : "NO") << "; 2n = " << 2 * order << " in view: " << (sees_2n ? "yes" : "no") << "; "
+    << fix_reads << " for a fix in view: " << (sees_fix ? "yes" : "NO") << "\n";
   if (d_k >= 0)
     s << "window distance d(" << min_glyphs << ") = " << d_k << ": "
       << (d_k <= 1 ? "a single misread glyph can give a wrong fix; rely on per-glyph confidence"
@@ -159,10 +182,11 @@ std::string PlanReport::summary() const {
       << "\n";
   if (module_lo_mm > 0 && module_hi_mm > 0) {
     if (module_lo_mm <= module_hi_mm)
-      s << "modules from " << module_lo_mm << " to " << module_hi_mm << " mm give >= the target px per module and 2n glyphs in view\n";
+      s << "modules from " << module_lo_mm << " to " << module_hi_mm << " mm give >= the target px per module and the " << fix_reads
+        << " glyphs a fix needs in view\n";
     else
-      s << "no module gives both: >= the target px needs >= " << module_lo_mm << " mm, 2n glyphs need <= " << module_hi_mm
-        << " mm; mount the camera higher or use a lower order\n";
+      s << "no module gives both: >= the target px needs >= " << module_lo_mm << " mm, " << fix_reads << " glyphs in view need <= " << module_hi_mm
+        << " mm; mount the camera higher, or use a lower order or a shorter layout\n";
   }
   return s.str();
 }

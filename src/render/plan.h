@@ -1,13 +1,17 @@
 #pragma once
 // `guidepath plan`: will this camera, mounted like this, read this tape?
 // Glyphs in view along the route (worst case on curves), the smallest module
-// in pixels, whether n and 2n glyphs are in view, the window distance d(k)
-// for the k in view, and the module size range that meets a target.
+// in pixels, whether n and 2n glyphs are in view, how many glyphs the
+// decoder's acceptance rule needs for a fix on this layout and whether they
+// are in view, the window distance d(k) for the k in view, and the module
+// size range that meets a target.
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
+#include "common/window_profile.h"
 #include "render/render_view.h"
 #include "render/track_pose.h"
 
@@ -18,6 +22,10 @@ struct PlanOptions {
   double step_mm = 0;         // default: one pitch
   double target_module_px = 3;  // smallest module the decoder should see
   double lateral_mm = 0, yaw_deg = 0;
+  // The decoder's limits (DecodeOptions' defaults; decode --foreign-limit):
+  double max_foreign_match = kDefaultMaxForeignMatch;  // rule (c)
+  double max_wrong_fix = 1e-9;                          // rule (b) ...
+  double sure_glyph_error = 1e-4;                       // ... for glyphs read surely
   void check() const;
 };
 
@@ -25,7 +33,7 @@ struct RoutePlan {
   std::string id;
   int min_glyphs = 0, max_glyphs = 0;
   double s_at_min_mm = 0;
-  double min_module_px = 0, s_at_min_module_mm = 0;  // among the 2n best-resolved glyphs in view
+  double min_module_px = 0, s_at_min_module_mm = 0;  // among the fix_reads best-resolved glyphs in view
   double min_module_any_px = 0;                       // among every glyph in view
   int positions = 0;
 };
@@ -35,11 +43,19 @@ struct PlanReport {
   double module_mm = 0;
   std::vector<RoutePlan> routes;
   int min_glyphs = 0;
-  double min_module_px = 0;      // smallest module among the 2n best-resolved glyphs, worst position
+  double min_module_px = 0;      // smallest module among the fix_reads best-resolved glyphs, worst position
   double min_module_any_px = 0;  // smallest module of any whole glyph in view
   bool sees_n = false, sees_2n = false;
+  // Glyphs a fix needs, all read surely and none disagreeing, one tape in
+  // view (a frame with more hypotheses splits the limits and needs more):
+  std::uint64_t glyphs_in_layout = 0;
+  int wrong_fix_reads = -1;  // rule (b), the wrong-fix bound (-1: order > 22, not computed)
+  int foreign_reads = 0;     // rule (c), telling this tape from one not in the layout
+  int foreign_reads_one_error = 0;  // ... with one glyph misread
+  int fix_reads = 0;         // the larger of the two (2n where (b) is not computed)
+  bool sees_fix = false;     // fix_reads glyphs in view everywhere
   int d_k = -1;                       // window distance of the k = min_glyphs in view (-1: not computed)
-  double module_lo_mm = 0, module_hi_mm = 0;  // module sizes meeting the target and 2n glyphs
+  double module_lo_mm = 0, module_hi_mm = 0;  // module sizes meeting the target and fix_reads glyphs
   std::string worst_route;
   double worst_s_mm = 0;
   std::vector<cv::Point2d> footprint; // at the worst position

@@ -15,7 +15,8 @@ expect 0 'wrote 5 frames' -- simulate --layout "$L" --camera "$FWD" --route main
 expect 0 'wrote 3 frames' -- simulate --layout "$L" --camera "$HEAD" --route aisle1 --from 100 --to 200 --speed 1000 --fps 20 -o "$WORK/video/drive.avi"
 [ -s "$WORK/video/drive.avi" ] && [ -s "$WORK/video/truth.jsonl" ] || { echo "FAIL: video output"; FAILS=$((FAILS + 1)); }
 expect 0 'worst case: [0-9]+ glyphs in view' -- plan --layout "$L" --camera "$FWD" -o "$WORK/plan_fwd"
-expect 0 'n = 12 in view: NO' -- plan --layout "$L" --camera "$HEAD" -o "$WORK/plan_head"
+expect 0 'n = 12 in view: NO; 2n = 24 in view: no; 24 for a fix in view: NO' -- plan --layout "$L" --camera "$HEAD" -o "$WORK/plan_head"
+expect 0 'a fix needs 21 glyphs read, none misread: 20 for the wrong-fix bound and 21 to' -- plan --layout "$L" --camera "$FWD" --foreign-limit 1e-3 -o "$WORK/plan_fwd3"
 for f in plan_fwd/plan.png plan_fwd/plan.json plan_head/plan.png; do
   [ -s "$WORK/$f" ] || { echo "FAIL: $f missing"; FAILS=$((FAILS + 1)); }
 done
@@ -31,5 +32,7 @@ expect 2 "unknown key 'speed'" -- render --layout "$L" --camera "$FWD" --pose ro
 expect 2 'noise: must be in' -- render --layout "$L" --camera "$FWD" --pose route=main,s=100 --noise 500 -o "$WORK/x.png"
 expect 2 'give an image name' -- render --layout "$L" --camera "$FWD" --pose route=main,s=100 -o "$WORK/x.txt"
 [ -e "$WORK/x.png" ] && { echo "FAIL: image written on bad input"; FAILS=$((FAILS + 1)); }
+expect 2 'foreign-limit: must be in' -- plan --layout "$L" --camera "$FWD" --foreign-limit 0 -o "$WORK/plan_bad"
+[ -e "$WORK/plan_bad" ] && { echo "FAIL: plan folder written on bad input"; FAILS=$((FAILS + 1)); }
 expect 2 'is not on route' -- simulate --layout "$L" --camera "$FWD" --route main --from 900000 -o "$WORK/d2"
 finish

@@ -16,6 +16,7 @@
 #include <numbers>
 #include <random>
 
+#include "render/plan.h"
 #include "render/render_view.h"
 #include "render/track_pose.h"
 #include "render/truth.h"
@@ -1008,6 +1009,57 @@ TEST(WindowMatcher, CanAcceptAndSharesOfTheLimits) {
     EXPECT_LE(m.match(glyphs, chain, 1e-3).max_errors, full.max_errors) << k;
   }
   EXPECT_GT(first_accepted, n);
+}
+
+// `plan` says how many glyphs a fix needs (render/plan.cc, from
+// common/window_profile.h); the decoder must agree: a chain read surely and
+// as printed is refused with one glyph fewer and fixed with that many, at
+// three places. The loop at order 9 and the warehouse (rule (c), the
+// layout's length, decides) and the loop at order 16 (rule (b), the
+// sequence's weights, decides).
+TEST(WindowMatcher, FewestReadsForAFixAreWhatPlanReports) {
+  const render::PlanOptions po;
+  const DecodeOptions d;
+  EXPECT_EQ(po.max_foreign_match, d.max_foreign_match);
+  EXPECT_EQ(po.max_wrong_fix, d.max_wrong_fix);
+  EXPECT_EQ(po.sure_glyph_error, d.assumed_sure_glyph_error);
+  EXPECT_GE(1.0, d.sure_confidence);
+  const gen::Layout o16 = gen::build_layout(gen::read_path_file(gen::testing::source_dir() + "/examples/loop.json"), [] {
+    gen::GenOptions o;
+    o.order = 16;
+    return o;
+  }());
+  struct Case {
+    const gen::Layout* layout;
+    bool wrong_fix_decides;
+  };
+  for (const Case& c : {Case{&loop_layout(), false}, Case{&warehouse_layout(), false}, Case{&o16, true}}) {
+    const gen::Layout& layout = *c.layout;
+    double G = 0;
+    for (const auto& r : layout.routes) G += static_cast<double>(r.count);
+    const int b = wrong_fix_min_reads(layout.sequence(), po.sure_glyph_error, po.max_wrong_fix);
+    const int f = foreign_min_reads(G, po.max_foreign_match);
+    ASSERT_GT(b, layout.order);
+    EXPECT_EQ(b > f, c.wrong_fix_decides) << layout.order << ": " << b << " against " << f;
+    const int needed = std::max(b, f);
+    const WindowMatcher m(layout, d);
+    const auto& route = layout.routes.front();
+    for (std::uint64_t at : {std::uint64_t{3}, route.count / 2, route.count - static_cast<std::uint64_t>(needed) - 2}) {
+      for (int k : {needed - 1, needed}) {
+        auto [glyphs, chain] = read_chain(layout, route.first_index + at, k, 1);
+        chain.oriented = true;
+        const WindowMatch wm = m.match(glyphs, chain, 1.0);
+        EXPECT_EQ(wm.accepted, k == needed) << "order " << layout.order << " at " << at << ", " << k << " glyphs";
+        if (wm.accepted) {
+          EXPECT_EQ(wm.first_index, route.first_index + at);
+        }
+      }
+    }
+  }
+  // With one misread allowed for, rule (c) asks for more.
+  EXPECT_GT(foreign_min_reads(9748, 1e-4, 1), foreign_min_reads(9748, 1e-4));
+  EXPECT_EQ(foreign_min_reads(9748, 1e-4), 27);
+  EXPECT_EQ(foreign_min_reads(9748, 1e-3), 24);
 }
 
 // The exact bound for every E in one pass (bounds_over) is bound_over's

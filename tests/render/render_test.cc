@@ -6,6 +6,7 @@
 #include <fstream>
 #include <opencv2/imgproc.hpp>
 
+#include "common/error.h"
 #include "common/json_file.h"
 #include "common/templates.h"
 #include "render/plan.h"
@@ -336,6 +337,30 @@ TEST(Plan, GlyphCountMatchesGeometry) {
   EXPECT_TRUE(r2.sees_2n);
   EXPECT_GE(r2.d_k, 2);
   EXPECT_EQ(window_distance(layout, layout.order), 1);
+  // The glyphs a fix needs are the decoder's (tests/decode: the decoder
+  // agrees): on this 6 m line of order 9, rule (c) over its 250 glyphs
+  // (22) rather than 2n (18), and rule (b) (18) and (c) alike where the
+  // foreign-tape limit is looser; the module range is for that many.
+  EXPECT_EQ(r2.glyphs_in_layout, 250u);
+  EXPECT_EQ(r2.foreign_reads, 22);
+  EXPECT_EQ(layout.order, 9);
+  EXPECT_EQ(r2.wrong_fix_reads, 18);
+  EXPECT_EQ(r2.fix_reads, 22);
+  EXPECT_GT(r2.foreign_reads_one_error, r2.foreign_reads);
+  EXPECT_TRUE(r2.sees_fix);
+  EXPECT_FALSE(rep.sees_fix);
+  EXPECT_NEAR(r2.module_hi_mm, 3.0 * r2.min_glyphs / 22, 1e-9);
+  PlanOptions loose;
+  loose.max_foreign_match = 1e-3;
+  const PlanReport r3 = plan_camera(scene, fwd, FloorShape{}, loose);
+  EXPECT_EQ(r3.foreign_reads, 18);
+  EXPECT_EQ(r3.fix_reads, 18);
+  const nlohmann::json j = r3.to_json();
+  EXPECT_EQ(j.at("glyphs_for_fix").at("needed"), 18);
+  EXPECT_EQ(j.at("glyphs_for_fix").at("wrong_fix_bound"), 18);
+  EXPECT_EQ(j.at("glyphs_for_fix").at("foreign_tape"), 18);
+  loose.max_foreign_match = 1;
+  EXPECT_THROW(plan_camera(scene, fwd, FloorShape{}, loose), InputError);
 }
 
 TEST(Render, RampAndBumpMoveTheImage) {
