@@ -439,7 +439,10 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
     if (Er < E) E = Er;
     if (E < 0) {
       best.bound = B(0);
-      best.reason = "too few glyphs to tell this tape from a foreign one: " + std::to_string(k_read) + " read";
+      // How many this layout, at this match's share of the limit, needs with
+      // none disagreeing (what `plan` counts for a share of 1).
+      best.reason = "too few glyphs to tell this tape from a foreign one: " + std::to_string(k_read) + " read, " +
+                    std::to_string(guidepath::foreign_min_reads(N, max_foreign_match)) + " needed on this layout";
       return best;
     }
     bE = B(E);

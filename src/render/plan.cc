@@ -199,11 +199,17 @@ cv::Mat plan_picture(const Scene& scene, const Camera& camera, const FloorShape&
   ro.supersample = 2;
   cv::Mat v = render_view(scene, view, ro), left;
   cv::cvtColor(v, left, cv::COLOR_GRAY2BGR);
-  // Outline the glyphs the plan counted.
+  // Outline the glyphs the plan counted: the fix_reads best-resolved in
+  // green (those a fix needs), the rest in orange.
   const VisibleGlyphs vis = visible_glyphs(scene, view, route_index(layout, rep.worst_route, "plan"));
   const double h = layout.tape.glyph_mm() / 2;
-  for (int gi : vis.glyphs) {
-    const auto& g = scene.glyphs()[static_cast<std::size_t>(gi)];
+  std::vector<std::size_t> by_px(vis.glyphs.size());
+  for (std::size_t i = 0; i < by_px.size(); ++i) by_px[i] = i;
+  std::stable_sort(by_px.begin(), by_px.end(), [&](std::size_t a, std::size_t b) { return vis.module_px[a] > vis.module_px[b]; });
+  std::vector<char> needed(vis.glyphs.size(), 0);
+  for (std::size_t i = 0; i < by_px.size() && i < static_cast<std::size_t>(rep.fix_reads); ++i) needed[by_px[i]] = 1;
+  for (std::size_t i = 0; i < vis.glyphs.size(); ++i) {
+    const auto& g = scene.glyphs()[static_cast<std::size_t>(vis.glyphs[i])];
     std::vector<cv::Point> q;
     const double ct = std::cos(g.pose.heading_rad), sn = std::sin(g.pose.heading_rad);
     const double du[4] = {-h, h, h, -h}, dv[4] = {h, h, -h, -h};
@@ -212,7 +218,7 @@ cv::Mat plan_picture(const Scene& scene, const Camera& camera, const FloorShape&
       view.pixel_of_floor(g.pose.x_mm + du[k] * ct - dv[k] * sn, g.pose.y_mm + du[k] * sn + dv[k] * ct, u, vv);
       q.emplace_back(static_cast<int>(std::lround(u)), static_cast<int>(std::lround(vv)));
     }
-    cv::polylines(left, q, true, cv::Scalar(0, 200, 0), 1, cv::LINE_AA);
+    cv::polylines(left, q, true, needed[i] ? cv::Scalar(0, 200, 0) : cv::Scalar(0, 140, 255), 1, cv::LINE_AA);
   }
   // Floor map of the footprint over the tape.
   const int H = left.rows, W = left.rows;
@@ -252,6 +258,8 @@ cv::Mat plan_picture(const Scene& scene, const Camera& camera, const FloorShape&
   cv::putText(right, "footprint (red), camera nadir (blue)", cv::Point(8, 20), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   cv::putText(left, std::to_string(vis.glyphs.size()) + " glyphs in view, module >= " + std::to_string(vis.min_module_px).substr(0, 5) + " px",
               cv::Point(8, 24), cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(0, 160, 0), 2, cv::LINE_AA);
+  cv::putText(left, "a fix needs " + std::to_string(rep.fix_reads) + (rep.sees_fix ? " (green): in view everywhere" : ": NOT in view everywhere"),
+              cv::Point(8, 52), cv::FONT_HERSHEY_SIMPLEX, 0.7, rep.sees_fix ? cv::Scalar(0, 160, 0) : cv::Scalar(0, 0, 220), 2, cv::LINE_AA);
   cv::Mat both;
   cv::hconcat(left, right, both);
   return both;

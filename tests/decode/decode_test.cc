@@ -2572,6 +2572,14 @@ TEST(Foreign, TheLimitDecidesHowFewGlyphsTellTheTape) {
     const Fix f = Decoder(layout, std::nullopt).decode(img);
     EXPECT_EQ(f.status, "no_fix");
     EXPECT_NE(f.reason.find("foreign"), std::string::npos) << f.reason;
+    // The reason says how many this layout needs: 27 at the least (plan's
+    // count, a share of 1), more where the frame's limits are split.
+    int read = 0, needed = 0;
+    ASSERT_EQ(std::sscanf(f.reason.c_str(), "too few glyphs to tell this tape from a foreign one: %d read, %d needed on this layout", &read, &needed), 2)
+        << f.reason;
+    EXPECT_EQ(read, f.symbols);
+    EXPECT_GE(needed, foreign_min_reads(9748, 1e-4));
+    EXPECT_GT(needed, read);
     ASSERT_NO_FATAL_FAILURE(expect_fix_on_main(Decoder(layout, std::nullopt, looser).decode(img), truth));
   }
   {
