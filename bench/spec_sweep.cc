@@ -62,12 +62,14 @@
 #include <cstdlib>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
+#include <map>
 #include <optional>
 #include <random>
 #include <string>
 
 #include "common/camera.h"
 #include "common/primitive.h"
+#include "common/window_profile.h"
 #include "decode/decoder.h"
 #include "decode/stages.h"
 #include "gen/layout.h"
@@ -194,6 +196,11 @@ int main(int argc, char** argv) {
   // fill_match_below_px a module or more, under it, by its pixels]
   long class_reads[4][4] = {}, class_misreads[4][4] = {};
   long decoded = 0;  // views decoded (--foreign-layout skips some)
+  // Views showing the glyphs the acceptance rule needs for a fix (plan's
+  // count: rule (b) for sure reads over the polynomial's period, rule (c)
+  // over the tape's glyphs), and of them fixed; (b) by polynomial, cached.
+  long rule_enough = 0, rule_enough_fixed = 0;
+  std::map<std::uint64_t, int> wrong_fix_reads;
   long fixes = 0, enough = 0, enough_fixed = 0, wrong = 0, inaccurate = 0, reads = 0, misreads = 0, sure_reads = 0, sure_misreads = 0;
   double sum_es2 = 0, sum_el2 = 0;  // squared s and lateral errors of the fixes not wrong, in pitches
   long accurate_n = 0;
@@ -372,6 +379,12 @@ int main(int argc, char** argv) {
     const cv::Point2d truth = route.track(with_file ? cam.principal_floor() : floor_seen_at(cam, {(W - 1) / 2.0, (H - 1) / 2.0}));
     const bool should = visible >= std::max(2 * order + 6, 28) && std::abs(truth.y) < 4 * pt;
     enough += should;
+    auto b_it = wrong_fix_reads.find(mask);
+    if (b_it == wrong_fix_reads.end())
+      b_it = wrong_fix_reads.emplace(mask, guidepath::wrong_fix_min_reads(guidepath::MSequence(mask), options.assumed_sure_glyph_error, options.max_wrong_fix)).first;
+    const int rule_needed = std::max(b_it->second, guidepath::foreign_min_reads(static_cast<double>(tape.count()), options.max_foreign_match));
+    const bool rule_should = visible >= rule_needed && std::abs(truth.y) < 4 * pt;
+    rule_enough += rule_should;
     const long index = static_cast<long>(tape.first_index) + static_cast<long>(std::floor((truth.x - tape.offset_mm) / pt + 0.5));
     char what[320];
     std::snprintf(what, sizeof what, "order %d mask 0x%llx %dx%d %s h %.0f pitch %.0f f %.0f module %.2f mm (%.1f px) arc %.0f %s floor %d %s %s%s view %d",
@@ -381,6 +394,7 @@ int main(int argc, char** argv) {
     if (fix.status == "fix") {
       ++fixes;
       enough_fixed += should;
+      rule_enough_fixed += rule_should;
       const double es = fix.s_mm - truth.x, el = fix.lateral_mm - truth.y;
       const bool is_wrong = std::abs(static_cast<long>(fix.index) - index) > 1 || std::abs(es) > pt / 2 || std::abs(el) > pt / 2;
       const bool is_inaccurate = !is_wrong && (std::abs(es) > 0.1 * pt || std::abs(el) > 0.1 * pt);
@@ -394,6 +408,8 @@ int main(int argc, char** argv) {
       if (args.list && (is_wrong || is_inaccurate))
         std::printf("%s: index %llu (truth %ld), s %+.2f mm, lateral %+.2f mm | %s\n", is_wrong ? "WRONG" : "inaccurate", static_cast<unsigned long long>(fix.index),
                     index, es, el, what);
+    } else if (args.list && rule_should && !should) {
+      std::printf("no fix (%d glyphs in view, %d needed): %s | %s\n", visible, rule_needed, fix.reason.substr(0, 120).c_str(), what);
     } else if (args.list && should) {
       std::printf("no fix (%d glyphs in view): %s | %s\n", visible, fix.reason.substr(0, 120).c_str(), what);
     }
@@ -415,11 +431,11 @@ int main(int argc, char** argv) {
         }
     }
   }
-  std::printf("| views | fixes | showing enough glyphs | of them fixed | wrong | inaccurate (> 0.1 pitch) | RMS s, lateral (pitch) | misread / read | at confidence >= 0.75 |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| views | fixes | showing enough glyphs | of them fixed | showing the glyphs the rule needs | of them fixed | wrong | inaccurate (> 0.1 pitch) | RMS s, lateral (pitch) | misread / read | at confidence >= 0.75 |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   const double n_acc = static_cast<double>(std::max(1L, accurate_n));
-  std::printf("| %d | %ld | %ld | %ld | %ld | %ld | %.4f, %.4f | %ld / %ld | %ld / %ld |\n", args.views, fixes, enough, enough_fixed, wrong, inaccurate,
-              std::sqrt(sum_es2 / n_acc), std::sqrt(sum_el2 / n_acc), misreads, reads, sure_misreads, sure_reads);
+  std::printf("| %d | %ld | %ld | %ld | %ld | %ld | %ld | %ld | %.4f, %.4f | %ld / %ld | %ld / %ld |\n", args.views, fixes, enough, enough_fixed, rule_enough,
+              rule_enough_fixed, wrong, inaccurate, std::sqrt(sum_es2 / n_acc), std::sqrt(sum_el2 / n_acc), misreads, reads, sure_misreads, sure_reads);
   if (!args.foreign_layout.empty())
     std::printf("\nForeign layout (%s): %ld views decoded from another tape's layout, %ld fixes (each a wrong one), at max_foreign_match %g.\n",
                 args.foreign_layout.c_str(), decoded, fixes, options.max_foreign_match);

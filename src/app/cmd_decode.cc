@@ -90,7 +90,9 @@ Command add_decode_command(CLI::App& parent) {
   sub->add_option("IMAGE", f->inputs, "Images, folders, glob patterns or videos")->required();
   sub->add_option("--layout", f->layout, "layout.json of the installed tape")->required();
   sub->add_option("--camera", f->camera, "Calibration (camera.json, OpenCV YAML/XML, ROS camera_info): undistorts before positioning");
-  sub->add_option("--debug", f->debug, "Folder for an overlay per frame (glyphs by bit, window, fix)");
+  sub->add_option("--debug", f->debug,
+                  "Folder for an overlay per frame (glyphs by bit, window, fix) and a picture of each stage before it (NAME.1_threshold.png, "
+                  "2_components, 3_glyphs, 4_chains)");
   sub->add_option("--threads", f->threads, "Frames decoded in parallel (default 1)");
   sub->add_flag("-q,--quiet", f->quiet, "No summary line on stderr");
   sub->add_flag("--same-camera", f->same_camera,
@@ -184,6 +186,7 @@ Command add_decode_command(CLI::App& parent) {
             else if (f->no_check_small_cell_grids) options.cell_max_shared_wrong = -1;
             options.fill_cross_check = !f->no_cross_check_far_cells;
             options.profile = f->profile;
+            options.debug = !f->debug.empty();
             options.profile_patch_glyphs = f->profile_patch;
             if (f->profile && !camera) throw_input_error("--profile", "needs --camera (the profile is metric 3D)");
             if (f->thesis_pose != "auto" && f->pipeline != "thesis") throw_input_error("--thesis-pose", "needs --pipeline thesis");
@@ -233,6 +236,12 @@ Command add_decode_command(CLI::App& parent) {
                   for (char& ch : safe)
                     if (ch == '/' || ch == '#' || ch == ' ') ch = '_';
                   cv::imwrite((fs::path(f->debug) / (safe + ".debug.png")).string(), decoder.debug_overlay(img, fix));
+                  // Each stage's picture (DecodeOptions::debug) but the last, which
+                  // is the overlay above (drawn after a running focal's repose).
+                  int k = 0;
+                  for (const auto& [stage, pic] : fix.debug_images)
+                    if (stage != "fix") cv::imwrite((fs::path(f->debug) / (safe + "." + std::to_string(++k) + "_" + stage + ".png")).string(), pic);
+                  fix.debug_images.clear();
                 }
               }
               ++frames;

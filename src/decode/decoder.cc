@@ -947,8 +947,11 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       }
     fix.stage_ms.emplace_back(stage, ms);
   };
+  cv::Mat grey;
   auto done = [&]() {
     fix.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    // The last stage's picture after the clock: a debug picture is no stage.
+    if (impl_->options.debug && !grey.empty()) fix.debug_images.emplace_back("fix", debug_overlay(grey, fix));
     return fix;
   };
   const DecodeOptions& o = impl_->options;
@@ -962,7 +965,6 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
                  std::to_string(o.max_image_side) + " px a side";
     return done();
   }
-  cv::Mat grey;
   if (!frame_grey(image, grey)) {
     fix.reason = "image with " + std::to_string(image.channels()) + " channels (grey, grey and alpha, colour or colour and alpha expected)";
     return done();
@@ -973,6 +975,8 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   std::vector<GlyphRead> glyphs;
   std::vector<Chain> chains;
   cv::Mat read_grey;  // the image the glyphs were detected in (inverted for light-on-dark)
+  DetectSeen detect_seen;  // DecodeOptions::debug: what detection saw in the pass kept
+  thesis::ThesisSeen thesis_seen;  // ... and the thesis' steps
   std::vector<WindowMatch> thesis_matches;  // --pipeline thesis: its windows, located
   const bool thesis = o.pipeline == "thesis";
   if (thesis) fix.pipeline = "thesis";
@@ -980,8 +984,10 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   for (int pass = 0; thesis && pass < (o.both_polarities ? 2 : 1); ++pass) {
     const bool dark_objects = (pass == 1) == light_first;  // the ink is the thesis' "object"
     lap("grey");
-    thesis::ThesisRead tr = thesis::read_thesis(grey, dark_objects, impl_->thesis, o.thesis, lap);
+    thesis::ThesisSeen pass_seen;
+    thesis::ThesisRead tr = thesis::read_thesis(grey, dark_objects, impl_->thesis, o.thesis, lap, o.debug ? &pass_seen : nullptr);
     if (pass == 0 || tr.glyphs.size() > glyphs.size()) {
+      thesis_seen = std::move(pass_seen);
       glyphs = std::move(tr.glyphs);
       chains = std::move(tr.windows);
       thesis_matches.clear();
@@ -997,7 +1003,8 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     if (invert) cv::bitwise_not(grey, g);
     else g = grey;
     lap("grey");
-    std::vector<GlyphRead> gl = detect_glyphs(g, *impl_->tmpl, o, layout.order);
+    DetectSeen pass_seen;
+    std::vector<GlyphRead> gl = detect_glyphs(g, *impl_->tmpl, o, layout.order, o.debug ? &pass_seen : nullptr);
     lap("detect");
     std::vector<Chain> ch = chain_glyphs(gl, *impl_->tmpl);
     lap("chain");
@@ -1008,10 +1015,17 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       glyphs = std::move(gl);
       chains = std::move(ch);
       read_grey = g;
+      detect_seen = std::move(pass_seen);
     }
     // A chain of n glyphs in the layout's polarity: the tape is there as printed;
     // the other polarity (a tape printed inverted) is not tried.
     if (!chains.empty() && static_cast<int>(chains.front().glyph.size()) >= layout.order) break;
+  }
+  if (o.debug) {
+    if (thesis) add_thesis_pictures(grey, thesis_seen, fix.debug_images);
+    else add_detect_pictures(grey, detect_seen, fix.debug_images);
+    add_glyph_pictures(grey, glyphs, chains, o.min_confidence, fix.debug_images);
+    lap("debug");
   }
   if (glyphs.empty()) {
     fix.reason = thesis && !thesis_reason.empty() ? thesis_reason : "no glyphs found";

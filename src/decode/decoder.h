@@ -138,7 +138,7 @@ struct DecodeOptions {
   bool profile = false;               // with a camera file: the 3D profile of the visible track (track_profile.h)
   int profile_patch_glyphs = 2;       // each glyph's 3D position from the pose of itself and this many neighbours each side (0: its own)
   double marker_range_mm = 3000;      // with a fix, markers are looked for only this near it (the search costs 10-50 ms)
-  bool debug = false;                 // keep per-stage images in the result
+  bool debug = false;                 // keep a picture of each stage in the result (Fix::debug_images)
   void check() const;
 };
 
@@ -223,6 +223,17 @@ struct Fix {
   cv::Vec2d principal_point{0, 0};
   std::optional<MarkerRead> marker;     // a dock marker of the layout in view (with or without a fix)
   std::vector<GlyphRead> glyphs;   // everything classified (for --debug)
+  // DecodeOptions::debug: a picture of each stage, in order, BGR at the
+  // frame's size: "threshold" (detection's first pass, dark where set),
+  // "components" (each one tried: green read as a glyph, red not),
+  // "glyphs" (detected, by bit: E red, H blue, doubtful orange), "chains"
+  // (each chain in its colour through its glyphs, with the cells the fill
+  // read: predicted cells thin, cells read by their pixels yellow) and
+  // "fix" (debug_overlay). The thesis' pipeline gives its own first steps
+  // instead of the first two: "threshold" (at the histogram's valley),
+  // "contours", "polygons" (with their corner vertices, by what the tree
+  // search recognised).
+  std::vector<std::pair<std::string, cv::Mat>> debug_images;
   std::vector<std::string> other_routes;  // other tapes seen in the view
   int route_index = -1;                   // into the layout's routes
   cv::Matx33d floor_from_image = cv::Matx33d::eye();  // plant mm from (undistorted) pixels, of the fix's chain

@@ -720,7 +720,7 @@ void split_region(const cv::Mat& det, const cv::Mat& bin, cv::Mat& labels, std::
 
 }  // namespace
 
-std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o, int min_glyphs) {
+std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o, int min_glyphs, DetectSeen* seen) {
   std::vector<GlyphRead> out;
   const int W = grey.cols, H = grey.rows;
   // Components are found at 1/S resolution (S = 2 for frames of 1280x720
@@ -1011,8 +1011,21 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     region_of.assign(boxes.size(), 0);
     thread_local std::vector<int> unread;
     unread.clear();
-    for (int c = 1; c < n; ++c)
-      if (!read_component(c)) unread.push_back(c);
+    // The first pass as seen (DecodeOptions::debug).
+    const bool record = seen && seen->threshold.empty();
+    if (record) {
+      seen->threshold = bin.clone();
+      seen->scale = S;
+    }
+    for (int c = 1; c < n; ++c) {
+      const bool read = read_component(c);
+      if (!read) unread.push_back(c);
+      if (record) {
+        const ComponentBox& b = boxes[static_cast<std::size_t>(c)];
+        seen->components.emplace_back(b.left * S, b.top * S, (b.right - b.left + 1) * S, (b.bottom - b.top + 1) * S);
+        seen->read.push_back(read);
+      }
+    }
     if (S == 2 && auto_scale && o.full_resolution_retry && static_cast<int>(out.size()) < min_glyphs) {
       // Blobs of a small glyph's size at half resolution (5 modules of 1 to
       // 2.4 px: a glyph of 2 to 4.8 px a module at full resolution), mostly

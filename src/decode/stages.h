@@ -138,7 +138,30 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
 // glyph's size is searched again at full resolution
 // (DecodeOptions::full_resolution_retry); the decoder passes the layout's
 // order: fewer glyphs cannot make a window.
-std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o, int min_glyphs = 0);
+// With `seen` (DecodeOptions::debug), what the first pass saw: its binary
+// image at its resolution and every component it tried, in full-resolution
+// pixels, with whether it was read as a glyph.
+struct DetectSeen {
+  cv::Mat threshold;  // CV_8UC1, set where dark (at 1 / scale of the frame)
+  int scale = 1;
+  std::vector<cv::Rect> components;
+  std::vector<char> read;
+};
+std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& tmpl, const DecodeOptions& o, int min_glyphs = 0, DetectSeen* seen = nullptr);
+
+// DecodeOptions::debug, the pictures of the stages (Fix::debug_images,
+// stage_pictures.cc), drawn over the frame's grey image: detection's
+// "threshold" and "components"; the thesis' "threshold", "contours" and
+// "polygons" (with their corner vertices and recognition); and for both the
+// "glyphs" read and the "chains" (the thesis' windows) with the cells the
+// fill read.
+void add_detect_pictures(const cv::Mat& grey, const DetectSeen& seen, std::vector<std::pair<std::string, cv::Mat>>& out);
+namespace thesis {
+struct ThesisSeen;
+}
+void add_thesis_pictures(const cv::Mat& grey, const thesis::ThesisSeen& seen, std::vector<std::pair<std::string, cv::Mat>>& out);
+void add_glyph_pictures(const cv::Mat& grey, const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, double min_confidence,
+                        std::vector<std::pair<std::string, cv::Mat>>& out);
 
 // After the match (corner_refine.cc; the decoder runs it on the fix's glyphs
 // where a pose is wanted): a classified glyph's corners (module square

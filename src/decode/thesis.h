@@ -149,6 +149,16 @@ struct ThesisContext {
   double pitch_mm = 24, module_mm = 3;
   int order = 12;
 };
-ThesisRead read_thesis(const cv::Mat& grey, bool dark_objects, const ThesisContext& ctx, const ThesisOptions& o, const std::function<void(const char*)>& lap);
+// With `seen` (DecodeOptions::debug): each step's result, for its picture.
+struct ThesisSeen {
+  int level = -1;                                  // 1. the valley's grey level
+  cv::Mat objects;                                 // 1. object pixels 255, at the frame's size
+  std::vector<std::vector<cv::Point>> contours;    // 2. outer boundaries traced
+  std::vector<std::vector<cv::Point2d>> polygons;  // 3. each contour's polygon
+  std::vector<std::vector<cv::Point2d>> corners;   // 4. its corner vertices
+  std::vector<int> bits;                           // 5. the tree search's code (-1: none)
+};
+ThesisRead read_thesis(const cv::Mat& grey, bool dark_objects, const ThesisContext& ctx, const ThesisOptions& o, const std::function<void(const char*)>& lap,
+                       ThesisSeen* seen = nullptr);
 
 }  // namespace guidepath::decode::thesis

@@ -27,11 +27,13 @@ cv::Point2d area_centroid(const std::vector<cv::Point2d>& p) {
 
 }  // namespace
 
-ThesisRead read_thesis(const cv::Mat& grey, bool dark_objects, const ThesisContext& ctx, const ThesisOptions& o, const std::function<void(const char*)>& lap) {
+ThesisRead read_thesis(const cv::Mat& grey, bool dark_objects, const ThesisContext& ctx, const ThesisOptions& o, const std::function<void(const char*)>& lap,
+                       ThesisSeen* seen) {
   ThesisRead out;
   const GlyphTemplate& t = *ctx.tmpl;
   // 1. Threshold at the histogram valley.
   const int level = valley_threshold(grey);
+  if (seen) seen->level = level;
   if (level < 0) {
     out.reason = "the grey-level histogram has no valley between two modes (thesis threshold)";
     lap("threshold");
@@ -40,9 +42,12 @@ ThesisRead read_thesis(const cv::Mat& grey, bool dark_objects, const ThesisConte
   cv::Mat bin;
   threshold_objects(grey, level, dark_objects, bin);
   lap("threshold");
+  if (seen) seen->objects = bin(cv::Rect(1, 1, grey.cols, grey.rows)) * 255;  // tracing marks the pixels it passes
   // 2. Contours.
   const std::vector<Contour> contours = trace_contours(bin, o.min_contour_px, o.max_contour_px);
   lap("contours");
+  if (seen)
+    for (const Contour& c : contours) seen->contours.push_back(contour_points(c));
   // 3. Polygons.
   std::vector<std::vector<cv::Point2d>> polygons;
   std::vector<double> module_px;
@@ -66,6 +71,11 @@ ThesisRead read_thesis(const cv::Mat& grey, bool dark_objects, const ThesisConte
   std::vector<double> scores(corners.size(), 0);
   for (std::size_t k = 0; k < corners.size(); ++k) bits[k] = recognise(corners[k], ctx.models, o, scores[k]);
   lap("recognise");
+  if (seen) {
+    seen->polygons = polygons;
+    seen->corners = corners;
+    seen->bits = bits;
+  }
   // 6. Vertex matching -> each glyph's model -> image homography.
   std::vector<cv::Matx33d> Hs;
   std::vector<std::size_t> from;

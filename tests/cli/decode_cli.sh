@@ -48,6 +48,9 @@ if [ $rc != 0 ] || [ "$(printf '%s\n' "$out" | wc -l)" != 4 ] || ! printf '%s' "
   echo "FAIL: batch with broken files: rc=$rc $out $(cat "$WORK/err")"; FAILS=$((FAILS + 1))
 else PASSES=$((PASSES + 1)); fi
 [ -s "$WORK/dbg/$(echo "$WORK/batch/a.png" | tr '/ #' '___').debug.png" ] || { echo "FAIL: debug overlay missing"; FAILS=$((FAILS + 1)); }
+for stage in 1_threshold 2_components 3_glyphs 4_chains; do
+  [ -s "$WORK/dbg/$(echo "$WORK/batch/a.png" | tr '/ #' '___').$stage.png" ] || { echo "FAIL: debug picture $stage missing"; FAILS=$((FAILS + 1)); }
+done
 
 # A 20000 x 20000 image is refused with the limit.
 python3 - "$WORK/huge.png" <<'PY'

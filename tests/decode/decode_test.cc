@@ -131,6 +131,91 @@ TEST(Decode, CleanDownwardViewsFixAndAreAccurate) {
   EXPECT_LT(std::sqrt(st.sum_l2 / st.fixes), 0.2);
 }
 
+// DecodeOptions::debug: a picture of each stage, in order, at the frame's
+// size, and the same answer as without it. The threshold is dark at the
+// detected glyphs' ink and light on the paper beside them; a frame with no
+// glyphs still pictures its stages and its reason; the thesis' pipeline
+// pictures its own steps.
+TEST(Decode, DebugPicturesOfEveryStage) {
+  const gen::Layout& layout = loop_layout();
+  const render::Scene scene(layout);
+  const Camera cam = down_camera();
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 1500, 2, 400, 90, 90, 0}, "t"), {});
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  const cv::Mat img = render::render_view(scene, view, ro);
+  DecodeOptions with;
+  with.debug = true;
+  const Fix plain = Decoder(layout, std::nullopt).decode(img);
+  const Fix f = Decoder(layout, std::nullopt, with).decode(img);
+  ASSERT_EQ(plain.status, "fix") << plain.reason;
+  EXPECT_TRUE(plain.debug_images.empty());
+  EXPECT_EQ(f.status, "fix");
+  EXPECT_EQ(f.index, plain.index);
+  EXPECT_EQ(f.s_mm, plain.s_mm);
+  EXPECT_EQ(f.window, plain.window);
+  std::vector<std::string> names;
+  for (const auto& [name, pic] : f.debug_images) {
+    names.push_back(name);
+    EXPECT_EQ(pic.size(), img.size()) << name;
+    EXPECT_EQ(pic.type(), CV_8UC3) << name;
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"threshold", "components", "glyphs", "chains", "fix"}));
+  // The threshold: dark at each detected E's spine (its first module
+  // column, all ink), light half a module outside the glyph.
+  const cv::Mat& thr = f.debug_images.front().second;
+  int dark = 0, light = 0, es = 0;
+  for (const GlyphRead& g : f.glyphs) {
+    if (g.sampled || g.bit != 1 || g.confidence < 0.75) continue;
+    ++es;
+    const cv::Matx33d H = square_to_quad(g.corners, 5);
+    auto at = [&](double u, double v) {
+      const cv::Vec3d p = H * cv::Vec3d(u, v, 1);
+      return thr.at<cv::Vec3b>(cv::Point(static_cast<int>(std::lround(p[0] / p[2])), static_cast<int>(std::lround(p[1] / p[2]))))[0];
+    };
+    dark += at(0.5, 2.5) == 0;
+    light += at(-0.7, 2.5) == 255;
+  }
+  ASSERT_GT(es, 5);
+  EXPECT_EQ(dark, es);
+  EXPECT_EQ(light, es);
+  // The pictures differ from stage to stage (each draws its own).
+  for (std::size_t i = 1; i < f.debug_images.size(); ++i) EXPECT_GT(cv::norm(f.debug_images[i].second, f.debug_images[i - 1].second, cv::NORM_L1), 0) << i;
+  // No glyphs: the stages so far and the overlay with the reason.
+  const Fix empty = Decoder(layout, std::nullopt, with).decode(cv::Mat(720, 1280, CV_8UC1, cv::Scalar(128)));
+  EXPECT_EQ(empty.status, "no_fix");
+  ASSERT_FALSE(empty.debug_images.empty());
+  EXPECT_EQ(empty.debug_images.back().first, "fix");
+  EXPECT_EQ(empty.debug_images.front().first, "threshold");
+  // Too small to read: nothing to picture but the overlay of the grey frame.
+  EXPECT_TRUE(Decoder(layout, std::nullopt, with).decode(cv::Mat(8, 8, CV_8UC1, cv::Scalar(0))).debug_images.size() <= 1);
+  // The thesis' pipeline: its own first steps, then the same glyphs and
+  // chains (its windows) and the overlay; its answer as without them.
+  DecodeOptions thesis = with;
+  thesis.pipeline = "thesis";
+  DecodeOptions thesis_plain;
+  thesis_plain.pipeline = "thesis";
+  const Fix t = Decoder(layout, std::nullopt, thesis).decode(img);
+  const Fix tp = Decoder(layout, std::nullopt, thesis_plain).decode(img);
+  EXPECT_EQ(t.status, tp.status);
+  EXPECT_EQ(t.s_mm, tp.s_mm);
+  names.clear();
+  for (const auto& [name, pic] : t.debug_images) {
+    names.push_back(name);
+    EXPECT_EQ(pic.size(), img.size()) << name;
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"threshold", "contours", "polygons", "glyphs", "chains", "fix"}));
+  // Its threshold is the valley's: dark on the E spines too.
+  const cv::Mat& tthr = t.debug_images.front().second;
+  int tdark = 0;
+  for (const GlyphRead& g : f.glyphs) {
+    if (g.sampled || g.bit != 1 || g.confidence < 0.75) continue;
+    const cv::Vec3d p = square_to_quad(g.corners, 5) * cv::Vec3d(0.5, 2.5, 1);
+    tdark += tthr.at<cv::Vec3b>(cv::Point(static_cast<int>(std::lround(p[0] / p[2])), static_cast<int>(std::lround(p[1] / p[2]))))[0] == 0;
+  }
+  EXPECT_EQ(tdark, es);
+}
+
 TEST(Decode, ModerateDegradationsNeverGiveAWrongFix) {
   render::RenderOptions ro;
   ro.supersample = 2;

@@ -1,0 +1,145 @@
+// DecodeOptions::debug: a picture of each stage of the default pipeline, for
+// a person finding out why a frame was read as it was. Drawn only when
+// asked (none of this runs otherwise), over the frame's grey image, at the
+// frame's size, in BGR.
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <string>
+
+#include "decode/stages.h"
+#include "decode/thesis.h"
+
+namespace guidepath::decode {
+
+namespace {
+
+cv::Mat bgr_of(const cv::Mat& grey) {
+  cv::Mat out;
+  cv::cvtColor(grey, out, cv::COLOR_GRAY2BGR);
+  return out;
+}
+
+void label(cv::Mat& img, const std::string& text) {
+  cv::putText(img, text, cv::Point(8, 22), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 4, cv::LINE_AA);
+  cv::putText(img, text, cv::Point(8, 22), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+}
+
+std::vector<cv::Point> outline(const GlyphRead& g) {
+  std::vector<cv::Point> q;
+  for (const auto& c : g.corners) q.emplace_back(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y)));
+  return q;
+}
+
+cv::Scalar bit_colour(const GlyphRead& g, double min_confidence) {
+  if (g.confidence < min_confidence) return {0, 165, 255};  // doubtful: an erasure
+  return g.bit ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 80, 0);
+}
+
+// Distinct colours for chains, by index.
+cv::Scalar chain_colour(std::size_t c) {
+  static const cv::Scalar k[] = {{0, 200, 0}, {255, 0, 255}, {255, 255, 0}, {0, 255, 255}, {0, 128, 255}, {255, 128, 0}, {128, 0, 255}, {0, 255, 128}};
+  return k[c % (sizeof k / sizeof k[0])];
+}
+
+}  // namespace
+
+void add_detect_pictures(const cv::Mat& grey, const DetectSeen& seen, std::vector<std::pair<std::string, cv::Mat>>& out) {
+  // The threshold: dark where set, at the frame's size.
+  cv::Mat thr(grey.size(), CV_8UC1, cv::Scalar(255));
+  if (!seen.threshold.empty()) {
+    cv::Mat up;
+    cv::resize(seen.threshold, up, cv::Size(seen.threshold.cols * seen.scale, seen.threshold.rows * seen.scale), 0, 0, cv::INTER_NEAREST);
+    const cv::Rect r(0, 0, std::min(up.cols, thr.cols), std::min(up.rows, thr.rows));  // an odd frame's last row or column has no label cell
+    thr(r).setTo(0, up(r));
+  }
+  cv::Mat t = bgr_of(thr);
+  label(t, "threshold (first pass, 1/" + std::to_string(seen.scale) + " resolution): " + std::to_string(seen.components.size()) + " components");
+  out.emplace_back("threshold", t);
+
+  // Each component tried: green where read as a glyph, red where not.
+  cv::Mat comp = bgr_of(grey);
+  int read = 0;
+  for (std::size_t i = 0; i < seen.components.size(); ++i) {
+    read += seen.read[i] != 0;
+    cv::rectangle(comp, seen.components[i], seen.read[i] ? cv::Scalar(0, 200, 0) : cv::Scalar(0, 0, 230), 1);
+  }
+  label(comp, "components: " + std::to_string(read) + " read as glyphs (green), " + std::to_string(seen.components.size() - static_cast<std::size_t>(read)) +
+                  " not (red)");
+  out.emplace_back("components", comp);
+}
+
+void add_glyph_pictures(const cv::Mat& grey, const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, double min_confidence,
+                        std::vector<std::pair<std::string, cv::Mat>>& out) {
+  // The glyphs detected, by bit, with the direction of their column axis.
+  cv::Mat gl = bgr_of(grey);
+  int detected = 0;
+  for (const GlyphRead& g : glyphs) {
+    if (g.sampled) continue;
+    ++detected;
+    const cv::Scalar colour = bit_colour(g, min_confidence);
+    cv::polylines(gl, outline(g), true, colour, 2, cv::LINE_AA);
+    cv::arrowedLine(gl, g.centre, g.centre + 0.5 * (g.corners[1] - g.corners[0]), colour, 1, cv::LINE_AA);
+    cv::putText(gl, (g.bit ? "E " : "H ") + std::to_string(static_cast<int>(std::lround(100 * g.confidence))), g.centre + cv::Point2d(4, -4),
+                cv::FONT_HERSHEY_SIMPLEX, 0.35, colour, 1, cv::LINE_AA);
+  }
+  label(gl, "glyphs: " + std::to_string(detected) + " detected (E red, H blue, doubtful orange; confidence in %)");
+  out.emplace_back("glyphs", gl);
+
+  // The chains, each in its colour, with their offsets and the cells the
+  // fill read (thin: sampled at the predicted place; yellow: by their pixels).
+  cv::Mat ch = bgr_of(grey);
+  int filled = 0;
+  for (std::size_t c = 0; c < chains.size(); ++c) {
+    const Chain& chain = chains[c];
+    const cv::Scalar colour = chain_colour(c);
+    std::vector<cv::Point> path;
+    for (std::size_t k = 0; k < chain.glyph.size(); ++k) {
+      const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
+      path.emplace_back(static_cast<int>(std::lround(g.centre.x)), static_cast<int>(std::lround(g.centre.y)));
+      filled += g.sampled;
+      cv::polylines(ch, outline(g), true, g.matched ? cv::Scalar(0, 230, 230) : colour, g.sampled ? 1 : 2, cv::LINE_AA);
+      if (k == 0 || k + 1 == chain.glyph.size() || chain.offset[k] % 5 == 0)
+        cv::putText(ch, std::to_string(chain.offset[k]), g.centre + cv::Point2d(4, 12), cv::FONT_HERSHEY_SIMPLEX, 0.35, colour, 1, cv::LINE_AA);
+    }
+    cv::polylines(ch, path, false, colour, 1, cv::LINE_AA);
+    if (!path.empty())
+      cv::putText(ch, "chain " + std::to_string(c) + (chain.oriented ? "" : " (direction unknown)"), path.front() + cv::Point(6, -8), cv::FONT_HERSHEY_SIMPLEX,
+                  0.45, colour, 1, cv::LINE_AA);
+  }
+  label(ch, "chains: " + std::to_string(chains.size()) + (filled ? ", " + std::to_string(filled) + " cells read by the fill (thin; by their pixels yellow)" : std::string()));
+  out.emplace_back("chains", ch);
+}
+
+void add_thesis_pictures(const cv::Mat& grey, const thesis::ThesisSeen& seen, std::vector<std::pair<std::string, cv::Mat>>& out) {
+  // 1. The objects at the histogram's valley.
+  cv::Mat thr(grey.size(), CV_8UC1, cv::Scalar(255));
+  if (!seen.objects.empty()) thr.setTo(0, seen.objects);
+  cv::Mat t = bgr_of(thr);
+  label(t, seen.level < 0 ? std::string("threshold: the histogram has no valley") : "threshold at the histogram's valley, grey " + std::to_string(seen.level));
+  out.emplace_back("threshold", t);
+  // 2. The outer boundaries traced (Freeman chain codes).
+  cv::Mat c = bgr_of(grey);
+  for (const auto& b : seen.contours) cv::polylines(c, b, true, cv::Scalar(0, 200, 255), 1);
+  label(c, "contours: " + std::to_string(seen.contours.size()) + " outer boundaries");
+  out.emplace_back("contours", c);
+  // 3-5. Each polygon, its corner vertices, and what the tree search made
+  // of them (E red, H blue, none grey).
+  cv::Mat p = bgr_of(grey);
+  int recognised = 0;
+  for (std::size_t k = 0; k < seen.polygons.size(); ++k) {
+    const int bit = k < seen.bits.size() ? seen.bits[k] : -1;
+    recognised += bit >= 0;
+    const cv::Scalar colour = bit < 0 ? cv::Scalar(160, 160, 160) : bit ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 80, 0);
+    std::vector<cv::Point> poly;
+    for (const auto& q : seen.polygons[k]) poly.emplace_back(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
+    cv::polylines(p, poly, true, colour, 1, cv::LINE_AA);
+    if (k < seen.corners.size())
+      for (const auto& q : seen.corners[k]) cv::circle(p, q, 2, colour, -1, cv::LINE_AA);
+  }
+  label(p, "polygons and corner vertices: " + std::to_string(recognised) + " of " + std::to_string(seen.polygons.size()) +
+               " recognised (E red, H blue, none grey)");
+  out.emplace_back("polygons", p);
+}
+
+}  // namespace guidepath::decode
