@@ -950,7 +950,8 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   cv::Mat grey;
   auto done = [&]() {
     fix.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    // The last stage's picture after the clock: a debug picture is no stage.
+    // The overlay after the clock stops (the stages' pictures before it are
+    // timed as the stage "debug").
     if (impl_->options.debug && !grey.empty()) fix.debug_images.emplace_back("fix", debug_overlay(grey, fix));
     return fix;
   };

@@ -1,6 +1,6 @@
-// DecodeOptions::debug: a picture of each stage of the default pipeline, for
-// a person finding out why a frame was read as it was. Drawn only when
-// asked (none of this runs otherwise), over the frame's grey image, at the
+// DecodeOptions::debug: a picture of each stage of either pipeline, for a
+// person finding out why a frame was read as it was. Drawn only when asked
+// (none of this runs otherwise), over the frame's grey image, at the
 // frame's size, in BGR.
 #include <algorithm>
 #include <cmath>
