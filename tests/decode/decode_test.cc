@@ -187,8 +187,10 @@ TEST(Decode, DebugPicturesOfEveryStage) {
   ASSERT_FALSE(empty.debug_images.empty());
   EXPECT_EQ(empty.debug_images.back().first, "fix");
   EXPECT_EQ(empty.debug_images.front().first, "threshold");
-  // Too small to read: nothing to picture but the overlay of the grey frame.
-  EXPECT_TRUE(Decoder(layout, std::nullopt, with).decode(cv::Mat(8, 8, CV_8UC1, cv::Scalar(0))).debug_images.size() <= 1);
+  // Too small to read: refused before any stage, so no picture.
+  const Fix tiny = Decoder(layout, std::nullopt, with).decode(cv::Mat(8, 8, CV_8UC1, cv::Scalar(0)));
+  EXPECT_EQ(tiny.status, "no_fix");
+  EXPECT_TRUE(tiny.debug_images.empty());
   // The thesis' pipeline: its own first steps, then the same glyphs and
   // chains (its windows) and the overlay; its answer as without them.
   DecodeOptions thesis = with;
