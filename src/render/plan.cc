@@ -135,6 +135,17 @@ PlanReport plan_camera(const Scene& scene, const Camera& camera, const FloorShap
   if (rep.min_glyphs > 0) rep.module_hi_mm = rep.module_mm * rep.min_glyphs / static_cast<double>(rep.fix_reads);
   const CameraPose worst = camera_pose_from_track(layout, floor, base_pose(camera, rep.worst_route, rep.worst_s_mm, o), "plan");
   rep.footprint = view_footprint(ViewGeometry(camera, worst, floor));
+  if (o.try_turned && camera.mount && camera.mount->pitch_deg >= 80) {
+    PlanOptions turned = o;
+    turned.try_turned = false;
+    turned.yaw_deg = std::remainder(o.yaw_deg + 90, 360);
+    const PlanReport t = plan_camera(scene, camera, floor, turned);
+    if (t.min_glyphs > rep.min_glyphs) {
+      rep.turned_yaw_deg = turned.yaw_deg;
+      rep.turned_min_glyphs = t.min_glyphs;
+      rep.turned_sees_fix = t.sees_fix;
+    }
+  }
   return rep;
 }
 
@@ -151,6 +162,8 @@ nlohmann::json PlanReport::to_json() const {
           {"glyphs_for_fix",
            {{"needed", fix_reads}, {"in_view", sees_fix}, {"wrong_fix_bound", wrong_fix_reads >= 0 ? nlohmann::json(wrong_fix_reads) : nlohmann::json(nullptr)},
             {"foreign_tape", foreign_reads}, {"foreign_tape_one_misread", foreign_reads_one_error}, {"glyphs_in_layout", glyphs_in_layout}}},
+          {"turned", std::isnan(turned_yaw_deg) ? nlohmann::json(nullptr)
+                                                 : nlohmann::json{{"yaw_deg", turned_yaw_deg}, {"min_glyphs_in_view", turned_min_glyphs}, {"sees_fix", turned_sees_fix}}},
           {"module_range_mm", {module_lo_mm, module_hi_mm}}, {"worst", {{"route", worst_route}, {"s_mm", worst_s_mm}}},
           {"routes", routes_j}, {"footprint_mm", fp}};
 }
@@ -175,6 +188,9 @@ std::string PlanReport::summary() const {
     << foreign_reads_one_error << " with one misread)\n";
   s << "n = " << order << " in view: " << (sees_n ? "yes" : "NO") << "; 2n = " << 2 * order << " in view: " << (sees_2n ? "yes" : "no") << "; "
     << fix_reads << " for a fix in view: " << (sees_fix ? "yes" : "NO") << "\n";
+  if (!std::isnan(turned_yaw_deg))
+    s << "turned 90 degrees about the vertical (--yaw " << turned_yaw_deg << "): " << turned_min_glyphs << " glyphs in view, "
+      << (turned_sees_fix ? "enough for a fix" : "still too few for a fix") << "\n";
   if (d_k >= 0)
     s << "window distance d(" << min_glyphs << ") = " << d_k << ": "
       << (d_k <= 1 ? "a single misread glyph can give a wrong fix; rely on per-glyph confidence"

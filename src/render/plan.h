@@ -6,6 +6,7 @@
 // are in view, the window distance d(k) for the k in view, and the module
 // size range that meets a target.
 #include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <string>
@@ -26,6 +27,10 @@ struct PlanOptions {
   double max_foreign_match = kDefaultMaxForeignMatch;  // rule (c)
   double max_wrong_fix = 1e-9;                          // rule (b) ...
   double sure_glyph_error = 1e-4;                       // ... for glyphs read surely
+  // A camera looking down (pitch 80 degrees or more) is also evaluated
+  // turned 90 degrees about the vertical: a frame's long side along the
+  // tape sees more of it.
+  bool try_turned = true;
   void check() const;
 };
 
@@ -54,6 +59,12 @@ struct PlanReport {
   int foreign_reads_one_error = 0;  // ... with one glyph misread
   int fix_reads = 0;         // the larger of the two (2n where (b) is not computed)
   bool sees_fix = false;     // fix_reads glyphs in view everywhere
+  // try_turned, where turning the camera 90 degrees shows more: its yaw,
+  // fewest glyphs in view and whether that holds a fix (turned_yaw_deg NaN:
+  // not evaluated or no better).
+  double turned_yaw_deg = std::numeric_limits<double>::quiet_NaN();
+  int turned_min_glyphs = 0;
+  bool turned_sees_fix = false;
   int d_k = -1;                       // window distance of the k = min_glyphs in view (-1: not computed)
   double module_lo_mm = 0, module_hi_mm = 0;  // module sizes meeting the target and fix_reads glyphs
   std::string worst_route;

@@ -361,6 +361,17 @@ TEST(Plan, GlyphCountMatchesGeometry) {
   EXPECT_EQ(j.at("glyphs_for_fix").at("foreign_tape"), 18);
   loose.max_foreign_match = 1;
   EXPECT_THROW(plan_camera(scene, fwd, FloorShape{}, loose), InputError);
+  // The downward camera turned 90 degrees has the frame's long side along
+  // the tape: (W - 1) h / f long; the forward camera is not turned.
+  EXPECT_EQ(rep.turned_yaw_deg, 90);
+  const double Lw = (cam.width - 1) * 100.0 / cam.fx;
+  EXPECT_EQ(rep.turned_min_glyphs, static_cast<int>(std::floor((Lw - g) / p)));
+  EXPECT_EQ(rep.turned_sees_fix, rep.turned_min_glyphs >= rep.fix_reads);
+  EXPECT_TRUE(std::isnan(r2.turned_yaw_deg));
+  PlanOptions unturned;
+  unturned.try_turned = false;
+  EXPECT_TRUE(std::isnan(plan_camera(scene, cam, FloorShape{}, unturned).turned_yaw_deg));
+  EXPECT_TRUE(rep.to_json().at("turned").at("yaw_deg") == 90);
 }
 
 TEST(Render, RampAndBumpMoveTheImage) {
