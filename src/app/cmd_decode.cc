@@ -235,12 +235,24 @@ Command add_decode_command(CLI::App& parent) {
                   std::string safe = name;
                   for (char& ch : safe)
                     if (ch == '/' || ch == '#' || ch == ' ') ch = '_';
-                  cv::imwrite((fs::path(f->debug) / (safe + ".debug.png")).string(), decoder.debug_overlay(img, fix));
+                  // Each picture whole or not at all (a temporary name, then renamed);
+                  // one that cannot be written is said on stderr, and decoding goes on.
+                  auto write_png = [&](const fs::path& path, const cv::Mat& pic) {
+                    try {
+                      std::vector<unsigned char> png;
+                      cv::imencode(".png", pic, png);
+                      write_file_atomic(path, std::string(png.begin(), png.end()));
+                    } catch (const std::exception& e) {
+                      std::lock_guard<std::mutex> lock(out_mutex);
+                      std::cerr << "guidepath decode: --debug: " << e.what() << "\n";
+                    }
+                  };
+                  write_png(fs::path(f->debug) / (safe + ".debug.png"), decoder.debug_overlay(img, fix));
                   // Each stage's picture (DecodeOptions::debug) but the last, which
                   // is the overlay above (drawn after a running focal's repose).
                   int k = 0;
                   for (const auto& [stage, pic] : fix.debug_images)
-                    if (stage != "fix") cv::imwrite((fs::path(f->debug) / (safe + "." + std::to_string(++k) + "_" + stage + ".png")).string(), pic);
+                    if (stage != "fix") write_png(fs::path(f->debug) / (safe + "." + std::to_string(++k) + "_" + stage + ".png"), pic);
                   fix.debug_images.clear();
                 }
               }
