@@ -247,12 +247,16 @@ Command add_decode_command(CLI::App& parent) {
                       std::cerr << "guidepath decode: --debug: " << e.what() << "\n";
                     }
                   };
-                  write_png(fs::path(f->debug) / (safe + ".debug.png"), decoder.debug_overlay(img, fix));
-                  // Each stage's picture (DecodeOptions::debug) but the last, which
-                  // is the overlay above (drawn after a running focal's repose).
+                  // Each stage's picture (DecodeOptions::debug), the last, "fix",
+                  // as the overlay; a frame refused before any stage (too small)
+                  // has none, and its overlay is drawn here.
                   int k = 0;
-                  for (const auto& [stage, pic] : fix.debug_images)
-                    if (stage != "fix") write_png(fs::path(f->debug) / (safe + "." + std::to_string(++k) + "_" + stage + ".png"), pic);
+                  bool overlay = false;
+                  for (const auto& [stage, pic] : fix.debug_images) {
+                    overlay = overlay || stage == "fix";
+                    write_png(fs::path(f->debug) / (safe + (stage == "fix" ? std::string(".debug") : "." + std::to_string(++k) + "_" + stage) + ".png"), pic);
+                  }
+                  if (!overlay) write_png(fs::path(f->debug) / (safe + ".debug.png"), decoder.debug_overlay(img, fix));
                   fix.debug_images.clear();
                 }
               }

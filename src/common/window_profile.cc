@@ -61,19 +61,26 @@ gf2::Poly best_profile_polynomial(int n, int k) {
   return best;
 }
 
+int foreign_max_errors(double positions, int k, double max_foreign_match) {
+  // The chance grows with the errors allowed: the last e that passes.
+  double tail = 0, c = 1;  // sum_{j <= e} C(k, j), C(k, e)
+  int most = -1;
+  for (int e = 0; e <= k; ++e) {
+    if (e > 0) c = c * (k - e + 1) / e;
+    tail += c;
+    if (positions * tail * std::ldexp(1.0, -k) > max_foreign_match) break;
+    most = e;
+  }
+  return most;
+}
+
 int foreign_min_reads(double positions, double max_foreign_match, int errors) {
   if (!(positions >= 1) || !(max_foreign_match > 0 && max_foreign_match < 1) || errors < 0)
     throw std::invalid_argument("foreign_min_reads: positions >= 1, max_foreign_match in (0, 1), errors >= 0");
-  // The sum grows like k^errors while 2^-k falls, so the first k that passes
-  // is the answer; log2(positions / max_foreign_match) reads pass with no error.
-  for (int k = std::max(errors, 1);; ++k) {
-    double tail = 0, c = 1;  // C(k, j)
-    for (int j = 0; j <= errors; ++j) {
-      tail += c;
-      c = c * (k - j) / (j + 1);
-    }
-    if (positions * tail * std::ldexp(1.0, -k) <= max_foreign_match) return k;
-  }
+  // The chance for `errors` falls as k grows (P(Binomial(k, 1/2) <= errors)):
+  // the first k that passes is the answer.
+  for (int k = std::max(errors, 1);; ++k)
+    if (foreign_max_errors(positions, k, max_foreign_match) >= errors) return k;
 }
 
 int wrong_fix_min_reads(const MSequence& seq, double eps, double max_wrong_fix, int max_k) {

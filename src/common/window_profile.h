@@ -25,9 +25,11 @@ gf2::Poly best_profile_polynomial(int n, int k);
 // a tape that is not in the layout, must match one of `positions` placements
 // with at most `errors` disagreeing with chance at most max_foreign_match:
 //   positions * sum_{j <= errors} C(k, j) 2^-k <= max_foreign_match.
-// The fewest reads k that pass; `plan` reports it so that a mounting is
-// planned for what the decoder accepts.
+// foreign_max_errors: the most errors that k reads allow so (-1: not even
+// none). foreign_min_reads: the fewest reads that allow `errors`; `plan`
+// reports it so that a mounting is planned for what the decoder accepts.
 inline constexpr double kDefaultMaxForeignMatch = 1e-4;  // DecodeOptions::max_foreign_match, decode and plan --foreign-limit
+int foreign_max_errors(double positions, int k, double max_foreign_match);
 int foreign_min_reads(double positions, double max_foreign_match, int errors = 0);
 
 // The decoder's rule (b) with no error allowed, for k glyphs read in a row,

@@ -951,8 +951,12 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   auto done = [&]() {
     fix.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     // The overlay after the clock stops (the stages' pictures before it are
-    // timed as the stage "debug").
-    if (impl_->options.debug && !grey.empty()) fix.debug_images.emplace_back("fix", debug_overlay(grey, fix));
+    // timed as the stage "debug"), over the frame as given where it is 8-bit
+    // grey or colour, else over its grey.
+    if (impl_->options.debug && !grey.empty()) {
+      const bool as_given = image.depth() == CV_8U && (image.channels() == 1 || image.channels() == 3);
+      fix.debug_images.emplace_back("fix", debug_overlay(as_given ? image : grey, fix));
+    }
     return fix;
   };
   const DecodeOptions& o = impl_->options;
@@ -1584,11 +1588,8 @@ cv::Mat Decoder::debug_overlay(const cv::Mat& image, const Fix& fix) const {
   if (image.channels() == 1) cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
   else out = image.clone();
   for (const GlyphRead& g : fix.glyphs) {
-    std::vector<cv::Point> q;
-    for (const auto& c : g.corners) q.emplace_back(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y)));
-    const cv::Scalar colour = g.confidence < impl_->options.min_confidence ? cv::Scalar(0, 200, 255) : g.bit ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 80, 0);
-    cv::polylines(out, q, true, colour, g.sampled ? 1 : 2, cv::LINE_AA);
-    cv::arrowedLine(out, g.centre, g.centre + 0.5 * (g.corners[1] - g.corners[0]), colour, 1, cv::LINE_AA);
+    const cv::Scalar colour = glyph_colour(g, impl_->options.min_confidence);
+    draw_glyph(out, g, colour, g.sampled ? 1 : 2);
     cv::putText(out, g.bit ? "E" : "H", g.centre + cv::Point2d(4, -4), cv::FONT_HERSHEY_SIMPLEX, 0.4, colour, 1, cv::LINE_AA);
   }
   const std::string line = fix.status == "fix" ? fix.route + " #" + std::to_string(fix.index) + "  s=" + std::to_string(fix.s_mm).substr(0, 9) +

@@ -25,17 +25,6 @@ void label(cv::Mat& img, const std::string& text) {
   cv::putText(img, text, cv::Point(8, 22), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
 }
 
-std::vector<cv::Point> outline(const GlyphRead& g) {
-  std::vector<cv::Point> q;
-  for (const auto& c : g.corners) q.emplace_back(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y)));
-  return q;
-}
-
-cv::Scalar bit_colour(const GlyphRead& g, double min_confidence) {
-  if (g.confidence < min_confidence) return {0, 165, 255};  // doubtful: an erasure
-  return g.bit ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 80, 0);
-}
-
 // Distinct colours for chains, by index.
 cv::Scalar chain_colour(std::size_t c) {
   static const cv::Scalar k[] = {{0, 200, 0}, {255, 0, 255}, {255, 255, 0}, {0, 255, 255}, {0, 128, 255}, {255, 128, 0}, {128, 0, 255}, {0, 255, 128}};
@@ -43,6 +32,22 @@ cv::Scalar chain_colour(std::size_t c) {
 }
 
 }  // namespace
+
+std::vector<cv::Point> glyph_outline(const GlyphRead& g) {
+  std::vector<cv::Point> q;
+  for (const auto& c : g.corners) q.emplace_back(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y)));
+  return q;
+}
+
+cv::Scalar glyph_colour(const GlyphRead& g, double min_confidence) {
+  if (g.confidence < min_confidence) return {0, 200, 255};  // doubtful: an erasure
+  return g.bit ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 80, 0);
+}
+
+void draw_glyph(cv::Mat& img, const GlyphRead& g, const cv::Scalar& colour, int thickness) {
+  cv::polylines(img, glyph_outline(g), true, colour, thickness, cv::LINE_AA);
+  cv::arrowedLine(img, g.centre, g.centre + 0.5 * (g.corners[1] - g.corners[0]), colour, 1, cv::LINE_AA);
+}
 
 void add_detect_pictures(const cv::Mat& grey, const DetectSeen& seen, std::vector<std::pair<std::string, cv::Mat>>& out) {
   // The threshold: dark where set, at the frame's size.
@@ -77,9 +82,8 @@ void add_glyph_pictures(const cv::Mat& grey, const std::vector<GlyphRead>& glyph
   for (const GlyphRead& g : glyphs) {
     if (g.sampled) continue;
     ++detected;
-    const cv::Scalar colour = bit_colour(g, min_confidence);
-    cv::polylines(gl, outline(g), true, colour, 2, cv::LINE_AA);
-    cv::arrowedLine(gl, g.centre, g.centre + 0.5 * (g.corners[1] - g.corners[0]), colour, 1, cv::LINE_AA);
+    const cv::Scalar colour = glyph_colour(g, min_confidence);
+    draw_glyph(gl, g, colour, 2);
     cv::putText(gl, (g.bit ? "E " : "H ") + std::to_string(static_cast<int>(std::lround(100 * g.confidence))), g.centre + cv::Point2d(4, -4),
                 cv::FONT_HERSHEY_SIMPLEX, 0.35, colour, 1, cv::LINE_AA);
   }
@@ -98,7 +102,7 @@ void add_glyph_pictures(const cv::Mat& grey, const std::vector<GlyphRead>& glyph
       const GlyphRead& g = glyphs[static_cast<std::size_t>(chain.glyph[k])];
       path.emplace_back(static_cast<int>(std::lround(g.centre.x)), static_cast<int>(std::lround(g.centre.y)));
       filled += g.sampled;
-      cv::polylines(ch, outline(g), true, g.matched ? cv::Scalar(0, 230, 230) : colour, g.sampled ? 1 : 2, cv::LINE_AA);
+      cv::polylines(ch, glyph_outline(g), true, g.matched ? cv::Scalar(0, 230, 230) : colour, g.sampled ? 1 : 2, cv::LINE_AA);
       if (k == 0 || k + 1 == chain.glyph.size() || chain.offset[k] % 5 == 0)
         cv::putText(ch, std::to_string(chain.offset[k]), g.centre + cv::Point2d(4, 12), cv::FONT_HERSHEY_SIMPLEX, 0.35, colour, 1, cv::LINE_AA);
     }

@@ -162,6 +162,12 @@ struct ThesisSeen;
 void add_thesis_pictures(const cv::Mat& grey, const thesis::ThesisSeen& seen, std::vector<std::pair<std::string, cv::Mat>>& out);
 void add_glyph_pictures(const cv::Mat& grey, const std::vector<GlyphRead>& glyphs, const std::vector<Chain>& chains, double min_confidence,
                         std::vector<std::pair<std::string, cv::Mat>>& out);
+// A glyph as these pictures and Decoder::debug_overlay draw it: its outline
+// (pixel corners), its colour by bit (E red, H blue, doubtful orange), and
+// the outline with an arrow along its column axis.
+std::vector<cv::Point> glyph_outline(const GlyphRead& g);
+cv::Scalar glyph_colour(const GlyphRead& g, double min_confidence);
+void draw_glyph(cv::Mat& img, const GlyphRead& g, const cv::Scalar& colour, int thickness);
 
 // After the match (corner_refine.cc; the decoder runs it on the fix's glyphs
 // where a pose is wanted): a classified glyph's corners (module square

@@ -369,7 +369,7 @@ bool WindowMatcher::can_accept(const std::vector<GlyphRead>& glyphs, const Chain
   std::vector<int> sym, cls;
   read_pattern(glyphs, chain, sym, cls);
   const auto k_read = std::count_if(sym.begin(), sym.end(), [](int b) { return b >= 0; });
-  return disjoint_windows(sym) >= 1 && tried_positions(chain) * std::pow(0.5, static_cast<double>(k_read)) <= o_.max_foreign_match;
+  return disjoint_windows(sym) >= 1 && guidepath::foreign_max_errors(tried_positions(chain), static_cast<int>(k_read), o_.max_foreign_match) >= 0;
 }
 
 WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Chain& chain, double share) const {
@@ -428,15 +428,7 @@ WindowMatch WindowMatcher::match(const std::vector<GlyphRead>& glyphs, const Cha
   if (E >= 0) {
     // Only positions on a route can be accepted (tried_positions).
     const double N = tried_positions(chain);
-    double tail = 0, c = 1;
-    int Er = -1;
-    for (int e = 0; e <= k_read; ++e) {
-      if (e > 0) c = c * (k_read - e + 1) / e;
-      tail += c;
-      if (N * tail * std::pow(0.5, k_read) > max_foreign_match) break;
-      Er = e;
-    }
-    if (Er < E) E = Er;
+    E = std::min(E, guidepath::foreign_max_errors(N, k_read, max_foreign_match));
     if (E < 0) {
       best.bound = B(0);
       // How many this layout, at this match's share of the limit, needs with
@@ -681,12 +673,9 @@ WindowMatcher::AmongResult WindowMatcher::accept_among(const std::vector<int>& s
     }
     return std::min(1.0, B);
   };
-  const double N = static_cast<double>(expect.size());
-  double tail = 0, c = 1;
-  for (int e = 0; e <= k_read; ++e) {
-    if (e > 0) c = c * (k_read - e + 1) / e;
-    tail += c;
-    if (bound_at(e) > max_wrong_fix || N * tail * std::pow(0.5, k_read) > max_foreign_match) break;
+  const int foreign_most = guidepath::foreign_max_errors(static_cast<double>(expect.size()), k_read, max_foreign_match);
+  for (int e = 0; e <= foreign_most; ++e) {
+    if (bound_at(e) > max_wrong_fix) break;
     r.E = e;
   }
   r.best = static_cast<int>(b);
@@ -702,7 +691,7 @@ bool WindowMatcher::can_accept_context(const std::vector<GlyphRead>& glyphs, con
   read_pattern(glyphs, a, sa, ca);
   read_pattern(glyphs, b, sb, cb);
   const auto k = std::count_if(sa.begin(), sa.end(), [](int s) { return s >= 0; }) + std::count_if(sb.begin(), sb.end(), [](int s) { return s >= 0; });
-  return static_cast<double>(context.placements.size()) * std::pow(0.5, static_cast<double>(k)) <= o_.max_foreign_match;
+  return guidepath::foreign_max_errors(static_cast<double>(context.placements.size()), static_cast<int>(k), o_.max_foreign_match) >= 0;
 }
 
 WindowMatch WindowMatcher::match_context(const std::vector<GlyphRead>& glyphs, const Chain& a, const Chain& b, const TapeContext& context, double share) const {
