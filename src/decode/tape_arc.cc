@@ -195,9 +195,13 @@ bool fit_tape_arc(const cv::Point2f* tape, const cv::Point2f* image, std::size_t
         lambda *= 10;
       }
     }
-    // At the minimum: a step that gains less than this moves no
-    // prediction by a measurable fraction of a pixel.
-    if (!stepped || gain < 1e-12 * cost) break;
+    // At the minimum: a step that gains under a millionth of the cost
+    // changes the RMS by half of that, and moves no prediction by a
+    // measurable fraction of a pixel: 2.75 iterations a fit on the forward
+    // example view, which took 0.96 ms at 1e-12 and 0.92 ms at this
+    // (bench_decode BM_DecodeForward/0); decode_suite 300 and spec_sweep
+    // 4000 --seed 4 read the same, to the RMS's last printed digit.
+    if (!stepped || gain < 1e-6 * cost) break;
   }
   out.params = p;
   out.rms_px = std::sqrt(cost / static_cast<double>(n));
