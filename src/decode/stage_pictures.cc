@@ -31,17 +31,24 @@ cv::Scalar chain_colour(std::size_t c) {
   return k[c % (sizeof k / sizeof k[0])];
 }
 
-}  // namespace
-
-std::vector<cv::Point> glyph_outline(const GlyphRead& g) {
+// Points rounded to whole pixels, for cv::polylines.
+template <class Points>
+std::vector<cv::Point> pixel_points(const Points& pts) {
   std::vector<cv::Point> q;
-  for (const auto& c : g.corners) q.emplace_back(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y)));
+  for (const auto& c : pts) q.emplace_back(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y)));
   return q;
 }
 
+// E red, H blue, none (-1) grey.
+cv::Scalar bit_colour(int bit) { return bit < 0 ? cv::Scalar(160, 160, 160) : bit ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 80, 0); }
+
+}  // namespace
+
+std::vector<cv::Point> glyph_outline(const GlyphRead& g) { return pixel_points(g.corners); }
+
 cv::Scalar glyph_colour(const GlyphRead& g, double min_confidence) {
   if (g.confidence < min_confidence) return {0, 200, 255};  // doubtful: an erasure
-  return g.bit ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 80, 0);
+  return bit_colour(g.bit);
 }
 
 void draw_glyph(cv::Mat& img, const GlyphRead& g, const cv::Scalar& colour, int thickness) {
@@ -134,10 +141,8 @@ void add_thesis_pictures(const cv::Mat& grey, const thesis::ThesisSeen& seen, st
   for (std::size_t k = 0; k < seen.polygons.size(); ++k) {
     const int bit = k < seen.bits.size() ? seen.bits[k] : -1;
     recognised += bit >= 0;
-    const cv::Scalar colour = bit < 0 ? cv::Scalar(160, 160, 160) : bit ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 80, 0);
-    std::vector<cv::Point> poly;
-    for (const auto& q : seen.polygons[k]) poly.emplace_back(static_cast<int>(std::lround(q.x)), static_cast<int>(std::lround(q.y)));
-    cv::polylines(p, poly, true, colour, 1, cv::LINE_AA);
+    const cv::Scalar colour = bit_colour(bit);
+    cv::polylines(p, pixel_points(seen.polygons[k]), true, colour, 1, cv::LINE_AA);
     if (k < seen.corners.size())
       for (const auto& q : seen.corners[k]) cv::circle(p, q, 2, colour, -1, cv::LINE_AA);
   }
