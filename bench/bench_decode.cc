@@ -137,7 +137,7 @@ BENCHMARK(BM_DecodeForward)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 // up, barrel distortion) over the warehouse example printed at 0.5 mm
 // modules, as the black-box suite head/warehouse_05mm renders it: the
 // issue's 1 ms head target. Argument: the condition (0 clean, 1 moderate).
-void BM_DecodeHead(benchmark::State& state) {
+void decode_head(benchmark::State& state, const decode::DecodeOptions& options) {
   static const gen::Layout layout = [] {
     gen::GenOptions g;
     g.module_mm = 0.5;
@@ -150,10 +150,21 @@ void BM_DecodeHead(benchmark::State& state) {
   if (state.range(0)) clutter_and_moderate(ro);
   const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, {}, render::TrackPose{"main", 3000.2, 1, 100, 91, 90, 0}, "b"), {});
   const cv::Mat img = render::render_view(scene, view, ro).clone();
-  const decode::Decoder decoder(layout, std::nullopt);
+  const decode::Decoder decoder(layout, std::nullopt, options);
   decode_repeatedly(state, decoder, img, false);
 }
+void BM_DecodeHead(benchmark::State& state) { decode_head(state, decode::DecodeOptions{}); }
 BENCHMARK(BM_DecodeHead)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// The same with every block of the frame thresholded
+// (DecodeOptions::flat_block_contrast = 0), the flat ones too: what
+// leaving them out saves, in the same run.
+void BM_DecodeHeadAllBlocks(benchmark::State& state) {
+  decode::DecodeOptions o;
+  o.flat_block_contrast = 0;
+  decode_head(state, o);
+}
+BENCHMARK(BM_DecodeHeadAllBlocks)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -1,6 +1,6 @@
 // The black-box decode suites of tests/blackbox/conditions.json with many
 // frames each: read rate, wrong fixes, accuracy and time per frame.
-//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis] [calibrated] [no-dilation] [small-cell-grid-check|cell-grid-check|no-cell-grid-check] [cross-check|no-cross-check] [no-full-res-retry] [no-blur-rule] [no-blur-position] [no-lens] [foreign-1e-3]
+//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis] [calibrated] [no-dilation] [small-cell-grid-check|cell-grid-check|no-cell-grid-check] [cross-check|no-cross-check] [no-full-res-retry] [no-blur-rule] [no-blur-position] [no-lens] [foreign-1e-3] [no-flat-blocks]
 // calibrated: each suite's camera given to the decoder as its camera file;
 // no-dilation: without DecodeOptions::correct_outline_dilation;
 // small-cell-grid-check: DecodeOptions::cell_max_shared_wrong = 1 for cells
@@ -15,7 +15,9 @@
 // no-lens: without DecodeOptions::estimate_lens (no lens distortion fitted
 // from the tape where the decoder has no camera file); foreign-1e-3:
 // DecodeOptions::max_foreign_match = 1e-3 (the default is 1e-4;
-// docs/DECISIONS.md, 'The foreign-tape limit: 1e-3 tried').
+// docs/DECISIONS.md, 'The foreign-tape limit: 1e-3 tried'); no-flat-blocks:
+// DecodeOptions::flat_block_contrast = 0 (every pixel thresholded, flat
+// blocks too).
 // With GUIDEPATH_SUITE_DUMP=DIR every no_fix frame is written to DIR as a PNG
 // and listed on stderr with its pose and reason (tests/blackbox/suite.cc);
 // with GUIDEPATH_SUITE_STAGES=1 each stage's median time per suite.
@@ -47,8 +49,9 @@ int main(int argc, char** argv) {
     else if (a == "no-blur-position") options.refine_for_blur = false, options.position_cell_max_blur_modules = 0;
     else if (a == "no-lens") options.estimate_lens = false;
     else if (a == "foreign-1e-3") options.max_foreign_match = 1e-3;
+    else if (a == "no-flat-blocks") options.flat_block_contrast = 0;
     else {
-      std::fprintf(stderr, "decode_suite: argument %d is 'calibrated', 'no-dilation', 'small-cell-grid-check', 'cell-grid-check', 'no-cell-grid-check', 'cross-check', 'no-cross-check', 'no-full-res-retry', 'no-blur-rule', 'no-blur-position', 'no-lens' or 'foreign-1e-3', not '%s'\n", i, argv[i]);
+      std::fprintf(stderr, "decode_suite: argument %d is 'calibrated', 'no-dilation', 'small-cell-grid-check', 'cell-grid-check', 'no-cell-grid-check', 'cross-check', 'no-cross-check', 'no-full-res-retry', 'no-blur-rule', 'no-blur-position', 'no-lens', 'foreign-1e-3' or 'no-flat-blocks', not '%s'\n", i, argv[i]);
       return 2;
     }
   }

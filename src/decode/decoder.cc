@@ -26,6 +26,8 @@ void DecodeOptions::check() const {
   self_calibration.check();
   markers.check();
   if (!(threshold_offset >= 0 && threshold_offset < 128)) throw_input_error("threshold_offset", "must be in [0, 128)");
+  if (flat_block_contrast < 0 || flat_block_contrast > 255) throw_input_error("flat_block_contrast", "must be in [0, 255] (0: every block thresholded)");
+  if (flat_block_px < 2 || flat_block_px > 64) throw_input_error("flat_block_px", "must be in [2, 64]");
   if (max_component_holes < 0) throw_input_error("max_component_holes", "must be 0 or more");
   if (split_min_area < 4) throw_input_error("split_min_area", "must be 4 or more");
   if (!(split_min_contrast >= 1 && split_min_contrast <= 255)) throw_input_error("split_min_contrast", "must be in [1, 255]");

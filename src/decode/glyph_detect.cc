@@ -194,33 +194,150 @@ void hull_of(const std::vector<cv::Point>& contour, std::vector<cv::Point>& hull
 // pass took 0.25-0.45 ms of a 640 x 360 frame, this 0.10-0.17 ms (the two
 // timed side by side); win is odd, so the window's area is and the mean is never
 // half-way: round(sum / A) >= t exactly where 2 sum >= (2 t - 1) A.
-GUIDEPATH_AVX2_CLONES void mean_threshold_inv_padded(const cv::Mat& padded, const cv::Mat& src, cv::Mat& bin, int win, double offset) {
+// With `active` (contrast_blocks), each block row's pixels from its first
+// active block to its last, and the integral over those spans' box only.
+GUIDEPATH_AVX2_CLONES void mean_threshold_inv_padded(const cv::Mat& padded, const cv::Mat& src, cv::Mat& bin, int win, double offset, const cv::Mat* active,
+                                                     int block) {
   CV_Assert(padded.rows == src.rows + win - 1 && padded.cols == src.cols + win - 1);
-  thread_local cv::Mat integ;
-  cv::integral(padded, integ, CV_32S);
+  const int W = src.cols, H = src.rows;
+  CV_Assert(!active || (active->type() == CV_8UC1 && block >= 1 && active->rows == (H + block - 1) / block && active->cols == (W + block - 1) / block));
   bin.create(src.size(), CV_8UC1);
+  // Each row's span: from its block row's first active block to its last
+  // (every block between them thresholded too: on a noisy floor, with
+  // active blocks scattered, a run for each cost more than the pixels
+  // between them); the whole row where no mask is given.
+  thread_local std::vector<int> span_x0, span_x1;
+  const int block_rows = active ? active->rows : 1, rows_per = active ? block : H;
+  span_x0.assign(static_cast<std::size_t>(block_rows), W);
+  span_x1.assign(static_cast<std::size_t>(block_rows), 0);
+  int X0 = W, X1 = 0, Y0 = H, Y1 = 0;  // the spans' bounding box
+  for (int b = 0; b < block_rows; ++b) {
+    int& x0 = span_x0[static_cast<std::size_t>(b)];
+    int& x1 = span_x1[static_cast<std::size_t>(b)];
+    if (!active) {
+      x0 = 0;
+      x1 = W;
+    } else {
+      const unsigned char* a = active->ptr<unsigned char>(b);
+      int k0 = 0, k1 = active->cols;
+      while (k0 < k1 && !a[k0]) ++k0;
+      while (k1 > k0 && !a[k1 - 1]) --k1;
+      if (k0 < k1) {
+        x0 = k0 * block;
+        x1 = std::min(W, k1 * block);
+      }
+    }
+    if (x0 < x1) {
+      X0 = std::min(X0, x0);
+      X1 = std::max(X1, x1);
+      Y0 = std::min(Y0, b * rows_per);
+      Y1 = std::max(Y1, std::min(H, (b + 1) * rows_per));
+    }
+  }
+  // The integral of the padded frame over the box's windows only: output
+  // pixel (x, y)'s window is the padded frame's rows y .. y + win - 1 and
+  // columns x .. x + win - 1.
+  thread_local cv::Mat integ;
+  if (X0 < X1) cv::integral(padded(cv::Rect(X0, Y0, X1 - X0 + win - 1, Y1 - Y0 + win - 1)), integ, CV_32S);
   const int A = win * win, idelta = static_cast<int>(std::floor(offset));
-  for (int y = 0; y < src.rows; ++y) {
+  const int c0 = (2 * idelta - 1) * A, c1 = 2 * A;  // (2 t - 1) A = c0 + c1 s
+  for (int y = 0; y < H; ++y) {
+    unsigned char* __restrict b = bin.ptr<unsigned char>(y);
+    const std::size_t br = static_cast<std::size_t>(y / rows_per);
+    const int x0 = span_x0[br], x1 = span_x1[br];
+    if (x0 >= x1) {
+      std::memset(b, 0, static_cast<std::size_t>(W));
+      continue;
+    }
+    std::memset(b, 0, static_cast<std::size_t>(x0));
+    std::memset(b + x1, 0, static_cast<std::size_t>(W - x1));
     // Rows y and y + win of the integral bound the window of output row y
     // (restrict: the byte stores may not alias the sums, or the loop stays
     // scalar).
-    const int* __restrict top = integ.ptr<int>(y);
-    const int* __restrict bot = integ.ptr<int>(y + win);
+    const int* __restrict top = integ.ptr<int>(y - Y0) - X0;
+    const int* __restrict bot = integ.ptr<int>(y - Y0 + win) - X0;
     const unsigned char* __restrict s = src.ptr<unsigned char>(y);
-    unsigned char* __restrict b = bin.ptr<unsigned char>(y);
-    const int n = src.cols, c0 = (2 * idelta - 1) * A, c1 = 2 * A;  // (2 t - 1) A = c0 + c1 s
-    for (int x = 0; x < n; ++x) {
+    for (int x = x0; x < x1; ++x) {
       const int sum2 = 2 * (bot[x + win] - bot[x] - top[x + win] + top[x]);
       b[x] = static_cast<unsigned char>(sum2 >= c0 + c1 * s[x] ? 255 : 0);
     }
   }
 }
 
-void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset) {
+// The blocks of `block` x `block` pixels (the last row and column of them
+// cut by the image's edge) whose grey levels span min_contrast or more,
+// each with its eight neighbours: 255 in `active`, one byte a block. Each
+// block row's column minima and maxima first (a vertical pass the compiler
+// vectorises), then each block's from its columns.
+GUIDEPATH_AVX2_CLONES void contrast_blocks(const cv::Mat& img, int block, int min_contrast, cv::Mat& active) {
+  CV_Assert(img.type() == CV_8UC1 && block >= 1);
+  const int W = img.cols, H = img.rows, bw = (W + block - 1) / block, bh = (H + block - 1) / block;
+  // found: a frame of one clear block all round, so that the neighbours
+  // below are read without bounds checks.
+  thread_local cv::Mat found;
+  found.create(bh + 2, bw + 2, CV_8UC1);
+  found.setTo(0);
+  for (int b = 0; b < bh; ++b) {
+    const int y0 = b * block, y1 = std::min(H, y0 + block);
+    unsigned char* f = found.ptr<unsigned char>(b + 1) + 1;
+    int k = 0, x = 0;
+    if (block == 8) {
+      // Four blocks a step, in vectors of 32 bytes: the columns' minima and
+      // maxima down the block's rows, then in each 64-bit lane those of its
+      // eight bytes folded into its lowest byte by three shifts. (Column
+      // minima kept in arrays and reduced block by block took 11 us of a
+      // 640 x 360 frame, this 2 us.)
+      typedef unsigned char v32b __attribute__((vector_size(32)));
+      typedef std::uint64_t v4q __attribute__((vector_size(32)));
+      for (; x + 32 <= W; x += 32, k += 4) {
+        v32b vl, vh;
+        std::memcpy(&vl, img.ptr<unsigned char>(y0) + x, 32);
+        vh = vl;
+        for (int y = y0 + 1; y < y1; ++y) {
+          v32b v;
+          std::memcpy(&v, img.ptr<unsigned char>(y) + x, 32);
+          vl = vl < v ? vl : v;
+          vh = vh > v ? vh : v;
+        }
+        for (const int sh : {8, 16, 32}) {
+          const v32b sl = reinterpret_cast<v32b>(reinterpret_cast<v4q>(vl) >> sh), shh = reinterpret_cast<v32b>(reinterpret_cast<v4q>(vh) >> sh);
+          vl = vl < sl ? vl : sl;
+          vh = vh > shh ? vh : shh;
+        }
+        const v4q range = (reinterpret_cast<v4q>(vh) & 0xff) - (reinterpret_cast<v4q>(vl) & 0xff);
+        for (int j = 0; j < 4; ++j) f[k + j] = range[j] >= static_cast<std::uint64_t>(min_contrast);
+      }
+    }
+    for (; k < bw; ++k) {  // the rest one block at a time
+      int mn = 255, mx = 0;
+      const int x1 = std::min(W, x + block);
+      for (int y = y0; y < y1; ++y) {
+        const unsigned char* r = img.ptr<unsigned char>(y);
+        for (int i = x; i < x1; ++i) {
+          mn = std::min(mn, static_cast<int>(r[i]));
+          mx = std::max(mx, static_cast<int>(r[i]));
+        }
+      }
+      f[k] = mx - mn >= min_contrast;
+      x = x1;
+    }
+  }
+  active.create(bh, bw, CV_8UC1);
+  for (int b = 0; b < bh; ++b) {
+    const unsigned char* __restrict u = found.ptr<unsigned char>(b) + 1;
+    const unsigned char* __restrict m = found.ptr<unsigned char>(b + 1) + 1;
+    const unsigned char* __restrict d = found.ptr<unsigned char>(b + 2) + 1;
+    unsigned char* __restrict a = active.ptr<unsigned char>(b);
+    for (int k = 0; k < bw; ++k)
+      a[k] = static_cast<unsigned char>(-((u[k - 1] | u[k] | u[k + 1] | m[k - 1] | m[k] | m[k + 1] | d[k - 1] | d[k] | d[k + 1]) & 1));
+  }
+}
+
+void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset, const cv::Mat* active, int block) {
   thread_local cv::Mat padded;
   const int r = win / 2;
   cv::copyMakeBorder(src, padded, r, r, r, r, cv::BORDER_REPLICATE);
-  mean_threshold_inv_padded(padded, src, bin, win, offset);
+  mean_threshold_inv_padded(padded, src, bin, win, offset, active, block);
 }
 
 // cv::resize(src, dst, Size(W / 2, H / 2), 0, 0, INTER_AREA) for even W
@@ -437,6 +554,15 @@ int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentB
     // end and where a set byte is not 255.
     int x = 0;
     while (x < W) {
+      while (x + 32 <= W) {  // past 32 clear pixels at a time, then 8
+        std::uint64_t w0, w1, w2, w3;  // four loads (an array went through the stack)
+        std::memcpy(&w0, r + x, 8);
+        std::memcpy(&w1, r + x + 8, 8);
+        std::memcpy(&w2, r + x + 16, 8);
+        std::memcpy(&w3, r + x + 24, 8);
+        if ((w0 | w1 | w2 | w3) != 0) break;
+        x += 32;
+      }
       while (x + 8 <= W) {
         std::uint64_t w;
         std::memcpy(&w, r + x, 8);
@@ -525,8 +651,7 @@ int label_components(const cv::Mat& bin, cv::Mat& labels, std::vector<ComponentB
     // cycle closes a 4-connected hole: the runs above and below it cover
     // its columns).
     b.holes += touching[i] - 1;
-    int* lr = labels.ptr<int>(run.y);
-    for (int x = run.x0; x < run.x1; ++x) lr[x] = l;
+    std::fill(labels.ptr<int>(run.y) + run.x0, labels.ptr<int>(run.y) + run.x1, l);
   }
   return static_cast<int>(roots.size()) + 1;
 }
@@ -732,7 +857,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   int S = auto_scale ? (static_cast<long>(W) * H >= 1280L * 700 ? 2 : 1) : o.detect_scale;
   // Per-thread buffers, reused from frame to frame (fresh megabytes cost a
   // page fault per 4 KiB).
-  thread_local cv::Mat small, small_padded, bin, labels;
+  thread_local cv::Mat small, small_padded, bin, labels, active;
   const cv::Mat* det_p = &grey;
   int Ws = W, Hgt = H, win = 0;
   int padded_by = -1;  // small is the middle of small_padded, padded by this
@@ -752,6 +877,11 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     det_p = S > 1 ? &small : &grey;
     Ws = det_p->cols;
     Hgt = det_p->rows;
+    // Where the frame is flat (a bare floor, the tape's paper away from its
+    // glyphs) no component can be a glyph: a glyph's every pixel lies
+    // within a module of an edge between its ink and the paper, a block
+    // with both. Those pixels are left unthresholded.
+    if (o.flat_block_contrast > 0) contrast_blocks(*det_p, o.flat_block_px, o.flat_block_contrast, active);
   };
   set_scale(S);
   thread_local std::vector<ComponentBox> boxes;
@@ -998,11 +1128,13 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
   auto read_threshold = [&](const int window) {
     // Dark where below the local mean by more than the offset.
     const cv::Mat& det = *det_p;
+    const cv::Mat* act = o.flat_block_contrast > 0 ? &active : nullptr;
     if (det_p == &small && window / 2 <= padded_by) {
       const int r = window / 2;
-      mean_threshold_inv_padded(small_padded(cv::Rect(padded_by - r, padded_by - r, Ws + 2 * r, Hgt + 2 * r)), det, bin, window, o.threshold_offset);
+      mean_threshold_inv_padded(small_padded(cv::Rect(padded_by - r, padded_by - r, Ws + 2 * r, Hgt + 2 * r)), det, bin, window, o.threshold_offset, act,
+                                o.flat_block_px);
     } else {
-      mean_threshold_inv(det, bin, window, o.threshold_offset);
+      mean_threshold_inv(det, bin, window, o.threshold_offset, act, o.flat_block_px);
     }
     // Components, each with its box and area (label_components: OpenCV
     // 4.6's connectedComponentsWithStats took 7 ms on a noisy 1280x720

@@ -29,11 +29,19 @@ namespace guidepath::decode {
 
 // cv::adaptiveThreshold(src, bin, 255, ADAPTIVE_THRESH_MEAN_C,
 // THRESH_BINARY_INV, win, offset), pixel for pixel, at a third of its cost
-// (glyph_detect.cc); win odd.
-void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset);
+// (glyph_detect.cc); win odd. With `active` (contrast_blocks' grid of
+// block x block pixel blocks), only the active blocks' pixels are
+// thresholded, the rest are 0.
+void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset, const cv::Mat* active = nullptr, int block = 0);
 // The same from src already padded by win / 2 (BORDER_REPLICATE): padded
 // is (rows + win - 1) x (cols + win - 1), src the view of its middle.
-void mean_threshold_inv_padded(const cv::Mat& padded, const cv::Mat& src, cv::Mat& bin, int win, double offset);
+void mean_threshold_inv_padded(const cv::Mat& padded, const cv::Mat& src, cv::Mat& bin, int win, double offset, const cv::Mat* active = nullptr,
+                               int block = 0);
+// The blocks of block x block pixels of `img` (CV_8UC1; the last row and
+// column of blocks cut by its edge) whose grey levels span min_contrast or
+// more, and their eight neighbours: 255 in `active` (a byte a block),
+// else 0 (glyph_detect.cc).
+void contrast_blocks(const cv::Mat& img, int block, int min_contrast, cv::Mat& active);
 
 // cv::resize(src, dst, Size(W / 2, H / 2), 0, 0, INTER_AREA) for even W
 // and H, pixel for pixel, at a quarter of its cost on a frame new in memory

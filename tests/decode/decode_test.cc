@@ -817,6 +817,69 @@ TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
   }
 }
 
+// contrast_blocks marks the blocks whose grey levels span the limit and
+// their eight neighbours, at every place in the grid (the vector path's
+// four blocks a step and the rest one at a time, the frame's cut last
+// blocks, other block sizes); the masked threshold is the whole threshold
+// on each block row's span from its first marked block to its last, and 0
+// elsewhere; and the detector reads the same glyphs, corner for corner,
+// with the flat blocks left out as without (DecodeOptions::flat_block_contrast).
+TEST(Detect, FlatBlocksAreLeftOutOfTheThresholdOnly) {
+  for (const cv::Size size : {cv::Size(640, 360), cv::Size(75, 41), cv::Size(5, 9)})
+    for (const int block : {8, 5}) {
+      const int bw = (size.width + block - 1) / block, bh = (size.height + block - 1) / block;
+      for (int trial = 0; trial < 40; ++trial) {
+        const int bx = trial * 7 % bw, by = trial * 5 % bh;  // the one block with contrast
+        const int x = std::min(size.width - 1, bx * block + trial % block), y = std::min(size.height - 1, by * block + trial * 3 % block);
+        for (const int step : {11, 12}) {
+          cv::Mat img(size, CV_8UC1, cv::Scalar(128)), active;
+          img.at<unsigned char>(y, x) = static_cast<unsigned char>(128 - step);
+          contrast_blocks(img, block, 12, active);
+          ASSERT_EQ(active.size(), cv::Size(bw, bh));
+          for (int j = 0; j < bh; ++j)
+            for (int i = 0; i < bw; ++i) {
+              const bool expected = step >= 12 && std::abs(j - y / block) <= 1 && std::abs(i - x / block) <= 1;
+              ASSERT_EQ(active.at<unsigned char>(j, i) != 0, expected) << size << " block " << block << " at " << x << "," << y << " step " << step << " cell " << i << "," << j;
+            }
+        }
+      }
+    }
+  // A rendered view with clutter: the masked threshold against the whole one.
+  const gen::Layout& layout = loop_layout();
+  render::RenderOptions ro;
+  ro.clutter = true;
+  const render::ViewGeometry view(down_camera(), render::camera_pose_from_track(layout, {}, render::TrackPose{"loop", 900.1, 3, 400, 90, 90, 0}, "t"), {});
+  cv::Mat grey = render::render_view(render::Scene(layout), view, ro);
+  if (grey.channels() == 3) cv::cvtColor(grey, grey, cv::COLOR_BGR2GRAY);
+  cv::Mat active, whole, masked;
+  contrast_blocks(grey, 8, 12, active);
+  const double share = cv::countNonZero(active) / static_cast<double>(active.total());
+  EXPECT_GT(share, 0.02);
+  EXPECT_LT(share, 0.9) << "the view should have flat blocks to leave out";
+  mean_threshold_inv(grey, whole, 37, 8);
+  mean_threshold_inv(grey, masked, 37, 8, &active, 8);
+  for (int y = 0; y < grey.rows; ++y) {
+    const unsigned char* a = active.ptr<unsigned char>(y / 8);
+    int x0 = active.cols, x1 = -1;
+    for (int k = 0; k < active.cols; ++k)
+      if (a[k]) x0 = std::min(x0, k), x1 = k;
+    for (int x = 0; x < grey.cols; ++x) {
+      const bool inside = x / 8 >= x0 && x / 8 <= x1;
+      ASSERT_EQ(masked.at<unsigned char>(y, x), inside ? whole.at<unsigned char>(y, x) : 0) << x << "," << y;
+    }
+  }
+  const GlyphTemplate& t = glyph_template(layout.tape.template_name);
+  DecodeOptions all;
+  all.flat_block_contrast = 0;
+  const auto a = detect_glyphs(grey, t, all), b = detect_glyphs(grey, t, DecodeOptions{});
+  ASSERT_GT(a.size(), 20u);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].bit, b[i].bit);
+    for (int k = 0; k < 4; ++k) EXPECT_EQ(a[i].corners[k], b[i].corners[k]) << i;
+  }
+}
+
 // The detector's cheap test (coarse_mismatch, DecodeOptions::coarse_reject)
 // passes glyphs of either bit at any rotation and 4-8 px a module (below
 // coarse_min_module_px it is not used), blurred and noisy, and refuses dark
