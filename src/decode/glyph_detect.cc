@@ -75,11 +75,14 @@ bool quad_of(const std::vector<cv::Point>& hull, std::array<cv::Point2d, 4>& q) 
   return true;
 }
 
-// Twice the signed area of a closed polygon (the shoelace sum).
+// Twice the signed area of a closed polygon (the shoelace sum), in
+// integers: exact, as the sum of doubles was for any contour of an image
+// (each term and every partial sum far below 2^53), at a third of its cost.
 double twice_area(const std::vector<cv::Point>& c) {
-  double a = 0;
-  for (std::size_t i = 0, j = c.size() - 1; i < c.size(); j = i++) a += static_cast<double>(c[j].x) * c[i].y - static_cast<double>(c[i].x) * c[j].y;
-  return a;
+  long long a = 0;
+  for (std::size_t i = 0, j = c.size() - 1; i < c.size(); j = i++)
+    a += static_cast<long long>(c[j].x) * c[i].y - static_cast<long long>(c[i].x) * c[j].y;
+  return static_cast<double>(a);
 }
 
 cv::Point2d intersect(const cv::Vec4f& l1, const cv::Vec4f& l2) {
@@ -440,6 +443,27 @@ GUIDEPATH_AVX2_CLONES void sum_by_role(const unsigned char* __restrict grey, con
   n_ink += ki;
   sum_paper += sp;
   n_paper += kp;
+}
+
+// One row of a component's roles from its label row: 2 where the label
+// cell is the component's, 1 where it is background (or the paper around
+// a split region's part, labelled paper_label), 0 where another
+// component's; each cell's role written S times. Apart from the lambda
+// that calls it, with restrict pointers: there each byte stored reloaded
+// the row's pointer (a fifth of the reading's own time on a downward
+// head's frame).
+static void role_row(const int* __restrict labels, const unsigned char* __restrict bin, unsigned char* __restrict role, int cells, int S, int label, int paper_label) {
+  if (S == 2) {
+    for (int x = 0; x < cells; ++x) {
+      const unsigned char part = !bin[x] || labels[x] == paper_label ? 1 : labels[x] == label ? 2 : 0;
+      role[2 * x] = role[2 * x + 1] = part;
+    }
+    return;
+  }
+  for (int x = 0; x < cells; ++x) {
+    const unsigned char part = !bin[x] || labels[x] == paper_label ? 1 : labels[x] == label ? 2 : 0;
+    for (int k = 0; k < S; ++k) role[x * S + k] = part;
+  }
 }
 
 // One row of a component's mask: 255 where the grey level is below `below`
@@ -946,10 +970,7 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       const int* lr = labels.ptr<int>(cy0 + ys) + cx0;
       const unsigned char* br = bin.ptr<unsigned char>(cy0 + ys) + cx0;
       unsigned char* rr = role.ptr<unsigned char>(ys);
-      for (int xs = 0; xs < cw; ++xs) {
-        const unsigned char part = !br[xs] || lr[xs] == paper_label ? 1 : lr[xs] == c ? 2 : 0;
-        for (int k = 0; k < S; ++k) rr[xs * S + k] = part;
-      }
+      role_row(lr, br, rr, cw, S, c, paper_label);
       for (int k = 0; k < S; ++k) sum_by_role(g.ptr<unsigned char>(ys * S + k), rr, roi.width, sum_ink, ni, sum_paper, np);
     }
     if (ni == 0 || np == 0) return false;
