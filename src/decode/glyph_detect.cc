@@ -902,9 +902,11 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     Ws = det_p->cols;
     Hgt = det_p->rows;
     // Where the frame is flat (a bare floor, the tape's paper away from its
-    // glyphs) no component can be a glyph: a glyph's every pixel lies
-    // within a module of an edge between its ink and the paper, a block
-    // with both. Those pixels are left unthresholded.
+    // glyphs) no component can be a glyph: a row through a glyph crosses
+    // its outline at both ends, edges between ink and paper, so each block
+    // row's span from its first block with contrast to its last (the
+    // threshold's, mean_threshold_inv_padded) holds all of the glyph's
+    // pixels in that row. The rest is left unthresholded.
     if (o.flat_block_contrast > 0) contrast_blocks(*det_p, o.flat_block_px, o.flat_block_contrast, active);
   };
   set_scale(S);

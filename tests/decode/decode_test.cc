@@ -823,7 +823,9 @@ TEST(Detect, MeanThresholdIsOpenCvsAdaptiveThreshold) {
 // blocks, other block sizes); the masked threshold is the whole threshold
 // on each block row's span from its first marked block to its last, and 0
 // elsewhere; and the detector reads the same glyphs, corner for corner,
-// with the flat blocks left out as without (DecodeOptions::flat_block_contrast).
+// with the flat blocks left out as without (DecodeOptions::flat_block_contrast),
+// on a rendered view and on single glyphs of up to 32 px a module at the
+// detection scale.
 TEST(Detect, FlatBlocksAreLeftOutOfTheThresholdOnly) {
   for (const cv::Size size : {cv::Size(640, 360), cv::Size(75, 41), cv::Size(5, 9)})
     for (const int block : {8, 5}) {
@@ -871,13 +873,40 @@ TEST(Detect, FlatBlocksAreLeftOutOfTheThresholdOnly) {
   const GlyphTemplate& t = glyph_template(layout.tape.template_name);
   DecodeOptions all;
   all.flat_block_contrast = 0;
-  const auto a = detect_glyphs(grey, t, all), b = detect_glyphs(grey, t, DecodeOptions{});
-  ASSERT_GT(a.size(), 20u);
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(a[i].bit, b[i].bit);
-    for (int k = 0; k < 4; ++k) EXPECT_EQ(a[i].corners[k], b[i].corners[k]) << i;
-  }
+  auto same_glyphs = [&](const cv::Mat& img, std::size_t at_least, const std::string& what) {
+    const auto a = detect_glyphs(img, t, all), b = detect_glyphs(img, t, DecodeOptions{});
+    ASSERT_GE(a.size(), at_least) << what;
+    ASSERT_EQ(a.size(), b.size()) << what;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].bit, b[i].bit) << what;
+      for (int k = 0; k < 4; ++k) EXPECT_EQ(a[i].corners[k], b[i].corners[k]) << what << ": glyph " << i;
+    }
+  };
+  same_glyphs(grey, 21, "the loop's view");
+  // Glyphs of up to 32 px a module at the detection scale (as large as its
+  // window reads them) on flat paper, no noise: their strokes' middles lie
+  // in blocks with no edge in them or beside them, which each block row's
+  // span from the glyph's left outline to its right still covers.
+  for (const auto& [size, module_px] : {std::pair{cv::Size(640, 480), 20.0}, {cv::Size(1280, 720), 32.0}, {cv::Size(2560, 1440), 48.0}, {cv::Size(2560, 1440), 64.0}})
+      for (int bit = 0; bit < 2; ++bit)
+        for (const double angle_deg : {0.0, 30.0}) {
+          cv::Mat img(size, CV_8UC1, cv::Scalar(200));
+          const cv::Point2d c(size.width / 2 + 0.3, size.height / 2 + 0.6);
+          const double an = angle_deg * CV_PI / 180, ca = std::cos(an), sa = std::sin(an);
+          for (int r = 0; r < 5; ++r)
+            for (int k = 0; k < 5; ++k) {
+              if (!t.inked(bit, r, k)) continue;
+              std::vector<cv::Point> q;
+              for (const auto& [u, v] : {std::pair{k, r}, {k + 1, r}, {k + 1, r + 1}, {k, r + 1}}) {
+                const double x = (u - 2.5) * module_px, y = (v - 2.5) * module_px;
+                q.emplace_back(cvRound((c.x + ca * x - sa * y) * 16), cvRound((c.y + sa * x + ca * y) * 16));
+              }
+              cv::fillConvexPoly(img, q, cv::Scalar(40), cv::LINE_AA, 4);
+            }
+          cv::GaussianBlur(img, img, cv::Size(0, 0), 0.8);
+          same_glyphs(img, 1, std::to_string(module_px) + " px a module, bit " + std::to_string(bit) + " at " + std::to_string(angle_deg) + " deg in " +
+                                  std::to_string(size.width));
+        }
 }
 
 // The detector's cheap test (coarse_mismatch, DecodeOptions::coarse_reject)
