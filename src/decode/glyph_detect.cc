@@ -1099,7 +1099,8 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     double best_score[2] = {1e9, 1e9};
     int best_rot[2] = {0, 0};
     const cv::Matx33d H0 = square_to_quad(corners, M);
-    double v[8][8];
+    double grids[2][8][8];  // the grid, and each turn of it written into the other
+    double(*v)[8] = grids[0];
     bool inside = true;
     const double inv_contrast = 1 / (paper - ink);
     for (int r = 0; r < M && inside; ++r)
@@ -1111,12 +1112,12 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
       }
     // Assignment rot's grid, turned once more for the next: its module
     // (r, cc) is the previous one's at T(r, cc) = row cc, column M - 1 - r.
-    double turned[8][8];
     for (int rot = 0; rot < 4 && inside; ++rot) {
       if (rot > 0) {
+        double(*turned)[8] = grids[rot & 1];
         for (int r = 0; r < M; ++r)
           for (int cc = 0; cc < M; ++cc) turned[r][cc] = v[cc][M - 1 - r];
-        std::memcpy(v, turned, sizeof v);
+        v = turned;
       }
       for (int bit = 0; bit < 2; ++bit) {
         double score = 0;
