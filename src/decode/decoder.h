@@ -25,7 +25,7 @@ struct DecodeOptions {
   std::string pipeline = "default";   // "default" or "thesis" (the thesis' nine steps, thesis.h, for comparison)
   thesis::ThesisOptions thesis;
   double threshold_offset = 8;        // adaptive threshold: dark if below the local mean minus this ...
-  int flat_block_contrast = 12;       // ... in blocks of flat_block_px (at the detection scale) whose grey levels span this much or more, or beside one; elsewhere no pixel is dark (0: everywhere)
+  int flat_block_contrast = 12;       // ... in each row of blocks of flat_block_px (at the detection scale) from the first whose grey levels span this much or more (or lies beside one) to the last; elsewhere no pixel is dark (0: in every block)
   int flat_block_px = 8;
   int max_component_holes = 8;        // a thresholded component with more holes is no glyph (clutter, noisy dark regions)
   bool split_dark_regions = true;     // in a frame with fewer glyphs than the layout's order, a component that is no glyph but holds two grey levels at least split_min_contrast apart (a tape darker than the floor, its paper below the local mean with its glyphs) is split at Otsu's level of its own pixels ...

@@ -269,9 +269,7 @@ GUIDEPATH_AVX2_CLONES void mean_threshold_inv_padded(const cv::Mat& padded, cons
 
 // The blocks of `block` x `block` pixels (the last row and column of them
 // cut by the image's edge) whose grey levels span min_contrast or more,
-// each with its eight neighbours: 255 in `active`, one byte a block. Each
-// block row's column minima and maxima first (a vertical pass the compiler
-// vectorises), then each block's from its columns.
+// each with its eight neighbours: 255 in `active`, one byte a block.
 GUIDEPATH_AVX2_CLONES void contrast_blocks(const cv::Mat& img, int block, int min_contrast, cv::Mat& active) {
   CV_Assert(img.type() == CV_8UC1 && block >= 1);
   const int W = img.cols, H = img.rows, bw = (W + block - 1) / block, bh = (H + block - 1) / block;
@@ -549,7 +547,7 @@ void outer_border(const cv::Mat& mask_in, cv::Point p0, cv::Point at, std::vecto
 }
 
 // 8-connected components of a binary image from its runs: each row's runs of
-// set pixels (eight clear pixels skipped per 8-byte read), runs joined to
+// set pixels (clear pixels skipped 32, then 8 a step), runs joined to
 // the touching runs of the row above by union-find, each component's box
 // and area summed over its runs. Labels are numbered as
 // cv::connectedComponents numbers them (its 2 x 2 block scan, Spaghetti or

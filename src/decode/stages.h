@@ -30,8 +30,8 @@ namespace guidepath::decode {
 // cv::adaptiveThreshold(src, bin, 255, ADAPTIVE_THRESH_MEAN_C,
 // THRESH_BINARY_INV, win, offset), pixel for pixel, at a third of its cost
 // (glyph_detect.cc); win odd. With `active` (contrast_blocks' grid of
-// block x block pixel blocks), only the active blocks' pixels are
-// thresholded, the rest are 0.
+// block x block pixel blocks), each block row is thresholded from its
+// first active block to its last only, the rest of it is 0.
 void mean_threshold_inv(const cv::Mat& src, cv::Mat& bin, int win, double offset, const cv::Mat* active = nullptr, int block = 0);
 // The same from src already padded by win / 2 (BORDER_REPLICATE): padded
 // is (rows + win - 1) x (cols + win - 1), src the view of its middle.
