@@ -211,25 +211,15 @@ GUIDEPATH_AVX2_CLONES void mean_threshold_inv_padded(const cv::Mat& padded, cons
   // between them); the whole row where no mask is given.
   thread_local std::vector<int> span_x0, span_x1;
   const int block_rows = active ? active->rows : 1, rows_per = active ? block : H;
-  span_x0.assign(static_cast<std::size_t>(block_rows), W);
-  span_x1.assign(static_cast<std::size_t>(block_rows), 0);
+  if (active) {
+    block_row_spans(*active, block, W, span_x0, span_x1);
+  } else {
+    span_x0.assign(1, 0);
+    span_x1.assign(1, W);
+  }
   int X0 = W, X1 = 0, Y0 = H, Y1 = 0;  // the spans' bounding box
   for (int b = 0; b < block_rows; ++b) {
-    int& x0 = span_x0[static_cast<std::size_t>(b)];
-    int& x1 = span_x1[static_cast<std::size_t>(b)];
-    if (!active) {
-      x0 = 0;
-      x1 = W;
-    } else {
-      const unsigned char* a = active->ptr<unsigned char>(b);
-      int k0 = 0, k1 = active->cols;
-      while (k0 < k1 && !a[k0]) ++k0;
-      while (k1 > k0 && !a[k1 - 1]) --k1;
-      if (k0 < k1) {
-        x0 = k0 * block;
-        x1 = std::min(W, k1 * block);
-      }
-    }
+    const int x0 = span_x0[static_cast<std::size_t>(b)], x1 = span_x1[static_cast<std::size_t>(b)];
     if (x0 < x1) {
       X0 = std::min(X0, x0);
       X1 = std::max(X1, x1);
@@ -263,6 +253,21 @@ GUIDEPATH_AVX2_CLONES void mean_threshold_inv_padded(const cv::Mat& padded, cons
     for (int x = x0; x < x1; ++x) {
       const int sum2 = 2 * (bot[x + win] - bot[x] - top[x + win] + top[x]);
       b[x] = static_cast<unsigned char>(sum2 >= c0 + c1 * s[x] ? 255 : 0);
+    }
+  }
+}
+
+void block_row_spans(const cv::Mat& active, int block, int width, std::vector<int>& x0, std::vector<int>& x1) {
+  x0.assign(static_cast<std::size_t>(active.rows), width);
+  x1.assign(static_cast<std::size_t>(active.rows), 0);
+  for (int b = 0; b < active.rows; ++b) {
+    const unsigned char* a = active.ptr<unsigned char>(b);
+    int k0 = 0, k1 = active.cols;
+    while (k0 < k1 && !a[k0]) ++k0;
+    while (k1 > k0 && !a[k1 - 1]) --k1;
+    if (k0 < k1) {
+      x0[static_cast<std::size_t>(b)] = k0 * block;
+      x1[static_cast<std::size_t>(b)] = std::min(width, k1 * block);
     }
   }
 }
@@ -1170,6 +1175,17 @@ std::vector<GlyphRead> detect_glyphs(const cv::Mat& grey, const GlyphTemplate& t
     if (record) {
       seen->threshold = bin.clone();
       seen->scale = S;
+      seen->thresholded.create(bin.size(), CV_8UC1);
+      seen->thresholded.setTo(255);
+      if (act) {
+        std::vector<int> x0, x1;
+        block_row_spans(active, o.flat_block_px, bin.cols, x0, x1);
+        for (int y = 0; y < bin.rows; ++y) {
+          unsigned char* r = seen->thresholded.ptr<unsigned char>(y);
+          const std::size_t b = static_cast<std::size_t>(y / o.flat_block_px);
+          for (int x = 0; x < bin.cols; ++x) r[x] = x >= x0[b] && x < x1[b] ? 255 : 0;
+        }
+      }
     }
     for (int c = 1; c < n; ++c) {
       const bool read = read_component(c);

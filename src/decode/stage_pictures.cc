@@ -66,7 +66,20 @@ void add_detect_pictures(const cv::Mat& grey, const DetectSeen& seen, std::vecto
     thr(r).setTo(0, up(r));
   }
   cv::Mat t = bgr_of(thr);
-  label(t, "threshold (first pass, 1/" + std::to_string(seen.scale) + " resolution): " + std::to_string(seen.components.size()) + " components");
+  // Where the pass left the frame out as flat (no block with contrast in
+  // that block row's span): tinted, so that a glyph missing there is seen
+  // to have been skipped, not thresholded away.
+  bool skipped = false;
+  if (!seen.thresholded.empty()) {
+    cv::Mat up;
+    cv::resize(seen.thresholded, up, cv::Size(seen.thresholded.cols * seen.scale, seen.thresholded.rows * seen.scale), 0, 0, cv::INTER_NEAREST);
+    const cv::Rect r(0, 0, std::min(up.cols, t.cols), std::min(up.rows, t.rows));
+    const cv::Mat left_out = up(r) == 0;
+    skipped = cv::countNonZero(left_out) > 0;
+    t(r).setTo(cv::Scalar(255, 225, 200), left_out);
+  }
+  label(t, "threshold (first pass, 1/" + std::to_string(seen.scale) + " resolution): " + std::to_string(seen.components.size()) + " components" +
+               (skipped ? "; pale blue: left out as flat" : ""));
   out.emplace_back("threshold", t);
 
   // Each component tried: green where read as a glyph, red where not.

@@ -42,6 +42,10 @@ void mean_threshold_inv_padded(const cv::Mat& padded, const cv::Mat& src, cv::Ma
 // more, and their eight neighbours: 255 in `active` (a byte a block),
 // else 0 (glyph_detect.cc).
 void contrast_blocks(const cv::Mat& img, int block, int min_contrast, cv::Mat& active);
+// Each block row's span of an image `width` pixels wide that the masked
+// threshold reads: [x0[b], x1[b]), from the row's first active block to
+// its last (x0 >= x1: none).
+void block_row_spans(const cv::Mat& active, int block, int width, std::vector<int>& x0, std::vector<int>& x1);
 
 // cv::resize(src, dst, Size(W / 2, H / 2), 0, 0, INTER_AREA) for even W
 // and H, pixel for pixel, at a quarter of its cost on a frame new in memory
@@ -151,6 +155,7 @@ double coarse_mismatch(const cv::Mat& bin, const cv::Mat& labels, int label, con
 // pixels, with whether it was read as a glyph.
 struct DetectSeen {
   cv::Mat threshold;  // CV_8UC1, set where dark (at 1 / scale of the frame)
+  cv::Mat thresholded;  // the same size: set where the pass thresholded, clear where it left the frame out as flat (DecodeOptions::flat_block_contrast)
   int scale = 1;
   std::vector<cv::Rect> components;
   std::vector<char> read;

@@ -179,6 +179,20 @@ TEST(Decode, DebugPicturesOfEveryStage) {
   ASSERT_GT(es, 5);
   EXPECT_EQ(dark, es);
   EXPECT_EQ(light, es);
+  // The floor away from the tape, left out of the threshold as flat, is
+  // tinted; with every block thresholded nothing is.
+  const auto tinted = [](const cv::Mat& pic) {
+    cv::Mat m;
+    cv::inRange(pic, cv::Scalar(255, 225, 200), cv::Scalar(255, 225, 200), m);
+    return cv::countNonZero(m);
+  };
+  EXPECT_GT(tinted(thr), static_cast<int>(thr.total() / 4));
+  DecodeOptions every_block = with;
+  every_block.flat_block_contrast = 0;
+  const Fix all_blocks = Decoder(layout, std::nullopt, every_block).decode(img);
+  ASSERT_FALSE(all_blocks.debug_images.empty());
+  EXPECT_EQ(tinted(all_blocks.debug_images.front().second), 0);
+  EXPECT_EQ(all_blocks.s_mm, plain.s_mm);
   // The pictures differ from stage to stage (each draws its own).
   for (std::size_t i = 1; i < f.debug_images.size(); ++i) EXPECT_GT(cv::norm(f.debug_images[i].second, f.debug_images[i - 1].second, cv::NORM_L1), 0) << i;
   // No glyphs: the stages so far and the overlay with the reason.
