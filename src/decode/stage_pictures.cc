@@ -66,9 +66,10 @@ void add_detect_pictures(const cv::Mat& grey, const DetectSeen& seen, std::vecto
     thr(r).setTo(0, up(r));
   }
   cv::Mat t = bgr_of(thr);
-  // Where the pass left the frame out as flat (no block with contrast in
-  // that block row's span): tinted, so that a glyph missing there is seen
-  // to have been skipped, not thresholded away.
+  // Where the pass left the frame out as flat (outside its block row's
+  // span from the first block with contrast to the last): tinted, so that
+  // a glyph missing there is seen to have been skipped, not thresholded
+  // away.
   bool skipped = false;
   if (!seen.thresholded.empty()) {
     cv::Mat up;
