@@ -57,28 +57,27 @@ void draw_glyph(cv::Mat& img, const GlyphRead& g, const cv::Scalar& colour, int 
 }
 
 void add_detect_pictures(const cv::Mat& grey, const DetectSeen& seen, std::vector<std::pair<std::string, cv::Mat>>& out) {
-  // The threshold: dark where set, at the frame's size.
+  // A mask at 1 / scale of the frame at the frame's size; `outside` where
+  // it has no cell (an odd frame's last row or column).
+  const auto at_frame_size = [&](const cv::Mat& m, unsigned char outside) {
+    cv::Mat whole(grey.size(), CV_8UC1, cv::Scalar(outside)), up;
+    if (m.empty()) return whole;
+    cv::resize(m, up, cv::Size(m.cols * seen.scale, m.rows * seen.scale), 0, 0, cv::INTER_NEAREST);
+    const cv::Rect r(0, 0, std::min(up.cols, whole.cols), std::min(up.rows, whole.rows));
+    up(r).copyTo(whole(r));
+    return whole;
+  };
+  // The threshold: dark where set.
   cv::Mat thr(grey.size(), CV_8UC1, cv::Scalar(255));
-  if (!seen.threshold.empty()) {
-    cv::Mat up;
-    cv::resize(seen.threshold, up, cv::Size(seen.threshold.cols * seen.scale, seen.threshold.rows * seen.scale), 0, 0, cv::INTER_NEAREST);
-    const cv::Rect r(0, 0, std::min(up.cols, thr.cols), std::min(up.rows, thr.rows));  // an odd frame's last row or column has no label cell
-    thr(r).setTo(0, up(r));
-  }
+  thr.setTo(0, at_frame_size(seen.threshold, 0));
   cv::Mat t = bgr_of(thr);
   // Where the pass left the frame out as flat (outside its block row's
   // span from the first block with contrast to the last): tinted, so that
   // a glyph missing there is seen to have been skipped, not thresholded
   // away.
-  bool skipped = false;
-  if (!seen.thresholded.empty()) {
-    cv::Mat up;
-    cv::resize(seen.thresholded, up, cv::Size(seen.thresholded.cols * seen.scale, seen.thresholded.rows * seen.scale), 0, 0, cv::INTER_NEAREST);
-    const cv::Rect r(0, 0, std::min(up.cols, t.cols), std::min(up.rows, t.rows));
-    const cv::Mat left_out = up(r) == 0;
-    skipped = cv::countNonZero(left_out) > 0;
-    t(r).setTo(cv::Scalar(255, 225, 200), left_out);
-  }
+  const cv::Mat left_out = at_frame_size(seen.thresholded, 255) == 0;
+  const bool skipped = cv::countNonZero(left_out) > 0;
+  t.setTo(cv::Scalar(255, 225, 200), left_out);
   label(t, "threshold (first pass, 1/" + std::to_string(seen.scale) + " resolution): " + std::to_string(seen.components.size()) + " components" +
                (skipped ? "; pale blue: left out as flat" : ""));
   out.emplace_back("threshold", t);
