@@ -2029,6 +2029,20 @@ TEST(Decode, AComponentWithManyHolesIsNoGlyph) {
   DecodeOptions bad;
   bad.max_component_holes = -1;
   EXPECT_THROW(bad.check(), InputError);
+  // The flat-block options (DecodeOptions::flat_block_contrast, flat_block_px).
+  for (const int c : {-1, 256}) {
+    DecodeOptions o2;
+    o2.flat_block_contrast = c;
+    EXPECT_THROW(o2.check(), InputError) << c;
+  }
+  for (const int px : {1, 65}) {
+    DecodeOptions o2;
+    o2.flat_block_px = px;
+    EXPECT_THROW(o2.check(), InputError) << px;
+  }
+  DecodeOptions off;
+  off.flat_block_contrast = 0;
+  EXPECT_NO_THROW(off.check());
 }
 
 // read_cell_at past a scratch (chain_fill.cc): wear lifts the ink along a
