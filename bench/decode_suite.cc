@@ -50,8 +50,9 @@ int main(int argc, char** argv) {
     else if (a == "no-lens") options.estimate_lens = false;
     else if (a == "foreign-1e-3") options.max_foreign_match = 1e-3;
     else if (a == "no-flat-blocks") options.flat_block_contrast = 0;
+    else if (a == "no-straddle-check") options.fill_straddle_check = false;
     else {
-      std::fprintf(stderr, "decode_suite: argument %d is 'calibrated', 'no-dilation', 'small-cell-grid-check', 'cell-grid-check', 'no-cell-grid-check', 'cross-check', 'no-cross-check', 'no-full-res-retry', 'no-blur-rule', 'no-blur-position', 'no-lens', 'foreign-1e-3' or 'no-flat-blocks', not '%s'\n", i, argv[i]);
+      std::fprintf(stderr, "decode_suite: argument %d is 'calibrated', 'no-dilation', 'small-cell-grid-check', 'cell-grid-check', 'no-cell-grid-check', 'cross-check', 'no-cross-check', 'no-full-res-retry', 'no-blur-rule', 'no-blur-position', 'no-lens', 'foreign-1e-3', 'no-flat-blocks' or 'no-straddle-check', not '%s'\n", i, argv[i]);
       return 2;
     }
   }

@@ -88,7 +88,26 @@ struct Roles {
         if (n.differ >= 2 && n.ink >= 4 && n.paper >= 2) edge_masks.push_back(m);
       }
     cell_patterns(t, patterns, pattern_bit);
+    // The tape seen through a cell placed s modules along from a glyph's
+    // own (2 <= s <= P - 2, beyond what the grid's alignment moves): the
+    // last columns of glyph a, the gap's paper, the first columns of the
+    // next glyph b, for each pair of bits. Between an H and the next glyph
+    // (s = 4) that is H without its bar: H's shared modules but for three,
+    // which classify allows, and every differing module H's.
+    const int P = t.pitch_modules;
+    for (int sh = 2; M <= 8 && sh <= P - 2; ++sh)
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b) {
+          std::uint64_t ink = 0;  // bit r * M + c
+          for (int r = 0; r < M; ++r)
+            for (int c = 0; c < M; ++c) {
+              const int u = c + sh;  // tape column from glyph a's first
+              if (u < M ? t.inked(a, r, u) : u >= P && u - P < M && t.inked(b, r, u - P)) ink |= std::uint64_t{1} << (r * M + c);
+            }
+          if (std::find(straddles.begin(), straddles.end(), ink) == straddles.end()) straddles.push_back(ink);
+        }
   }
+  std::vector<std::uint64_t> straddles;  // the ink of cells 2 .. P - 2 modules along from a glyph's place
 };
 
 
@@ -136,7 +155,7 @@ struct Classified {
   int shared_wrong = 0;  // shared modules left on the wrong side of the middle
 };
 
-Classified classify(const double (&v)[8][8], const Roles& roles, int M, std::uint32_t mask, double min_contrast, bool bit_gap) {
+Classified classify(const double (&v)[8][8], const Roles& roles, int M, std::uint32_t mask, double min_contrast, bool bit_gap, bool straddle_check) {
   auto on = [&](int r, int c) { return !masked_at(mask, M, r, c); };
   Classified out;
   const SharedLevels sl = shared_levels(v, roles, M, mask);
@@ -173,6 +192,30 @@ Classified classify(const double (&v)[8][8], const Roles& roles, int M, std::uin
   for (std::size_t k = 0; k < np_; ++k)
     if (bit_gap ? roles.pattern_bit[k] != roles.pattern_bit[k1] : k != k1) second = std::min(second, score[k]);
   if (score[k1] > 0.25 * n_on) return out;
+  // A cell that reads better as the tape between two glyphs than as one
+  // (its prediction drifted by about half a pitch: past an occluder, from
+  // a worn glyph's skewed outline) holds no glyph (Roles::straddles; a
+  // head hard view read three cells so, 3-4 modules off the glyphs, each
+  // a sure H, and a shorter chain adopted a longer one's glyphs a cell off
+  // past them). A pattern's score, the sum over the modules left of
+  // |x - ink|, is the sum of x plus (1 - 2 x) over its ink modules.
+  if (straddle_check && !roles.straddles.empty()) {
+    double y[64], all_paper = 0;
+    std::uint64_t left = 0;
+    for (int r = 0; r < M; ++r)
+      for (int c = 0; c < M; ++c)
+        if (on(r, c)) {
+          const double x = std::clamp((paper - v[r][c]) / (paper - ink), 0.0, 1.0);
+          all_paper += x;
+          y[r * M + c] = 1 - 2 * x;
+          left |= std::uint64_t{1} << (r * M + c);
+        }
+    for (const std::uint64_t pat : roles.straddles) {
+      double sc = all_paper;
+      for (std::uint64_t m = pat & left; m; m &= m - 1) sc += y[__builtin_ctzll(m)];
+      if (sc < score[k1] - 1e-9) return out;  // a tie (the modules that tell them apart left out) keeps the read
+    }
+  }
   out.present = true;
   if (k1 >= 2) {
     // Turned against the chain: the cell holds a glyph but not one we can
@@ -532,7 +575,7 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   // The read over every module; where it fails or is unsure, again with
   // the modules along the scratch line the shared modules show left out.
   const bool bit_gap = co.bit_gap;
-  Classified cl = classify(v, roles, M, hidden, min_contrast, bit_gap);
+  Classified cl = classify(v, roles, M, hidden, min_contrast, bit_gap, co.straddle_check);
   out.contrast = cl.contrast;
   out.sampled = true;
   if (hidden) {
@@ -546,7 +589,7 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
   // at 1.5-2.5 px a module (bench/decode_suite).
   if (!hidden && rescue_below >= 0 && cell_module_px >= 3 && (!cl.present || cl.confidence < rescue_below)) {
     if (const std::uint32_t m = scratch_mask(v, roles, M)) {
-      const Classified cm = classify(v, roles, M, m, min_contrast, bit_gap);
+      const Classified cm = classify(v, roles, M, m, min_contrast, bit_gap, co.straddle_check);
       if (cm.present && !cm.turned && cm.confidence >= std::max(rescue_below, co.rescue_min_confidence)) {
         cl = cm;
         masked = true;
@@ -573,7 +616,7 @@ CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, 
       const SharedLevels sl = shared_levels(ve, roles, M, m);
       if (!sl.ok || sl.wrong > 1 || sl.paper - sl.ink < min_contrast || sl.paper - sl.ink <= best_contrast) continue;
       best_contrast = sl.paper - sl.ink;
-      ce = classify(ve, roles, M, m, min_contrast, bit_gap);
+      ce = classify(ve, roles, M, m, min_contrast, bit_gap, co.straddle_check);
       se_best = se;
     }
     if (ce.present && !ce.turned && ce.confidence >= co.rescue_min_confidence) {
@@ -758,7 +801,7 @@ void fill_chains(const cv::Mat& grey, std::vector<GlyphRead>& glyphs, std::vecto
     auto cell_options = [&](int clipped_min_differ, int occluded_side) {
       return CellReadOptions{min_contrast, 3, o.fill_bit_gap, rescue_below, o.weak_confidence, clipped_min_differ, occluded_side,
                              match_below_px, o.fill_match_min_statistic, o.fill_match_min_explained, o.cell_max_shared_wrong,
-                             o.cell_max_shared_wrong_below_px};
+                             o.cell_max_shared_wrong_below_px, o.fill_straddle_check};
     };
     auto visit = [&](int p, int clipped_min_differ = 0, int occluded_side = 0) -> int {
       std::array<cv::Point2d, 4> q;

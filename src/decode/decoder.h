@@ -113,6 +113,7 @@ struct DecodeOptions {
   bool fill_cross_check = true;      // a cell under fill_match_below_px read below sure_confidence is read again where the bent strip through the chain's fill_match_extrapolate_glyphs nearest glyphs puts it: the surer read kept, neither where they differ (docs/DECISIONS.md)
   bool fill_match_arc = true;         // ... by the bent strip through them (tape_arc.cc: a line or an arc on the floor), not their homography
   int fill_max_misses = 5;            // stop extending a chain after this many empty cells in a row
+  bool fill_straddle_check = true;    // a predicted cell whose samples fit the tape between two glyphs better than a glyph holds none (chain_fill.cc Roles::straddles)
   bool fill_far_piece = true;         // ... and where that reads too few, the tape's far piece past an occluder found by its structure (far_piece.cc) ...
   int far_piece_radius = 1;           // ... joined at the cell it was read in or this many either side (chain_join.cc)
   bool fill_cut_overruns = true;      // a chain's sampled end cells that lie on a longer chain's glyphs cut (its fill ran across an occluder onto the far piece; chain_join.cc joins the two)

@@ -290,6 +290,10 @@ struct CellReadOptions {
   // (DecodeOptions::cell_max_shared_wrong_below_px).
   int max_shared_wrong = -1;
   double max_shared_wrong_below_px = 1e9;
+  // A cell whose samples fit the tape between two glyphs (the cell 2 to
+  // pitch - 2 modules along from a glyph's place) better than any glyph
+  // holds none (DecodeOptions::fill_straddle_check).
+  bool straddle_check = true;
 };
 CellRead read_cell_at(const cv::Mat& grey, const std::array<cv::Point2d, 4>& q, const GlyphTemplate& t, const CellReadOptions& co);
 

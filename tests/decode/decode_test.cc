@@ -2080,6 +2080,63 @@ TEST(ChainFill, ReadsACellPastAScratchAcrossTheTape) {
   }
 }
 
+// CellReadOptions::straddle_check (DecodeOptions::fill_straddle_check): a
+// cell predicted about half a pitch off lies over the end of one glyph, the
+// gap and the start of the next. After an H that reads as an H without its
+// bar: three shared modules wrong, which the read allows, and every
+// differing module H's, so without the check it is a sure H. With the check
+// such cells hold no glyph, for either pair of bits and shifts of 3 to 5
+// modules; the glyphs' own cells, and cells off by less than the grid's
+// alignment moves, read as before.
+TEST(ChainFill, ACellBetweenTwoGlyphsHoldsNone) {
+  const GlyphTemplate& t = glyph_template("eh5");
+  const int M = t.modules, P = t.pitch_modules;
+  const double px = 6;
+  // Two glyphs a pitch apart on paper, blurred a little.
+  auto draw_pair = [&](int a, int b) {
+    const int S = 4, w = static_cast<int>((P + M) * px) + 32, h = static_cast<int>(M * px) + 32;
+    cv::Mat big(h * S, w * S, CV_8UC1, cv::Scalar(200));
+    for (int g = 0; g < 2; ++g)
+      for (int r = 0; r < M; ++r)
+        for (int c = 0; c < M; ++c)
+          if (t.inked(g == 0 ? a : b, r, c)) cv::rectangle(big, cv::Rect2d((16 + (g * P + c) * px) * S, (16 + r * px) * S, px * S, px * S), cv::Scalar(50), cv::FILLED);
+    cv::Mat img;
+    cv::resize(big, img, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    cv::GaussianBlur(img, img, cv::Size(), 0.8);
+    return img;
+  };
+  // The cell `along` modules from the first glyph's (pixel centres are integer coordinates).
+  auto cell = [&](double along) {
+    const double x0 = 15.5 + along * px, x1 = x0 + M * px, y0 = 15.5, y1 = y0 + M * px;
+    return std::array<cv::Point2d, 4>{cv::Point2d(x0, y0), cv::Point2d(x1, y0), cv::Point2d(x1, y1), cv::Point2d(x0, y1)};
+  };
+  CellReadOptions on{20, 3, true, -1, 0.5};
+  CellReadOptions off = on;
+  off.straddle_check = false;
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) {
+      const cv::Mat img = draw_pair(a, b);
+      for (const double along : {3.0, 4.0, 5.0}) {
+        const CellRead r = read_cell_at(img, cell(along), t, on);
+        EXPECT_FALSE(r.present && r.glyph.confidence > 0) << a << b << " at " << along;
+      }
+      for (const double along : {0.0, 0.5, double(P), P - 0.5}) {
+        const CellRead r = read_cell_at(img, cell(along), t, on);
+        ASSERT_TRUE(r.present) << a << b << " at " << along;
+        EXPECT_EQ(r.glyph.bit, along < 2 ? a : b);
+        EXPECT_GT(r.glyph.confidence, 0.75);
+        EXPECT_EQ(r.glyph.confidence, read_cell_at(img, cell(along), t, off).glyph.confidence);
+      }
+    }
+  // Without the check the cell between an H and the next glyph is a sure H.
+  for (int b = 0; b < 2; ++b) {
+    const CellRead r = read_cell_at(draw_pair(0, b), cell(4), t, off);
+    ASSERT_TRUE(r.present) << b;
+    EXPECT_EQ(r.glyph.bit, 0);
+    EXPECT_GT(r.glyph.confidence, 0.75);
+  }
+}
+
 // CellReadOptions::max_shared_wrong (DecodeOptions::cell_max_shared_wrong):
 // a cell whose grid leaves two of the modules both bits share on the wrong
 // side of the middle (here the ink at (0, 4) and (4, 4) lifted to paper, as
@@ -3013,10 +3070,22 @@ TEST(Decode, PositionFarOffACurveHeldByTheFillCells) {
   EXPECT_NE(g.reason.find("off the tape read"), std::string::npos) << g.reason;
 }
 
+// Without the straddle check (DecodeOptions::fill_straddle_check): with
+// it the frame is fixed without the retry too.
 TEST(Fill, CellMissedByTheFourNearestReadAgainByTheLongerBaseline) {
-  DecodeOptions once;
+  const SuiteFrame frame = forward_hard_frame(2248451284u, 5930.2320574382793, -7.4820682479910934, 2.4214912803699926);
+  DecodeOptions unchecked;
+  unchecked.fill_straddle_check = false;
+  DecodeOptions once = unchecked;
   once.fill_retry_longer_baseline = false;
-  expect_fixed_only_by_the_step(forward_hard_frame(2248451284u, 5930.2320574382793, -7.4820682479910934, 2.4214912803699926), once);
+  const Fix f = Decoder(warehouse_layout(), std::nullopt, unchecked).decode(frame.image);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, frame.truth));
+  const Fix g = Decoder(warehouse_layout(), std::nullopt, once).decode(frame.image);
+  EXPECT_EQ(g.status, "no_fix");
+  EXPECT_LT(g.symbols, f.symbols);
+  DecodeOptions checked_once;
+  checked_once.fill_retry_longer_baseline = false;
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(Decoder(warehouse_layout(), std::nullopt, checked_once).decode(frame.image), frame.truth));
 }
 
 // Four forward hard-suite frames at a branch with an occluder across both
@@ -3140,12 +3209,19 @@ TEST(Fill, UnorientedChainTurnedRoundWhereItsEGlyphsReadTurned) {
 // homography puts the near piece 9.5 modules off its centre line, so no
 // join was tried and the 20 alone are too few for the wrong-fix bound; the
 // bent strip through the far piece's glyphs there (tape_arc.cc) puts the
-// near piece on its line, and joined they fix it.
+// near piece on its line, and joined they fix it. Without the straddle
+// check (DecodeOptions::fill_straddle_check), which came later: the far
+// piece's last cell before the occluder, predicted half a pitch short of
+// where the next glyph lies, reads as an H there; with the check it holds
+// none, and the frame is no_fix.
 TEST(Join, AcrossAnOccluderOnABendByTheBentStrip) {
   const SuiteFrame frame = forward_hard_frame(2469741762u, 10888.205595263633, -6.2989153070457391, 2.9709517013288744);
-  const Fix f = Decoder(warehouse_layout(), std::nullopt).decode(frame.image);
+  DecodeOptions unchecked;
+  unchecked.fill_straddle_check = false;
+  const Fix f = Decoder(warehouse_layout(), std::nullopt, unchecked).decode(frame.image);
   ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, frame.truth));
-  DecodeOptions straight;
+  EXPECT_EQ(Decoder(warehouse_layout(), std::nullopt).decode(frame.image).status, "no_fix");
+  DecodeOptions straight = unchecked;
   straight.join_bent_strip = false;
   const Fix g = Decoder(warehouse_layout(), std::nullopt, straight).decode(frame.image);
   EXPECT_EQ(g.status, "no_fix");
@@ -3177,6 +3253,12 @@ TEST(Join, MisplacedFarPieceRefusedByTheLayout) {
   ASSERT_NO_FATAL_FAILURE(expect_right_fix(h, truth));
   EXPECT_NEAR(h.s_mm, truth["s_mm"].get<double>(), 0.5);
   o.cell_max_shared_wrong = -1;
+  const Fix h2 = Decoder(warehouse_layout(), std::nullopt, o).decode(img);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(h2, truth));
+  EXPECT_NEAR(h2.s_mm, truth["s_mm"].get<double>(), 0.5);
+  // ... and without the straddle check (fill_straddle_check, later again:
+  // the far piece's cells a cell off lie half a pitch off at their far end).
+  o.fill_straddle_check = false;
   const Fix g = Decoder(warehouse_layout(), std::nullopt, o).decode(img);
   ASSERT_EQ(g.status, "fix");
   EXPECT_GT(std::abs(g.s_mm - truth["s_mm"].get<double>()), 5);
