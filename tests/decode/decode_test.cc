@@ -2880,10 +2880,11 @@ void expect_right_fix(const Fix& f, const nlohmann::json& truth) {
   EXPECT_NEAR(f.lateral_mm, truth["lateral_mm"].get<double>(), 3);
 }
 
-// The default decoder fixes the frame right; with `without` (a step turned
-// off) it is no_fix, having read fewer glyphs.
-void expect_fixed_only_by_the_step(const SuiteFrame& frame, const DecodeOptions& without, const gen::Layout& layout = warehouse_layout()) {
-  const Fix f = Decoder(layout, std::nullopt).decode(frame.image);
+// The decoder with `with` (by default, the default one) fixes the frame
+// right; with `without` (a step turned off) it is no_fix, having read fewer glyphs.
+void expect_fixed_only_by_the_step(const SuiteFrame& frame, const DecodeOptions& without, const gen::Layout& layout = warehouse_layout(),
+                                   const DecodeOptions& with = DecodeOptions{}) {
+  const Fix f = Decoder(layout, std::nullopt, with).decode(frame.image);
   ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, frame.truth));
   const Fix g = Decoder(layout, std::nullopt, without).decode(frame.image);
   EXPECT_EQ(g.status, "no_fix");
@@ -3078,11 +3079,7 @@ TEST(Fill, CellMissedByTheFourNearestReadAgainByTheLongerBaseline) {
   unchecked.fill_straddle_check = false;
   DecodeOptions once = unchecked;
   once.fill_retry_longer_baseline = false;
-  const Fix f = Decoder(warehouse_layout(), std::nullopt, unchecked).decode(frame.image);
-  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, frame.truth));
-  const Fix g = Decoder(warehouse_layout(), std::nullopt, once).decode(frame.image);
-  EXPECT_EQ(g.status, "no_fix");
-  EXPECT_LT(g.symbols, f.symbols);
+  expect_fixed_only_by_the_step(frame, once, warehouse_layout(), unchecked);
   DecodeOptions checked_once;
   checked_once.fill_retry_longer_baseline = false;
   ASSERT_NO_FATAL_FAILURE(expect_right_fix(Decoder(warehouse_layout(), std::nullopt, checked_once).decode(frame.image), frame.truth));
