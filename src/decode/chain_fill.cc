@@ -170,20 +170,19 @@ Classified classify(const double (&v)[8][8], const Roles& roles, int M, std::uin
   double score[8] = {};
   const std::size_t np_ = roles.patterns.size();
   int n_on = 0, differ_on = 0;
+  double x[8][8];  // each module left: how ink-like, 0 (paper) to 1 (ink)
   for (int r = 0; r < M; ++r)
     for (int c = 0; c < M; ++c)
       if (on(r, c)) {
         ++n_on;
         differ_on += roles.patterns[0][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] != roles.patterns[1][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
+        x[r][c] = std::clamp((paper - v[r][c]) / (paper - ink), 0.0, 1.0);
       }
   for (std::size_t k = 0; k < np_; ++k) {
     score[k] = 0;
     for (int r = 0; r < M; ++r)
-      for (int c = 0; c < M; ++c) {
-        if (!on(r, c)) continue;
-        const double x = std::clamp((paper - v[r][c]) / (paper - ink), 0.0, 1.0);
-        score[k] += std::abs(x - (roles.patterns[k][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] ? 1.0 : 0.0));
-      }
+      for (int c = 0; c < M; ++c)
+        if (on(r, c)) score[k] += std::abs(x[r][c] - (roles.patterns[k][static_cast<std::size_t>(r)][static_cast<std::size_t>(c)] ? 1.0 : 0.0));
   }
   std::size_t k1 = 0;
   for (std::size_t k = 1; k < np_; ++k)
@@ -205,9 +204,8 @@ Classified classify(const double (&v)[8][8], const Roles& roles, int M, std::uin
     for (int r = 0; r < M; ++r)
       for (int c = 0; c < M; ++c)
         if (on(r, c)) {
-          const double x = std::clamp((paper - v[r][c]) / (paper - ink), 0.0, 1.0);
-          all_paper += x;
-          y[r * M + c] = 1 - 2 * x;
+          all_paper += x[r][c];
+          y[r * M + c] = 1 - 2 * x[r][c];
           left |= std::uint64_t{1} << (r * M + c);
         }
     for (const std::uint64_t pat : roles.straddles) {
