@@ -1,6 +1,6 @@
 // The black-box decode suites of tests/blackbox/conditions.json with many
 // frames each: read rate, wrong fixes, accuracy and time per frame.
-//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis] [calibrated] [no-dilation] [small-cell-grid-check|cell-grid-check|no-cell-grid-check] [cross-check|no-cross-check] [no-full-res-retry] [no-blur-rule] [no-blur-position] [no-lens] [foreign-1e-3] [no-flat-blocks]
+//   ./build/bench/decode_suite [frames per suite, default 300] [suite name filter] [default|thesis] [calibrated] [no-dilation] [small-cell-grid-check|cell-grid-check|no-cell-grid-check] [cross-check|no-cross-check] [no-full-res-retry] [no-blur-rule] [no-blur-position] [no-lens] [foreign-1e-3] [no-flat-blocks] [no-straddle-check] [flat-corner-bias]
 // calibrated: each suite's camera given to the decoder as its camera file;
 // no-dilation: without DecodeOptions::correct_outline_dilation;
 // small-cell-grid-check: DecodeOptions::cell_max_shared_wrong = 1 for cells
@@ -17,10 +17,13 @@
 // DecodeOptions::max_foreign_match = 1e-3 (the default is 1e-4;
 // docs/DECISIONS.md, 'The foreign-tape limit: 1e-3 tried'); no-flat-blocks:
 // DecodeOptions::flat_block_contrast = 0 (every pixel thresholded, flat
-// blocks too).
+// blocks too); no-straddle-check: without DecodeOptions::fill_straddle_check;
+// flat-corner-bias: DecodeOptions::corner_bias_by_blur off (the guard takes
+// every refined corner to err by corner_bias_refined_px).
 // With GUIDEPATH_SUITE_DUMP=DIR every no_fix frame is written to DIR as a PNG
 // and listed on stderr with its pose and reason (tests/blackbox/suite.cc);
-// with GUIDEPATH_SUITE_STAGES=1 each stage's median time per suite.
+// with GUIDEPATH_SUITE_STAGES=1 each stage's median time per suite; with
+// GUIDEPATH_SUITE_LIST_OFF=MM each right fix off the truth by more than MM.
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -51,8 +54,9 @@ int main(int argc, char** argv) {
     else if (a == "foreign-1e-3") options.max_foreign_match = 1e-3;
     else if (a == "no-flat-blocks") options.flat_block_contrast = 0;
     else if (a == "no-straddle-check") options.fill_straddle_check = false;
+    else if (a == "flat-corner-bias") options.corner_bias_by_blur = false;
     else {
-      std::fprintf(stderr, "decode_suite: argument %d is 'calibrated', 'no-dilation', 'small-cell-grid-check', 'cell-grid-check', 'no-cell-grid-check', 'cross-check', 'no-cross-check', 'no-full-res-retry', 'no-blur-rule', 'no-blur-position', 'no-lens', 'foreign-1e-3', 'no-flat-blocks' or 'no-straddle-check', not '%s'\n", i, argv[i]);
+      std::fprintf(stderr, "decode_suite: argument %d is 'calibrated', 'no-dilation', 'small-cell-grid-check', 'cell-grid-check', 'no-cell-grid-check', 'cross-check', 'no-cross-check', 'no-full-res-retry', 'no-blur-rule', 'no-blur-position', 'no-lens', 'foreign-1e-3', 'no-flat-blocks', 'no-straddle-check' or 'flat-corner-bias', not '%s'\n", i, argv[i]);
       return 2;
     }
   }

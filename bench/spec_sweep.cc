@@ -15,7 +15,7 @@
 //
 //   spec_sweep N [--seed S] [--floor G] [--module-px P] [--clean]
 //              [--motion-blur M] [--no-split] [--no-retry]
-//              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation] [--no-full-res-retry] [--no-flat-blocks] [--no-straddle-check]
+//              [--no-refine] [--no-pose] [--no-nominal] [--no-dilation] [--no-full-res-retry] [--no-flat-blocks] [--no-straddle-check] [--flat-corner-bias]
 //              [--cell-max-shared-wrong K] [--cell-check-below-px PX] [--cross-check|--no-cross-check]
 //              [--blur-weak M] [--blur-erase M] [--no-refine-for-blur] [--cell-blur-max M]
 //              [--lens-without-file] [--no-lens]
@@ -32,7 +32,8 @@
 // DecodeOptions::correct_outline_dilation; --no-full-res-retry: without
 // DecodeOptions::full_resolution_retry; --no-flat-blocks:
 // DecodeOptions::flat_block_contrast = 0; --no-straddle-check: without
-// DecodeOptions::fill_straddle_check; --cell-max-shared-wrong K:
+// DecodeOptions::fill_straddle_check; --flat-corner-bias: without
+// DecodeOptions::corner_bias_by_blur; --cell-max-shared-wrong K:
 // DecodeOptions::cell_max_shared_wrong (-1: no such rule; default 1);
 // --cell-check-below-px PX: DecodeOptions::cell_max_shared_wrong_below_px
 // (default 4; 1e9: every cell); --cross-check /
@@ -109,7 +110,7 @@ struct Args {
   bool no_refine_for_blur = false, lens_without_file = false, no_lens = false;
   double foreign_limit = -1;  // --foreign-limit (-1: the decoder's default)
   std::string foreign_layout;  // "", polynomial, stretch or order
-  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, no_full_res_retry = false, no_flat_blocks = false, no_straddle_check = false, list = false;
+  bool clean = false, no_split = false, no_retry = false, no_refine = false, no_pose = false, no_nominal = false, no_dilation = false, no_full_res_retry = false, no_flat_blocks = false, no_straddle_check = false, flat_corner_bias = false, list = false;
   bool cross_check = guidepath::decode::DecodeOptions{}.fill_cross_check;
   std::string save;
 };
@@ -139,6 +140,7 @@ Args parse(int argc, char** argv) {
     else if (f == "--no-full-res-retry") a.no_full_res_retry = true;
     else if (f == "--no-flat-blocks") a.no_flat_blocks = true;
     else if (f == "--no-straddle-check") a.no_straddle_check = true;
+    else if (f == "--flat-corner-bias") a.flat_corner_bias = true;
     else if (f == "--cell-max-shared-wrong") a.cell_max_shared_wrong = std::stoi(value(i));
     else if (f == "--cell-check-below-px") a.cell_check_below_px = std::stod(value(i));
     else if (f == "--blur-weak") a.blur_weak = std::stod(value(i));
@@ -183,6 +185,7 @@ int main(int argc, char** argv) {
   if (args.no_full_res_retry) options.full_resolution_retry = false;
   if (args.no_flat_blocks) options.flat_block_contrast = 0;
   if (args.no_straddle_check) options.fill_straddle_check = false;
+  if (args.flat_corner_bias) options.corner_bias_by_blur = false;
   options.cell_max_shared_wrong = args.cell_max_shared_wrong;
   options.cell_max_shared_wrong_below_px = args.cell_check_below_px;
   options.blur_weak_modules = args.blur_weak;

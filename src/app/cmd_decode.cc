@@ -107,7 +107,7 @@ Command add_decode_command(CLI::App& parent) {
                   "ROUTE,S_MM,RADIUS_MM: the position is known to lie there (odometry, the last fix): only positions within RADIUS_MM of "
                   "S_MM are candidates, so fewer glyphs give a fix at the same wrong-fix bound");
   sub->add_flag("--outline-corners", f->outline_corners,
-                "Position and camera pose from the glyph outlines' corners, not refined to sub-pixel edges (saves 0.5 ms on a forward view of "
+                "Position and camera pose from the glyph outlines' corners, not refined to sub-pixel edges (saves about 0.25 ms on a forward view of "
                 "40-odd glyphs; the calibrated forward camera's yaw is then several times worse)");
   sub->add_flag("--outlines-as-seen", f->outlines_as_seen,
                 "Glyph outlines as seen: no common growth (ink spread in print, a sharp drawing's half pixel) estimated along the tape and "

@@ -83,6 +83,11 @@ void DecodeOptions::check() const {
   if (max_image_side < 16) throw_input_error("max_image_side", "must be at least 16");
   if (!(corner_bias_px > 0 && corner_bias_px <= 5)) throw_input_error("corner_bias_px", "must be in (0, 5] px");
   if (!(corner_bias_refined_px > 0 && corner_bias_refined_px <= 5)) throw_input_error("corner_bias_refined_px", "must be in (0, 5] px");
+  if (!(corner_bias_sharp_px > 0 && corner_bias_sharp_px <= corner_bias_refined_px))
+    throw_input_error("corner_bias_sharp_px", "must be positive and at most corner_bias_refined_px");
+  if (!(corner_bias_sharp_below_ratio >= 0 && corner_bias_full_at_ratio > corner_bias_sharp_below_ratio))
+    throw_input_error("corner_bias_sharp_below_ratio", "must be at least 0 and below corner_bias_full_at_ratio");
+  if (!(corner_bias_sharp_edge_px >= 0)) throw_input_error("corner_bias_sharp_edge_px", "must be at least 0 px (0: never)");
   if (!(refine_guard_ratio >= 1)) throw_input_error("refine_guard_ratio", "must be at least 1");
   if (!(pose_position_max_rms_ratio >= 1)) throw_input_error("pose_position_max_rms_ratio", "must be at least 1");
   if (!(nominal_pose_min_f > 0 && nominal_pose_max_f >= nominal_pose_min_f && nominal_pose_max_f <= 100))
@@ -213,6 +218,39 @@ cv::Matx<double, 2, 8> floor_point_sensitivity(const cv::Matx33d& G, double x, d
   return Dp.inv() * Dg;
 }
 
+// The systematic corner error the guard assumes of a glyph (bias_modes'
+// magnitude). The outline's corners: corner_bias_px. Refined ones:
+// corner_bias_refined_px, or, on a frame whose edge blur was measured
+// (TapeBlur::edge_across_px, the optics' blur alone) and whose refinement
+// was not for a motion blur, by each glyph's ratio of that edge width to
+// its module: a 1-module bar's outer edge is pulled outwards by its inner
+// edge's lobe as the blur nears the bar (corner_refine.cc), so refined
+// glyphs grow by about half of (ratio - 0.38) px, and by next to nothing
+// below it (bench/corner_bias 0 and 0.5, each glyph's mean outward shift
+// along and across by module size: 0.17 px at 1.5-2 px a module and edges
+// 1.6 px wide, 0.005 px at 4-6 px; at edges 1.9 px wide 0.25 and 0.005).
+// The sharp figure holds where the ratio is at most sharp_below, then
+// rises linearly to the refined figure at full_at, at least twice the
+// growth measured at every ratio below that (docs/DECISIONS.md, "The
+// guard's corner error by the frame's blur").
+struct CornerBias {
+  double px = 0.5;      // the figure where no model applies, and the model's largest
+  double edge_px = -1;  // the frame's edge width (< 0: no model)
+  double sharp_px = 0, sharp_below = 0, full_at = 1;
+  int modules = 5;
+  double at(double module_px) const {
+    if (edge_px < 0 || !(module_px > 0)) return px;
+    const double r = edge_px / module_px;
+    if (r <= sharp_below) return sharp_px;
+    if (r >= full_at) return px;
+    return sharp_px + (px - sharp_px) * (r - sharp_below) / (full_at - sharp_below);
+  }
+  double smallest() const { return edge_px < 0 ? px : sharp_px; }
+};
+std::string corner_error_text(const CornerBias& b) {
+  return b.edge_px < 0 ? fmt(b.px, 2) : fmt(b.sharp_px, 2) + " to " + fmt(b.px, 2) + " (by module, edges " + fmt(b.edge_px, 2) + " px wide)";
+}
+
 // The three systematic displacements of corner i (four a glyph, module-
 // square order) that the guard linearises: its glyph's outline grown by
 // bias_px along the glyph's column axis, across it, or both. False where
@@ -230,6 +268,13 @@ bool bias_modes(const std::vector<cv::Point2f>& pts, std::size_t i, double bias_
   d[1] = across;
   d[2] = along + across;
   return true;
+}
+
+// The same with the glyph's own figure: its module from its sides' mean.
+bool bias_modes(const std::vector<cv::Point2f>& pts, std::size_t i, const CornerBias& bias, cv::Point2d d[3]) {
+  const std::size_t g = i - i % 4;
+  const double side_px = 0.25 * (cv::norm(pts[g + 1] - pts[g]) + cv::norm(pts[g + 2] - pts[g + 1]) + cv::norm(pts[g + 3] - pts[g + 2]) + cv::norm(pts[g] - pts[g + 3]));
+  return bias_modes(pts, i, bias.at(side_px / bias.modules), d);
 }
 
 // How well the floor point (x_mm, y_mm) that an image point maps to is
@@ -254,7 +299,7 @@ struct FloorErrors {
   double sigma_mm = 1e9, bias_mm = 1e9;
 };
 FloorErrors floor_errors_mm(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& image, double x_mm, double y_mm,
-                            const cv::Matx33d& fitted, double bias_px) {
+                            const cv::Matx33d& fitted, const CornerBias& bias_px) {
   FloorErrors out;
   const std::size_t n = floor.size();
   if (n < 5) return out;
@@ -439,7 +484,7 @@ struct PosePosition {
   cv::Point2d mean;
 };
 std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& raw, const std::vector<double>& sigma_px,
-                                          const Camera& cam, double bias_px) {
+                                          const Camera& cam, const CornerBias& bias_px) {
   const std::size_t n = floor.size();
   if (n < 8 || n % 4 != 0 || raw.size() != n || sigma_px.size() != n) return std::nullopt;
   double mx = 0, my = 0;
@@ -601,7 +646,7 @@ double fit_planar_pose(const std::vector<cv::Point2f>& floor, const std::vector<
 
 std::optional<PosePosition> nominal_pose_position(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& raw, const std::vector<double>& sigma_px,
                                                  const cv::Matx33d& image_from_floor, const cv::Point2d& fitted_mean, int width, int height, double cx,
-                                                 double cy, double bias_px, const DecodeOptions& o, const std::vector<double>& distortions) {
+                                                 double cy, const CornerBias& bias_px, const DecodeOptions& o, const std::vector<double>& distortions) {
   const std::size_t n = floor.size();
   if (n < 8 || raw.size() != n || sigma_px.size() != n) return std::nullopt;
   cv::Point2d mean(0, 0);
@@ -1049,9 +1094,11 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // is the scratch's already). The same figure keeps the cells blurred
   // most out of the position's fit (position_cell_max_blur_modules) and
   // tells the corners' refinement where edges stay in place.
+  double edge_across_px = -1;  // the optics' edge width where the blur was measured (CornerBias)
   auto measure_blur = [&] {
     const TapeBlur blur = measure_tape_blur(read_grey, glyphs, *impl_->tmpl);
     fix.motion_blur_px = blur.measured ? blur.along_px : -1;
+    edge_across_px = blur.measured ? blur.edge_across_px : -1;
     return blur;
   };
   if (!thesis && (o.blur_weak_modules > 0 || o.position_cell_max_blur_modules > 0 || o.refine_for_blur) &&
@@ -1159,13 +1206,13 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   // Where a camera pose is wanted (a camera file, or self-calibration on a
   // view with perspective: glyphs of different sizes; a downward head's are
   // all one size and its f is unobservable), the fix's glyph corners are
-  // refined (corner_refine.cc: 0.5 ms on a forward view of 40-odd glyphs,
+  // refined (corner_refine.cc: 0.22 ms on a forward view of 40-odd glyphs,
   // bench_decode BM_DecodeForward, so not for every frame) and
   // its geometry fitted again; so too on a view with a motion blur along
   // the tape (below).
   const Chain& ch = chains[static_cast<std::size_t>(best_chain)];
   const WindowMatch& wm = matches[static_cast<std::size_t>(best_chain)];
-  bool refined = false;
+  bool refined = false, refined_for_blur = false;
   auto refine_chain = [&]() {
     const double blur_px = o.refine_for_blur ? std::max(0.0, fix.motion_blur_px) : 0.0;
     for (const int gi : ch.glyph) {
@@ -1206,10 +1253,26 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     // (corner_refine.cc), on any view where some glyph is blurred by half a
     // module or more.
     const bool for_blur = o.refine_for_blur && smallest < 1e300 && blur_moves_sides(fix.motion_blur_px, smallest);
+    refined_for_blur = for_blur;
     if (for_pose || for_blur) refine_chain();
   }
   const double max_sigma = o.max_position_sigma * layout.tape.pitch_mm(), max_bias = o.max_position_bias * layout.tape.pitch_mm();
-  auto bias_px = [&] { return refined ? o.corner_bias_refined_px : o.corner_bias_px; };
+  // The guard's corner error (CornerBias): by the glyphs' module against
+  // the frame's edge width where the corners were refined, the blur
+  // measured and the refinement not for a motion blur.
+  const bool bias_by_blur = o.corner_bias_by_blur && edge_across_px > 0 && edge_across_px <= o.corner_bias_sharp_edge_px && !refined_for_blur;
+  auto bias_px = [&] {
+    CornerBias b;
+    b.px = refined ? o.corner_bias_refined_px : o.corner_bias_px;
+    b.modules = impl_->tmpl->modules;
+    if (refined && bias_by_blur) {
+      b.edge_px = edge_across_px;
+      b.sharp_px = std::min(o.corner_bias_sharp_px, b.px);
+      b.sharp_below = o.corner_bias_sharp_below_ratio;
+      b.full_at = o.corner_bias_full_at_ratio;
+    }
+    return b;
+  };
   // The extrapolation guard's figures (below) for a chain geometry: how far
   // a systematic corner error would move the principal point's floor
   // point, and its predicted sigma.
@@ -1441,7 +1504,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   if (!guarded(errors)) {
     const double across_mm = across_mm_of(floor_pts, fix.x_mm, fix.y_mm);
     fix.reason = "the principal point is " + std::to_string(static_cast<int>(std::lround(std::abs(across_mm)))) +
-                 " mm off the tape read: a corner error of " + fmt(bias_px(), 2) + " px would move its position by " +
+                 " mm off the tape read: a corner error of " + corner_error_text(bias_px()) + " px would move its position by " +
                  fmt(fix.position_bias_mm, 2) + " mm (at most " + fmt(max_bias, 2) + "), its position uncertain by " + fmt(fix.position_sigma_mm, 2) + " mm (at most " +
                  fmt(max_sigma, 2) + " mm): the position would be extrapolated";
     fix.symbols = wm.symbols;

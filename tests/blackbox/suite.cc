@@ -165,6 +165,12 @@ std::vector<SuiteResult> run_suites(const std::string& root, int frames, unsigne
       }
       s2 += ds * ds;
       l2 += dl * dl;
+      // GUIDEPATH_SUITE_LIST_OFF=MM: a line on stderr for each right fix
+      // off the truth by more than MM (s or lateral), with the guard's
+      // figures (which fixes make a suite's RMS).
+      if (const char* off = std::getenv("GUIDEPATH_SUITE_LIST_OFF"); off && std::max(std::abs(ds), std::abs(dl)) > std::atof(off))
+        std::fprintf(stderr, "%s %d: off by s %+.2f lateral %+.2f mm, guard bias %.2f sigma %.2f mm (s %.17g lateral %.17g yaw %.17g seed %llu)\n", r.name.c_str(), k, ds,
+                     dl, f.position_bias_mm, f.position_sigma_mm, t.s_mm, t.lateral_mm, t.yaw_deg, static_cast<unsigned long long>(o.degrade.seed));
     }
     const int ok = r.fixes - r.wrong - r.other_tape;
     if (ok > 0) {

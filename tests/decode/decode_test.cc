@@ -2891,6 +2891,46 @@ void expect_fixed_only_by_the_step(const SuiteFrame& frame, const DecodeOptions&
   EXPECT_LT(g.symbols, f.symbols);
 }
 
+// A forward clean-suite frame at the start of the bend past s = 11 m, the
+// principal point 105 mm off the tape: at a flat 0.25 px for every refined
+// corner the guard would move the position by 2.45 mm, over the 2.4 mm
+// limit, and refuse it; it errs 0.53 mm. By each glyph's module against
+// the frame's edge width (1.6 px, sharp) the near glyphs' corners are taken
+// to err less, the figure is under the limit and the fix is right. With a
+// blur of 1.3 px (edges 3.3 px wide) the figure is the flat one again.
+TEST(Guard, CornerErrorByTheFramesEdgeBlur) {
+  const gen::Layout& layout = warehouse_layout();
+  const Camera cam = forward_camera();
+  const render::TrackPose pose{"main", 11292.230131059994, -3.0908732811429847, cam.mount->height_mm, -1.096543146866725, cam.mount->pitch_deg, 0};
+  const SuiteFrame frame = suite_frame(layout, cam, "clean", 1, pose);
+  const Fix f = Decoder(layout, std::nullopt).decode(frame.image);
+  ASSERT_NO_FATAL_FAILURE(expect_right_fix(f, frame.truth));
+  EXPECT_NEAR(f.lateral_mm, frame.truth["lateral_mm"].get<double>(), 1.0);
+  EXPECT_LE(f.position_bias_mm, DecodeOptions{}.max_position_bias * layout.tape.pitch_mm());
+  DecodeOptions flat;
+  flat.corner_bias_by_blur = false;
+  const Fix g = Decoder(layout, std::nullopt, flat).decode(frame.image);
+  EXPECT_EQ(g.status, "no_fix");
+  EXPECT_NE(g.reason.find("off the tape read: a corner error of 0.25 px"), std::string::npos) << g.reason;
+  // The same view blurred: the flat figure (its message names no module range).
+  const render::Scene scene(layout);
+  render::RenderOptions ro = suite_condition("clean", 1);
+  ro.degrade.blur_sigma_px = 1.3;
+  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, pose, "t"), ro.floor);
+  const cv::Mat blurred = render::render_view(scene, view, ro);
+  const Fix b = Decoder(layout, std::nullopt).decode(blurred), bf = Decoder(layout, std::nullopt, flat).decode(blurred);
+  EXPECT_EQ(b.status, bf.status) << b.reason;
+  EXPECT_DOUBLE_EQ(b.position_bias_mm, bf.position_bias_mm);
+  for (double DecodeOptions::*field : {&DecodeOptions::corner_bias_sharp_px, &DecodeOptions::corner_bias_full_at_ratio}) {
+    DecodeOptions bad;
+    bad.*field = 0;
+    EXPECT_THROW(bad.check(), InputError);
+  }
+  DecodeOptions above;
+  above.corner_bias_sharp_px = 0.3;  // over corner_bias_refined_px
+  EXPECT_THROW(above.check(), InputError);
+}
+
 // A forward hard-suite frame whose far glyphs, at 1-2.5 px a module under
 // blur and JPEG, the samples do not read: with the small cells read by
 // their pixels (fill_match_below_px) the chain reads enough to be fixed,
