@@ -220,9 +220,10 @@ cv::Matx<double, 2, 8> floor_point_sensitivity(const cv::Matx33d& G, double x, d
 
 // The systematic corner error the guard assumes of a glyph (bias_modes'
 // magnitude). The outline's corners: corner_bias_px. Refined ones:
-// corner_bias_refined_px, or, on a frame whose edge blur was measured
-// (TapeBlur::edge_across_px, the optics' blur alone) and whose refinement
-// was not for a motion blur, by each glyph's ratio of that edge width to
+// corner_bias_refined_px, or, on a sharp frame whose edge blur was
+// measured (TapeBlur::edge_across_px, the optics' blur alone, at most
+// corner_bias_sharp_edge_px) and whose refinement was not for a motion
+// blur, by each glyph's ratio of that edge width to
 // its module: a 1-module bar's outer edge is pulled outwards by its inner
 // edge's lobe as the blur nears the bar (corner_refine.cc), so refined
 // glyphs grow by about half of (ratio - 0.38) px, and by next to nothing
@@ -245,7 +246,6 @@ struct CornerBias {
     if (r >= full_at) return px;
     return sharp_px + (px - sharp_px) * (r - sharp_below) / (full_at - sharp_below);
   }
-  double smallest() const { return edge_px < 0 ? px : sharp_px; }
 };
 std::string corner_error_text(const CornerBias& b) {
   return b.edge_px < 0 ? fmt(b.px, 2) : fmt(b.sharp_px, 2) + " to " + fmt(b.px, 2) + " (by module, edges " + fmt(b.edge_px, 2) + " px wide)";

@@ -195,7 +195,7 @@ struct Fix {
   int symbols = 0, corrected = 0;
   double wrong_fix_bound = 1;      // bound on P(wrong) under the acceptance rule
   double position_sigma_mm = 0;    // predicted standard deviation of (x_mm, y_mm), largest axis
-  double position_bias_mm = 0;     // how far a systematic corner error of corner_bias(_refined)_px would move (x_mm, y_mm)
+  double position_bias_mm = 0;     // how far a systematic corner error of corner_bias(_refined)_px (on sharp frames by module: corner_bias_by_blur) would move (x_mm, y_mm)
   double outline_growth_px = 0;    // the glyph outlines' common growth taken off their corners (DecodeOptions::correct_outline_dilation; 0: none)
   double lens_shift = 0;           // without a camera file: the lens's radial distortion taken off the corners for the position, as the frame corner's radial shift over its radius (DecodeOptions::estimate_lens; 0: none)
   double motion_blur_px = -1;      // the blur along the tape measured on the glyphs' edges where cells were read at their predicted places (blur_measure.cc; -1: not measured)
