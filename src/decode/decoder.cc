@@ -270,11 +270,11 @@ bool bias_modes(const std::vector<cv::Point2f>& pts, std::size_t i, double bias_
   return true;
 }
 
-// The same with the glyph's own figure: its module from its sides' mean.
+// The same with the glyph's own figure, by its module.
 bool bias_modes(const std::vector<cv::Point2f>& pts, std::size_t i, const CornerBias& bias, cv::Point2d d[3]) {
   const std::size_t g = i - i % 4;
-  const double side_px = 0.25 * (cv::norm(pts[g + 1] - pts[g]) + cv::norm(pts[g + 2] - pts[g + 1]) + cv::norm(pts[g + 3] - pts[g + 2]) + cv::norm(pts[g] - pts[g + 3]));
-  return bias_modes(pts, i, bias.at(side_px / bias.modules), d);
+  if (bias.edge_px < 0) return bias_modes(pts, i, bias.px, d);
+  return bias_modes(pts, i, bias.at(quad_module_px({pts[g], pts[g + 1], pts[g + 2], pts[g + 3]}, bias.modules)), d);
 }
 
 // How well the floor point (x_mm, y_mm) that an image point maps to is

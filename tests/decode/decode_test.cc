@@ -55,11 +55,13 @@ struct SuiteFrame {
   cv::Mat image;
   nlohmann::json truth;
 };
-SuiteFrame suite_frame(const gen::Layout& layout, const Camera& cam, const std::string& condition, unsigned seed, const render::TrackPose& pose) {
+SuiteFrame rendered_frame(const gen::Layout& layout, const Camera& cam, const render::RenderOptions& ro, const render::TrackPose& pose) {
   const render::Scene scene(layout);
-  const render::RenderOptions ro = suite_condition(condition, seed);
   const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, pose, "t"), ro.floor);
   return {render::render_view(scene, view, ro), render::view_truth(scene, view, "v")};
+}
+SuiteFrame suite_frame(const gen::Layout& layout, const Camera& cam, const std::string& condition, unsigned seed, const render::TrackPose& pose) {
+  return rendered_frame(layout, cam, suite_condition(condition, seed), pose);
 }
 
 // A downward camera 400 mm above the loop, its long image side along the tape.
@@ -2912,12 +2914,10 @@ TEST(Guard, CornerErrorByTheFramesEdgeBlur) {
   const Fix g = Decoder(layout, std::nullopt, flat).decode(frame.image);
   EXPECT_EQ(g.status, "no_fix");
   EXPECT_NE(g.reason.find("off the tape read: a corner error of 0.25 px"), std::string::npos) << g.reason;
-  // The same view blurred: the flat figure (its message names no module range).
-  const render::Scene scene(layout);
+  // The same view blurred: the flat figure.
   render::RenderOptions ro = suite_condition("clean", 1);
   ro.degrade.blur_sigma_px = 1.3;
-  const render::ViewGeometry view(cam, render::camera_pose_from_track(layout, ro.floor, pose, "t"), ro.floor);
-  const cv::Mat blurred = render::render_view(scene, view, ro);
+  const cv::Mat blurred = rendered_frame(layout, cam, ro, pose).image;
   const Fix b = Decoder(layout, std::nullopt).decode(blurred), bf = Decoder(layout, std::nullopt, flat).decode(blurred);
   EXPECT_EQ(b.status, bf.status) << b.reason;
   EXPECT_DOUBLE_EQ(b.position_bias_mm, bf.position_bias_mm);
