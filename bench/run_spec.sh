@@ -74,6 +74,16 @@ section() {
     echo "- \`spec_sweep 4000 --seed 4 --foreign-layout $kind\`: $("$S" 4000 --seed 4 --foreign-layout "$kind" | sed -n 's/^Foreign layout ([a-z]*): //p')"
   done
   echo
+  echo "### The rest of the fix: the track angle and the camera block"
+  echo
+  echo "The same views' fixes not wrong, against the drawing's truth: \`track_angle_deg\` (the track frame's s axis at the principal point's floor point as the image shows it), and the \`camera\` block by its source (the camera file, where the view was decoded with one; self-calibrated, where not and the focal length was observable): the nadir in track coordinates (past the tape's end continued along its tangent, as decode reports it) and the height as a share of the camera's height, yaw, pitch and roll as SPEC §4 defines them, and the whole turn between the camera those angles describe and the true one (views within 2 degrees of straight down left out of it, where SPEC §4's yaw is the image's up direction). Near straight down yaw and roll trade: a small turn about the tape's axis swings both by many times as much. With a camera file the block carries its predicted sigmas (\`rotation_sigma_deg\`, \`nadir_sigma_mm\`): the error over them, and how often it exceeds three (docs/DECISIONS.md, 'The calibrated pose's sigmas')."
+  for seed in 4 12; do
+    echo
+    echo "\`spec_sweep 4000 --seed $seed\`:"
+    echo
+    "$S" 4000 --seed "$seed" | sed -n '/^Track angle/,/^| acceptance class/p' | sed '$d'
+  done
+  echo
   echo "### Misreads by the acceptance rule's class"
   echo
   echo "Each glyph read at confidence 0.25 or more, by its class in the acceptance rule (decode::acceptance_class; in brackets the misread rate the wrong-fix bound assumes of it) and by how it was read: detected, read at a cell its chain predicts by its samples (chain_fill.cc; at 4 px a module or more, and under), or by its pixels (cell_match.cc). The bound holds where each class's rate stays under its assumption. By default (DecodeOptions::cell_max_shared_wrong = 1, cell_max_shared_wrong_below_px = 4) a cell under 4 px a module read by its samples whose grid leaves 2 or more of the modules both bits share on the wrong side of the middle counts as weak, and under 0.5 confidence as an erasure; \`--cell-check-below-px 1e9\` checks cells of every size so, \`--cell-max-shared-wrong -1\` none. With \`--no-cross-check\` (DecodeOptions::fill_cross_check, on by default) a cell under 4 px a module read unsurely by its samples is not read again where the bent strip through its chain's 40 nearest glyphs puts it (docs/DECISIONS.md, 'Misreads by class on views drawn from the SPEC')."

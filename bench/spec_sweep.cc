@@ -213,6 +213,21 @@ int main(int argc, char** argv) {
   long fixes = 0, enough = 0, enough_fixed = 0, wrong = 0, inaccurate = 0, reads = 0, misreads = 0, sure_reads = 0, sure_misreads = 0;
   double sum_es2 = 0, sum_el2 = 0;  // squared s and lateral errors of the fixes not wrong, in pitches
   long accurate_n = 0;
+  // SPEC §4's other outputs of the fixes not wrong, against the truth:
+  // track_angle_deg, and the camera block by its source ([0] the camera
+  // file, [1] self-calibrated).
+  struct CameraErrors {
+    long n = 0, off = 0;  // blocks, and those off by more than 5 % of the height or 2 degrees
+    // With sigmas (the camera file's): blocks whose rotation or nadir error
+    // exceeds three of its predicted sigmas, and of those off, how many
+    // said so (a sigma over a third of the limit the block broke).
+    long with_sigma = 0, beyond_3sigma = 0, off_flagged = 0;
+    std::vector<double> turn_ratio, nadir_ratio;  // error over predicted sigma
+    double nadir2 = 0, height2 = 0, yaw2 = 0, pitch2 = 0, roll2 = 0, turn2 = 0;
+    double nadir_max = 0, height_max = 0, yaw_max = 0, pitch_max = 0, roll_max = 0, turn_max = 0;
+  } cam_err[2];
+  long angle_n = 0, angle_off = 0;
+  double angle2 = 0, angle_max = 0;
   for (int view = 0; view < args.views; ++view) {
     std::mt19937 rng(args.seed * 100003u + static_cast<unsigned>(view));
     auto U = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
@@ -400,6 +415,7 @@ int main(int argc, char** argv) {
                   order, static_cast<unsigned long long>(mask), W, H, down ? "down" : "oblique", h, pitch_deg, f, module, mpx, route.arc_deg,
                   tape.light_on_dark ? "light-on-dark" : "dark-on-light", how.floor_grey, how.smooth ? "smooth" : "aliased", lens ? "lens " : "",
                   with_file ? "file" : "", view);
+    bool camera_off = false;  // the camera block off by more than 5 % of the height or 2 degrees
     if (fix.status == "fix") {
       ++fixes;
       enough_fixed += should;
@@ -413,6 +429,74 @@ int main(int argc, char** argv) {
         sum_es2 += (es / pt) * (es / pt);
         sum_el2 += (el / pt) * (el / pt);
         ++accurate_n;
+        // The track angle: the track frame's s axis at the principal
+        // point's floor point as the image shows it (SPEC §4: atan2(-dy, dx)).
+        const cv::Point2d seen = with_file ? cam.principal_floor() : floor_seen_at(cam, {(W - 1) / 2.0, (H - 1) / 2.0});
+        double hs;
+        route.at(truth.x, &hs);
+        const cv::Point2d pa = cam.project(seen), pb = cam.project(seen + cv::Point2d(std::cos(hs), std::sin(hs)));
+        const double ea = std::abs(std::remainder(fix.track_angle_deg - std::atan2(-(pb.y - pa.y), pb.x - pa.x) * 180 / kPi, 360.0));
+        ++angle_n;
+        angle2 += ea * ea;
+        angle_max = std::max(angle_max, ea);
+        angle_off += ea > 1;
+        if (fix.camera) {
+          // The camera's nadir in track coordinates, its height, and its
+          // angles relative to the track frame at the nadir.
+          const cv::Point2d nadir = route.track(cv::Point2d(cam.x, cam.y));
+          double hn;
+          route.at(nadir.x, &hn);
+          const double e_nadir = std::hypot(fix.camera->s_mm - nadir.x, fix.camera->lateral_mm - nadir.y) / h;
+          const double e_height = std::abs(fix.camera->height_mm - h) / h;
+          const double e_yaw = std::abs(std::remainder(fix.camera->yaw_deg - (cam.yaw_deg - hn * 180 / kPi), 360.0));
+          const double e_pitch = std::abs(fix.camera->pitch_deg - pitch_deg), e_roll = std::abs(std::remainder(fix.camera->roll_deg - cam.roll_deg, 360.0));
+          // The rotation between the camera the angles describe and the
+          // true one, which near nadir stays small where yaw and roll trade
+          // (the angles' decomposition, not the pose, is ill-conditioned
+          // there); within kNadirConeDeg SPEC §4's yaw is the image's up
+          // direction and roll the x axis's tilt, which this camera model
+          // does not take, so those views are left out of it.
+          double e_turn = 0;
+          if (fix.camera->pitch_deg < 90 - guidepath::kNadirConeDeg) {
+            SpecCamera est = cam;
+            est.yaw_deg = fix.camera->yaw_deg + hn * 180 / kPi;
+            est.pitch_deg = fix.camera->pitch_deg;
+            est.roll_deg = fix.camera->roll_deg;
+            auto axes = [](const SpecCamera& k) {  // rows: the camera's x, y and z axes, as project() turns them
+              const cv::Vec3d z = k.axis(), x0 = k.right(), y0 = z.cross(x0);
+              const double cr = std::cos(rad(k.roll_deg)), sr = std::sin(rad(k.roll_deg));
+              const cv::Vec3d x = cr * x0 + sr * y0, y = -sr * x0 + cr * y0;
+              return cv::Matx33d(x[0], x[1], x[2], y[0], y[1], y[2], z[0], z[1], z[2]);
+            };
+            const cv::Matx33d D = axes(est) * axes(cam).t();
+            e_turn = std::acos(std::clamp((cv::trace(D) - 1) / 2, -1.0, 1.0)) * 180 / kPi;
+          }
+          CameraErrors& c = cam_err[fix.camera->self_calibrated ? 1 : 0];
+          ++c.n;
+          c.nadir2 += e_nadir * e_nadir, c.height2 += e_height * e_height, c.yaw2 += e_yaw * e_yaw, c.pitch2 += e_pitch * e_pitch, c.roll2 += e_roll * e_roll;
+          c.nadir_max = std::max(c.nadir_max, e_nadir), c.height_max = std::max(c.height_max, e_height), c.yaw_max = std::max(c.yaw_max, e_yaw);
+          c.pitch_max = std::max(c.pitch_max, e_pitch), c.roll_max = std::max(c.roll_max, e_roll);
+          c.turn2 += e_turn * e_turn, c.turn_max = std::max(c.turn_max, e_turn);
+          const bool off = e_nadir > 0.05 || e_height > 0.05 || e_yaw > 2 || e_pitch > 2 || e_roll > 2;
+          c.off += off;
+          camera_off = off;
+          if (fix.camera->rotation_sigma_deg >= 0) {
+            ++c.with_sigma;
+            const double nadir_mm = e_nadir * h;
+            // The nadir's sigma is along its least-held floor direction, the
+            // rotation's about its least-held axis: bounds of each error's
+            // spread in any direction.
+            c.beyond_3sigma += e_turn > 3 * fix.camera->rotation_sigma_deg || nadir_mm > 3 * fix.camera->nadir_sigma_mm;
+            if (fix.camera->pitch_deg < 90 - guidepath::kNadirConeDeg) c.turn_ratio.push_back(e_turn / std::max(1e-9, fix.camera->rotation_sigma_deg));
+            c.nadir_ratio.push_back(nadir_mm / std::max(1e-9, fix.camera->nadir_sigma_mm));
+            c.off_flagged += off && (fix.camera->rotation_sigma_deg > 2.0 / 3 || fix.camera->nadir_sigma_mm > 0.05 * h / 3);
+          }
+          if (args.list && off)
+            std::printf("camera off: rotation %.2f deg (sigma %.2f); nadir %.3f h (sigma %.3f h), height %+.3f h, yaw %+.2f, pitch %+.2f, roll %+.2f deg (%s) | %s\n", e_turn, fix.camera->rotation_sigma_deg, e_nadir, fix.camera->nadir_sigma_mm / h,
+                        (fix.camera->height_mm - h) / h, std::remainder(fix.camera->yaw_deg - (cam.yaw_deg - hn * 180 / kPi), 360.0),
+                        fix.camera->pitch_deg - pitch_deg, std::remainder(fix.camera->roll_deg - cam.roll_deg, 360.0),
+                        fix.camera->self_calibrated ? "self-calibrated" : "camera file", what);
+        }
       }
       if (args.list && (is_wrong || is_inaccurate))
         std::printf("%s: index %llu (truth %ld), s %+.2f mm, lateral %+.2f mm | %s\n", is_wrong ? "WRONG" : "inaccurate", static_cast<unsigned long long>(fix.index),
@@ -423,7 +507,7 @@ int main(int argc, char** argv) {
       std::printf("no fix (%d glyphs in view): %s | %s\n", visible, fix.reason.substr(0, 120).c_str(), what);
     }
     if (args.list && view_misreads) std::printf("misread %d glyphs | %s\n", view_misreads, what);
-    const bool listed = view_misreads || (fix.status == "fix" ? std::abs(static_cast<long>(fix.index) - index) > 1 || std::abs(fix.s_mm - truth.x) > 0.1 * pt ||
+    const bool listed = view_misreads || camera_off || (fix.status == "fix" ? std::abs(static_cast<long>(fix.index) - index) > 1 || std::abs(fix.s_mm - truth.x) > 0.1 * pt ||
                                                                      std::abs(fix.lateral_mm - truth.y) > 0.1 * pt
                                                                  : should);
     if (args.list && listed && !args.save.empty()) {
@@ -445,6 +529,29 @@ int main(int argc, char** argv) {
   const double n_acc = static_cast<double>(std::max(1L, accurate_n));
   std::printf("| %d | %ld | %ld | %ld | %ld | %ld | %ld | %ld | %.4f, %.4f | %ld / %ld | %ld / %ld |\n", args.views, fixes, enough, enough_fixed, rule_enough,
               rule_enough_fixed, wrong, inaccurate, std::sqrt(sum_es2 / n_acc), std::sqrt(sum_el2 / n_acc), misreads, reads, sure_misreads, sure_reads);
+  // The rest of SPEC §4's fix against the truth.
+  std::printf("\nTrack angle of the %ld fixes not wrong: RMS %.3f deg, largest %.3f deg, %ld off by more than 1 deg.\n", angle_n,
+              std::sqrt(angle2 / static_cast<double>(std::max(1L, angle_n))), angle_max, angle_off);
+  std::printf("\n| camera block | fixes with it | nadir RMS / largest (of the height) | height RMS / largest (of the height) | yaw RMS / largest (deg) | pitch RMS / largest (deg) | roll RMS / largest (deg) | rotation RMS / largest (deg) | off by more than 5 %% or 2 deg |\n|---|---|---|---|---|---|---|---|---|\n");
+  for (int k = 0; k < 2; ++k) {
+    const CameraErrors& c = cam_err[k];
+    const double m = static_cast<double>(std::max(1L, c.n));
+    std::printf("| %s | %ld | %.4f / %.4f | %.4f / %.4f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %ld |\n", k ? "self-calibrated" : "camera file", c.n,
+                std::sqrt(c.nadir2 / m), c.nadir_max, std::sqrt(c.height2 / m), c.height_max, std::sqrt(c.yaw2 / m), c.yaw_max, std::sqrt(c.pitch2 / m),
+                c.pitch_max, std::sqrt(c.roll2 / m), c.roll_max, std::sqrt(c.turn2 / m), c.turn_max, c.off);
+  }
+  auto quantile = [](std::vector<double> v, double q) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+  };
+  if (cam_err[0].with_sigma)
+    std::printf("\nCamera file, error over predicted sigma: rotation median %.2f, 90 %% %.2f, 99 %% %.2f; nadir median %.2f, 90 %% %.2f, 99 %% %.2f.\n",
+                quantile(cam_err[0].turn_ratio, 0.5), quantile(cam_err[0].turn_ratio, 0.9), quantile(cam_err[0].turn_ratio, 0.99),
+                quantile(cam_err[0].nadir_ratio, 0.5), quantile(cam_err[0].nadir_ratio, 0.9), quantile(cam_err[0].nadir_ratio, 0.99));
+  if (cam_err[0].with_sigma)
+    std::printf("\nCamera file: %ld of %ld blocks off by more than 3 of their predicted sigmas (rotation_sigma_deg or nadir_sigma_mm); of the %ld off, %ld had a sigma over a third of the limit they broke.\n",
+                cam_err[0].beyond_3sigma, cam_err[0].with_sigma, cam_err[0].off, cam_err[0].off_flagged);
   if (!args.foreign_layout.empty())
     std::printf("\nForeign layout (%s): %ld views decoded from another tape's layout, %ld fixes (each a wrong one), at max_foreign_match %g.\n",
                 args.foreign_layout.c_str(), decoded, fixes, options.max_foreign_match);

@@ -128,6 +128,11 @@ nlohmann::json Fix::to_json(const std::string& image) const {
                      {"y_mm", camera->y_mm},         {"height_mm", camera->height_mm},   {"yaw_deg", camera->yaw_deg},
                      {"pitch_deg", camera->pitch_deg}, {"roll_deg", camera->roll_deg},  {"focal_px", camera->focal_px},
                      {"self_calibrated", camera->self_calibrated}};
+    if (camera && camera->rotation_sigma_deg >= 0) {
+      j["camera"]["rotation_sigma_deg"] = camera->rotation_sigma_deg;
+      j["camera"]["nadir_sigma_mm"] = camera->nadir_sigma_mm;
+      j["camera"]["height_sigma_mm"] = camera->height_sigma_mm;
+    }
     if (camera && camera->self_calibrated) {
       j["camera"]["focal_sigma_px"] = camera->focal_sigma_px;
       j["camera"]["focal_source"] = camera->focal_source;
@@ -482,6 +487,8 @@ struct PosePosition {
   cv::Matx33d R;        // the pose: camera from floor, the floor relative to `mean`
   cv::Vec3d t;
   cv::Point2d mean;
+  cv::Vec3d rvec;       // R as a Rodrigues vector, and the covariance of (rvec, t)
+  cv::Matx66d covariance;
 };
 std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor, const std::vector<cv::Point2f>& raw, const std::vector<double>& sigma_px,
                                           const Camera& cam, const CornerBias& bias_px) {
@@ -499,7 +506,8 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
   const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
   const cv::Mat D(1, 5, CV_64F, const_cast<double*>(cam.dist.data()));
   cv::Vec3d rvec, tvec;
-  if (!camera_pose_weighted(obj, raw, sigma_px, K, D, rvec, tvec)) return std::nullopt;
+  cv::Matx66d pose_cov;
+  if (!camera_pose_weighted(obj, raw, sigma_px, K, D, rvec, tvec, &pose_cov)) return std::nullopt;
   // The optical axis' floor point (relative to the mean) for a pose.
   auto axis_point = [](const cv::Vec3d& r, const cv::Vec3d& t, cv::Point2d& out) {
     cv::Matx33d R;
@@ -563,6 +571,8 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
   out.R = R;
   out.t = tvec;
   out.mean = {mx, my};
+  out.rvec = rvec;
+  out.covariance = pose_cov;
   return out;
 }
 
@@ -751,6 +761,51 @@ bool frame_grey(const cv::Mat& image, cv::Mat& grey) {
   }
 }
 
+// The camera block's sigmas from the covariance of a pose's (rvec, tvec)
+// (camera_pose_weighted): carried to the camera's turn (the small rotation
+// R(rvec + d) R(rvec)^T, whose Jacobian in rvec is not the
+// identity far from rvec = 0, and a camera looking down is near a half
+// turn) and to its centre C = -R^T t (the same in any floor origin) by
+// central differences. Gives the largest standard deviation over the
+// rotation's axes and over the centre's floor directions, and the height's.
+namespace {
+void set_pose_sigmas(const cv::Vec3d& rvec, const cv::Vec3d& tvec, const cv::Matx66d& cov, Fix::CameraPoseOut& out) {
+  cv::Matx33d R0;
+  cv::Rodrigues(rvec, R0);
+  cv::Matx66d J;  // rows: the turn (3), the centre (3); columns: rvec, tvec
+  for (int k = 0; k < 6; ++k) {
+    const double h = k < 3 ? 1e-6 : 1e-4 * std::max(1.0, cv::norm(tvec));
+    cv::Vec3d turn[2], centre[2];
+    for (int side = 0; side < 2; ++side) {
+      cv::Vec3d r = rvec, t = tvec;
+      (k < 3 ? r[k] : t[k - 3]) += side == 0 ? h : -h;
+      cv::Matx33d R;
+      cv::Rodrigues(r, R);
+      // The small turn's vector from the skew part of R R0^T (cv::Rodrigues
+      // returns 0 for turns under 1e-5 rad).
+      const cv::Matx33d D = R * R0.t();
+      turn[side] = cv::Vec3d(D(2, 1) - D(1, 2), D(0, 2) - D(2, 0), D(1, 0) - D(0, 1)) * 0.5;
+      centre[side] = -(R.t() * t);
+    }
+    for (int m = 0; m < 3; ++m) {
+      J(m, k) = (turn[0][m] - turn[1][m]) / (2 * h);
+      J(3 + m, k) = (centre[0][m] - centre[1][m]) / (2 * h);
+    }
+  }
+  const cv::Matx66d S = J * cov * J.t();
+  cv::Matx33d St;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) St(a, b) = S(a, b);
+  cv::Vec3d ev;
+  cv::eigen(St, ev);
+  out.rotation_sigma_deg = std::sqrt(std::max(0.0, ev[0])) * 180 / std::numbers::pi;
+  // The centre's floor block (plant x, y: the floor frame's first two axes).
+  const double a = S(3, 3), b = S(3, 4), d = S(4, 4), tr = a + d, det = a * d - b * b;
+  out.nadir_sigma_mm = std::sqrt(std::max(0.0, 0.5 * tr + std::sqrt(std::max(0.0, 0.25 * tr * tr - det))));
+  out.height_sigma_mm = std::sqrt(std::max(0.0, S(5, 5)));
+}
+}  // namespace
+
 // A camera pose (camera from floor: rotation R, translation t, the floor
 // relative to the fix) as SPEC §4's camera fields: the nadir in track
 // coordinates, the height, and yaw, pitch and roll relative to the track.
@@ -767,7 +822,7 @@ std::optional<Fix::CameraPoseOut> track_camera_pose(const cv::Matx33d& R, const 
   cp.y_mm = pose.y_mm;
   cp.height_mm = pose.z_mm;
   if (!(cp.height_mm > 0)) return std::nullopt;
-  const gen::TrackPoint nad = route.geometry.project(cp.x_mm, cp.y_mm);
+  const gen::TrackPoint nad = route.geometry.track_coordinates(cp.x_mm, cp.y_mm);  // before the tape's start: s < 0
   cp.s_mm = nad.s_mm;
   cp.lateral_mm = nad.lateral_mm;
   cp.yaw_deg = gen::wrap_deg(pose.heading_deg - gen::deg(route.geometry.pose_at(nad.s_mm).heading_rad));
@@ -1477,6 +1532,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   }
   const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(route_i)];
   if (route_i != wm.route) fix.other_routes.insert(fix.other_routes.begin(), read_route.id);
+  tp = route.geometry.track_coordinates(fix.x_mm, fix.y_mm);  // past a route's end: along its tangent
   fix.s_mm = tp.s_mm;
   fix.lateral_mm = tp.lateral_mm;
   // Extrapolation guard. One straight tape is a narrow strip of points: far
@@ -1537,21 +1593,25 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     cv::Vec3d tvec;
     cv::Matx33d R;
     bool posed = false;
+    Fix::CameraPoseOut sigmas;
     if (position_pose) {
       // The same corners and weights: the position's pose, its floor moved
       // from their mean to the fix (X_mean = X_fix + fix - mean).
       R = position_pose->R;
       tvec = position_pose->t + R * cv::Vec3d(fix.x_mm - position_pose->mean.x, fix.y_mm - position_pose->mean.y, 0);
       posed = true;
+      set_pose_sigmas(position_pose->rvec, position_pose->t, position_pose->covariance, sigmas);
     } else {
       std::vector<cv::Point3f> obj;
       for (const auto& p : floor_pts) obj.emplace_back(p.x - static_cast<float>(fix.x_mm), p.y - static_cast<float>(fix.y_mm), 0.f);
       const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
       const cv::Mat D(1, 5, CV_64F, const_cast<double*>(cam.dist.data()));
       cv::Vec3d rvec;
-      if (camera_pose_weighted(obj, raw_pts, cg.sigma_px, K, D, rvec, tvec)) {
+      cv::Matx66d cov;
+      if (camera_pose_weighted(obj, raw_pts, cg.sigma_px, K, D, rvec, tvec, &cov)) {
         cv::Rodrigues(rvec, R);
         posed = true;
+        set_pose_sigmas(rvec, tvec, cov, sigmas);
       }
     }
     if (posed) {
@@ -1559,6 +1619,9 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       if (cp) {
         fix.camera = *cp;
         fix.camera->focal_px = cam.fx;
+        fix.camera->rotation_sigma_deg = sigmas.rotation_sigma_deg;
+        fix.camera->nadir_sigma_mm = sigmas.nadir_sigma_mm;
+        fix.camera->height_sigma_mm = sigmas.height_sigma_mm;
       }
     }
   } else if (o.self_calibrate) {
@@ -1590,7 +1653,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       Fix::CameraPoseOut out;
       out.x_mm = fix.x_mm + fe->x_mm;
       out.y_mm = fix.y_mm + fe->y_mm;
-      const gen::TrackPoint nad = route.geometry.project(out.x_mm, out.y_mm);
+      const gen::TrackPoint nad = route.geometry.track_coordinates(out.x_mm, out.y_mm);
       out.s_mm = nad.s_mm;
       out.lateral_mm = nad.lateral_mm;
       out.yaw_deg = gen::wrap_deg(gen::deg(fe->heading_rad - route.geometry.pose_at(nad.s_mm).heading_rad));

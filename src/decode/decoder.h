@@ -207,6 +207,13 @@ struct Fix {
     bool self_calibrated = false;
     double focal_sigma_px = -1;     // self-calibrated: the predicted sigma of focal_px
     std::string focal_source;       // self-calibrated: "frame" (this frame's glyphs) or "running" (the video's running estimate)
+    // With a camera file: the pose's predicted standard deviations (from
+    // the weighted fit over the corners, pose_refine.cc): the rotation's,
+    // about its least-determined axis, and the nadir's along its
+    // least-determined floor direction and the height's (-1: not given).
+    // A straight tape holds the camera's turn about the tape's axis only by
+    // the glyphs' width, so a view of few or small glyphs has large ones.
+    double rotation_sigma_deg = -1, nadir_sigma_mm = -1, height_sigma_mm = -1;
   };
   std::optional<CameraPoseOut> camera;  // with a calibrated camera (--camera), or self-calibrated where f is observable
   std::string self_calibration;         // without a camera: why f is not given (empty when it is)

@@ -3,6 +3,9 @@
 // corner weighted by how well its glyph's size lets it be found, and Huber
 // weights against corners that are off by far more than that.
 //
+// The covariance of (rvec, tvec) comes out of the same normal matrix
+// (SPEC §4's camera block gives its sigmas: decoder.cc's pose_sigmas).
+//
 // Why weighted: a forward camera's far glyphs, the small ones, and a glyph
 // cut by the image border are the long lever arm of the rotation about the
 // tape's axis that a narrow strip of points hardly fixes; unweighted (OpenCV's
@@ -17,22 +20,26 @@
 namespace guidepath::decode {
 
 bool camera_pose_weighted(const std::vector<cv::Point3f>& floor_pts, const std::vector<cv::Point2f>& image_px, const std::vector<double>& sigma_px,
-                          const cv::Matx33d& K, const cv::Mat& dist, cv::Vec3d& rvec, cv::Vec3d& tvec) {
+                          const cv::Matx33d& K, const cv::Mat& dist, cv::Vec3d& rvec, cv::Vec3d& tvec, cv::Matx66d* covariance) {
   const std::size_t n = floor_pts.size();
   if (n < 4 || image_px.size() != n || sigma_px.size() != n) return false;
   if (!cv::solvePnP(floor_pts, image_px, K, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE)) return false;
   std::vector<cv::Point2d> proj;
   cv::Mat J;
   std::vector<cv::Point3d> obj(floor_pts.begin(), floor_pts.end());
+  cv::Matx66d A;
+  double chi2 = 0;  // the weighted squared residuals at the last linearisation
   for (int it = 0; it < 12; ++it) {
     cv::projectPoints(obj, rvec, tvec, K, dist, proj, J);
-    cv::Matx66d A = cv::Matx66d::zeros();
+    A = cv::Matx66d::zeros();
+    chi2 = 0;
     cv::Vec6d b = cv::Vec6d::all(0);
     for (std::size_t k = 0; k < n; ++k) {
       const double ex = proj[k].x - image_px[k].x, ey = proj[k].y - image_px[k].y;
       const double e = std::hypot(ex, ey) / sigma_px[k];
       // Huber at 3 sigma.
       const double w = (e <= 3 ? 1.0 : 3.0 / e) / (sigma_px[k] * sigma_px[k]);
+      chi2 += w * (ex * ex + ey * ey);
       for (int r = 0; r < 2; ++r) {
         const double* jr = J.ptr<double>(static_cast<int>(2 * k + static_cast<std::size_t>(r)));
         const double er = r == 0 ? ex : ey;
@@ -50,6 +57,16 @@ bool camera_pose_weighted(const std::vector<cv::Point3f>& floor_pts, const std::
   }
   for (int k = 0; k < 3; ++k)
     if (!std::isfinite(rvec[k]) || !std::isfinite(tvec[k])) return false;
+  if (covariance) {
+    // The inverse of the weighted normal matrix is the covariance where the
+    // corners err by their sigma_px; where they scatter more (a lens
+    // calibrated less well than the weights assume, blur) the residuals
+    // scale it up, never down.
+    cv::Matx66d inv;
+    if (cv::invert(A, inv, cv::DECOMP_CHOLESKY) == 0) return false;
+    const double dof = std::max(1.0, 2.0 * static_cast<double>(n) - 6);
+    *covariance = inv * std::max(1.0, chi2 / dof);
+  }
   return true;
 }
 

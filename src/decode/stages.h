@@ -218,9 +218,11 @@ TapeBlur measure_tape_blur(const cv::Mat& grey, const std::vector<GlyphRead>& gl
 
 // With a calibrated camera: its pose (camera from floor, Rodrigues rvec and
 // tvec) from floor points and their image points, each with the standard
-// deviation expected of it (pose_refine.cc); false where none fits.
+// deviation expected of it (pose_refine.cc); false where none fits. With
+// covariance: that of (rvec, tvec), from the weighted normal matrix, scaled
+// up where the residuals exceed the corners' sigmas.
 bool camera_pose_weighted(const std::vector<cv::Point3f>& floor_pts, const std::vector<cv::Point2f>& image_px, const std::vector<double>& sigma_px,
-                          const cv::Matx33d& K, const cv::Mat& dist, cv::Vec3d& rvec, cv::Vec3d& tvec);
+                          const cv::Matx33d& K, const cv::Mat& dist, cv::Vec3d& rvec, cv::Vec3d& tvec, cv::Matx66d* covariance = nullptr);
 
 // Stage 2: chains of glyphs along one tape. offsets[k] is glyph k's position
 // in pitches from the chain's first glyph (gaps where glyphs were missed).

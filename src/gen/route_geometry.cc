@@ -104,6 +104,21 @@ TrackPoint RouteGeometry::project(double x, double y) const {
   return best;
 }
 
+TrackPoint RouteGeometry::track_coordinates(double x, double y) const {
+  TrackPoint t = project(x, y);
+  if (closed_ || pieces_.empty()) return t;
+  const bool at_start = t.s_mm <= 0, at_end = t.s_mm >= length_;
+  if (!at_start && !at_end) return t;
+  const Pose2 e = at_start ? pieces_.front().start : pieces_.back().pose_at(pieces_.back().length_mm);
+  const double c = std::cos(e.heading_rad), s = std::sin(e.heading_rad);
+  const double along = (x - e.x_mm) * c + (y - e.y_mm) * s;
+  if ((at_start && along < 0) || (at_end && along > 0)) {
+    t.s_mm = (at_start ? 0.0 : length_) + along;
+    t.lateral_mm = -(x - e.x_mm) * s + (y - e.y_mm) * c;
+  }
+  return t;
+}
+
 std::vector<RouteGeometry::Sample> RouteGeometry::polyline(double sagitta, double max_step) const {
   std::vector<Sample> out;
   for (const Piece& p : pieces_) {

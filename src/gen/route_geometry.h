@@ -49,6 +49,13 @@ class RouteGeometry {
   Pose2 pose_at(double s_mm) const;
   // Nearest centreline point: s, signed lateral offset and distance.
   TrackPoint project(double x_mm, double y_mm) const;
+  // Track coordinates as SPEC §4 reports them: project()'s, except that a
+  // point past an open route's end (its nearest centreline point the end,
+  // and it lying beyond the end along the end's tangent) has s continued
+  // along that tangent (below 0 or above the length) and lateral across
+  // it: a vehicle standing a metre before the tape's start is at s = -1000,
+  // not at 0. distance_mm stays the distance to the centreline.
+  TrackPoint track_coordinates(double x_mm, double y_mm) const;
   // Centreline as a polyline with chord sagitta <= tol (for drawing and
   // clearance tests); each point carries its s.
   struct Sample {

@@ -58,9 +58,12 @@ nlohmann::json view_truth(const Scene& scene, const ViewGeometry& view, const st
   const gen::RouteLayout& route = layout.routes[static_cast<std::size_t>(best)];
   const double pitch = layout.tape.pitch_mm();
   const double k = std::floor((tp.s_mm - route.offset_mm) / pitch + 0.5);
+  // Past the route's end the track coordinates continue along its tangent
+  // (SPEC §4 as decode reports them); the cell is the end one, as before.
+  const gen::TrackPoint tc = route.geometry.track_coordinates(hit[0], hit[1]);
   j["route"] = route.id;
-  j["s_mm"] = tp.s_mm;
-  j["lateral_mm"] = tp.lateral_mm;
+  j["s_mm"] = tc.s_mm;
+  j["lateral_mm"] = tc.lateral_mm;
   j["x_mm"] = hit[0];
   j["y_mm"] = hit[1];
   // Direction of increasing index in the image at that point.
@@ -80,7 +83,7 @@ nlohmann::json view_truth(const Scene& scene, const ViewGeometry& view, const st
                                                                  : "the principal point is off the track";
   }
   // The camera: nadir in track coordinates, height, angles at the nadir.
-  const gen::TrackPoint nad = route.geometry.project(pose.x_mm, pose.y_mm);
+  const gen::TrackPoint nad = route.geometry.track_coordinates(pose.x_mm, pose.y_mm);
   const gen::Pose2 pn = route.geometry.pose_at(nad.s_mm);
   j["camera"] = {{"s_mm", nad.s_mm},
                  {"lateral_mm", nad.lateral_mm},

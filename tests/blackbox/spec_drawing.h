@@ -45,8 +45,13 @@ inline const char* const kH[5] = {"#...#", "#...#", "#####", "#...#", "#...#"};
 struct SpecRoute {
   double x0, y0, heading_deg, line_mm, radius_mm, arc_deg;
   double length() const { return line_mm + radius_mm * rad(std::abs(arc_deg)); }
-  // The point at arc length s and the tangent's heading (radians).
+  // The point at arc length s and the tangent's heading (radians); past
+  // the ends, along the end's tangent (SPEC §4's track coordinates there).
   cv::Point2d at(double s, double* heading) const {
+    if (s > length() && radius_mm > 0) {
+      const cv::Point2d e = at(length(), heading);
+      return e + (s - length()) * cv::Point2d(std::cos(*heading), std::sin(*heading));
+    }
     const double h0 = rad(heading_deg);
     const cv::Point2d t0(std::cos(h0), std::sin(h0)), n0(-std::sin(h0), std::cos(h0));
     if (s <= line_mm || radius_mm <= 0) {

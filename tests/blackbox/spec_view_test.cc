@@ -85,6 +85,17 @@ void expect_reads(const Case& c) {
     EXPECT_NEAR(std::remainder(f.camera->yaw_deg - c.cam_yaw_from_track_deg, 360.0), 0, 0.5);
     EXPECT_NEAR(f.camera->pitch_deg, c.pitch_deg, 0.5);
     EXPECT_NEAR(f.camera->roll_deg, 0, 0.5);
+    // From a camera file the pose comes with its predicted sigmas, and they
+    // hold its errors; self-calibrated, they are not given.
+    if (f.camera->self_calibrated) {
+      EXPECT_LT(f.camera->rotation_sigma_deg, 0);
+    } else {
+      EXPECT_GT(f.camera->rotation_sigma_deg, 0);
+      EXPECT_GT(f.camera->nadir_sigma_mm, 0);
+      EXPECT_GT(f.camera->height_sigma_mm, 0);
+      EXPECT_LE(std::hypot(f.camera->s_mm - nadir.x, f.camera->lateral_mm - nadir.y), 4 * f.camera->nadir_sigma_mm + 1e-3 * c.h_mm);
+      EXPECT_LE(std::abs(f.camera->height_mm - c.h_mm), 4 * f.camera->height_sigma_mm + 1e-3 * c.h_mm);
+    }
   };
   guidepath::Camera file = cam.file();
   file.mount = guidepath::CameraMount{c.h_mm, c.pitch_deg, 0};  // the camera sits exactly on it: the flat-earth model is exact
@@ -259,6 +270,46 @@ TEST(SpecViews, ReadingHeadOrder12LightOnDark) {
 // oblique view of a curve.
 TEST(SpecViews, ForwardViewOfACurveWithAnotherPolynomial) {
   expect_reads({"order 10, forward", {10, 0x481, {10, 7, 0}, 3, false, 40, 12, {0, 0, 0, 1000, 1500, 60}}, 1200, 5, -4, 400, 40, 900, 1.5, 1.5});
+}
+
+// The calibrated pose's sigmas say how well a view holds it: a downward
+// camera over a straight tape holds its turn about the tape's axis only by
+// the glyphs' width, so the same view of glyphs a sixth the size (3 mm and
+// 0.5 mm modules, 400 mm up) has a rotation sigma several times larger;
+// in both the turn's error (the optical axis's, and the image's up
+// direction's on the floor) stays within three of it.
+TEST(SpecViews, CalibratedPoseSigmasSayHowWellTheViewHoldsThePose) {
+  double sigma[2] = {};
+  for (const int k : {0, 1}) {
+    Case c{k ? "0.5 mm modules" : "3 mm modules", {12, 0x1053, {12, 6, 4, 1, 0}, k ? 0.5 : 3.0, false, 0, k ? 2.0 : 12.0, {0, 0, 20, 3000, 0, 0}},
+           1500, 3, 60, 400, 90, k ? 1600.0 : 900.0, 0.2, 0.2};
+    c.width = 1920;
+    c.height = 1080;
+    SCOPED_TRACE(c.what);
+    const guidepath::gen::Layout layout = guidepath::gen::layout_from_json(spec_layout(c.tape), "spec_layout.json");
+    const SpecCamera cam = camera_of(c);
+    const Fix f = Decoder(layout, cam.file(), c.options).decode(spec_view(c.tape, cam, c.how));
+    ASSERT_EQ(f.status, "fix") << f.reason;
+    ASSERT_TRUE(f.camera.has_value());
+    sigma[k] = f.camera->rotation_sigma_deg;
+    ASSERT_GT(sigma[k], 0);
+    // The optical axis (straight down here) and the image's up direction
+    // on the floor (yaw, which SPEC §4 takes for a camera looking down).
+    EXPECT_LE(90 - f.camera->pitch_deg, 3 * sigma[k]);
+    EXPECT_LE(std::abs(std::remainder(f.camera->yaw_deg - c.cam_yaw_from_track_deg, 360.0)), 3 * sigma[k]);
+    const nlohmann::json j = f.to_json("x");
+    EXPECT_TRUE(j["camera"].contains("rotation_sigma_deg"));
+    EXPECT_TRUE(j["camera"].contains("nadir_sigma_mm"));
+  }
+  EXPECT_GT(sigma[1], 3 * sigma[0]) << sigma[0] << " " << sigma[1];
+}
+
+// A forward camera standing 300 mm before the tape's first glyph, reading
+// its start: the camera's nadir is off the route, and its track
+// coordinates continue along the start's tangent (s = -300 mm, not the
+// route's end at 0 with the along-track part lost).
+TEST(SpecViews, ForwardCameraBeforeTheTapesStart) {
+  expect_reads({"before the start", {10, 0x409, {10, 3, 0}, 3, false, 100, 12, {50, -20, 30, 3000, 0, 0}}, -300, 8, 3, 400, 40, 900, 1.5, 1.5});
 }
 
 // DecodeOptions::fill_cross_check: an oblique view 45 degrees down, blurred

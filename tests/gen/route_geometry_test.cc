@@ -95,6 +95,40 @@ TEST(RouteGeometry, PoseProjectRoundTrip) {
   EXPECT_EQ(tested, 20000);
 }
 
+TEST(RouteGeometry, TrackCoordinatesContinuePastTheEnds) {
+  // A route that starts with a line and ends on a left arc: points past
+  // either end continue along the end's tangent (SPEC §4's track frame for
+  // a camera standing before the tape), points beside it are project()'s.
+  const auto spec = spec_from(R"({"format": "guidepath-paths/1", "routes": [{"id": "r",
+      "start": {"x": 100, "y": 50, "heading": 30},
+      "segments": [{"line": 1000}, {"arc": {"radius": 500, "angle": 90}}]}]})");
+  const RouteGeometry g = build_route_geometry(spec.routes[0], BuildOptions{});
+  const double L = g.length_mm();
+  for (const double end : {0.0, 1.0}) {
+    const Pose2 e = g.pose_at(end * L);
+    const double c = std::cos(e.heading_rad), s = std::sin(e.heading_rad);
+    for (const double along : {5.0, 300.0, 1200.0})
+      for (const double lat : {-80.0, 0.0, 40.0}) {
+        const double u = end > 0 ? along : -along;  // outward along the tangent
+        const double x = e.x_mm + u * c - lat * s, y = e.y_mm + u * s + lat * c;
+        const TrackPoint t = g.track_coordinates(x, y);
+        EXPECT_NEAR(t.s_mm, end * L + u, 1e-9) << end << " " << along << " " << lat;
+        EXPECT_NEAR(t.lateral_mm, lat, 1e-9);
+        EXPECT_NEAR(t.distance_mm, std::hypot(along, lat), 1e-9);  // to the end point
+        const TrackPoint p = g.project(x, y);
+        EXPECT_NEAR(p.s_mm, end * L, 1e-9);  // project() stays on the route
+      }
+  }
+  // Inside the route and beside an end but not past it: the same as project().
+  for (const double s : {0.0, 1.0, 700.0, L - 1, L}) {
+    const Pose2 p = g.pose_at(s);
+    const double x = p.x_mm - 60 * std::sin(p.heading_rad), y = p.y_mm + 60 * std::cos(p.heading_rad);
+    const TrackPoint a = g.track_coordinates(x, y), b = g.project(x, y);
+    EXPECT_NEAR(a.s_mm, b.s_mm, 1e-9);  // continuous at the ends
+    EXPECT_NEAR(a.lateral_mm, b.lateral_mm, 1e-9);
+  }
+}
+
 TEST(RouteGeometry, ClosedLoopWraps) {
   const auto spec = spec_from(R"({"format": "guidepath-paths/1", "routes": [{"id": "loop",
       "start": {"x": 0, "y": 0, "heading": 0},
@@ -105,6 +139,10 @@ TEST(RouteGeometry, ClosedLoopWraps) {
   const Pose2 a = g.pose_at(100), b = g.pose_at(100 + g.length_mm());
   EXPECT_NEAR(a.x_mm, b.x_mm, 1e-9);
   EXPECT_NEAR(a.y_mm, b.y_mm, 1e-9);
+  // A loop has no ends to continue past.
+  const TrackPoint t = g.track_coordinates(-200, 30), p = g.project(-200, 30);
+  EXPECT_DOUBLE_EQ(t.s_mm, p.s_mm);
+  EXPECT_DOUBLE_EQ(t.lateral_mm, p.lateral_mm);
 }
 
 }  // namespace
