@@ -545,13 +545,14 @@ int main(int argc, char** argv) {
     std::sort(v.begin(), v.end());
     return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
   };
-  if (cam_err[0].with_sigma)
-    std::printf("\nCamera file, error over predicted sigma: rotation median %.2f, 90 %% %.2f, 99 %% %.2f; nadir median %.2f, 90 %% %.2f, 99 %% %.2f.\n",
-                quantile(cam_err[0].turn_ratio, 0.5), quantile(cam_err[0].turn_ratio, 0.9), quantile(cam_err[0].turn_ratio, 0.99),
-                quantile(cam_err[0].nadir_ratio, 0.5), quantile(cam_err[0].nadir_ratio, 0.9), quantile(cam_err[0].nadir_ratio, 0.99));
-  if (cam_err[0].with_sigma)
-    std::printf("\nCamera file: %ld of %ld blocks off by more than 3 of their predicted sigmas (rotation_sigma_deg or nadir_sigma_mm); of the %ld off, %ld had a sigma over a third of the limit they broke.\n",
-                cam_err[0].beyond_3sigma, cam_err[0].with_sigma, cam_err[0].off, cam_err[0].off_flagged);
+  for (int k = 0; k < 2; ++k) {
+    const CameraErrors& c = cam_err[k];
+    if (!c.with_sigma) continue;
+    std::printf("\n%s: error over predicted sigma: rotation median %.2f, 90 %% %.2f, 99 %% %.2f; nadir median %.2f, 90 %% %.2f, 99 %% %.2f. "
+                "%ld of %ld blocks off by more than 3 of their sigmas (rotation_sigma_deg or nadir_sigma_mm); of the %ld off, %ld had a sigma over a third of the limit they broke.\n",
+                k ? "Self-calibrated" : "Camera file", quantile(c.turn_ratio, 0.5), quantile(c.turn_ratio, 0.9), quantile(c.turn_ratio, 0.99),
+                quantile(c.nadir_ratio, 0.5), quantile(c.nadir_ratio, 0.9), quantile(c.nadir_ratio, 0.99), c.beyond_3sigma, c.with_sigma, c.off, c.off_flagged);
+  }
   if (!args.foreign_layout.empty())
     std::printf("\nForeign layout (%s): %ld views decoded from another tape's layout, %ld fixes (each a wrong one), at max_foreign_match %g.\n",
                 args.foreign_layout.c_str(), decoded, fixes, options.max_foreign_match);

@@ -282,6 +282,18 @@ bool bias_modes(const std::vector<cv::Point2f>& pts, std::size_t i, const Corner
   return bias_modes(pts, i, bias.at(quad_module_px({pts[g], pts[g + 1], pts[g + 2], pts[g + 3]}, bias.modules)), d);
 }
 
+// Every corner's three modes (empty where a glyph is degenerate).
+std::vector<std::array<cv::Point2d, 3>> corner_bias_modes(const std::vector<cv::Point2f>& pts, const CornerBias& bias) {
+  std::vector<std::array<cv::Point2d, 3>> out;
+  if (pts.size() % 4 != 0) return out;
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    std::array<cv::Point2d, 3> d;
+    if (!bias_modes(pts, k, bias, d.data())) return {};
+    out.push_back(d);
+  }
+  return out;
+}
+
 // How well the floor point (x_mm, y_mm) that an image point maps to is
 // known, from the fit of the floor -> image homography G to the chain's
 // corners (`fitted`: chain_geometry's, floor relative to the points' mean;
@@ -507,7 +519,8 @@ std::optional<PosePosition> pose_position(const std::vector<cv::Point2f>& floor,
   const cv::Mat D(1, 5, CV_64F, const_cast<double*>(cam.dist.data()));
   cv::Vec3d rvec, tvec;
   cv::Matx66d pose_cov;
-  if (!camera_pose_weighted(obj, raw, sigma_px, K, D, rvec, tvec, &pose_cov)) return std::nullopt;
+  const std::vector<std::array<cv::Point2d, 3>> modes = corner_bias_modes(raw, bias_px);
+  if (!camera_pose_weighted(obj, raw, sigma_px, K, D, rvec, tvec, &pose_cov, &modes)) return std::nullopt;
   // The optical axis' floor point (relative to the mean) for a pose.
   auto axis_point = [](const cv::Vec3d& r, const cv::Vec3d& t, cv::Point2d& out) {
     cv::Matx33d R;
@@ -1584,6 +1597,12 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
   for (std::size_t k = 0; k < floor_pts.size(); ++k) {
     fix.corners_floor_mm.emplace_back(floor_pts[k].x - fix.x_mm, floor_pts[k].y - fix.y_mm);
     fix.corners_image_px.emplace_back(cg.image[k].x, cg.image[k].y);
+    fix.corners_sigma_px.push_back(cg.sigma_px[k]);
+  }
+  {
+    std::vector<cv::Point2f> pts;
+    for (const auto& p : fix.corners_image_px) pts.emplace_back(static_cast<float>(p.x), static_cast<float>(p.y));
+    fix.corners_bias_px = corner_bias_modes(pts, bias_px());
   }
   // With a calibrated camera: its pose from all glyph corners (planar PnP,
   // IPPE, then Gauss-Newton over all of them, weighted: pose_refine.cc), as
@@ -1608,7 +1627,8 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
       const cv::Mat D(1, 5, CV_64F, const_cast<double*>(cam.dist.data()));
       cv::Vec3d rvec;
       cv::Matx66d cov;
-      if (camera_pose_weighted(obj, raw_pts, cg.sigma_px, K, D, rvec, tvec, &cov)) {
+      const std::vector<std::array<cv::Point2d, 3>> modes = corner_bias_modes(raw_pts, bias_px());
+      if (camera_pose_weighted(obj, raw_pts, cg.sigma_px, K, D, rvec, tvec, &cov, &modes)) {
         cv::Rodrigues(rvec, R);
         posed = true;
         set_pose_sigmas(rvec, tvec, cov, sigmas);
@@ -1628,11 +1648,18 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     // Without one: f from the glyphs themselves (self_calibrate.h), where observable.
     // The chain's homography, from the corners relative to the fix.
     const cv::Matx33d from_fix = cg.image_from_floor * cv::Matx33d(1, 0, fix.x_mm - cg.floor_mean.x, 0, 1, fix.y_mm - cg.floor_mean.y, 0, 0, 1);
-    const SelfCalibration sc = self_calibrate(fix.corners_floor_mm, fix.corners_image_px, cv::Vec2d(cx, cy), o.self_calibration, std::nullopt, from_fix);
+    const SelfCalibration sc =
+        self_calibrate(fix.corners_floor_mm, fix.corners_image_px, cv::Vec2d(cx, cy), o.self_calibration, std::nullopt, from_fix, fix.corners_sigma_px,
+                       fix.corners_bias_px);
     std::optional<Fix::CameraPoseOut> cp;
     if (sc.ok()) cp = track_camera_pose(sc.R, sc.t, fix, route);
     if (cp) {
       fix.camera = *cp;
+      if (sc.has_pose_covariance) {
+        cv::Vec3d rvec;
+        cv::Rodrigues(sc.R, rvec);
+        set_pose_sigmas(rvec, sc.t, sc.pose_covariance, *fix.camera);
+      }
       fix.camera->focal_px = sc.f_px;
       fix.camera->focal_sigma_px = sc.sigma_f_px;
       fix.camera->self_calibrated = true;
@@ -1698,11 +1725,18 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
 bool Decoder::repose(Fix& fix, double f_px, double sigma_f_px) const {
   if (impl_->camera || fix.status != "fix" || fix.route_index < 0) return false;
   const double cx = fix.principal_point[0], cy = fix.principal_point[1];
-  const SelfCalibration sc = self_calibrate(fix.corners_floor_mm, fix.corners_image_px, cv::Vec2d(cx, cy), impl_->options.self_calibration, f_px);
+  const SelfCalibration sc =
+      self_calibrate(fix.corners_floor_mm, fix.corners_image_px, cv::Vec2d(cx, cy), impl_->options.self_calibration, f_px, std::nullopt, fix.corners_sigma_px,
+                     fix.corners_bias_px);
   if (!sc.ok()) return false;
   const auto cp = track_camera_pose(sc.R, sc.t, fix, impl_->layout.routes[static_cast<std::size_t>(fix.route_index)]);
   if (!cp) return false;
   fix.camera = *cp;
+  if (sc.has_pose_covariance) {  // at the running f, its own uncertainty left out (it is the video's, far smaller than a frame's)
+    cv::Vec3d rvec;
+    cv::Rodrigues(sc.R, rvec);
+    set_pose_sigmas(rvec, sc.t, sc.pose_covariance, *fix.camera);
+  }
   fix.camera->focal_px = f_px;
   fix.camera->focal_sigma_px = sigma_f_px;
   fix.camera->self_calibrated = true;

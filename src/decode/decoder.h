@@ -207,12 +207,15 @@ struct Fix {
     bool self_calibrated = false;
     double focal_sigma_px = -1;     // self-calibrated: the predicted sigma of focal_px
     std::string focal_source;       // self-calibrated: "frame" (this frame's glyphs) or "running" (the video's running estimate)
-    // With a camera file: the pose's predicted standard deviations (from
-    // the weighted fit over the corners, pose_refine.cc): the rotation's,
-    // about its least-determined axis, and the nadir's along its
-    // least-determined floor direction and the height's (-1: not given).
-    // A straight tape holds the camera's turn about the tape's axis only by
-    // the glyphs' width, so a view of few or small glyphs has large ones.
+    // The pose's predicted standard deviations (with a camera file from
+    // the weighted fit over the corners, pose_refine.cc; self-calibrated
+    // from the joint fit of f and the pose, f's uncertainty included, or at
+    // the running f), the corners' systematic growth included: the
+    // rotation's, about its least-determined axis, and the nadir's along
+    // its least-determined floor direction and the height's (-1: not given;
+    // docs/DECISIONS.md, 'The camera pose's sigmas'). A straight tape holds the camera's turn
+    // about the tape's axis only by the glyphs' width, so a view of few or
+    // small glyphs has large ones.
     double rotation_sigma_deg = -1, nadir_sigma_mm = -1, height_sigma_mm = -1;
   };
   std::optional<CameraPoseOut> camera;  // with a calibrated camera (--camera), or self-calibrated where f is observable
@@ -234,6 +237,8 @@ struct Fix {
   // (pixels, undistorted with a camera, or by the lens fitted from the tape
   // where lens_shift is set), for re-posing with another f.
   std::vector<cv::Point2d> corners_floor_mm, corners_image_px;
+  std::vector<double> corners_sigma_px;  // each corner's expected standard deviation (its glyph's size)
+  std::vector<std::array<cv::Point2d, 3>> corners_bias_px;  // and its systematic displacements at the guard's figure (grown along, across, both)
   cv::Vec2d principal_point{0, 0};
   std::optional<MarkerRead> marker;     // a dock marker of the layout in view (with or without a fix)
   std::vector<GlyphRead> glyphs;   // everything classified (for --debug)

@@ -2,6 +2,7 @@
 #include "decode/self_calibrate.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <opencv2/calib3d.hpp>
@@ -97,6 +98,76 @@ double log_f_variance(const cv::Matx<double, 7, 7>& JtJ) {
   return Si(6, 6) / JtJ(6, 6);
 }
 
+// The covariance of the pose (rvec, t) at p, f's uncertainty included
+// where it was fitted (np = 7). The fit weighs every corner alike, but
+// they do not err alike (a far glyph's corners by several times a near
+// one's, and those far glyphs are the rotation's lever arm), so with each
+// corner's standard deviation (corner_sigma_px) the covariance is the
+// sandwich (J^T J)^-1 J^T S J (J^T J)^-1, S their variances, scaled up
+// where the residuals exceed them; without, sigma^2 (J^T J)^-1 at the flat
+// sigma. (J^T J)^-1 inverted scaled as log_f_variance does. False where
+// J^T J is singular.
+// The guard's corner figure is a bound (about twice the outline growth
+// measured at each blur: docs/DECISIONS.md, 'The guard's corner error by
+// the frame's blur'); half of it is taken as one standard deviation.
+constexpr double kBiasAsSigma = 0.5;
+
+bool pose_covariance(const Problem& pr, const double* p, int np, double fixed_f, const std::vector<double>& corner_sigma_px, double flat_sigma,
+                     const std::vector<std::array<cv::Point2d, 3>>& corner_bias_px, cv::Matx66d& cov) {
+  std::vector<double> r0, r1, J;
+  residuals(pr, p, np, fixed_f, r0);
+  cv::Matx<double, 7, 7> JtJ, S, Si;
+  cv::Vec<double, 7> g;
+  normal_equations(pr, p, np, fixed_f, r0, r1, J, JtJ, g);
+  for (int a = 0; a < 7; ++a) {
+    if (!(JtJ(a, a) > 0)) return false;
+    for (int b = 0; b < 7; ++b) S(a, b) = JtJ(a, b) / std::sqrt(JtJ(a, a) * JtJ(b, b));
+  }
+  if (!(cv::invert(S, Si, cv::DECOMP_SVD) > 1e-13)) return false;
+  cv::Matx<double, 7, 7> Ainv;  // (J^T J)^-1
+  for (int a = 0; a < 7; ++a)
+    for (int b = 0; b < 7; ++b) Ainv(a, b) = Si(a, b) / std::sqrt(JtJ(a, a) * JtJ(b, b));
+  cv::Matx<double, 7, 7> C;
+  const std::size_t m = r0.size();
+  if (corner_sigma_px.size() * 2 == m) {
+    cv::Matx<double, 7, 7> B = cv::Matx<double, 7, 7>::zeros();
+    double chi2 = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const double v = corner_sigma_px[i / 2] * corner_sigma_px[i / 2];
+      chi2 += r0[i] * r0[i] / v;
+      const double* row = &J[i * 7];
+      for (int a = 0; a < np; ++a)
+        for (int b = 0; b < np; ++b) B(a, b) += v * row[a] * row[b];
+    }
+    C = Ainv * B * Ainv * std::max(1.0, chi2 / std::max(1.0, static_cast<double>(m) - np));
+  } else {
+    C = Ainv * (flat_sigma * flat_sigma);
+  }
+  // The corners' systematic error (decoder.cc's bias_modes: every glyph's
+  // outline grown along its columns, across them, or both, by the guard's
+  // figure), each mode's shift of the fit (J^T J)^-1 J^T d taken as one
+  // more standard deviation: the noise alone left the self-calibrated
+  // pose's error at 1.4-2.2 of its sigma (median) on the SPEC sweep, f
+  // turning the outlines' growth into height and tilt.
+  if (corner_bias_px.size() * 2 == m)
+    for (int mode = 0; mode < 3; ++mode) {
+      cv::Vec<double, 7> jd = cv::Vec<double, 7>::all(0);
+      for (std::size_t i = 0; i < m; ++i) {
+        const cv::Point2d& d = corner_bias_px[i / 2][static_cast<std::size_t>(mode)];
+        const double di = i % 2 == 0 ? d.x : d.y;
+        const double* row = &J[i * 7];
+        for (int a = 0; a < np; ++a) jd[a] += row[a] * di;
+      }
+      const cv::Vec<double, 7> dp = Ainv * jd * kBiasAsSigma;
+      C += dp * dp.t();
+    }
+  for (int a = 0; a < 6; ++a)
+    for (int b = 0; b < 6; ++b) cov(a, b) = C(a, b);
+  for (int a = 0; a < 6; ++a)
+    if (!std::isfinite(cov(a, a)) || !(cov(a, a) >= 0)) return false;
+  return true;
+}
+
 // Levenberg-Marquardt with a forward-difference Jacobian; returns J^T J at the optimum.
 cv::Matx<double, 7, 7> refine(const Problem& pr, double* p, int np, double fixed_f, double& final_cost) {
   std::vector<double> r0, r1, J;
@@ -158,7 +229,8 @@ bool pose_from_homography(const cv::Matx33d& H, double f, cv::Matx33d& R, cv::Ve
 }
 
 SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const std::vector<cv::Point2d>& image_px, const cv::Vec2d& pp,
-                               const SelfCalibrationOptions& o, std::optional<double> known_f, std::optional<cv::Matx33d> image_from_floor) {
+                               const SelfCalibrationOptions& o, std::optional<double> known_f, std::optional<cv::Matx33d> image_from_floor,
+                               const std::vector<double>& corner_sigma_px, const std::vector<std::array<cv::Point2d, 3>>& corner_bias_px) {
   SelfCalibration sc;
   const std::size_t n = std::min(floor_mm.size(), image_px.size());
   if (n < 8) {
@@ -278,6 +350,9 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
   if (known_f) {
     sc.f_px = *known_f;
     sc.status = sc.t[2] > 0 ? "known" : "unobservable";
+    // The pose's covariance at f as given.
+    const double sigma = std::max(o.min_corner_sigma_px, std::sqrt(final_cost / std::max(1.0, static_cast<double>(2 * n - np))));
+    if (sc.status == "known" && pose_covariance(pr, p, np, *known_f, corner_sigma_px, sigma, corner_bias_px, sc.pose_covariance)) sc.has_pose_covariance = true;
     return sc;
   }
   sc.f_px = std::exp(p[6]);
@@ -300,6 +375,7 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
   }
   sc.sigma_f_px = sc.f_px * sigma * std::sqrt(std::max(0.0, var_log_f));
   if (!(sc.sigma_f_px <= o.max_focal_sigma * sc.f_px) || !(sc.t[2] > 0)) return uncertain(sc.sigma_f_px / sc.f_px);
+  if (pose_covariance(pr, p, np, 0, corner_sigma_px, sigma, corner_bias_px, sc.pose_covariance)) sc.has_pose_covariance = true;
   sc.status = "ok";
   return sc;
 }

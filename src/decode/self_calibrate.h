@@ -17,6 +17,7 @@
 //      made f worse on blurred views: docs/DECISIONS.md.)
 // With f known (a running estimate over a video), only the pose (IPPE + LM).
 // The principal point is the image centre (SPEC §3).
+#include <array>
 #include <optional>
 #include <opencv2/core.hpp>
 #include <string>
@@ -40,16 +41,26 @@ struct SelfCalibration {
   double rms_px = 0;                    // reprojection error of the fit
   double glyph_f_px = 0;                // 1. median of the per-square solutions (0: none)
   int glyph_n = 0;
+  // Where f was fitted ("ok") or given ("known"): the covariance of the
+  // pose's (Rodrigues vector of R, t) at the fit's corner noise, the fitted
+  // f's uncertainty included (a given f's not).
+  cv::Matx66d pose_covariance = cv::Matx66d::zeros();
+  bool has_pose_covariance = false;
   bool ok() const { return status == "ok" || status == "known"; }
 };
 
 // floor_mm: corners on the floor (z = 0), image_px: the same corners in the
 // image, four per glyph in the glyph's corner order; pp: principal point.
 // `image_from_floor`: the homography of these points, already fitted (the
-// decoder's chain fit), floor_mm -> image pixels.
+// decoder's chain fit), floor_mm -> image pixels. `corner_sigma_px`: each
+// corner's standard deviation, for the pose's covariance (empty: the fit's
+// residual, at least min_corner_sigma_px, for every corner);
+// `corner_bias_px`: each corner's three systematic displacements (its
+// glyph's outline grown along, across, both), added to that covariance.
 SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const std::vector<cv::Point2d>& image_px, const cv::Vec2d& pp,
                                const SelfCalibrationOptions& o, std::optional<double> known_f = std::nullopt,
-                               std::optional<cv::Matx33d> image_from_floor = std::nullopt);
+                               std::optional<cv::Matx33d> image_from_floor = std::nullopt, const std::vector<double>& corner_sigma_px = {},
+                               const std::vector<std::array<cv::Point2d, 3>>& corner_bias_px = {});
 
 // The camera's pose (camera from floor: R, t) for focal length f from a
 // floor -> image homography H whose image coordinates are relative to the

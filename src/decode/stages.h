@@ -220,9 +220,12 @@ TapeBlur measure_tape_blur(const cv::Mat& grey, const std::vector<GlyphRead>& gl
 // tvec) from floor points and their image points, each with the standard
 // deviation expected of it (pose_refine.cc); false where none fits. With
 // covariance: that of (rvec, tvec), from the weighted normal matrix, scaled
-// up where the residuals exceed the corners' sigmas.
+// up where the residuals exceed the corners' sigmas, and with
+// corner_bias_px (each corner's three outline-growth displacements at the
+// guard's figure) their systematic error's share added.
 bool camera_pose_weighted(const std::vector<cv::Point3f>& floor_pts, const std::vector<cv::Point2f>& image_px, const std::vector<double>& sigma_px,
-                          const cv::Matx33d& K, const cv::Mat& dist, cv::Vec3d& rvec, cv::Vec3d& tvec, cv::Matx66d* covariance = nullptr);
+                          const cv::Matx33d& K, const cv::Mat& dist, cv::Vec3d& rvec, cv::Vec3d& tvec, cv::Matx66d* covariance = nullptr,
+                          const std::vector<std::array<cv::Point2d, 3>>* corner_bias_px = nullptr);
 
 // Stage 2: chains of glyphs along one tape. offsets[k] is glyph k's position
 // in pitches from the chain's first glyph (gaps where glyphs were missed).

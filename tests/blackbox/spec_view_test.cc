@@ -85,17 +85,13 @@ void expect_reads(const Case& c) {
     EXPECT_NEAR(std::remainder(f.camera->yaw_deg - c.cam_yaw_from_track_deg, 360.0), 0, 0.5);
     EXPECT_NEAR(f.camera->pitch_deg, c.pitch_deg, 0.5);
     EXPECT_NEAR(f.camera->roll_deg, 0, 0.5);
-    // From a camera file the pose comes with its predicted sigmas, and they
-    // hold its errors; self-calibrated, they are not given.
-    if (f.camera->self_calibrated) {
-      EXPECT_LT(f.camera->rotation_sigma_deg, 0);
-    } else {
-      EXPECT_GT(f.camera->rotation_sigma_deg, 0);
-      EXPECT_GT(f.camera->nadir_sigma_mm, 0);
-      EXPECT_GT(f.camera->height_sigma_mm, 0);
-      EXPECT_LE(std::hypot(f.camera->s_mm - nadir.x, f.camera->lateral_mm - nadir.y), 4 * f.camera->nadir_sigma_mm + 1e-3 * c.h_mm);
-      EXPECT_LE(std::abs(f.camera->height_mm - c.h_mm), 4 * f.camera->height_sigma_mm + 1e-3 * c.h_mm);
-    }
+    // The pose comes with its predicted sigmas (from a camera file and
+    // self-calibrated), and they hold its errors.
+    EXPECT_GT(f.camera->rotation_sigma_deg, 0);
+    EXPECT_GT(f.camera->nadir_sigma_mm, 0);
+    EXPECT_GT(f.camera->height_sigma_mm, 0);
+    EXPECT_LE(std::hypot(f.camera->s_mm - nadir.x, f.camera->lateral_mm - nadir.y), 4 * f.camera->nadir_sigma_mm + 1e-3 * c.h_mm);
+    EXPECT_LE(std::abs(f.camera->height_mm - c.h_mm), 4 * f.camera->height_sigma_mm + 1e-3 * c.h_mm);
   };
   guidepath::Camera file = cam.file();
   file.mount = guidepath::CameraMount{c.h_mm, c.pitch_deg, 0};  // the camera sits exactly on it: the flat-earth model is exact
@@ -272,7 +268,8 @@ TEST(SpecViews, ForwardViewOfACurveWithAnotherPolynomial) {
   expect_reads({"order 10, forward", {10, 0x481, {10, 7, 0}, 3, false, 40, 12, {0, 0, 0, 1000, 1500, 60}}, 1200, 5, -4, 400, 40, 900, 1.5, 1.5});
 }
 
-// The calibrated pose's sigmas say how well a view holds it: a downward
+// The calibrated pose's sigmas (docs/DECISIONS.md, 'The camera pose's
+// sigmas') say how well a view holds it: a downward
 // camera over a straight tape holds its turn about the tape's axis only by
 // the glyphs' width, so the same view of glyphs a sixth the size (3 mm and
 // 0.5 mm modules, 400 mm up) has a rotation sigma several times larger;
