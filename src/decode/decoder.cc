@@ -286,10 +286,15 @@ bool bias_modes(const std::vector<cv::Point2f>& pts, std::size_t i, const Corner
 std::vector<std::array<cv::Point2d, 3>> corner_bias_modes(const std::vector<cv::Point2f>& pts, const CornerBias& bias) {
   std::vector<std::array<cv::Point2d, 3>> out;
   if (pts.size() % 4 != 0) return out;
-  for (std::size_t k = 0; k < pts.size(); ++k) {
-    std::array<cv::Point2d, 3> d;
-    if (!bias_modes(pts, k, bias, d.data())) return {};
-    out.push_back(d);
+  out.reserve(pts.size());
+  for (std::size_t g = 0; g < pts.size(); g += 4) {
+    // The glyph's figure once for its four corners.
+    const double px = bias.edge_px < 0 ? bias.px : bias.at(quad_module_px({pts[g], pts[g + 1], pts[g + 2], pts[g + 3]}, bias.modules));
+    for (std::size_t k = g; k < g + 4; ++k) {
+      std::array<cv::Point2d, 3> d;
+      if (!bias_modes(pts, k, px, d.data())) return {};
+      out.push_back(d);
+    }
   }
   return out;
 }
@@ -1599,11 +1604,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     fix.corners_image_px.emplace_back(cg.image[k].x, cg.image[k].y);
     fix.corners_sigma_px.push_back(cg.sigma_px[k]);
   }
-  {
-    std::vector<cv::Point2f> pts;
-    for (const auto& p : fix.corners_image_px) pts.emplace_back(static_cast<float>(p.x), static_cast<float>(p.y));
-    fix.corners_bias_px = corner_bias_modes(pts, bias_px());
-  }
+
   // With a calibrated camera: its pose from all glyph corners (planar PnP,
   // IPPE, then Gauss-Newton over all of them, weighted: pose_refine.cc), as
   // SPEC §4's track frame at the nadir.
@@ -1648,6 +1649,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     // Without one: f from the glyphs themselves (self_calibrate.h), where observable.
     // The chain's homography, from the corners relative to the fix.
     const cv::Matx33d from_fix = cg.image_from_floor * cv::Matx33d(1, 0, fix.x_mm - cg.floor_mean.x, 0, 1, fix.y_mm - cg.floor_mean.y, 0, 0, 1);
+    fix.corners_bias_px = corner_bias_modes(cg.image, bias_px());  // the corners fix.corners_image_px holds
     const SelfCalibration sc =
         self_calibrate(fix.corners_floor_mm, fix.corners_image_px, cv::Vec2d(cx, cy), o.self_calibration, std::nullopt, from_fix, fix.corners_sigma_px,
                        fix.corners_bias_px);

@@ -77,9 +77,8 @@ void normal_equations(const Problem& pr, const double* p, int np, double fixed_f
   for (int a = np; a < 7; ++a) JtJ(a, a) = 1;
 }
 
-// The variance of log f (p[6]) per unit corner variance: (J^T J)^-1 at
-// (6, 6); infinite where J^T J is singular (f unobservable).
-double log_f_variance(const cv::Matx<double, 7, 7>& JtJ) {
+// (J^T J)^-1 per unit corner variance; false where J^T J is singular.
+bool scaled_inverse(const cv::Matx<double, 7, 7>& JtJ, cv::Matx<double, 7, 7>& inv) {
   // Inverted scaled to a unit diagonal (Jacobi): the parameters' units
   // (radians, millimetres, log f) differ by orders, and cv::invert's SVD
   // zeroes singular values below DBL_EPSILON of the largest. Unscaled, a
@@ -90,43 +89,45 @@ double log_f_variance(const cv::Matx<double, 7, 7>& JtJ) {
   // they gave before (their reciprocal condition is 1e-4 scaled).
   cv::Matx<double, 7, 7> S, Si;
   for (int a = 0; a < 7; ++a) {
-    if (!(JtJ(a, a) > 0)) return std::numeric_limits<double>::infinity();
+    if (!(JtJ(a, a) > 0)) return false;
     for (int b = 0; b < 7; ++b) S(a, b) = JtJ(a, b) / std::sqrt(JtJ(a, a) * JtJ(b, b));
   }
-  const double rc = cv::invert(S, Si, cv::DECOMP_SVD);
-  if (!(rc > 1e-13) || !std::isfinite(Si(6, 6)) || !(Si(6, 6) > 0)) return std::numeric_limits<double>::infinity();
-  return Si(6, 6) / JtJ(6, 6);
+  if (!(cv::invert(S, Si, cv::DECOMP_SVD) > 1e-13)) return false;
+  for (int a = 0; a < 7; ++a)
+    for (int b = 0; b < 7; ++b) inv(a, b) = Si(a, b) / std::sqrt(JtJ(a, a) * JtJ(b, b));
+  return true;
 }
 
-// The covariance of the pose (rvec, t) at p, f's uncertainty included
+// The variance of log f (p[6]) per unit corner variance: (J^T J)^-1 at
+// (6, 6); infinite where J^T J is singular (f unobservable).
+double log_f_variance(const cv::Matx<double, 7, 7>& JtJ) {
+  cv::Matx<double, 7, 7> inv;
+  if (!scaled_inverse(JtJ, inv) || !std::isfinite(inv(6, 6)) || !(inv(6, 6) > 0)) return std::numeric_limits<double>::infinity();
+  return inv(6, 6);
+}
+
+// The covariance of the pose (rvec, t) at the optimum, f's uncertainty included
 // where it was fitted (np = 7). The fit weighs every corner alike, but
 // they do not err alike (a far glyph's corners by several times a near
 // one's, and those far glyphs are the rotation's lever arm), so with each
 // corner's standard deviation (corner_sigma_px) the covariance is the
 // sandwich (J^T J)^-1 J^T S J (J^T J)^-1, S their variances, scaled up
 // where the residuals exceed them; without, sigma^2 (J^T J)^-1 at the flat
-// sigma. (J^T J)^-1 inverted scaled as log_f_variance does. False where
-// J^T J is singular.
+// sigma. Ainv: (J^T J)^-1 by scaled_inverse.
 // The guard's corner figure is a bound (about twice the outline growth
 // measured at each blur: docs/DECISIONS.md, 'The guard's corner error by
 // the frame's blur'); half of it is taken as one standard deviation.
 constexpr double kBiasAsSigma = 0.5;
 
-bool pose_covariance(const Problem& pr, const double* p, int np, double fixed_f, const std::vector<double>& corner_sigma_px, double flat_sigma,
+struct FitAtOptimum {  // refine()'s last linearisation
+  cv::Matx<double, 7, 7> JtJ;
+  std::vector<double> J, r;  // J row-major, 7 columns; the residuals
+};
+
+bool pose_covariance(const FitAtOptimum& fit, const cv::Matx<double, 7, 7>& Ainv, int np, const std::vector<double>& corner_sigma_px, double flat_sigma,
                      const std::vector<std::array<cv::Point2d, 3>>& corner_bias_px, cv::Matx66d& cov) {
-  std::vector<double> r0, r1, J;
-  residuals(pr, p, np, fixed_f, r0);
-  cv::Matx<double, 7, 7> JtJ, S, Si;
-  cv::Vec<double, 7> g;
-  normal_equations(pr, p, np, fixed_f, r0, r1, J, JtJ, g);
-  for (int a = 0; a < 7; ++a) {
-    if (!(JtJ(a, a) > 0)) return false;
-    for (int b = 0; b < 7; ++b) S(a, b) = JtJ(a, b) / std::sqrt(JtJ(a, a) * JtJ(b, b));
-  }
-  if (!(cv::invert(S, Si, cv::DECOMP_SVD) > 1e-13)) return false;
-  cv::Matx<double, 7, 7> Ainv;  // (J^T J)^-1
-  for (int a = 0; a < 7; ++a)
-    for (int b = 0; b < 7; ++b) Ainv(a, b) = Si(a, b) / std::sqrt(JtJ(a, a) * JtJ(b, b));
+  const std::vector<double>& J = fit.J;
+  const std::vector<double>& r0 = fit.r;
   cv::Matx<double, 7, 7> C;
   const std::size_t m = r0.size();
   if (corner_sigma_px.size() * 2 == m) {
@@ -136,9 +137,13 @@ bool pose_covariance(const Problem& pr, const double* p, int np, double fixed_f,
       const double v = corner_sigma_px[i / 2] * corner_sigma_px[i / 2];
       chi2 += r0[i] * r0[i] / v;
       const double* row = &J[i * 7];
-      for (int a = 0; a < np; ++a)
-        for (int b = 0; b < np; ++b) B(a, b) += v * row[a] * row[b];
+      for (int a = 0; a < np; ++a) {
+        const double va = v * row[a];
+        for (int b = a; b < np; ++b) B(a, b) += va * row[b];  // mirrored below
+      }
     }
+    for (int a = 0; a < np; ++a)
+      for (int b = 0; b < a; ++b) B(a, b) = B(b, a);
     C = Ainv * B * Ainv * std::max(1.0, chi2 / std::max(1.0, static_cast<double>(m) - np));
   } else {
     C = Ainv * (flat_sigma * flat_sigma);
@@ -168,8 +173,9 @@ bool pose_covariance(const Problem& pr, const double* p, int np, double fixed_f,
   return true;
 }
 
-// Levenberg-Marquardt with a forward-difference Jacobian; returns J^T J at the optimum.
-cv::Matx<double, 7, 7> refine(const Problem& pr, double* p, int np, double fixed_f, double& final_cost) {
+// Levenberg-Marquardt with a forward-difference Jacobian; returns J^T J at
+// the optimum (and with `at`, J and the residuals there).
+cv::Matx<double, 7, 7> refine(const Problem& pr, double* p, int np, double fixed_f, double& final_cost, FitAtOptimum* at = nullptr) {
   std::vector<double> r0, r1, J;
   residuals(pr, p, np, fixed_f, r0);
   double c0 = cost(r0), lambda = 1e-3;
@@ -207,6 +213,11 @@ cv::Matx<double, 7, 7> refine(const Problem& pr, double* p, int np, double fixed
   // J^T J at the optimum (the loop's last is one step before it).
   normal_equations(pr, p, np, fixed_f, r0, r1, J, JtJ, g);
   final_cost = c0;
+  if (at) {
+    at->JtJ = JtJ;
+    at->J.swap(J);
+    at->r.swap(r0);
+  }
   return JtJ;
 }
 
@@ -343,7 +354,8 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
     }
   }
   double final_cost = 0;
-  const cv::Matx<double, 7, 7> JtJ = refine(pr, p, np, known_f.value_or(0), final_cost);
+  FitAtOptimum at;
+  const cv::Matx<double, 7, 7> JtJ = refine(pr, p, np, known_f.value_or(0), final_cost, &at);
   cv::Rodrigues(cv::Vec3d(p[0], p[1], p[2]), sc.R);
   sc.t = cv::Vec3d(p[3], p[4], p[5]);
   sc.rms_px = std::sqrt(final_cost / static_cast<double>(2 * n));
@@ -352,7 +364,8 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
     sc.status = sc.t[2] > 0 ? "known" : "unobservable";
     // The pose's covariance at f as given.
     const double sigma = std::max(o.min_corner_sigma_px, std::sqrt(final_cost / std::max(1.0, static_cast<double>(2 * n - np))));
-    if (sc.status == "known" && pose_covariance(pr, p, np, *known_f, corner_sigma_px, sigma, corner_bias_px, sc.pose_covariance)) sc.has_pose_covariance = true;
+    if (cv::Matx<double, 7, 7> inv; sc.status == "known" && scaled_inverse(JtJ, inv))
+      sc.has_pose_covariance = pose_covariance(at, inv, np, corner_sigma_px, sigma, corner_bias_px, sc.pose_covariance);
     return sc;
   }
   sc.f_px = std::exp(p[6]);
@@ -367,7 +380,10 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
   // residual (at least min_corner_sigma_px): sigma_f = f sigma_log_f.
   const double dof = std::max(1.0, static_cast<double>(2 * n - np));
   const double sigma = std::max(o.min_corner_sigma_px, std::sqrt(final_cost / dof));
-  const double var_log_f = log_f_variance(JtJ);
+  // One inverse for both f's variance and the pose's covariance.
+  cv::Matx<double, 7, 7> inv;
+  const bool inverted = scaled_inverse(JtJ, inv);
+  const double var_log_f = inverted && std::isfinite(inv(6, 6)) && inv(6, 6) > 0 ? inv(6, 6) : std::numeric_limits<double>::infinity();
   if (!std::isfinite(var_log_f)) {
     sc.status = "unobservable";
     sc.reason = "the focal length is unobservable here";
@@ -375,7 +391,7 @@ SelfCalibration self_calibrate(const std::vector<cv::Point2d>& floor_mm, const s
   }
   sc.sigma_f_px = sc.f_px * sigma * std::sqrt(std::max(0.0, var_log_f));
   if (!(sc.sigma_f_px <= o.max_focal_sigma * sc.f_px) || !(sc.t[2] > 0)) return uncertain(sc.sigma_f_px / sc.f_px);
-  if (pose_covariance(pr, p, np, 0, corner_sigma_px, sigma, corner_bias_px, sc.pose_covariance)) sc.has_pose_covariance = true;
+  sc.has_pose_covariance = pose_covariance(at, inv, np, corner_sigma_px, sigma, corner_bias_px, sc.pose_covariance);
   sc.status = "ok";
   return sc;
 }
