@@ -8,8 +8,10 @@
 // noise, blur and JPEG. Counted: fixes, the views that show enough glyphs
 // (fully in the frame at 2.5 px a module or more, at least max(2n + 6, 28))
 // and which of them fix, wrong fixes (index off by more than one or s or
-// lateral off by more than half a pitch), and glyphs misread against the
-// printed bit (all, and those read at confidence 0.75 or more), and then
+// lateral off by more than half a pitch), the track angle and the camera
+// block (nadir, height, yaw, pitch, roll, the whole turn, and the error over
+// the block's predicted sigmas) of the fixes not wrong, glyphs misread
+// against the printed bit (all, and those read at confidence 0.75 or more), and then
 // by the acceptance rule's class (acceptance_class) against the misread
 // rate the rule assumes of that class, split by how the glyph was read.
 //
@@ -54,7 +56,8 @@
 // next order (of order 15 for order-16 tapes; skipped where the tape's
 // indices do not fit).
 // --list: a line for each view that should fix and does not, each wrong or
-// inaccurate (> 0.1 pitch) fix and each view with misreads; --save DIR
+// inaccurate (> 0.1 pitch) fix, each camera block off by more than 5 % of
+// the height or 2 degrees and each view with misreads; --save DIR
 // writes each listed view there as view_K.png with its layout view_K.json
 // (decode it with `guidepath decode DIR/view_K.png --layout DIR/view_K.json`,
 // adding `--camera DIR/view_K.camera.json` where the sweep gave the decoder
@@ -218,9 +221,10 @@ int main(int argc, char** argv) {
   // file, [1] self-calibrated).
   struct CameraErrors {
     long n = 0, off = 0;  // blocks, and those off by more than 5 % of the height or 2 degrees
-    // With sigmas (the camera file's): blocks whose rotation or nadir error
-    // exceeds three of its predicted sigmas, and of those off, how many
-    // said so (a sigma over a third of the limit the block broke).
+    long turn_n = 0;      // blocks whose turn is compared (not within kNadirConeDeg of straight down)
+    // With sigmas: blocks whose rotation or nadir error exceeds three of
+    // its predicted sigmas, and of those off, how many said so (a sigma
+    // over a third of the limit the block broke).
     long with_sigma = 0, beyond_3sigma = 0, off_flagged = 0;
     std::vector<double> turn_ratio, nadir_ratio;  // error over predicted sigma
     double nadir2 = 0, height2 = 0, yaw2 = 0, pitch2 = 0, roll2 = 0, turn2 = 0;
@@ -457,7 +461,8 @@ int main(int argc, char** argv) {
           // direction and roll the x axis's tilt, which this camera model
           // does not take, so those views are left out of it.
           double e_turn = 0;
-          if (fix.camera->pitch_deg < 90 - guidepath::kNadirConeDeg) {
+          const bool turn_compared = fix.camera->pitch_deg < 90 - guidepath::kNadirConeDeg;
+          if (turn_compared) {
             SpecCamera est = cam;
             est.yaw_deg = fix.camera->yaw_deg + hn * 180 / kPi;
             est.pitch_deg = fix.camera->pitch_deg;
@@ -476,7 +481,7 @@ int main(int argc, char** argv) {
           c.nadir2 += e_nadir * e_nadir, c.height2 += e_height * e_height, c.yaw2 += e_yaw * e_yaw, c.pitch2 += e_pitch * e_pitch, c.roll2 += e_roll * e_roll;
           c.nadir_max = std::max(c.nadir_max, e_nadir), c.height_max = std::max(c.height_max, e_height), c.yaw_max = std::max(c.yaw_max, e_yaw);
           c.pitch_max = std::max(c.pitch_max, e_pitch), c.roll_max = std::max(c.roll_max, e_roll);
-          c.turn2 += e_turn * e_turn, c.turn_max = std::max(c.turn_max, e_turn);
+          if (turn_compared) ++c.turn_n, c.turn2 += e_turn * e_turn, c.turn_max = std::max(c.turn_max, e_turn);
           const bool off = e_nadir > 0.05 || e_height > 0.05 || e_yaw > 2 || e_pitch > 2 || e_roll > 2;
           c.off += off;
           camera_off = off;
@@ -487,12 +492,13 @@ int main(int argc, char** argv) {
             // rotation's about its least-held axis: bounds of each error's
             // spread in any direction.
             c.beyond_3sigma += e_turn > 3 * fix.camera->rotation_sigma_deg || nadir_mm > 3 * fix.camera->nadir_sigma_mm;
-            if (fix.camera->pitch_deg < 90 - guidepath::kNadirConeDeg) c.turn_ratio.push_back(e_turn / std::max(1e-9, fix.camera->rotation_sigma_deg));
+            if (turn_compared) c.turn_ratio.push_back(e_turn / std::max(1e-9, fix.camera->rotation_sigma_deg));
             c.nadir_ratio.push_back(nadir_mm / std::max(1e-9, fix.camera->nadir_sigma_mm));
             c.off_flagged += off && (fix.camera->rotation_sigma_deg > 2.0 / 3 || fix.camera->nadir_sigma_mm > 0.05 * h / 3);
           }
           if (args.list && off)
-            std::printf("camera off: rotation %.2f deg (sigma %.2f); nadir %.3f h (sigma %.3f h), height %+.3f h, yaw %+.2f, pitch %+.2f, roll %+.2f deg (%s) | %s\n", e_turn, fix.camera->rotation_sigma_deg, e_nadir, fix.camera->nadir_sigma_mm / h,
+            std::printf("camera off: rotation %.2f deg (sigma %.2f); nadir %.3f h (sigma %.3f h), height %+.3f h, yaw %+.2f, pitch %+.2f, roll %+.2f deg (%s) | %s\n",
+                        e_turn, fix.camera->rotation_sigma_deg, e_nadir, fix.camera->nadir_sigma_mm / h,
                         (fix.camera->height_mm - h) / h, std::remainder(fix.camera->yaw_deg - (cam.yaw_deg - hn * 180 / kPi), 360.0),
                         fix.camera->pitch_deg - pitch_deg, std::remainder(fix.camera->roll_deg - cam.roll_deg, 360.0),
                         fix.camera->self_calibrated ? "self-calibrated" : "camera file", what);
@@ -532,13 +538,13 @@ int main(int argc, char** argv) {
   // The rest of SPEC §4's fix against the truth.
   std::printf("\nTrack angle of the %ld fixes not wrong: RMS %.3f deg, largest %.3f deg, %ld off by more than 1 deg.\n", angle_n,
               std::sqrt(angle2 / static_cast<double>(std::max(1L, angle_n))), angle_max, angle_off);
-  std::printf("\n| camera block | fixes with it | nadir RMS / largest (of the height) | height RMS / largest (of the height) | yaw RMS / largest (deg) | pitch RMS / largest (deg) | roll RMS / largest (deg) | rotation RMS / largest (deg) | off by more than 5 %% or 2 deg |\n|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("\n| camera block | fixes with it | nadir RMS / largest (of the height) | height RMS / largest (of the height) | yaw RMS / largest (deg) | pitch RMS / largest (deg) | roll RMS / largest (deg) | rotation RMS / largest (deg) (blocks compared) | off by more than 5 %% or 2 deg |\n|---|---|---|---|---|---|---|---|---|\n");
   for (int k = 0; k < 2; ++k) {
     const CameraErrors& c = cam_err[k];
-    const double m = static_cast<double>(std::max(1L, c.n));
-    std::printf("| %s | %ld | %.4f / %.4f | %.4f / %.4f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %ld |\n", k ? "self-calibrated" : "camera file", c.n,
+    const double m = static_cast<double>(std::max(1L, c.n)), mt = static_cast<double>(std::max(1L, c.turn_n));
+    std::printf("| %s | %ld | %.4f / %.4f | %.4f / %.4f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f (%ld) | %ld |\n", k ? "self-calibrated" : "camera file", c.n,
                 std::sqrt(c.nadir2 / m), c.nadir_max, std::sqrt(c.height2 / m), c.height_max, std::sqrt(c.yaw2 / m), c.yaw_max, std::sqrt(c.pitch2 / m),
-                c.pitch_max, std::sqrt(c.roll2 / m), c.roll_max, std::sqrt(c.turn2 / m), c.turn_max, c.off);
+                c.pitch_max, std::sqrt(c.roll2 / m), c.roll_max, std::sqrt(c.turn2 / mt), c.turn_max, c.turn_n, c.off);
   }
   auto quantile = [](std::vector<double> v, double q) {
     if (v.empty()) return 0.0;

@@ -780,12 +780,12 @@ bool frame_grey(const cv::Mat& image, cv::Mat& grey) {
 }
 
 // The camera block's sigmas from the covariance of a pose's (rvec, tvec)
-// (camera_pose_weighted): carried to the camera's turn (the small rotation
-// R(rvec + d) R(rvec)^T, whose Jacobian in rvec is not the
-// identity far from rvec = 0, and a camera looking down is near a half
-// turn) and to its centre C = -R^T t (the same in any floor origin) by
-// central differences. Gives the largest standard deviation over the
-// rotation's axes and over the centre's floor directions, and the height's.
+// (camera_pose_weighted, self_calibrate): carried by central differences
+// to the camera's turn, the small rotation R(rvec + d) R(rvec)^T (its
+// Jacobian in rvec is not the identity far from rvec = 0, and a camera
+// looking down is near a half turn), and to its centre C = -R^T t (the
+// same in any floor origin). Gives the largest standard deviation over the
+// turn's axes and over the centre's floor directions, and the height's.
 namespace {
 void set_pose_sigmas(const cv::Vec3d& rvec, const cv::Vec3d& tvec, const cv::Matx66d& cov, Fix::CameraPoseOut& out) {
   cv::Matx33d R0;
@@ -1604,7 +1604,6 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     fix.corners_image_px.emplace_back(cg.image[k].x, cg.image[k].y);
     fix.corners_sigma_px.push_back(cg.sigma_px[k]);
   }
-
   // With a calibrated camera: its pose from all glyph corners (planar PnP,
   // IPPE, then Gauss-Newton over all of them, weighted: pose_refine.cc), as
   // SPEC §4's track frame at the nadir.

@@ -212,10 +212,10 @@ struct Fix {
     // from the joint fit of f and the pose, f's uncertainty included, or at
     // the running f), the corners' systematic growth included: the
     // rotation's, about its least-determined axis, and the nadir's along
-    // its least-determined floor direction and the height's (-1: not given;
-    // docs/DECISIONS.md, 'The camera pose's sigmas'). A straight tape holds the camera's turn
-    // about the tape's axis only by the glyphs' width, so a view of few or
-    // small glyphs has large ones.
+    // its least-determined floor direction and the height's (-1: not
+    // given; docs/DECISIONS.md, 'The camera pose's sigmas'). A straight
+    // tape holds the camera's turn about the tape's axis only by the
+    // glyphs' width, so a view of few or small glyphs has large ones.
     double rotation_sigma_deg = -1, nadir_sigma_mm = -1, height_sigma_mm = -1;
   };
   std::optional<CameraPoseOut> camera;  // with a calibrated camera (--camera), or self-calibrated where f is observable

@@ -152,8 +152,9 @@ bool pose_covariance(const FitAtOptimum& fit, const cv::Matx<double, 7, 7>& Ainv
   // outline grown along its columns, across them, or both, by the guard's
   // figure), each mode's shift of the fit (J^T J)^-1 J^T d taken as one
   // more standard deviation: the noise alone left the self-calibrated
-  // pose's error at 1.4-2.2 of its sigma (median) on the SPEC sweep, f
-  // turning the outlines' growth into height and tilt.
+  // pose's error at 1.0-1.4 of its sigma at the median on the SPEC sweep
+  // (1.8-2.2 at the flat sigma), f turning the outlines' growth into
+  // height and tilt.
   if (corner_bias_px.size() * 2 == m)
     for (int mode = 0; mode < 3; ++mode) {
       cv::Vec<double, 7> jd = cv::Vec<double, 7>::all(0);
