@@ -221,7 +221,6 @@ int main(int argc, char** argv) {
   // file, [1] self-calibrated).
   struct CameraErrors {
     long n = 0, off = 0;  // blocks, and those off by more than 5 % of the height or 2 degrees
-    long turn_n = 0;      // blocks whose turn is compared (not within kNadirConeDeg of straight down)
     // With sigmas: blocks whose rotation or nadir error exceeds three of
     // its predicted sigmas, and of those off, how many said so (a sigma
     // over a third of the limit the block broke).
@@ -481,7 +480,7 @@ int main(int argc, char** argv) {
           c.nadir2 += e_nadir * e_nadir, c.height2 += e_height * e_height, c.yaw2 += e_yaw * e_yaw, c.pitch2 += e_pitch * e_pitch, c.roll2 += e_roll * e_roll;
           c.nadir_max = std::max(c.nadir_max, e_nadir), c.height_max = std::max(c.height_max, e_height), c.yaw_max = std::max(c.yaw_max, e_yaw);
           c.pitch_max = std::max(c.pitch_max, e_pitch), c.roll_max = std::max(c.roll_max, e_roll);
-          if (turn_compared) ++c.turn_n, c.turn2 += e_turn * e_turn, c.turn_max = std::max(c.turn_max, e_turn);
+          c.turn2 += e_turn * e_turn, c.turn_max = std::max(c.turn_max, e_turn);  // 0 within kNadirConeDeg (the RMS over all blocks)
           const bool off = e_nadir > 0.05 || e_height > 0.05 || e_yaw > 2 || e_pitch > 2 || e_roll > 2;
           c.off += off;
           camera_off = off;
@@ -538,13 +537,13 @@ int main(int argc, char** argv) {
   // The rest of SPEC §4's fix against the truth.
   std::printf("\nTrack angle of the %ld fixes not wrong: RMS %.3f deg, largest %.3f deg, %ld off by more than 1 deg.\n", angle_n,
               std::sqrt(angle2 / static_cast<double>(std::max(1L, angle_n))), angle_max, angle_off);
-  std::printf("\n| camera block | fixes with it | nadir RMS / largest (of the height) | height RMS / largest (of the height) | yaw RMS / largest (deg) | pitch RMS / largest (deg) | roll RMS / largest (deg) | rotation RMS / largest (deg) (blocks compared) | off by more than 5 %% or 2 deg |\n|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("\n| camera block | fixes with it | nadir RMS / largest (of the height) | height RMS / largest (of the height) | yaw RMS / largest (deg) | pitch RMS / largest (deg) | roll RMS / largest (deg) | rotation RMS / largest (deg) | off by more than 5 %% or 2 deg |\n|---|---|---|---|---|---|---|---|---|\n");
   for (int k = 0; k < 2; ++k) {
     const CameraErrors& c = cam_err[k];
-    const double m = static_cast<double>(std::max(1L, c.n)), mt = static_cast<double>(std::max(1L, c.turn_n));
-    std::printf("| %s | %ld | %.4f / %.4f | %.4f / %.4f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f (%ld) | %ld |\n", k ? "self-calibrated" : "camera file", c.n,
+    const double m = static_cast<double>(std::max(1L, c.n));
+    std::printf("| %s | %ld | %.4f / %.4f | %.4f / %.4f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %ld |\n", k ? "self-calibrated" : "camera file", c.n,
                 std::sqrt(c.nadir2 / m), c.nadir_max, std::sqrt(c.height2 / m), c.height_max, std::sqrt(c.yaw2 / m), c.yaw_max, std::sqrt(c.pitch2 / m),
-                c.pitch_max, std::sqrt(c.roll2 / m), c.roll_max, std::sqrt(c.turn2 / mt), c.turn_max, c.turn_n, c.off);
+                c.pitch_max, std::sqrt(c.roll2 / m), c.roll_max, std::sqrt(c.turn2 / m), c.turn_max, c.off);
   }
   auto quantile = [](std::vector<double> v, double q) {
     if (v.empty()) return 0.0;
