@@ -251,6 +251,11 @@ struct CornerBias {
     if (r >= full_at) return px;
     return sharp_px + (px - sharp_px) * (r - sharp_below) / (full_at - sharp_below);
   }
+  // The figure for the glyph whose corners start at pts[g].
+  double of_glyph(const std::vector<cv::Point2f>& pts, std::size_t g) const {
+    if (edge_px < 0) return px;
+    return at(quad_module_px({pts[g], pts[g + 1], pts[g + 2], pts[g + 3]}, modules));
+  }
 };
 std::string corner_error_text(const CornerBias& b) {
   return b.edge_px < 0 ? fmt(b.px, 2) : fmt(b.sharp_px, 2) + " to " + fmt(b.px, 2) + " (by module, edges " + fmt(b.edge_px, 2) + " px wide)";
@@ -277,9 +282,7 @@ bool bias_modes(const std::vector<cv::Point2f>& pts, std::size_t i, double bias_
 
 // The same with the glyph's own figure, by its module.
 bool bias_modes(const std::vector<cv::Point2f>& pts, std::size_t i, const CornerBias& bias, cv::Point2d d[3]) {
-  const std::size_t g = i - i % 4;
-  if (bias.edge_px < 0) return bias_modes(pts, i, bias.px, d);
-  return bias_modes(pts, i, bias.at(quad_module_px({pts[g], pts[g + 1], pts[g + 2], pts[g + 3]}, bias.modules)), d);
+  return bias_modes(pts, i, bias.of_glyph(pts, i - i % 4), d);
 }
 
 // Every corner's three modes (empty where a glyph is degenerate).
@@ -288,8 +291,7 @@ std::vector<std::array<cv::Point2d, 3>> corner_bias_modes(const std::vector<cv::
   if (pts.size() % 4 != 0) return out;
   out.reserve(pts.size());
   for (std::size_t g = 0; g < pts.size(); g += 4) {
-    // The glyph's figure once for its four corners.
-    const double px = bias.edge_px < 0 ? bias.px : bias.at(quad_module_px({pts[g], pts[g + 1], pts[g + 2], pts[g + 3]}, bias.modules));
+    const double px = bias.of_glyph(pts, g);  // once for its four corners
     for (std::size_t k = g; k < g + 4; ++k) {
       std::array<cv::Point2d, 3> d;
       if (!bias_modes(pts, k, px, d.data())) return {};
@@ -821,6 +823,12 @@ void set_pose_sigmas(const cv::Vec3d& rvec, const cv::Vec3d& tvec, const cv::Mat
   const double a = S(3, 3), b = S(3, 4), d = S(4, 4), tr = a + d, det = a * d - b * b;
   out.nadir_sigma_mm = std::sqrt(std::max(0.0, 0.5 * tr + std::sqrt(std::max(0.0, 0.25 * tr * tr - det))));
   out.height_sigma_mm = std::sqrt(std::max(0.0, S(5, 5)));
+}
+// The same for a pose given as R (the covariance still over its Rodrigues vector).
+void set_pose_sigmas(const cv::Matx33d& R, const cv::Vec3d& tvec, const cv::Matx66d& cov, Fix::CameraPoseOut& out) {
+  cv::Vec3d rvec;
+  cv::Rodrigues(R, rvec);
+  set_pose_sigmas(rvec, tvec, cov, out);
 }
 }  // namespace
 
@@ -1656,11 +1664,7 @@ Fix Decoder::decode_impl(const cv::Mat& image, const Prior* prior) const {
     if (sc.ok()) cp = track_camera_pose(sc.R, sc.t, fix, route);
     if (cp) {
       fix.camera = *cp;
-      if (sc.has_pose_covariance) {
-        cv::Vec3d rvec;
-        cv::Rodrigues(sc.R, rvec);
-        set_pose_sigmas(rvec, sc.t, sc.pose_covariance, *fix.camera);
-      }
+      if (sc.has_pose_covariance) set_pose_sigmas(sc.R, sc.t, sc.pose_covariance, *fix.camera);
       fix.camera->focal_px = sc.f_px;
       fix.camera->focal_sigma_px = sc.sigma_f_px;
       fix.camera->self_calibrated = true;
@@ -1733,11 +1737,8 @@ bool Decoder::repose(Fix& fix, double f_px, double sigma_f_px) const {
   const auto cp = track_camera_pose(sc.R, sc.t, fix, impl_->layout.routes[static_cast<std::size_t>(fix.route_index)]);
   if (!cp) return false;
   fix.camera = *cp;
-  if (sc.has_pose_covariance) {  // at the running f, its own uncertainty left out (it is the video's, far smaller than a frame's)
-    cv::Vec3d rvec;
-    cv::Rodrigues(sc.R, rvec);
-    set_pose_sigmas(rvec, sc.t, sc.pose_covariance, *fix.camera);
-  }
+  // At the running f, its own uncertainty left out (it is the video's, far smaller than a frame's).
+  if (sc.has_pose_covariance) set_pose_sigmas(sc.R, sc.t, sc.pose_covariance, *fix.camera);
   fix.camera->focal_px = f_px;
   fix.camera->focal_sigma_px = sigma_f_px;
   fix.camera->self_calibrated = true;

@@ -86,7 +86,7 @@ bool camera_pose_weighted(const std::vector<cv::Point3f>& floor_pts, const std::
             for (int a = 0; a < 6; ++a) jd[a] += weight[k] * jr[a] * (r == 0 ? d.x : d.y);
           }
         }
-        const cv::Vec6d dp = inv * jd * 0.5;  // half the figure: self_calibrate.cc's kBiasAsSigma
+        const cv::Vec6d dp = inv * jd * kCornerBiasAsSigma;
         *covariance += dp * dp.t();
       }
     }

@@ -10,6 +10,7 @@
 #include "common/error.h"
 #include "common/format.h"
 #include "common/rectangle.h"
+#include "decode/stages.h"
 
 namespace guidepath::decode {
 
@@ -114,11 +115,6 @@ double log_f_variance(const cv::Matx<double, 7, 7>& JtJ) {
 // sandwich (J^T J)^-1 J^T S J (J^T J)^-1, S their variances, scaled up
 // where the residuals exceed them; without, sigma^2 (J^T J)^-1 at the flat
 // sigma. Ainv: (J^T J)^-1 by scaled_inverse.
-// The guard's corner figure is a bound (about twice the outline growth
-// measured at each blur: docs/DECISIONS.md, 'The guard's corner error by
-// the frame's blur'); half of it is taken as one standard deviation.
-constexpr double kBiasAsSigma = 0.5;
-
 struct FitAtOptimum {  // refine()'s last linearisation
   cv::Matx<double, 7, 7> JtJ;
   std::vector<double> J, r;  // J row-major, 7 columns; the residuals
@@ -164,7 +160,7 @@ bool pose_covariance(const FitAtOptimum& fit, const cv::Matx<double, 7, 7>& Ainv
         const double* row = &J[i * 7];
         for (int a = 0; a < np; ++a) jd[a] += row[a] * di;
       }
-      const cv::Vec<double, 7> dp = Ainv * jd * kBiasAsSigma;
+      const cv::Vec<double, 7> dp = Ainv * jd * kCornerBiasAsSigma;
       C += dp * dp.t();
     }
   for (int a = 0; a < 6; ++a)

@@ -223,6 +223,12 @@ TapeBlur measure_tape_blur(const cv::Mat& grey, const std::vector<GlyphRead>& gl
 // up where the residuals exceed the corners' sigmas, and with
 // corner_bias_px (each corner's three outline-growth displacements at the
 // guard's figure) their systematic error's share added.
+// The share of the guard's corner figure taken as one standard deviation
+// of the corners' systematic error in a pose's covariance: the figure is a
+// bound, about twice the outline growth measured at each blur
+// (docs/DECISIONS.md, 'The guard's corner error by the frame's blur' and
+// 'The camera pose's sigmas').
+inline constexpr double kCornerBiasAsSigma = 0.5;
 bool camera_pose_weighted(const std::vector<cv::Point3f>& floor_pts, const std::vector<cv::Point2f>& image_px, const std::vector<double>& sigma_px,
                           const cv::Matx33d& K, const cv::Mat& dist, cv::Vec3d& rvec, cv::Vec3d& tvec, cv::Matx66d* covariance = nullptr,
                           const std::vector<std::array<cv::Point2d, 3>>* corner_bias_px = nullptr);
